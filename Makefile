@@ -1,0 +1,39 @@
+# Two commands do everything on a fresh clone with only python3 installed:
+#   make demo   - create .venv, install pbrviz, render the built-in demo into out/
+#   make test   - create .venv if needed, install, run the tests
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+export PBRVIZ_CACHE_DIR ?= $(CURDIR)/.cache
+export POCL_CACHE_DIR ?= $(CURDIR)/.cache/pocl
+# VTK renders offscreen through EGL (llvmpipe); no display is needed.
+export PYVISTA_OFF_SCREEN := true
+
+.PHONY: demo test test-all venv clean xvfb
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]"
+	touch $(STAMP)
+
+# the real-window GUI test needs Xvfb; install it only when missing
+xvfb:
+	@command -v Xvfb >/dev/null 2>&1 || { \
+	  echo "installing xvfb (for the real-window GUI test)"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb >/dev/null) \
+	  || echo "warning: could not install xvfb; the real-window test will be skipped"; }
+
+demo: $(STAMP)
+	$(VENV)/bin/pbrviz demo --out out
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
+
+test-all: $(STAMP)
+	$(PY) -m pytest -q -p no:cacheprovider
+
+clean:
+	rm -rf $(VENV) out .cache build *.egg-info

@@ -1,0 +1,57 @@
+/* ndf.cl -- microfacet normal distribution functions D(h).
+ *
+ * Conventions (README "Conventions"): z-up shading frame, cos_h = n.h,
+ * sin2_h = |n x h|^2 (= 1 - cos_h^2 computed without cancellation), alpha is
+ * the GGX/Beckmann width (alpha = roughness^2 for every preset).
+ * References: Walter et al. 2007 "Microfacet Models for Refraction through
+ * Rough Surfaces" (eq. 33 GGX, eq. 25 Beckmann); pbrt-v4 util/scattering.h.
+ */
+#ifndef PBRVIZ_NDF_CL
+#define PBRVIZ_NDF_CL
+#include "common.h"
+
+/* GGX (Trowbridge-Reitz), cancellation-free:
+ * D = a^2 / (pi (cos^2 a^2 + sin^2)^2)  -- the textbook cos^2 (a^2 - 1) + 1
+ * rewritten with 1 - cos^2 = |n x h|^2, so the peak keeps full precision. */
+float D_ggx(float cos_h, float sin2_h, float alpha)
+{
+    if (cos_h <= 0.0f) return 0.0f;           /* chi+(n.h): back-facing microfacets have no area */
+    float a2 = sq(fmax(alpha, PBRVIZ_ALPHA_MIN)); /* roughness 0 is a delta: keep a finite, sharp peak */
+    float d = sq(cos_h) * a2 + sin2_h;
+    return a2 / (PBRVIZ_PI * d * d);
+}
+
+/* GGX as the seed (LearnOpenGL) writes it: a^2 / (pi (cos^2 (a^2 - 1) + 1)^2).
+ * Kept as a named variant for the stability work: in float32 the denominator
+ * cancels near the peak (~3 % off at alpha = 0.002) and is exactly 0 at the
+ * peak once a^2 < 2^-24 (a^2 - 1 rounds to -1), giving Inf. Not guarded on purpose. */
+float D_ggx_textbook(float cos_h, float alpha)
+{
+    if (cos_h <= 0.0f) return 0.0f;           /* chi+(n.h) */
+    float a2 = sq(fmax(alpha, PBRVIZ_ALPHA_MIN));
+    float d = sq(cos_h) * (a2 - 1.0f) + 1.0f;
+    return a2 / (PBRVIZ_PI * d * d);
+}
+
+/* The seed's DistributionGGX with its guard nom / max(denom, 0.001): the
+ * guard caps the peak at a^2/0.001, wrong whenever pi a^4 < 0.001 (r < 0.37). */
+float D_ggx_seed(float cos_h, float alpha)
+{
+    float c = fmax(cos_h, 0.0f);              /* the seed's max(dot(N, H), 0) */
+    float a2 = sq(fmax(alpha, PBRVIZ_ALPHA_MIN));
+    float d = sq(c) * (a2 - 1.0f) + 1.0f;
+    return a2 / fmax(PBRVIZ_PI * d * d, PBRVIZ_SEED_D_DENOM_MIN);
+}
+
+/* Beckmann: exp(-tan^2 / a^2) / (pi a^2 cos^4). */
+float D_beckmann(float cos_h, float sin2_h, float alpha)
+{
+    if (cos_h <= 0.0f) return 0.0f;           /* chi+(n.h) */
+    float a2 = sq(fmax(alpha, PBRVIZ_ALPHA_MIN));
+    float c2 = sq(cos_h);
+    float e = exp(-sin2_h / (c2 * a2));
+    if (e == 0.0f) return 0.0f;               /* the tail underflowed; also avoids 0/0 when cos^4 underflows */
+    return e / (PBRVIZ_PI * a2 * c2 * c2);
+}
+
+#endif

@@ -1,0 +1,35 @@
+"""pbrviz: see, check and measure physically based shading.
+
+Conventions (the same everywhere in pbrviz):
+
+* BRDFs live in a z-up shading frame; ``wi`` points toward the light, ``wo``
+  toward the viewer, both away from the surface.
+* ``f_r`` is returned without the cosine factor.
+* ``roughness`` is perceptual, in [0, 1]; ``alpha = roughness**2``
+  (:func:`pbrviz.roughness_to_alpha`).
+* Colours are linear RGB; display encoding (sRGB curve or pure gamma 2.2) is
+  chosen explicitly when an image is made.
+* A point light of intensity I gives irradiance I cos(theta) / d^2.
+
+Importing pbrviz is cheap: no OpenCL context, VTK window or kernel build
+happens until something asks for it.
+
+Examples
+--------
+>>> import numpy as np, pbrviz
+>>> mat = pbrviz.Material(base_color=(0.9, 0.6, 0.2), metallic=1.0, roughness=0.3)
+>>> wi = np.array([[0.0, 0.6, 0.8]]); wo = np.array([[0.0, -0.6, 0.8]])
+>>> f = pbrviz.eval_brdf("learnopengl", mat, wi, wo)          # (1, 3) float64
+>>> f.shape
+(1, 3)
+"""
+
+from .evaluate import (BACKENDS, DirectionalAlbedo, Terms, directional_albedo, eval_brdf,
+                       eval_terms)
+from .models import MODELS, BRDFModel, Material, model, roughness_to_alpha
+
+__version__ = "0.1.0"
+
+__all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "eval_brdf",
+           "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo", "BACKENDS",
+           "__version__"]

@@ -1,0 +1,157 @@
+"""The full f_r of a model composed from the terms: twin of ``kernels/brdf.cl``.
+
+:func:`eval_model` mirrors the kernel's ``eval_model`` branch for branch; the
+model choices that the kernel gets as ``-D`` defines come in as ``model``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import (COS_DIV_MIN, FILAMENT_MIN_NOV, INV_PI, LEN2_MIN, SEED_SPEC_EPS,
+                         VTK_DOT_MIN)
+from . import diffuse, fresnel, geometry, ndf, phong
+from ._util import col, f64
+
+__all__ = ["eval_model"]
+
+_TINY = np.finfo(np.float32).tiny
+
+# material table layout: the same numbers as kernels/brdf.cl MAT_*
+MAT_STRIDE = 24
+MAT = dict(albedo=slice(0, 3), metallic=3, alpha_d=4, alpha_g=5, f0=slice(6, 9),
+           f90=slice(9, 12), eta=slice(12, 15), k=slice(15, 18), ior=18, kd=19, ks=20,
+           shininess=21, ambient=22)
+
+
+def _dot(a, b):
+    return np.sum(a * b, axis=-1)
+
+
+def eval_model(wi, wo, n, params, model):
+    """f_r(wi, wo) of ``model`` with its D, G and F, in float64.
+
+    Parameters
+    ----------
+    wi, wo, n : array_like, shape (..., 3)
+        Light and view directions (away from the surface) and the shading normal.
+    params : array_like, shape (..., MAT_STRIDE)
+        Material parameters prepared by :func:`pbrviz.models.material_params`.
+    model : pbrviz.BRDFModel
+        The choices the kernel receives as ``-D`` defines.
+
+    Returns
+    -------
+    f : ndarray (..., 3)
+        f_r without the cosine.
+    D, G : ndarray (...)
+    F : ndarray (..., 3)
+    """
+    wi, wo, n, p = f64(wi), f64(wo), f64(n), f64(params)
+    shape = np.broadcast_shapes(wi.shape[:-1], wo.shape[:-1], n.shape[:-1], p.shape[:-1])
+    wi, wo, n = (np.broadcast_to(x, shape + (3,)) for x in (wi, wo, n))
+    p = np.broadcast_to(p, shape + (p.shape[-1],))
+    albedo, metallic = p[..., MAT["albedo"]], p[..., MAT["metallic"]]
+    zero3 = np.zeros(shape + (3,))
+
+    NoL, NoV = _dot(n, wi), _dot(n, wo)
+    live = np.ones(shape, dtype=bool)
+    hz = model.horizon
+    if hz == "zero":
+        live = (NoL > 0.0) & (NoV > 0.0)  # reflection only (also catches NaN)
+    elif hz == "seed":
+        NoL, NoV = np.maximum(NoL, 0.0), np.maximum(NoV, 0.0)
+    elif hz == "vtk":
+        NoL, NoV = np.clip(NoL, VTK_DOT_MIN, 1.0), np.clip(NoV, VTK_DOT_MIN, 1.0)
+    else:  # filament
+        live = NoL > 0.0
+        NoL = np.minimum(NoL, 1.0)
+        NoV = np.clip(NoV, FILAMENT_MIN_NOV, 1.0)
+
+    hs = wi + wo
+    len2 = _dot(hs, hs)
+    has_h = len2 > LEN2_MIN  # wi = -wo: h undefined, specular lobe 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = np.where(has_h[..., None], hs / np.sqrt(len2)[..., None], n)
+    NoH = _dot(n, h)
+    nxh = np.cross(n, h)
+    sin2_h = _dot(nxh, nxh)
+    VoH = _dot(wo, h)
+
+    def done(f, D, G, F):
+        f = np.where(live[..., None], f, 0.0)
+        return (f, np.where(live, D, 0.0), np.where(live, G, 0.0),
+                np.where(live[..., None], F, 0.0))
+
+    kind = model.kind
+    if kind != "microfacet":
+        shin, kd, ks = p[..., MAT["shininess"]], p[..., MAT["kd"]], p[..., MAT["ks"]]
+        if kind in ("phong", "phong-normalized"):
+            RoV = 2.0 * _dot(n, wi) * _dot(n, wo) - _dot(wi, wo)  # reflect(-wi, n) . wo
+            lobe = phong.phong_specular(RoV, shin)
+        else:
+            lobe = np.where(has_h, phong.blinn_phong_specular(NoH, shin), 0.0)
+        ones = np.ones(shape)
+        if kind in ("phong", "blinn-phong"):
+            f = albedo * col(kd + ks * lobe / np.maximum(NoL, COS_DIV_MIN))
+        else:
+            norm = phong.phong_norm(shin) if kind == "phong-normalized" else phong.blinn_phong_norm(shin)
+            f = albedo * col(kd * INV_PI + ks * norm * lobe)
+        return done(f, lobe, ones, zero3)
+
+    if hz == "seed":
+        NoH, VoH = np.maximum(NoH, 0.0), np.clip(VoH, 0.0, 1.0)
+    if hz == "vtk":
+        NoH, VoH = np.clip(NoH, VTK_DOT_MIN, 1.0), np.clip(VoH, VTK_DOT_MIN, 1.0)
+
+    ad, ag = p[..., MAT["alpha_d"]], p[..., MAT["alpha_g"]]
+    Dn = model.D
+    if Dn == "ggx":
+        D = ndf.D_ggx(NoH, sin2_h, ad)
+    elif Dn == "ggx-textbook":
+        D = ndf.D_ggx_textbook(NoH, ad)
+    elif Dn == "ggx-seed":
+        D = ndf.D_ggx_seed(NoH, ad)
+    else:
+        D = ndf.D_beckmann(NoH, sin2_h, ad)
+    D = np.where(has_h, D, 0.0)
+
+    Gn, seed_denom = model.G, model.denominator == "seed"
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if Gn in ("schlick-ggx", "none") or (Gn == "smith-separable" and seed_denom):
+            if Gn == "schlick-ggx":
+                G = geometry.G_schlick_ggx(NoL, NoV, ag)
+            elif Gn == "none":
+                G = np.ones(shape)
+            else:
+                G = geometry.G_smith_separable(NoL, NoV, ag)
+            Vis = (G / (4.0 * NoV * NoL + SEED_SPEC_EPS) if seed_denom
+                   else G / np.maximum(4.0 * NoV * NoL, _TINY))
+        else:
+            Vis = {"smith-separable": geometry.V_smith_separable,
+                   "smith-correlated": geometry.V_smith_correlated,
+                   "smith-correlated-fast": geometry.V_smith_correlated_fast,
+                   "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
+            G = Vis * 4.0 * NoL * NoV
+
+    Fn = model.F
+    if Fn == "schlick":
+        F = fresnel.F_schlick(VoH, p[..., MAT["f0"]], p[..., MAT["f90"]])
+    elif Fn == "dielectric":
+        F = np.repeat(col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]])), 3, axis=-1)
+    elif Fn == "conductor":
+        F = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
+    elif Fn == "exact":
+        fd = col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]]))
+        fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
+        F = fd + (fc - fd) * col(metallic)  # OpenCL mix(a, b, t) = a + (b - a) t
+    else:  # "one": the white furnace
+        F = np.ones(shape + (3,))
+
+    f = col(D * Vis) * F
+    dn = model.diffuse
+    if dn == "lambert":
+        f = f + col(1.0 - metallic) * diffuse.f_lambert(albedo)
+    elif dn == "seed":
+        f = f + diffuse.kD_seed(F, metallic) * diffuse.f_lambert(albedo)
+    return done(f, D, G, F)

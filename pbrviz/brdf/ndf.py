@@ -1,0 +1,67 @@
+"""Normal distribution functions D(h), float64 twins of ``kernels/ndf.cl``.
+
+``cos_h`` = n.h, ``sin2_h`` = |n x h|^2, ``alpha`` the GGX/Beckmann width
+(alpha = roughness^2). Walter et al. 2007, eqs. 25 and 33.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import ALPHA_MIN, PI, SEED_D_DENOM_MIN
+from ._util import f64, sq
+
+__all__ = ["D_ggx", "D_ggx_textbook", "D_ggx_seed", "D_beckmann"]
+
+
+def D_ggx(cos_h, sin2_h, alpha):
+    """GGX (Trowbridge-Reitz) D in the cancellation-free form.
+
+    D = a^2 / (pi (cos^2 a^2 + sin^2)^2), the textbook cos^2 (a^2 - 1) + 1
+    with 1 - cos^2 replaced by |n x h|^2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> float(D_ggx(1.0, 0.0, 0.5)) == 1 / (np.pi * 0.25)   # peak 1/(pi a^2)
+    True
+    """
+    c, s2 = f64(cos_h), f64(sin2_h)
+    a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))  # roughness 0 is a delta: keep a finite peak
+    d = sq(c) * a2 + s2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = a2 / (PI * d * d)
+    return np.where(c > 0.0, out, 0.0)  # chi+(n.h)
+
+
+def D_ggx_textbook(cos_h, alpha):
+    """GGX as the seed writes it, a^2 / (pi (cos^2 (a^2 - 1) + 1)^2).
+
+    Exact in float64; its float32 kernel loses precision near the peak (the
+    stability work's comparison point).
+    """
+    c = f64(cos_h)
+    a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
+    d = sq(c) * (a2 - 1.0) + 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = a2 / (PI * d * d)
+    return np.where(c > 0.0, out, 0.0)
+
+
+def D_ggx_seed(cos_h, alpha):
+    """The seed's DistributionGGX with ``nom / max(denom, 0.001)``."""
+    c = np.maximum(f64(cos_h), 0.0)
+    a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
+    d = sq(c) * (a2 - 1.0) + 1.0
+    return a2 / np.maximum(PI * d * d, SEED_D_DENOM_MIN)
+
+
+def D_beckmann(cos_h, sin2_h, alpha):
+    """Beckmann D = exp(-tan^2 / a^2) / (pi a^2 cos^4)."""
+    c, s2 = f64(cos_h), f64(sin2_h)
+    a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
+    c2 = sq(c)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        e = np.exp(-s2 / (c2 * a2))
+        out = e / (PI * a2 * c2 * c2)
+    return np.where((c > 0.0) & (e > 0.0), out, 0.0)

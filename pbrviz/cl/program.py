@@ -1,0 +1,155 @@
+"""Building OpenCL programs from ``kernels/`` with ``-D`` defines, cached.
+
+Cache levels: in-process by (context, source text, options); on disk through
+pyopencl's binary cache in ``$PBRVIZ_CACHE_DIR`` (default
+``~/.cache/pbrviz/pyopencl``). The source text has its includes inlined
+(:func:`pbrviz.kernel_source.read_source`), so editing any included file
+changes the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import constants
+from ..kernel_source import device_functions, kernel_dir, read_source
+from .device import get_context, get_queue
+
+__all__ = ["build_program", "call_function", "KernelBuildError", "build_stats", "cache_dir"]
+
+_lock = threading.Lock()
+_programs: dict = {}
+#: seconds spent in builds, and how many builds missed the in-process cache
+build_stats = {"builds": 0, "seconds": 0.0}
+
+
+class KernelBuildError(RuntimeError):
+    """An OpenCL program failed to build; the message holds the compiler log."""
+
+
+def cache_dir() -> Path:
+    """Where built binaries are kept between processes."""
+    d = Path(os.environ.get("PBRVIZ_CACHE_DIR", Path.home() / ".cache" / "pbrviz")) / "pyopencl"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def _options(defines: dict | None, extra: tuple[str, ...]) -> list[str]:
+    d = dict(constants.cl_defines())
+    d.update(defines or {})
+    opts = [f"-D{k}={v}" for k, v in sorted(d.items())]
+    opts += ["-I", str(kernel_dir())]
+    opts += list(extra)
+    return opts
+
+
+def build_program(source: str, defines: dict | None = None, options: tuple[str, ...] = (),
+                  *, from_text: bool = False):
+    """Build (or fetch from cache) a program from ``kernels/<source>``.
+
+    Parameters
+    ----------
+    source : str
+        A file name in ``kernels/`` (includes are inlined), or program text when
+        ``from_text`` is true.
+    defines : dict, optional
+        Extra ``-D`` defines (model choices, scene features); the guards of
+        :mod:`pbrviz.constants` are always added.
+    options : tuple of str
+        Further compiler options, e.g. ``("-cl-fast-relaxed-math",)``.
+
+    Raises
+    ------
+    KernelBuildError
+        With the compiler log, when the program does not build.
+    """
+    import pyopencl as cl
+
+    ctx = get_context()
+    text = source if from_text else read_source(source)
+    opts = _options(defines, tuple(options))
+    key = (id(ctx), hashlib.sha256(text.encode()).hexdigest(), tuple(opts))
+    with _lock:
+        prg = _programs.get(key)
+        if prg is not None:
+            return prg
+        t0 = time.perf_counter()
+        try:
+            prg = cl.Program(ctx, text).build(options=opts, cache_dir=str(cache_dir()))
+        except cl.RuntimeError as e:  # the message carries the build log
+            name = "<text>" if from_text else source
+            raise KernelBuildError(f"OpenCL build of {name} failed with options {' '.join(opts)}:\n{e}") from None
+        build_stats["builds"] += 1
+        build_stats["seconds"] += time.perf_counter() - t0
+        _programs[key] = prg
+        return prg
+
+
+_ARG = {"float": ("global const float* a{i}", "float x{i} = a{i}[i];"),
+        "float3": ("global const float* a{i}", "float3 x{i} = vload3(i, a{i});")}
+
+
+def _wrapper_source(fn) -> str:
+    params, loads = [], []
+    for i, (typ, _) in enumerate(fn.params):
+        p, l = _ARG[typ]
+        params.append(p.format(i=i))
+        loads.append(l.format(i=i))
+    call = f"{fn.name}({', '.join(f'x{i}' for i in range(len(fn.params)))})"
+    store = f"out[i] = {call};" if fn.return_type == "float" else f"vstore3({call}, i, out);"
+    return (read_source(fn.file) + f"\n__kernel void call_{fn.name}({', '.join(params)}, "
+            f"global float* out, int n)\n{{\n    int i = get_global_id(0);\n    if (i >= n) return;\n    "
+            + "\n    ".join(loads) + f"\n    {store}\n}}\n")
+
+
+def call_function(name: str, *args, options: tuple[str, ...] = ()) -> np.ndarray:
+    """Evaluate the device function ``name`` element-wise in float32 on the device.
+
+    A thin test/benchmark launcher: it wraps the plain device function in a
+    ``__kernel`` (PyOpenCL's test habit), broadcasts the arguments (``float``
+    parameters take (N,), ``float3`` ones (N, 3)) and returns float32 results.
+
+    Examples
+    --------
+    >>> call_function("D_ggx", [1.0], [0.0], [0.5])    # doctest: +SKIP
+    array([1.2732395], dtype=float32)
+    """
+    import pyopencl as cl
+
+    fns = {f.name: f for f in device_functions()}
+    if name not in fns:
+        raise ValueError(f"no device function {name!r} in kernels/; known: {', '.join(sorted(fns))}")
+    fn = fns[name]
+    if not fn.scalar_signature:
+        raise ValueError(f"{name} takes {fn.params}; call_function handles float/float3 only")
+    if len(args) != len(fn.params):
+        raise TypeError(f"{name} takes {len(fn.params)} arguments ({', '.join(p for _, p in fn.params)}), "
+                        f"got {len(args)}")
+    shapes = []
+    arrs = [np.asarray(a, dtype=np.float32) for a in args]
+    for a, (typ, _) in zip(arrs, fn.params):
+        shapes.append(a.shape if typ == "float" else a.shape[:-1])
+    n_shape = np.broadcast_shapes(*shapes)
+    flat = []
+    for a, (typ, _) in zip(arrs, fn.params):
+        full = n_shape if typ == "float" else n_shape + (3,)
+        flat.append(np.ascontiguousarray(np.broadcast_to(a, full), dtype=np.float32).ravel())
+    n = int(np.prod(n_shape, dtype=np.int64))
+    out_shape = n_shape if fn.return_type == "float" else n_shape + (3,)
+    out = np.empty(out_shape, dtype=np.float32)
+    if n == 0:
+        return out
+    prg = build_program(_wrapper_source(fn), options=tuple(options), from_text=True)
+    ctx, q = get_context(), get_queue()
+    mf = cl.mem_flags
+    bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in flat]
+    obuf = cl.Buffer(ctx, mf.WRITE_ONLY, out.nbytes)
+    getattr(prg, f"call_{name}")(q, (n,), None, *bufs, obuf, np.int32(n))
+    cl.enqueue_copy(q, out, obuf)
+    return out

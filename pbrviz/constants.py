@@ -1,0 +1,68 @@
+"""Every numerical guard of pbrviz, once (DESIGN rule 2).
+
+The NumPy reference (:mod:`pbrviz.brdf`) imports these names; the OpenCL
+kernels receive the same values as ``-D`` defines built by :func:`cl_defines`,
+so a guard can never differ between the two backends.
+
+Each guard carries its reason. What a user sees at each limit is written in
+the README's "Stability policy" section.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Smallest GGX/Beckmann alpha used by every microfacet model. Roughness 0
+#: would make D a delta (0/0 at the peak); clamping alpha keeps D finite:
+#: a very sharp highlight of peak 1/(pi alpha^2) ~ 3.2e7, not a mirror.
+#: alpha^4 = 1e-16 stays far above float32's smallest normal (1.2e-38).
+ALPHA_MIN = 1.0e-4
+
+#: Filament's minimum perceptual roughness for fp32 shaders (Filament's
+#: ``MIN_PERCEPTUAL_ROUGHNESS``); only the ``filament`` preset applies it.
+FILAMENT_MIN_ROUGHNESS = 0.045
+
+#: Filament clamps N.V from below so the visibility term stays finite at the
+#: silhouette (``shading_NoV = max(dot(n, v), MIN_N_DOT_V)``).
+FILAMENT_MIN_NOV = 1.0e-4
+
+#: The seed's guard on the specular denominator: DGF / (4 NoV NoL + 0.0001).
+SEED_SPEC_EPS = 1.0e-4
+
+#: The seed's DistributionGGX guard ``nom / max(denom, 0.001)`` (variant
+#: ``D_ggx_seed``). Wrong for small roughness: it caps the peak of D.
+SEED_D_DENOM_MIN = 1.0e-3
+
+#: VTK clamps N.V, N.L, N.H and H.L to [1e-5, 1] (vtkPBRFunctions.glsl).
+VTK_DOT_MIN = 1.0e-5
+
+#: Lower bound for cosines that are divided by (seed Phong's spec/NoL);
+#: a light exactly at the horizon contributes nothing anyway.
+COS_DIV_MIN = 1.0e-7
+
+#: Below this squared length a direction is treated as the zero vector
+#: (half vector of wi = -wo): the specular term is defined as 0 there.
+LEN2_MIN = 1.0e-30
+
+#: Point lights: distances below this are clamped so 1/d^2 stays finite
+#: (a light on the surface gives irradiance I / POINT_LIGHT_MIN_DIST2).
+POINT_LIGHT_MIN_DIST2 = 1.0e-8
+
+PI = math.pi
+INV_PI = 1.0 / math.pi
+
+
+def cl_defines() -> dict[str, str]:
+    """The guards as OpenCL ``-D`` defines, float literals with an ``f`` suffix.
+
+    Examples
+    --------
+    >>> cl_defines()["PBRVIZ_ALPHA_MIN"]
+    '1.00000000e-04f'
+    """
+    names = [
+        "ALPHA_MIN", "FILAMENT_MIN_ROUGHNESS", "FILAMENT_MIN_NOV", "SEED_SPEC_EPS",
+        "SEED_D_DENOM_MIN", "VTK_DOT_MIN", "COS_DIV_MIN", "LEN2_MIN",
+        "POINT_LIGHT_MIN_DIST2",
+    ]
+    return {f"PBRVIZ_{n}": f"{globals()[n]:.8e}f" for n in names}

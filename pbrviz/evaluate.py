@@ -1,0 +1,209 @@
+"""Evaluate a model on directions: f_r, its terms and its directional albedo.
+
+Both backends take the same inputs and return the same types:
+``backend="numpy"`` is the float64 reference, ``backend="opencl"`` the float32
+kernels (same formulas, same guards).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .brdf import compose
+from .constants import PI
+from .models import Material, material_params, model as get_model
+
+__all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
+           "BACKENDS"]
+
+BACKENDS = ("numpy", "opencl")
+
+
+class Terms(NamedTuple):
+    """The parts of f_r: D (N,), G (N,), F (N, 3) and f_r (N, 3).
+
+    G is the masking-shadowing factor (for the visibility forms V,
+    G = 4 NoL NoV V); for Phong models D holds the specular lobe value.
+    """
+
+    D: np.ndarray
+    G: np.ndarray
+    F: np.ndarray
+    f_r: np.ndarray
+
+
+def _directions(name, w):
+    a = np.asarray(w, dtype=np.float64)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3) (or (3,)), got {np.shape(w)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or Inf; directions must be finite")
+    return a
+
+
+def _check_backend(backend):
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+
+
+def eval_terms(model, material: Material, wi, wo, *, backend: str = "numpy") -> Terms:
+    """D, G, F and f_r of ``model`` for ``material`` at direction pairs.
+
+    Parameters
+    ----------
+    model : str or BRDFModel
+        A preset name from :data:`pbrviz.MODELS` or a model.
+    material : Material
+    wi, wo : array_like (N, 3)
+        Toward the light and toward the viewer, in the z-up shading frame,
+        both pointing away from the surface. Expected to be unit vectors; zero
+        and below-horizon vectors are answered by the model's horizon rule.
+    backend : {"numpy", "opencl"}
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> w = np.array([[0.0, 0.0, 1.0]])
+    >>> t = pbrviz.eval_terms("exact", pbrviz.Material(roughness=0.5), w, w)
+    >>> round(float(t.D[0]), 6)      # GGX peak 1/(pi alpha^2), alpha = 0.25
+    5.092958
+    """
+    m = get_model(model)
+    if not isinstance(material, Material):
+        raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
+    _check_backend(backend)
+    wi, wo = _directions("wi", wi), _directions("wo", wo)
+    wi, wo = np.broadcast_arrays(wi, wo)
+    params = material_params(m, material)
+    if backend == "numpy":
+        f, D, G, F = compose.eval_model(wi, wo, np.array([0.0, 0.0, 1.0]), params, m)
+        return Terms(D, G, F, f)
+    from .cl.launch import eval_brdf_cl
+
+    f, t = eval_brdf_cl(m, params[None, :], 0, wi, wo)
+    return Terms(t[:, 0], t[:, 1], t[:, 2:5], f)
+
+
+def eval_brdf(model, material: Material, wi, wo, *, backend: str = "numpy") -> np.ndarray:
+    """f_r(wi, wo) without the cosine, shape (N, 3). See :func:`eval_terms`.
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> w = np.array([[0.0, 0.0, 1.0]])
+    >>> f = pbrviz.eval_brdf("exact", pbrviz.Material(base_color=1.0, roughness=1.0), w, w)
+    >>> f.shape
+    (1, 3)
+    """
+    return eval_terms(model, material, wi, wo, backend=backend).f_r
+
+
+class DirectionalAlbedo(NamedTuple):
+    """E(mu) per channel, shape (M, 3), and an estimate of its absolute error."""
+
+    E: np.ndarray
+    error: np.ndarray
+    samples: int
+
+
+def _grid(n_side, method, seed):
+    if method == "quadrature":  # midpoint rule on a product grid
+        u = (np.arange(n_side) + 0.5) / n_side
+        u1, u2 = np.meshgrid(u, u, indexing="ij")
+        return u1.ravel(), u2.ravel()
+    # stratified quasi-Monte Carlo: R2 sequence with a seeded Cranley-Patterson shift
+    n = n_side * n_side
+    g = 1.32471795724474602596
+    i = np.arange(1, n + 1)
+    shift = np.random.default_rng(seed).random(2)
+    return (shift[0] + i / g) % 1.0, (shift[1] + i / g**2) % 1.0
+
+
+def _albedo_once(m, material, mu, n_side, method, backend, seed):
+    params = material_params(m, material)
+    alpha = params[4]
+    if m.kind != "microfacet":  # a GGX of about the Phong lobe's width, as the second strategy
+        alpha = float(np.sqrt(2.0 / (material.shininess + 2.0)))
+    alpha = max(alpha, 1e-3)  # sampling width only: keeps the warp finite
+    u1, u2 = _grid(n_side, method, seed)
+    n = u1.size
+    sin_o = np.sqrt(max(1.0 - mu * mu, 0.0))
+    wo = np.array([sin_o, 0.0, mu])
+    # strategy A: cosine-weighted hemisphere
+    r, phi = np.sqrt(u1), 2 * PI * u2
+    wa = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(1 - u1, 0))], -1)
+    # strategy B: GGX D(h) cos(h) sampling, reflected about h
+    t2 = alpha**2 * u1 / np.maximum(1 - u1, 1e-300)
+    ch = 1 / np.sqrt(1 + t2)
+    sh = np.sqrt(np.maximum(1 - ch * ch, 0))
+    h = np.stack([sh * np.cos(phi), sh * np.sin(phi), ch], -1)
+    wb = 2 * (h @ wo)[:, None] * h - wo
+
+    def pdfs(w):
+        cos_i = w[:, 2]
+        pa = np.maximum(cos_i, 0) / PI
+        hv = w + wo
+        hv = hv / np.maximum(np.linalg.norm(hv, axis=1, keepdims=True), 1e-300)
+        c = hv[:, 2]
+        d = alpha**2 / (PI * (c * c * alpha**2 + (1 - c * c)) ** 2)
+        pb = np.where((c > 0) & ((hv @ wo) > 0), d * c / (4 * np.abs(hv @ wo) + 1e-300), 0.0)
+        return pa, pb
+
+    total = np.zeros(3)
+    for w in (wa, wb):
+        pa, pb = pdfs(w)
+        ok = (w[:, 2] > 0) & (pa + pb > 0)
+        f = eval_brdf(m, material, w[ok], np.broadcast_to(wo, (int(ok.sum()), 3)), backend=backend)
+        total += np.sum(f * (w[ok, 2] / (pa[ok] + pb[ok]))[:, None], axis=0)
+    return total / n
+
+
+def directional_albedo(model, material: Material, cos_theta_o, *, backend: str = "numpy",
+                       samples: int = 16384, method: str = "quadrature",
+                       seed: int = 0) -> DirectionalAlbedo:
+    """Directional albedo E(mu) = ∫ f_r(wi, wo) cos(theta_i) dwi per channel.
+
+    With F = 1 and no diffuse (``model.replace(F="one", diffuse="none")``) this
+    is the white-furnace quantity: at most 1 for an energy-conserving model.
+
+    Integration: multiple importance sampling (balance heuristic) of cosine-
+    weighted and GGX-D-weighted directions, each on a deterministic midpoint
+    grid (``method="quadrature"``) or a seeded stratified R2 sequence
+    (``method="qmc"``). The error estimate is the difference from the same
+    rule with a quarter of the samples (the rules converge faster than that,
+    so it is conservative).
+
+    Parameters
+    ----------
+    model : str or BRDFModel
+    material : Material
+    cos_theta_o : float or array_like (M,)
+        Cosine of the viewing angle, in (0, 1].
+    samples : int
+        Samples per strategy (rounded to a square), at least 64.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> white = pbrviz.Material(base_color=1.0, roughness=0.5)
+    >>> res = pbrviz.directional_albedo("exact", white, 0.7)
+    >>> res.E.shape
+    (1, 3)
+    """
+    m = get_model(model)
+    _check_backend(backend)
+    if method not in ("quadrature", "qmc"):
+        raise ValueError(f"method must be 'quadrature' or 'qmc', got {method!r}")
+    mu = np.atleast_1d(np.asarray(cos_theta_o, dtype=np.float64))
+    if not np.all(np.isfinite(mu)) or np.any(mu <= 0) or np.any(mu > 1):
+        raise ValueError(f"cos_theta_o must be in (0, 1], got {cos_theta_o!r}")
+    if int(samples) < 64:
+        raise ValueError(f"samples must be at least 64, got {samples}")
+    side = max(int(np.sqrt(samples)), 8)
+    E = np.stack([_albedo_once(m, material, float(u), side, method, backend, seed) for u in mu])
+    Ec = np.stack([_albedo_once(m, material, float(u), side // 2, method, backend, seed) for u in mu])
+    return DirectionalAlbedo(E, np.abs(E - Ec), side * side)

@@ -1,0 +1,366 @@
+"""Materials, BRDF models as data, and the named presets.
+
+Conventions (written once, here and in the README):
+
+* BRDFs are evaluated in a z-up shading frame; ``wi`` points toward the light
+  and ``wo`` toward the viewer, both away from the surface.
+* f_r is returned **without** the cosine factor.
+* Roughness ``r`` is perceptual roughness in [0, 1]; the microfacet width is
+  ``alpha = r**2`` (:func:`roughness_to_alpha`, the one place it is defined).
+* Colours are linear RGB in [0, 1]; display encoding is chosen explicitly later.
+
+Examples
+--------
+>>> import pbrviz
+>>> gold = pbrviz.Material(base_color=(1.0, 0.78, 0.34), metallic=1.0, roughness=0.3)
+>>> pbrviz.model("learnopengl").D
+'ggx'
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .brdf.compose import MAT, MAT_STRIDE
+from .brdf.geometry import k_schlick_direct, k_schlick_ibl
+from .constants import ALPHA_MIN, FILAMENT_MIN_ROUGHNESS
+
+__all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha",
+           "material_params", "material_table", "gulbrandsen_eta_k", "MAT_STRIDE"]
+
+
+def roughness_to_alpha(roughness):
+    """alpha = roughness², the mapping every preset uses (Burley 2012, Karis 2013).
+
+    Examples
+    --------
+    >>> roughness_to_alpha(0.5)
+    0.25
+    """
+    return np.asarray(roughness, dtype=np.float64) ** 2 if np.ndim(roughness) else float(roughness) ** 2
+
+
+def _finite(name, x):
+    a = np.asarray(x, dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"Material {name} must be finite, got {x!r}")
+    return a
+
+
+def _rgb(name, value, lo, hi, *, hi_open=False):
+    try:
+        a = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
+    except (ValueError, TypeError):
+        raise ValueError(f"Material {name} must be one number or 3 numbers (RGB), got {value!r}") from None
+    _finite(name, a)
+    if np.any(a < lo) or np.any(a > hi) or (hi_open and np.any(a >= hi)):
+        rng = f"[{lo}, {hi})" if hi_open else f"[{lo}, {hi}]"
+        raise ValueError(f"Material {name} must be in {rng} per channel, got {tuple(a.tolist())}")
+    return tuple(float(v) for v in a)
+
+
+def _scalar(name, value, lo, hi, *, lo_open=False):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"Material {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"Material {name} must be finite, got {value!r}")
+    if v < lo or v > hi or (lo_open and v <= lo):
+        rng = f"({lo}, {hi}]" if lo_open else f"[{lo}, {hi}]"
+        raise ValueError(f"Material {name} must be in {rng}, got {v}")
+    return v
+
+
+@dataclass(frozen=True)
+class Material:
+    """A surface: the metallic-roughness parameters plus optional exact optics.
+
+    Parameters
+    ----------
+    base_color : float or (3,) floats, default (0.5, 0.0, 0.0)
+        Linear RGB albedo (diffuse colour; F0 of metals), each in [0, 1].
+    metallic : float, default 0.0
+        In [0, 1]; blends dielectric and conductor behaviour.
+    roughness : float, default 0.5
+        Perceptual roughness in [0, 1]; alpha = roughness².
+    ior : float, default 1.5
+        Dielectric index of refraction in (1, 4]; F0 = ((ior - 1)/(ior + 1))² (0.04 at 1.5).
+    eta, k : (3,) floats or None
+        Complex index eta + i k of a conductor per RGB channel (``exact`` model).
+        When omitted, derived from base_color and edge_tint (Gulbrandsen 2014).
+    edge_tint : (3,) floats, default white
+        Grazing-angle colour of metals (VTK's EdgeTint; Gulbrandsen's g).
+    ao : float, default 1.0
+        Ambient occlusion in [0, 1] for the seed's ambient term.
+    diffuse_strength, specular_strength, shininess, ambient_strength :
+        Phong / Blinn-Phong parameters (the seed's 1.0, 0.5, 32 and 0.1).
+    name : str, optional
+
+    Examples
+    --------
+    >>> Material(base_color=0.8, roughness=0.2).base_color
+    (0.8, 0.8, 0.8)
+    >>> Material(roughness=1.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: Material roughness must be in [0.0, 1.0], got 1.5
+    """
+
+    base_color: tuple = (0.5, 0.0, 0.0)
+    metallic: float = 0.0
+    roughness: float = 0.5
+    ior: float = 1.5
+    eta: tuple | None = None
+    k: tuple | None = None
+    edge_tint: tuple = (1.0, 1.0, 1.0)
+    ao: float = 1.0
+    diffuse_strength: float = 1.0
+    specular_strength: float = 0.5
+    shininess: float = 32.0
+    ambient_strength: float = 0.1
+    name: str | None = None
+
+    def __post_init__(self):
+        s = object.__setattr__
+        s(self, "base_color", _rgb("base_color", self.base_color, 0.0, 1.0))
+        s(self, "metallic", _scalar("metallic", self.metallic, 0.0, 1.0))
+        s(self, "roughness", _scalar("roughness", self.roughness, 0.0, 1.0))
+        s(self, "ior", _scalar("ior", self.ior, 1.0, 4.0, lo_open=True))
+        if (self.eta is None) != (self.k is None):
+            raise ValueError("Material eta and k go together: give both (complex index eta + i k) or neither")
+        if self.eta is not None:
+            s(self, "eta", _rgb("eta", self.eta, 1e-3, 100.0))
+            s(self, "k", _rgb("k", self.k, 0.0, 100.0))
+        s(self, "edge_tint", _rgb("edge_tint", self.edge_tint, 0.0, 1.0))
+        s(self, "ao", _scalar("ao", self.ao, 0.0, 1.0))
+        s(self, "diffuse_strength", _scalar("diffuse_strength", self.diffuse_strength, 0.0, 10.0))
+        s(self, "specular_strength", _scalar("specular_strength", self.specular_strength, 0.0, 10.0))
+        s(self, "shininess", _scalar("shininess", self.shininess, 1.0, 1.0e4))
+        s(self, "ambient_strength", _scalar("ambient_strength", self.ambient_strength, 0.0, 1.0))
+
+    def replace(self, **changes) -> "Material":
+        """A copy with some parameters changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The parameters as plain Python values (None entries left out)."""
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items() if v is not None}
+
+
+_CHOICES = {
+    "kind": ("microfacet", "phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized"),
+    "D": ("ggx", "ggx-textbook", "ggx-seed", "beckmann"),
+    "G": ("smith-separable", "smith-correlated", "smith-correlated-fast", "schlick-ggx", "vtk", "none"),
+    "F": ("schlick", "dielectric", "conductor", "exact", "one"),
+    "diffuse": ("none", "lambert", "seed"),
+    "horizon": ("zero", "seed", "vtk", "filament"),
+    "denominator": ("exact", "seed"),
+    "alpha_g": ("alpha", "roughness", "k-direct", "k-ibl"),
+    "f90": ("one", "occlusion", "occlusion-edge-tint"),
+}
+
+# the names kernels/brdf.cl gives the same choices
+_CL_CODES = {
+    "kind": ("KIND_MICROFACET", "KIND_PHONG", "KIND_BLINN_PHONG", "KIND_PHONG_NORMALIZED",
+             "KIND_BLINN_PHONG_NORMALIZED"),
+    "D": ("D_GGX", "D_GGX_TEXTBOOK", "D_GGX_SEED", "D_BECKMANN"),
+    "G": ("G_SMITH_SEPARABLE", "G_SMITH_CORRELATED", "G_SMITH_CORRELATED_FAST", "G_SCHLICK_GGX",
+          "G_VTK", "G_NONE"),
+    "F": ("F_SCHLICK", "F_DIELECTRIC", "F_CONDUCTOR", "F_EXACT_MIX", "F_ONE"),
+    "diffuse": ("DIFFUSE_NONE", "DIFFUSE_LAMBERT", "DIFFUSE_SEED"),
+    "horizon": ("HORIZON_ZERO", "HORIZON_SEED", "HORIZON_VTK", "HORIZON_FILAMENT"),
+    "denominator": ("DENOM_EXACT", "DENOM_SEED"),
+}
+_CL_MACRO = {"kind": "MODEL_KIND", "D": "MODEL_D", "G": "MODEL_G", "F": "MODEL_F",
+             "diffuse": "MODEL_DIFFUSE", "horizon": "MODEL_HORIZON", "denominator": "MODEL_DENOM"}
+
+
+@dataclass(frozen=True)
+class BRDFModel:
+    """A BRDF model as data: which D, G, F and diffuse it uses, and its guards.
+
+    Use :func:`model` for the presets and :meth:`replace` to vary one choice,
+    e.g. ``model("exact").replace(F="one", diffuse="none")`` for a white furnace.
+
+    Attributes
+    ----------
+    kind : microfacet | phong | blinn-phong | phong-normalized | blinn-phong-normalized
+    D : ggx | ggx-textbook | ggx-seed | beckmann
+    G : smith-separable | smith-correlated | smith-correlated-fast | schlick-ggx | vtk | none
+    F : schlick | dielectric | conductor | exact (dielectric/conductor mixed by metallic) | one
+    diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic))
+    horizon : how cosines at or below 0 are answered (zero | seed | vtk | filament)
+    denominator : exact 4 NoL NoV, or the seed's 4 NoL NoV + 0.0001
+    alpha_g : what G receives: alpha, roughness (VTK), k-direct or k-ibl (Schlick-GGX)
+    f90 : Schlick's grazing reflectance: one, occlusion (clamp(16.5 sum F0)), occlusion-edge-tint (VTK)
+    min_roughness : perceptual roughness floor of the model (Filament 0.045)
+    """
+
+    name: str
+    kind: str = "microfacet"
+    D: str = "ggx"
+    G: str = "smith-separable"
+    F: str = "schlick"
+    diffuse: str = "seed"
+    horizon: str = "zero"
+    denominator: str = "exact"
+    alpha_g: str = "alpha"
+    f90: str = "one"
+    min_roughness: float = 0.0
+    reciprocal: bool = True
+    energy_conserving: bool = True
+    description: str = ""
+
+    def __post_init__(self):
+        for key, allowed in _CHOICES.items():
+            v = getattr(self, key)
+            if v not in allowed:
+                raise ValueError(f"BRDFModel {key}={v!r} is not one of: {', '.join(allowed)}")
+        if not 0.0 <= self.min_roughness <= 1.0:
+            raise ValueError(f"BRDFModel min_roughness must be in [0, 1], got {self.min_roughness}")
+
+    def replace(self, **changes) -> "BRDFModel":
+        """A copy with some choices changed; the name gets a ``+`` suffix unless given."""
+        if "name" not in changes:
+            changes["name"] = self.name + "+" + ",".join(f"{k}={v}" for k, v in changes.items())
+        return dataclasses.replace(self, **changes)
+
+    def cl_defines(self) -> dict[str, str]:
+        """The model's choices as the ``-D`` defines kernels/brdf.cl expects."""
+        return {_CL_MACRO[k]: _CL_CODES[k][_CHOICES[k].index(getattr(self, k))] for k in _CL_MACRO}
+
+
+_PRESETS = {
+    "learnopengl": BRDFModel(
+        "learnopengl", D="ggx", G="schlick-ggx", alpha_g="k-direct", F="schlick", f90="one",
+        diffuse="seed", horizon="seed", denominator="seed",
+        description="The seed (LearnOpenGL PBR): GGX, Schlick-GGX k=(r+1)^2/8, Schlick F, "
+                    "kD=(1-F)(1-metallic), DGF/(4 NoV NoL + 0.0001)."),
+    "vtk": BRDFModel(
+        "vtk", D="ggx", G="vtk", alpha_g="roughness", F="schlick", f90="occlusion-edge-tint",
+        diffuse="seed", horizon="vtk",
+        description="VTK's PBR mode: GGX with alpha=r^2, height-correlated visibility with "
+                    "alpha=r (sic), f90 specular occlusion and edge tint, cosines in [1e-5, 1]."),
+    "filament": BRDFModel(
+        "filament", D="ggx", G="smith-correlated", F="schlick", f90="occlusion",
+        diffuse="lambert", horizon="filament", min_roughness=FILAMENT_MIN_ROUGHNESS,
+        description="Filament: GGX, height-correlated Smith (alpha=r^2), Schlick with f90 "
+                    "occlusion, Lambert diffuse, roughness >= 0.045, NoV >= 1e-4."),
+    "exact": BRDFModel(
+        "exact", D="ggx", G="smith-separable", F="exact", diffuse="seed", horizon="zero",
+        description="pbrt-v3 / Mitsuba 3 microfacet: GGX, exact separable Smith, exact "
+                    "Fresnel (dielectric from ior, conductor from eta/k, mixed by metallic)."),
+    "phong": BRDFModel(
+        "phong", kind="phong", reciprocal=False, energy_conserving=False,
+        description="The seed's Phong: (kd NoL + ks max(r.v,0)^n) * color, as an f_r."),
+    "blinn-phong": BRDFModel(
+        "blinn-phong", kind="blinn-phong", reciprocal=False, energy_conserving=False,
+        description="The seed's Blinn-Phong: (kd NoL + ks max(n.h,0)^n) * color, as an f_r."),
+    "phong-normalized": BRDFModel(
+        "phong-normalized", kind="phong-normalized", energy_conserving=False,
+        description="Energy-normalised Phong: color (kd/pi + ks (n+2)/(2pi) max(r.v,0)^n); "
+                    "conserves energy when kd + ks <= 1."),
+    "blinn-phong-normalized": BRDFModel(
+        "blinn-phong-normalized", kind="blinn-phong-normalized", energy_conserving=False,
+        description="Energy-normalised Blinn-Phong: color (kd/pi + ks (n+8)/(8pi) max(n.h,0)^n)."),
+}
+
+#: The preset names, in the order the docs list them.
+MODELS: tuple[str, ...] = tuple(_PRESETS)
+
+
+def model(name) -> BRDFModel:
+    """The named preset (see :data:`MODELS`); a BRDFModel is returned as is.
+
+    Examples
+    --------
+    >>> model("vtk").alpha_g
+    'roughness'
+    >>> model("cook")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown model 'cook'; the presets are: learnopengl, vtk, filament, exact, phong, blinn-phong, phong-normalized, blinn-phong-normalized
+    """
+    if isinstance(name, BRDFModel):
+        return name
+    try:
+        return _PRESETS[str(name)]
+    except KeyError:
+        raise ValueError(f"unknown model {name!r}; the presets are: {', '.join(MODELS)}") from None
+
+
+def gulbrandsen_eta_k(reflectivity, edge_tint):
+    """Complex index (eta, k) from F0 and edge tint (Gulbrandsen 2014, JCGT 3(4)).
+
+    n = g (1 - r)/(1 + r) + (1 - g)(1 + sqrt r)/(1 - sqrt r),
+    k = sqrt((r (n + 1)² - (n - 1)²) / (1 - r)); r is kept in [1e-4, 0.9999]
+    so a black or perfectly white channel still gives a finite index.
+
+    Examples
+    --------
+    >>> eta, k = gulbrandsen_eta_k([0.9, 0.5, 0.2], [1.0, 1.0, 1.0])
+    >>> f0 = ((eta - 1)**2 + k**2) / ((eta + 1)**2 + k**2)
+    >>> bool(np.allclose(f0, [0.9, 0.5, 0.2]))
+    True
+    """
+    r = np.clip(np.asarray(reflectivity, dtype=np.float64), 1e-4, 0.9999)  # finite n, k
+    g = np.clip(np.asarray(edge_tint, dtype=np.float64), 0.0, 1.0)
+    sr = np.sqrt(r)
+    n = g * (1 - r) / (1 + r) + (1 - g) * (1 + sr) / (1 - sr)
+    k = np.sqrt(np.maximum(r * (n + 1) ** 2 - (n - 1) ** 2, 0.0) / (1 - r))
+    return n, k
+
+
+def material_params(model_, material: Material) -> np.ndarray:
+    """The flat float64 parameter row (``MAT_STRIDE`` floats) both backends shade with.
+
+    Everything derived from a material for a model is computed here once, in
+    float64: alpha, what G receives, F0, F90 and the conductor index. The
+    OpenCL backend rounds this row to float32; the NumPy one uses it as is.
+    """
+    m = model(model_)
+    p = np.zeros(MAT_STRIDE, dtype=np.float64)
+    base = np.asarray(material.base_color)
+    metal = material.metallic
+    r = max(material.roughness, m.min_roughness)
+    alpha = max(roughness_to_alpha(r), ALPHA_MIN)  # the same clamp D applies (constants.ALPHA_MIN)
+    p[MAT["albedo"]] = base
+    p[MAT["metallic"]] = metal
+    p[MAT["alpha_d"]] = alpha
+    p[MAT["alpha_g"]] = {"alpha": alpha, "roughness": r, "k-direct": float(k_schlick_direct(r)),
+                         "k-ibl": float(k_schlick_ibl(alpha))}[m.alpha_g]
+    f0_d = ((material.ior - 1.0) / (material.ior + 1.0)) ** 2
+    f0 = f0_d + (base - f0_d) * metal
+    if m.f90 == "one":
+        f90 = np.ones(3)
+    else:
+        occl = min(max(16.5 * float(np.sum(f0)), 0.0), 1.0)  # clamp(dot(F0, vec3(50 * 0.33)), 0, 1)
+        f90 = np.full(3, occl)
+        if m.f90 == "occlusion-edge-tint":
+            f90 = f90 + (np.asarray(material.edge_tint) - f90) * metal
+    p[MAT["f0"]] = f0
+    p[MAT["f90"]] = f90
+    if material.eta is not None:
+        eta, k = np.asarray(material.eta), np.asarray(material.k)
+    else:
+        eta, k = gulbrandsen_eta_k(base, material.edge_tint)
+    p[MAT["eta"]] = eta
+    p[MAT["k"]] = k
+    p[MAT["ior"]] = material.ior
+    p[MAT["kd"]] = material.diffuse_strength
+    p[MAT["ks"]] = material.specular_strength
+    p[MAT["shininess"]] = material.shininess
+    p[MAT["ambient"]] = material.ambient_strength
+    return p
+
+
+def material_table(model_, materials) -> np.ndarray:
+    """(M, MAT_STRIDE) float64 rows for a sequence of materials."""
+    rows = [material_params(model_, mat) for mat in materials]
+    return np.stack(rows) if rows else np.zeros((0, MAT_STRIDE))

@@ -1,0 +1,81 @@
+"""2D plots (matplotlib) of BRDF terms, for print. No pyvista here.
+
+Every function returns a ``matplotlib.figure.Figure`` and never opens a
+window (the Agg canvas is used), so it works headless.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .evaluate import eval_terms
+from .models import Material, model as get_model
+
+__all__ = ["plane_of_incidence", "plot_lobe_slices"]
+
+
+def plane_of_incidence(theta_i_deg: float, n: int = 721):
+    """Directions in the plane of incidence (x-z plane) for a polar slice.
+
+    Returns ``wi`` (n, 3) repeated, ``wo`` (n, 3) over theta_o in [-90°, 90°]
+    (negative on the side of the light) and theta_o in degrees.
+    """
+    ti = np.radians(theta_i_deg)
+    wi = np.array([-np.sin(ti), 0.0, np.cos(ti)])
+    to = np.radians(np.linspace(-90.0, 90.0, n))
+    wo = np.stack([np.sin(to), np.zeros_like(to), np.cos(to)], -1)
+    return np.broadcast_to(wi, wo.shape).copy(), wo, np.degrees(to)
+
+
+def plot_lobe_slices(models=("learnopengl", "vtk", "filament", "exact"), *,
+                     roughness=(0.1, 0.3, 0.6), theta_i: float = 45.0,
+                     material: Material | None = None, term: str = "f_r",
+                     cosine: bool = True, scale: str = "log", backend: str = "numpy"):
+    """Polar slices of a term in the plane of incidence, one panel per roughness.
+
+    Parameters
+    ----------
+    models : sequence of str or BRDFModel, overlaid in each panel
+    roughness : sequence of float, one panel each
+    theta_i : incidence angle in degrees (the light is on the left)
+    term : "f_r" | "D" | "G" | "F" (F plots its luminance-weighted mean)
+    cosine : multiply f_r by cos(theta_i), the reflected radiance per unit irradiance
+    scale : "linear" or "log" (log10(1 + x), as BRDF Explorer does)
+
+    Examples
+    --------
+    >>> fig = plot_lobe_slices(roughness=(0.3,))   # doctest: +SKIP
+    >>> fig.savefig("lobes.png")                   # doctest: +SKIP
+    """
+    from matplotlib.figure import Figure
+
+    if term not in ("f_r", "D", "G", "F"):
+        raise ValueError(f"term must be one of f_r, D, G, F, got {term!r}")
+    if scale not in ("linear", "log"):
+        raise ValueError(f"scale must be 'linear' or 'log', got {scale!r}")
+    base = material or Material(base_color=(0.9, 0.9, 0.9), metallic=1.0)
+    wi, wo, deg = plane_of_incidence(theta_i)
+    fig = Figure(figsize=(4.2 * len(roughness), 3.6), dpi=100, layout="constrained")
+    axes = [fig.add_subplot(1, len(roughness), i + 1, projection="polar") for i in range(len(roughness))]
+    for ax, r in zip(axes, roughness):
+        mat = base.replace(roughness=r)
+        for mname in models:
+            m = get_model(mname)
+            t = eval_terms(m, mat, wi, wo, backend=backend)
+            v = {"f_r": t.f_r.mean(axis=1), "D": t.D, "G": t.G, "F": t.F.mean(axis=1)}[term]
+            if term == "f_r" and cosine:
+                v = v * np.cos(np.radians(theta_i))
+            if scale == "log":
+                v = np.log10(1.0 + v)
+            ax.plot(np.radians(deg), v, label=m.name, lw=1.4)
+        ax.set_theta_zero_location("N")
+        ax.set_thetamin(-90)
+        ax.set_thetamax(90)
+        ax.set_title(f"roughness {r:g}", fontsize=10)
+        ax.annotate("", xy=(np.radians(-theta_i), ax.get_rmax()), xytext=(0, 0),
+                    arrowprops=dict(arrowstyle="<-", color="0.4"))
+    axes[-1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    ylab = {"f_r": "f_r cos θi" if cosine else "f_r", "D": "D", "G": "G", "F": "F"}[term]
+    fig.suptitle(f"{ylab} in the plane of incidence, θi = {theta_i:g}° "
+                 f"({'log10(1+x)' if scale == 'log' else 'linear'})", fontsize=11)
+    return fig
