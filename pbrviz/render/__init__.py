@@ -1,0 +1,1 @@
+"""Rendering: visibility (G-buffer), shading, display; backends numpy | opencl | vtk."""
