@@ -71,10 +71,11 @@
 #define MAT_KS 20
 #define MAT_SHININESS 21
 #define MAT_AMBIENT 22
+#define MAT_AO 23
 
 typedef struct {
     float3 albedo, f0, f90, eta, k;
-    float metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient;
+    float metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
 } MaterialParams;
 
 static MaterialParams load_material(global const float* table, int id)
@@ -94,6 +95,7 @@ static MaterialParams load_material(global const float* table, int id)
     m.ks = p[MAT_KS];
     m.shininess = p[MAT_SHININESS];
     m.ambient = p[MAT_AMBIENT];
+    m.ao = p[MAT_AO];
     return m;
 }
 

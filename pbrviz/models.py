@@ -357,6 +357,7 @@ def material_params(model_, material: Material) -> np.ndarray:
     p[MAT["ks"]] = material.specular_strength
     p[MAT["shininess"]] = material.shininess
     p[MAT["ambient"]] = material.ambient_strength
+    p[MAT["ao"]] = material.ao
     return p
 
 

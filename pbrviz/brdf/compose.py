@@ -21,7 +21,7 @@ _TINY = np.finfo(np.float32).tiny
 MAT_STRIDE = 24
 MAT = dict(albedo=slice(0, 3), metallic=3, alpha_d=4, alpha_g=5, f0=slice(6, 9),
            f90=slice(9, 12), eta=slice(12, 15), k=slice(15, 18), ior=18, kd=19, ks=20,
-           shininess=21, ambient=22)
+           shininess=21, ambient=22, ao=23)
 
 
 def _dot(a, b):

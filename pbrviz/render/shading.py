@@ -1,0 +1,95 @@
+"""Shading a G-buffer: the host side shared by the numpy and opencl backends.
+
+Both backends get the same tables (lights, materials, frame constants) built
+here in float64; OpenCL rounds them to float32.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..models import BRDFModel, material_table
+from ..scene.types import DirectionalLight, PointLight, Scene, SpotLight
+from . import shade_np
+from .gbuffer import GBuffer
+
+__all__ = ["light_table", "frame_constants", "shade", "display_defines"]
+
+
+def _unit(v, what):
+    a = np.asarray(v, dtype=np.float64).reshape(3)
+    n = np.linalg.norm(a)
+    if not np.isfinite(n) or n == 0:
+        raise ValueError(f"{what} must be a finite non-zero vector, got {tuple(a)}")
+    return a / n
+
+
+def light_table(scene: Scene) -> np.ndarray:
+    """(L, 16) float64 rows in the layout of kernels/light.cl."""
+    rows = []
+    for i, lt in enumerate(scene.lights):
+        r = np.zeros(shade_np.LIGHT_STRIDE)
+        r[shade_np.LIGHT_RADIANCE] = np.asarray(lt.color, dtype=np.float64) * float(lt.intensity)
+        if isinstance(lt, DirectionalLight):
+            r[shade_np.LIGHT_TYPE] = shade_np.LIGHT_DIRECTIONAL
+            r[shade_np.LIGHT_DIR] = _unit(lt.direction, f"lights[{i}].direction")
+        elif isinstance(lt, SpotLight):
+            r[shade_np.LIGHT_TYPE] = shade_np.LIGHT_SPOT
+            r[shade_np.LIGHT_POS] = lt.position
+            r[shade_np.LIGHT_DIR] = _unit(lt.direction, f"lights[{i}].direction")
+            r[shade_np.LIGHT_RADIUS] = lt.radius or 0.0
+            r[shade_np.LIGHT_COS_CUTOFF] = math.cos(math.radians(lt.cone_angle))
+            r[shade_np.LIGHT_EXPONENT] = lt.exponent
+        elif isinstance(lt, PointLight):
+            r[shade_np.LIGHT_TYPE] = shade_np.LIGHT_POINT
+            r[shade_np.LIGHT_POS] = lt.position
+            r[shade_np.LIGHT_RADIUS] = lt.radius or 0.0
+        else:
+            raise TypeError(f"lights[{i}] is a {type(lt).__name__}, not a pbrviz light")
+        rows.append(r)
+    return np.stack(rows) if rows else np.zeros((0, shade_np.LIGHT_STRIDE))
+
+
+def frame_constants(scene: Scene, camera_position) -> np.ndarray:
+    """camera position, ambient, background (as displayed), exposure, 1/gamma."""
+    amb = np.broadcast_to(np.asarray(scene.ambient, dtype=np.float64), (3,))
+    bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
+    return np.concatenate([np.asarray(camera_position, dtype=np.float64), amb, bg,
+                           [scene.display.exposure, 1.0 / scene.display.gamma]])
+
+
+def display_defines(scene: Scene) -> dict[str, str]:
+    d = scene.display
+    return {"TONEMAP": {"none": "TONEMAP_NONE", "reinhard": "TONEMAP_REINHARD",
+                        "aces": "TONEMAP_ACES"}[d.tonemap],
+            "ENCODING": {"srgb": "ENCODING_SRGB", "gamma": "ENCODING_GAMMA"}[d.encoding]}
+
+
+def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl"):
+    """Linear radiance (H, W, 3) float32 and displayed bytes (H, W, 3) uint8."""
+    mats = [scene.materials[n] for n in scene.material_names()]
+    table = material_table(model, mats)
+    lights = light_table(scene)
+    frame = frame_constants(scene, gb.camera_position)
+    H, W = gb.shape
+    if backend == "opencl":
+        from ..cl.shade import shade_cl
+
+        lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene))
+        return lin.reshape(H, W, 3), rgb8.reshape(H, W, 3)
+    if backend != "numpy":
+        raise ValueError(f"shading backend must be 'numpy' or 'opencl', got {backend!r}")
+    ids = gb.material_id.reshape(-1)
+    cov = ids >= 0
+    lin = np.zeros((H * W, 3))
+    if cov.any():
+        P = np.asarray(gb.position, dtype=np.float64).reshape(-1, 3)[cov]
+        N = np.asarray(gb.normal, dtype=np.float64).reshape(-1, 3)[cov]
+        lin[cov] = shade_np.shade_point(P, N, frame[0:3], table[ids[cov]], frame[3:6], lights,
+                                        len(lights), model)
+    disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
+    rgb8 = shade_np.quantize8(disp)
+    rgb8[~cov] = shade_np.quantize8(frame[6:9])
+    return lin.reshape(H, W, 3).astype(np.float32), rgb8.reshape(H, W, 3)
