@@ -42,11 +42,74 @@ def _write_atomic(path: Path, write):
         tmp.unlink(missing_ok=True)
 
 
+def _cmd_scenes(args):
+    from pbrviz.scene import BUILTIN_SCENES, builtin_scene
+
+    for name in BUILTIN_SCENES:
+        sc = builtin_scene(name)
+        print(f"{name:16s} {len(sc.objects):3d} objects, {len(sc.lights)} lights, "
+              f"{sc.width}x{sc.height}, model {sc.model}")
+
+
+def _save_result(res, out: Path):
+    res.save(out)
+    print(f"wrote {out}  ({res.image.shape[1]}x{res.image.shape[0]}, model {res.model}, "
+          f"backend {res.backend}, {res.timings['total'] * 1e3:.0f} ms: visibility "
+          f"{res.timings['visibility'] * 1e3:.0f} ms, shading {res.timings['shading'] * 1e3:.0f} ms)")
+
+
+def _cmd_render(args):
+    import pbrviz
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".png", ".npy", ".exr"):
+        raise UsageError(f"-o {out}: the extension must be .png, .npy or .exr")
+    res = pbrviz.render(args.scene, model=args.model, backend=args.backend, size=args.size)
+    _save_result(res, out)
+
+
+def _compare_image(scene, models, backend, size):
+    import pbrviz
+    from pbrviz.render.montage import side_by_side
+
+    sc = pbrviz.load_scene(scene)
+    results = [pbrviz.render(sc, model=m, backend=backend, size=size) for m in models]
+    return side_by_side([r.image for r in results], [r.model for r in results]), results
+
+
+def _cmd_compare(args):
+    import pbrviz
+
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    if len(models) < 2:
+        raise UsageError(f"--models needs at least two comma-separated models, got {args.models!r}")
+    for m in models:
+        pbrviz.model(m)  # validate every name before any work
+    img, results = _compare_image(args.scene, models, args.backend, args.size)
+    from PIL import Image
+
+    out = Path(args.output)
+    if out.suffix.lower() != ".png":
+        raise UsageError(f"-o {out}: compare writes a .png")
+    _write_atomic(out, lambda t: Image.fromarray(img).save(t, format="PNG"))
+    times = ", ".join(f"{r.model} {r.timings['total'] * 1e3:.0f} ms" for r in results)
+    print(f"wrote {out}  ({times})")
+
+
 def _cmd_demo(args):
+    import pbrviz
     from pbrviz.plots import plot_lobe_slices
+    from PIL import Image
 
     out = Path(args.out)
     written = []
+    res = pbrviz.render("spheres", model="learnopengl", size=args.size)
+    written.append(res.save(out / "spheres_learnopengl.png"))
+    img, _ = _compare_image("phong-vs-pbr", ["phong", "blinn-phong", "learnopengl", "exact"],
+                            "opencl", None)
+    p = out / "phong_vs_pbr.png"
+    _write_atomic(p, lambda t: Image.fromarray(img).save(t, format="PNG"))
+    written.append(p)
     fig = plot_lobe_slices(roughness=(0.1, 0.3, 0.6), theta_i=45.0)
     p = out / "lobes_f_r.png"
     _write_atomic(p, lambda t: fig.savefig(t, format="png"))
@@ -73,9 +136,39 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("models", help="list the BRDF model presets",
                        description="List the BRDF model presets and what each computes.")
     p.set_defaults(func=_cmd_models)
+    p = sub.add_parser("scenes", help="list the built-in scenes",
+                       description="List the built-in scenes (usable wherever a SCENE is asked for).")
+    p.set_defaults(func=_cmd_scenes)
+
+    def scene_args(p):
+        p.add_argument("scene", metavar="SCENE",
+                       help="a built-in scene name (see 'pbrviz scenes'), a .toml scene file or a .gltf/.glb file")
+        p.add_argument("--backend", default="opencl", choices=("opencl", "numpy"),
+                       help="opencl: float32 kernels (fast, default); numpy: float64 reference")
+        p.add_argument("--size", default=None, metavar="WxH", help="image size, e.g. 1024x1024 (default: the scene's)")
+
+    p = sub.add_parser("render", help="render a scene to an image",
+                       description="Ray-cast, shade and encode a scene. PNG is 8-bit as displayed; "
+                                   ".npy and .exr keep linear radiance.",
+                       epilog="example: pbrviz render spheres --model learnopengl --size 1024x1024 -o out/spheres.png")
+    scene_args(p)
+    p.add_argument("--model", default=None, help="BRDF model preset (see 'pbrviz models'; default: the scene's)")
+    p.add_argument("-o", "--output", default="out/render.png", help="output file (.png, .npy or .exr)")
+    p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("compare", help="render several models side by side",
+                       description="Render the scene with each model and put them side by side, labelled.",
+                       epilog="example: pbrviz compare phong-vs-pbr --models phong,learnopengl -o out/compare.png")
+    scene_args(p)
+    p.add_argument("--models", default="phong,learnopengl", help="comma-separated model presets")
+    p.add_argument("-o", "--output", default="out/compare.png", help="output PNG")
+    p.set_defaults(func=_cmd_compare)
+
     p = sub.add_parser("demo", help="the main job: write the demo images",
-                       description="Write the demo images (lobe slices of every preset) into --out.")
+                       description="Write the demo images into --out: the seed's sphere grid "
+                                   "(learnopengl), Phong vs PBR, and lobe slices of every preset.")
     p.add_argument("--out", default="out", help="output folder (default: out)")
+    p.add_argument("--size", default="768x768", metavar="WxH", help="size of the sphere grid (default 768x768)")
     p.set_defaults(func=_cmd_demo)
     return ap
 

@@ -30,6 +30,23 @@ from .models import MODELS, BRDFModel, Material, model, roughness_to_alpha
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name):
+    # render / load_scene pull in the scene and render packages on first use only
+    if name == "render":
+        from .render.api import render
+
+        return render
+    if name == "load_scene":
+        from .scene import load_scene
+
+        return load_scene
+    if name == "RenderResult":
+        from .render.api import RenderResult
+
+        return RenderResult
+    raise AttributeError(f"module 'pbrviz' has no attribute {name!r}")
+
 __all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "eval_brdf",
            "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo", "BACKENDS",
-           "__version__"]
+           "render", "load_scene", "RenderResult", "__version__"]
