@@ -21,7 +21,8 @@ from .. import constants
 from ..kernel_source import device_functions, kernel_dir, read_source
 from .device import get_context, get_queue
 
-__all__ = ["build_program", "call_function", "KernelBuildError", "build_stats", "cache_dir"]
+__all__ = ["build_program", "get_kernel", "call_function", "KernelBuildError", "build_stats",
+           "cache_dir"]
 
 _lock = threading.Lock()
 _programs: dict = {}
@@ -91,6 +92,21 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
         return prg
 
 
+_kernels: dict = {}
+
+
+def get_kernel(program, name: str):
+    """The kernel ``name`` of a built program, made once and reused (making a
+    kernel object per launch is expensive, and PyOpenCL warns about it)."""
+    import pyopencl as cl
+
+    key = (id(program), name)
+    k = _kernels.get(key)
+    if k is None:
+        k = _kernels[key] = cl.Kernel(program, name)
+    return k
+
+
 _ARG = {"float": ("global const float* a{i}", "float x{i} = a{i}[i];"),
         "float3": ("global const float* a{i}", "float3 x{i} = vload3(i, a{i});")}
 
@@ -150,6 +166,6 @@ def call_function(name: str, *args, options: tuple[str, ...] = ()) -> np.ndarray
     mf = cl.mem_flags
     bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in flat]
     obuf = cl.Buffer(ctx, mf.WRITE_ONLY, out.nbytes)
-    getattr(prg, f"call_{name}")(q, (n,), None, *bufs, obuf, np.int32(n))
+    get_kernel(prg, f"call_{name}")(q, (n,), None, *bufs, obuf, np.int32(n))
     cl.enqueue_copy(q, out, obuf)
     return out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .device import get_context, get_queue
-from .program import build_program
+from .program import build_program, get_kernel
 
 __all__ = ["shade_cl"]
 
@@ -37,7 +37,7 @@ def shade_cl(gb, table, lights, frame, model, display_defines, *, options=()):
 
     b_lin = cl.Buffer(ctx, mf.WRITE_ONLY, lin.nbytes)
     b_rgb = cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes)
-    prg.shade_kernel(q, (n,), None, buf(pos), buf(nrm), cl.Buffer(ctx, ro, hostbuf=ids), np.int32(n),
+    get_kernel(prg, "shade_kernel")(q, (n,), None, buf(pos), buf(nrm), cl.Buffer(ctx, ro, hostbuf=ids), np.int32(n),
                      buf(frame), buf(lights), np.int32(len(lights)), buf(table), b_lin, b_rgb)
     cl.enqueue_copy(q, lin, b_lin)
     cl.enqueue_copy(q, rgb8, b_rgb)
