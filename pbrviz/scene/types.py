@@ -138,13 +138,22 @@ class Plane:
 
 @dataclass
 class Mesh:
-    """A triangle mesh with smooth per-vertex normals (unit length)."""
+    """A triangle mesh with smooth per-vertex normals (unit length).
+
+    ``source`` is the file it came from (for messages and round trips); when
+    ``transform`` is not None the arrays are that file as loaded, then scaled
+    and translated by ``transform`` (``{"scale": s or [sx, sy, sz],
+    "translate": [x, y, z]}``, keys optional), so a scene file can refer to the
+    file again instead of copying the arrays. ``transform=None`` means the
+    arrays stand on their own (built in code, or taken from a glTF node).
+    """
 
     vertices: np.ndarray
     faces: np.ndarray
     normals: np.ndarray
     material: str = "default"
     source: str | None = None  # file it came from, for messages and round-trips
+    transform: dict | None = None  # scale/translate applied to `source` as loaded
 
 
 @dataclass

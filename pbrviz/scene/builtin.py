@@ -1,0 +1,208 @@
+"""Built-in scenes, by name, and where the shipped data files are.
+
+=================  =============================================================
+``spheres``        The seed's 7 x 7 grid (LearnOpenGL "PBR / Lighting"): metallic
+                   by row, roughness by column, four white point lights of 300.
+``phong-vs-pbr``   One gold sphere on a grey floor under the same four lights,
+                   to render with several models side by side.
+``knot``           The trefoil-knot tube (``data/knot.ply``) in copper on a
+                   floor, lit by a spot, a directional and a point light.
+``metals``         ``data/scenes/metals.toml``: five measured metals (VTK check).
+``dielectrics``    ``data/scenes/dielectrics.toml``: plastic, rubber, glass,
+                   water and diamond under spot lights.
+``studio``         ``data/scenes/studio.toml``: the knot and two spheres, every
+                   light type.
+=================  =============================================================
+
+Examples
+--------
+>>> scene = builtin_scene("spheres")
+>>> len(scene.objects), len(scene.lights), scene.display.tonemap
+(49, 4, 'reinhard')
+>>> list(BUILTIN_SCENES)[:3]
+['spheres', 'phong-vs-pbr', 'knot']
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..models import Material
+from .errors import SceneError
+from .types import Camera, Display, PointLight, Scene, Sphere
+
+__all__ = ["BUILTIN_SCENES", "builtin_scene", "data_dir", "spheres_scene",
+           "SEED_GRID", "SEED_LIGHTS"]
+
+#: The seed's sphere grid: rows, columns, spacing, radius, albedo.
+SEED_GRID = {"rows": 7, "columns": 7, "spacing": 2.5, "radius": 1.0, "albedo": (0.5, 0.0, 0.0)}
+#: The seed's four lights: positions (+-10, +-10, 10), colour (300, 300, 300) = 300 x white.
+SEED_LIGHTS = tuple(((x, y, 10.0), 300.0) for x, y in ((-10.0, 10.0), (10.0, 10.0),
+                                                      (-10.0, -10.0), (10.0, -10.0)))
+
+
+def data_dir() -> Path:
+    """The folder of shipped data (meshes, ``scenes/*.toml``, ``SOURCES.md``).
+
+    ``pbrviz/data`` in an installed wheel, the top-level ``data/`` folder in
+    a source checkout (as :func:`pbrviz.kernel_source.kernel_dir` finds the kernels).
+
+    Examples
+    --------
+    >>> (data_dir() / "knot.ply").is_file()
+    True
+    """
+    here = Path(__file__).resolve().parent  # pbrviz/scene
+    for cand in (here.parent / "data", here.parent.parent / "data"):
+        if (cand / "scenes").is_dir():
+            return cand
+    raise FileNotFoundError(
+        f"pbrviz data not found near {here} (looked for data/scenes); reinstall pbrviz: "
+        "the wheel must contain pbrviz/data")
+
+
+def _seed_lights() -> list:
+    return [PointLight(position=p, color=(1.0, 1.0, 1.0), intensity=i) for p, i in SEED_LIGHTS]
+
+
+def spheres_scene() -> Scene:
+    """The seed's 7 x 7 sphere grid, seen head on.
+
+    As LearnOpenGL's PBR lighting demo: sphere (row, col) sits at
+    ((col - 3) * 2.5, (row - 3) * 2.5, 0) with radius 1, metallic = row / 7,
+    roughness = clamp(col / 7, 0.05, 1), albedo (0.5, 0, 0), ao 1, material
+    ``m{row}_r{col}``; four point lights at (+-10, +-10, 10) of colour
+    (300, 300, 300), ambient 0.03 (times albedo and ao), Reinhard tone map
+    then gamma 2.2, the ``learnopengl`` model, background 0.1 (the demo's
+    clear colour). The camera looks down -z from (0, 0, 35) with a 30° view
+    angle: the corner spheres' silhouettes reach 13.7° of the 15° half angle,
+    a margin of about 9 % of the half width.
+
+    Examples
+    --------
+    >>> s = spheres_scene()
+    >>> m = s.materials["m6_r0"]
+    >>> round(m.metallic, 4), m.roughness
+    (0.8571, 0.05)
+    """
+    g = SEED_GRID
+    rows, cols, spacing = g["rows"], g["columns"], g["spacing"]
+    materials, objects = {}, []
+    for row in range(rows):
+        for col in range(cols):
+            name = f"m{row}_r{col}"
+            materials[name] = Material(base_color=g["albedo"], metallic=row / rows,
+                                       roughness=min(max(col / cols, 0.05), 1.0), ao=1.0,
+                                       name=name)
+            # nrRows / 2 = 3 in the seed's integer division
+            center = ((col - cols // 2) * spacing, (row - rows // 2) * spacing, 0.0)
+            objects.append(Sphere(center=center, radius=g["radius"], material=name))
+    return Scene(
+        camera=Camera(position=(0.0, 0.0, 35.0), focal_point=(0.0, 0.0, 0.0),
+                      view_up=(0.0, 1.0, 0.0), view_angle=30.0),
+        width=512, height=512, lights=_seed_lights(), objects=objects, materials=materials,
+        ambient=(0.03, 0.03, 0.03), display=Display(tonemap="reinhard", encoding="gamma",
+                                                    gamma=2.2),
+        background=(0.1, 0.1, 0.1), shadows=False, model="learnopengl", name="spheres")
+
+
+def _phong_vs_pbr() -> Scene:
+    from .load import scene_from_dict
+
+    return scene_from_dict({
+        "name": "phong-vs-pbr",
+        "model": "learnopengl",
+        "size": [512, 512],
+        "ambient": 0.03,
+        "background": [0.1, 0.1, 0.1],
+        "camera": {"position": [0.0, -5.2, 2.1], "focal_point": [0.0, 0.0, -0.15],
+                   "view_up": [0.0, 0.0, 1.0], "view_angle": 30.0},
+        "display": {"tonemap": "reinhard", "encoding": "gamma", "gamma": 2.2},
+        # a metal: Phong paints it as a diffuse colour with a white highlight, the
+        # microfacet models as a coloured mirror with no diffuse; the floor shows Fresnel
+        "materials": {"gold": {"preset": "gold", "roughness": 0.3},
+                      "floor": {"base_color": [0.5, 0.5, 0.5], "roughness": 0.5}},
+        "lights": [{"type": "point", "position": list(p), "intensity": i}
+                   for p, i in SEED_LIGHTS],
+        "objects": [{"type": "sphere", "center": [0.0, 0.0, 0.0], "radius": 1.0,
+                     "material": "gold"},
+                    {"type": "plane", "point": [0.0, 0.0, -1.0], "normal": [0.0, 0.0, 1.0],
+                     "size": 12.0, "material": "floor"}],
+    }, source="builtin:phong-vs-pbr")
+
+
+def _knot() -> Scene:
+    from .load import scene_from_dict
+
+    return scene_from_dict({
+        "name": "knot",
+        "model": "learnopengl",
+        "size": [640, 480],
+        "ambient": 0.03,
+        "background": [0.08, 0.08, 0.1],
+        "camera": {"position": [0.0, -10.0, 6.5], "focal_point": [0.0, 0.0, 1.0],
+                   "view_up": [0.0, 0.0, 1.0], "view_angle": 30.0},
+        "display": {"tonemap": "reinhard", "encoding": "gamma", "gamma": 2.2},
+        "materials": {"copper": {"preset": "copper", "roughness": 0.3},
+                      "floor": {"preset": "plastic", "base_color": [0.45, 0.45, 0.45],
+                                "roughness": 0.6}},
+        "lights": [
+            {"type": "spot", "position": [5.0, -5.0, 8.0], "focal_point": [0.0, 0.0, 1.0],
+             "cone_angle": 30.0, "exponent": 2.0, "intensity": 250.0},
+            {"type": "directional", "direction": [-1.0, 0.5, -1.0], "intensity": 0.8,
+             "temperature": 8000},
+            {"type": "point", "position": [-3.0, 5.0, 4.0], "intensity": 40.0,
+             "temperature": 3000},
+        ],
+        "objects": [
+            # knot.ply spans z in [-1.45, 1.45] and y in [-3.45, 2.51]: sit it on the floor
+            {"type": "mesh", "file": "knot.ply", "material": "copper",
+             "transform": {"translate": [0.0, 0.47, 1.5]}},
+            {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0],
+             "size": 16.0, "material": "floor"},
+        ],
+    }, source="builtin:knot", base_dir=data_dir())
+
+
+def _from_toml(stem: str):
+    def factory() -> Scene:
+        from .load import load_toml
+
+        return load_toml(data_dir() / "scenes" / f"{stem}.toml")
+    factory.__name__ = f"{stem}_scene"
+    factory.__doc__ = f"The scene in data/scenes/{stem}.toml."
+    return factory
+
+
+#: Built-in scene name -> zero-argument factory returning a new Scene.
+BUILTIN_SCENES = {
+    "spheres": spheres_scene,
+    "phong-vs-pbr": _phong_vs_pbr,
+    "knot": _knot,
+    "metals": _from_toml("metals"),
+    "dielectrics": _from_toml("dielectrics"),
+    "studio": _from_toml("studio"),
+}
+
+
+def builtin_scene(name) -> Scene:
+    """A new copy of the built-in scene ``name`` (see :data:`BUILTIN_SCENES`).
+
+    Raises
+    ------
+    SceneError
+        For an unknown name; the message lists the known ones.
+
+    Examples
+    --------
+    >>> builtin_scene("teapot")
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: unknown built-in scene 'teapot'; the built-in scenes are: spheres, phong-vs-pbr, knot, metals, dielectrics, studio
+    """
+    try:
+        factory = BUILTIN_SCENES[str(name)]
+    except KeyError:
+        raise SceneError(f"unknown built-in scene {name!r}; the built-in scenes are: "
+                         f"{', '.join(BUILTIN_SCENES)}") from None
+    return factory()

@@ -1,0 +1,71 @@
+"""The one exception bad scene input raises (DESIGN rule 8: errors are for people).
+
+Every message names where the problem is (file, table, key), what is allowed
+and what was found, in one line, e.g.::
+
+    scene.toml: [lights.2] key 'intensity': must be a finite number >= 0, got -3
+
+Tables inside arrays (``[[lights]]``, ``[[objects]]``) are numbered from 1 in
+the order they appear in the file.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SceneError"]
+
+
+class SceneError(ValueError):
+    """Bad scene input: a file, a table, a key or a value that cannot be used.
+
+    A :class:`ValueError`, so the CLI reports it in one line and exits with
+    status 2 (no traceback).
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what is allowed.
+    source : str, optional
+        The file (or ``"<dict>"``, or a built-in scene's name) it came from.
+    table : str, optional
+        The table, written as in the file: ``"camera"``, ``"lights.2"``,
+        ``"materials.gold"``; ``None`` for the top level.
+    key : str, optional
+        The key inside the table.
+
+    Examples
+    --------
+    >>> err = SceneError("must be a finite number >= 0, got -3", source="scene.toml",
+    ...                  table="lights.2", key="intensity")
+    >>> str(err)
+    "scene.toml: [lights.2] key 'intensity': must be a finite number >= 0, got -3"
+    >>> err.key
+    'intensity'
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, table: str | None = None,
+                 key: str | None = None):
+        self.source = source
+        self.table = table
+        self.key = key
+        self.detail = message
+        super().__init__(format_location(source=source, table=table, key=key) + message)
+
+
+def format_location(*, source=None, table=None, key=None) -> str:
+    """The ``file: [table] key 'k': `` prefix of a message (empty parts left out).
+
+    Examples
+    --------
+    >>> format_location(source="a.toml", table="camera", key="view_angle")
+    "a.toml: [camera] key 'view_angle': "
+    >>> format_location(source="a.toml", key="width")
+    "a.toml: key 'width': "
+    """
+    parts = []
+    if source:
+        parts.append(f"{source}:")
+    if table:
+        parts.append(f"[{table}]")
+    if key is not None:
+        parts.append(f"key {key!r}:")
+    return " ".join(parts) + (" " if parts else "")
