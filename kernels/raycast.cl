@@ -1,0 +1,360 @@
+/* raycast.cl -- primary visibility into a G-buffer (DESIGN rule 7).
+ *
+ * One work-item per pixel; pixel p = row * width + col, row 0 at the top of
+ * the image. Rays go through pixel centres exactly as pbrviz.scene.Camera.rays
+ * builds them (perspective: one origin, unit directions; parallel: one unit
+ * direction, origins on the view plane). The nearest hit with t > 0 wins over
+ * spheres (analytic), planes (infinite or finite squares) and one BVH over
+ * every mesh triangle (built on the host, pbrviz/render/bvh.py).
+ *
+ * Two-sided surfaces, as VTK: when the geometric normal faces away from the
+ * camera (dot(ng, rd) > 0) the geometric and the shading normal are flipped.
+ *
+ * Compile-time specialisation (-D, set by pbrviz/cl/raycast.py): HAS_SPHERES,
+ * HAS_PLANES, HAS_MESH (0/1), BVH_STACK_SIZE; a scene pays only for the
+ * primitives it has. PBRVIZ_BVH_TFAR_SCALE comes from pbrviz.render.bvh.
+ *
+ * Every non-static function has a float64 NumPy twin of the same name and
+ * arguments in pbrviz/render/raycast_np.py; a miss is t = INFINITY.
+ */
+#ifndef PBRVIZ_RAYCAST_CL
+#define PBRVIZ_RAYCAST_CL
+#include "common.h"
+
+#ifndef HAS_SPHERES
+#define HAS_SPHERES 0
+#endif
+#ifndef HAS_PLANES
+#define HAS_PLANES 0
+#endif
+#ifndef HAS_MESH
+#define HAS_MESH 0
+#endif
+#ifndef BVH_STACK_SIZE
+#define BVH_STACK_SIZE 64
+#endif
+#if HAS_MESH && !defined(PBRVIZ_BVH_TFAR_SCALE)
+#error "HAS_MESH needs PBRVIZ_BVH_TFAR_SCALE (pbrviz.render.bvh.BVH_TFAR_SCALE_F32)"
+#endif
+
+/* ---- camera ------------------------------------------------------------ */
+
+/* Pixel centre index (0 .. count-1) to [-1, 1]: (index + 0.5) / count * 2 - 1.
+ * Columns give x (left to right); rows give y = -pixel_ndc(row, height). */
+float pixel_ndc(float index, float count)
+{
+    return (index + 0.5f) / count * 2.0f - 1.0f;
+}
+
+/* Perspective ray direction: normalize(forward + sx right + sy up) with
+ * sx = x tan(angle/2) aspect, sy = y tan(angle/2). */
+float3 perspective_ray_direction(float3 forward, float3 right, float3 up, float sx, float sy)
+{
+    return normalize(forward + sx * right + sy * up);
+}
+
+/* Parallel ray origin on the view plane: position + sx right + sy up with
+ * sx = x parallel_scale aspect, sy = y parallel_scale; the direction is forward. */
+float3 parallel_ray_origin(float3 position, float3 right, float3 up, float sx, float sy)
+{
+    return position + sx * right + sy * up;
+}
+
+/* ---- primitives -------------------------------------------------------- */
+
+/* Nearest t > 0 where ro + t rd (rd unit length) meets the sphere, else INFINITY.
+ * Precision: the discriminant is r^2 - |f + b rd|^2 (distance of the closest
+ * approach, no b^2 - c cancellation for far or small spheres) and the roots
+ * are q and c / q with q = b + sign(b) sqrt(disc) (no cancellation between
+ * b and sqrt(disc)); Haines et al., "Precision Improvements for Ray/Sphere
+ * Intersection", Ray Tracing Gems (2019) ch. 7. */
+float intersect_sphere(float3 ro, float3 rd, float3 center, float radius)
+{
+    float3 f = ro - center;
+    float b = -dot(f, rd);                 /* t of the closest approach */
+    float3 l = f + b * rd;                 /* centre -> closest approach */
+    float r2 = radius * radius;
+    float disc = r2 - dot(l, l);
+    if (disc < 0.0f) return INFINITY;      /* passes outside */
+    float c = dot(f, f) - r2;
+    float q = b + copysign(sqrt(disc), b);
+    if (q == 0.0f) return INFINITY;        /* origin on the sphere, tangent ray: only t = 0 */
+    float t0 = c / q, t1 = q;
+    float tn = fmin(t0, t1), tf = fmax(t0, t1);
+    if (tn > 0.0f) return tn;
+    if (tf > 0.0f) return tf;              /* origin inside */
+    return INFINITY;
+}
+
+/* t > 0 where the ray meets the plane through `point` with unit `normal`, else
+ * INFINITY. half_size > 0 limits it to the square |(p - point).u| <= h,
+ * |(p - point).v| <= h with v = cross(normal, axis_u); half_size <= 0 means
+ * infinite. axis_u: pbrviz.render.visibility.plane_axes (as the VTK backend's square). */
+float intersect_plane(float3 ro, float3 rd, float3 point, float3 normal, float3 axis_u, float half_size)
+{
+    float denom = dot(rd, normal);
+    if (denom == 0.0f) return INFINITY;    /* parallel ray: no hit (or a measure-zero in-plane one) */
+    float t = dot(point - ro, normal) / denom;
+    if (!(t > 0.0f && t < INFINITY)) return INFINITY;
+    if (half_size > 0.0f) {
+        float3 d = ro + t * rd - point;
+        float3 axis_v = cross(normal, axis_u);
+        if (!(fabs(dot(d, axis_u)) <= half_size && fabs(dot(d, axis_v)) <= half_size))
+            return INFINITY;
+    }
+    return t;
+}
+
+/* Watertight ray/triangle test (Woop, Benthin, Wald, "Watertight Ray/Triangle
+ * Intersection", JCGT 2(1), 2013): the vertices are moved to the ray origin
+ * and sheared so the ray is the +z axis; the 2D edge functions U, V, W of an
+ * edge shared by two triangles are then exact negations of each other (same
+ * products, swapped), so a ray through the edge hits at least one of them:
+ * no cracks between triangles, also in float32. Returns (t, u, v) with the
+ * hit at (1 - u - v) v0 + u v1 + v v2, or (INFINITY, 0, 0) on a miss.
+ * Two-sided; degenerate (zero-area) triangles and edge-on rays give det = 0
+ * and miss. No double-precision fallback: a zero edge function counts as
+ * inside, for both triangles of the edge. */
+
+/* (a[kx], a[ky], a[kz]) with kz = ray_axis, kx = kz + 1, ky = kz + 2 (mod 3),
+ * kx and ky swapped when flip (keeps the winding when rd[kz] < 0). */
+static inline float3 ray_permute(float3 a, int kz, int flip)
+{
+    float3 r = kz == 0 ? a.yzx : (kz == 1 ? a.zxy : a);
+    return flip ? r.yxz : r;
+}
+
+/* Per-ray setup: permutation (kz, flip) and shear (Sx, Sy, Sz). */
+static inline float3 ray_shear(float3 rd, int* kz, int* flip)
+{
+    float3 ad = fabs(rd);
+    *kz = (ad.x >= ad.y && ad.x >= ad.z) ? 0 : (ad.y >= ad.z ? 1 : 2);
+    float3 d = ray_permute(rd, *kz, 0);
+    *flip = d.z < 0.0f;
+    d = ray_permute(rd, *kz, *flip);
+    return (float3)(d.x / d.z, d.y / d.z, 1.0f / d.z);
+}
+
+static inline float edge_function(float ax, float ay, float bx, float by)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    /* a.x b.y - a.y b.x without fused multiply-add: the antisymmetry under
+     * swapping a and b is what makes the test watertight */
+    float p = ax * by;
+    float q = ay * bx;
+    return p - q;
+}
+
+static inline float3 intersect_triangle_sheared(float3 ro, int kz, int flip, float3 S,
+                                                float3 v0, float3 v1, float3 v2)
+{
+    float3 miss = (float3)(INFINITY, 0.0f, 0.0f);
+    float3 A = ray_permute(v0 - ro, kz, flip);
+    float3 B = ray_permute(v1 - ro, kz, flip);
+    float3 C = ray_permute(v2 - ro, kz, flip);
+    float ax = A.x - S.x * A.z, ay = A.y - S.y * A.z;
+    float bx = B.x - S.x * B.z, by = B.y - S.y * B.z;
+    float cx = C.x - S.x * C.z, cy = C.y - S.y * C.z;
+    float U = edge_function(cx, cy, bx, by);   /* weight of v0 */
+    float V = edge_function(ax, ay, cx, cy);   /* weight of v1 */
+    float W = edge_function(bx, by, ax, ay);   /* weight of v2 */
+    if ((U < 0.0f || V < 0.0f || W < 0.0f) && (U > 0.0f || V > 0.0f || W > 0.0f)) return miss;
+    float det = U + V + W;
+    if (det == 0.0f) return miss;
+    float T = U * (S.z * A.z) + V * (S.z * B.z) + W * (S.z * C.z);
+    float inv = 1.0f / det;
+    float t = T * inv;
+    if (!(t > 0.0f && t < INFINITY)) return miss;
+    return (float3)(t, V * inv, W * inv);
+}
+
+float3 intersect_triangle(float3 ro, float3 rd, float3 v0, float3 v1, float3 v2)
+{
+    int kz, flip;
+    float3 S = ray_shear(rd, &kz, &flip);
+    return intersect_triangle_sheared(ro, kz, flip, S, v0, v1, v2);
+}
+
+/* Shading normal of a triangle hit: normalize((1-u-v) n0 + u n1 + v n2), or the
+ * zero vector when that sum is shorter than sqrt(LEN2_MIN) (opposed vertex
+ * normals); the caller then uses the geometric normal. */
+float3 interpolate_normal(float3 n0, float3 n1, float3 n2, float u, float v)
+{
+    float3 n = (1.0f - u - v) * n0 + u * n1 + v * n2;
+    float l2 = dot(n, n);
+    if (!(l2 > PBRVIZ_LEN2_MIN)) return (float3)(0.0f, 0.0f, 0.0f);
+    return n * rsqrt(l2);
+}
+
+/* Two-sided surfaces (as VTK): n turned toward the camera when the geometric
+ * normal ng faces away from it, i.e. when dot(ng, rd) > 0. */
+float3 face_camera(float3 n, float3 ng, float3 rd)
+{
+    return dot(ng, rd) > 0.0f ? -n : n;
+}
+
+/* ---- BVH traversal ----------------------------------------------------- */
+
+#if HAS_MESH
+/* Entry t of the ray into a node box (a.xyz = min, b.xyz = max), or INFINITY
+ * when it misses [0, t_max]. The far t is scaled up by 1 + 2 gamma(3) so the
+ * float rounding of the slab test cannot drop a box the ray touches (Ize,
+ * "Robust BVH Ray Traversal", JCGT 2013). */
+static inline float box_entry(float3 ro, float3 inv, float4 a, float4 b, float t_max)
+{
+    float3 t0 = (a.xyz - ro) * inv;
+    float3 t1 = (b.xyz - ro) * inv;
+    float3 lo = fmin(t0, t1), hi = fmax(t0, t1);
+    /* 0 * inf = NaN: the origin lies on a slab plane of an axis the ray is
+     * parallel to (a pixel centre on a symmetry plane): inside that slab */
+    int3 on_plane = isnan(t0) | isnan(t1);
+    lo = select(lo, (float3)(-INFINITY), on_plane);
+    hi = select(hi, (float3)(INFINITY), on_plane);
+    float tn = fmax(fmax(lo.x, lo.y), fmax(lo.z, 0.0f));
+    float tf = fmin(fmin(hi.x, hi.y), fmin(hi.z, t_max)) * PBRVIZ_BVH_TFAR_SCALE;
+    return tn <= tf ? tn : INFINITY;
+}
+
+/* Nearest triangle hit closer than *t_best; returns its index in BVH order
+ * (or -1) and updates *t_best, *hu, *hv. Nodes are two float4 each:
+ * (min, as_float(child_or_first)), (max, as_float(count)); count > 0 is a
+ * leaf of triangles [first, first + count), count == 0 an inner node with
+ * children child and child + 1. Ordered traversal: near child first, the far
+ * one on a small private stack with its entry t, skipped once a closer hit is found. */
+static int trace_bvh(float3 ro, float3 rd, global const float4* nodes,
+                     global const float4* tris, float* t_best, float* hu, float* hv)
+{
+    float3 inv = 1.0f / rd;                /* +-inf for zero components: handled by box_entry */
+    int kz, flip;
+    float3 S = ray_shear(rd, &kz, &flip);
+    int stack_node[BVH_STACK_SIZE];
+    float stack_t[BVH_STACK_SIZE];
+    int sp = 0;
+    int hit = -1;
+    if (box_entry(ro, inv, nodes[0], nodes[1], *t_best) == INFINITY) return -1;
+    int node = 0;
+    for (;;) {
+        float4 a = nodes[2 * node], b = nodes[2 * node + 1];
+        int first = as_int(a.w), count = as_int(b.w);
+        if (count > 0) {
+            for (int k = first; k < first + count; ++k) {
+                float3 r = intersect_triangle_sheared(ro, kz, flip, S, tris[3 * k].xyz,
+                                                      tris[3 * k + 1].xyz, tris[3 * k + 2].xyz);
+                if (r.x < *t_best) { *t_best = r.x; *hu = r.y; *hv = r.z; hit = k; }
+            }
+        } else {
+            int c0 = first, c1 = first + 1;
+            float e0 = box_entry(ro, inv, nodes[2 * c0], nodes[2 * c0 + 1], *t_best);
+            float e1 = box_entry(ro, inv, nodes[2 * c1], nodes[2 * c1 + 1], *t_best);
+            if (e1 < e0) { int ci = c0; c0 = c1; c1 = ci; float et = e0; e0 = e1; e1 = et; }
+            if (e0 < INFINITY) {
+                if (e1 < INFINITY) { stack_node[sp] = c1; stack_t[sp] = e1; ++sp; }
+                node = c0;
+                continue;
+            }
+        }
+        /* pop the next node still closer than the best hit */
+        for (;;) {
+            if (sp == 0) return hit;
+            --sp;
+            if (stack_t[sp] <= *t_best * PBRVIZ_BVH_TFAR_SCALE) break;
+        }
+        node = stack_node[sp];
+    }
+}
+#endif
+
+/* ---- entry point -------------------------------------------------------- */
+
+/* Buffers a configuration does not use are 1-element dummies.
+ * spheres: float4 (centre, radius); planes: 3 float4 per plane (point, half_size),
+ * (unit normal, 0), (axis_u, 0); tris: 3 float4 vertices per triangle in BVH
+ * order; tri_normals: 9 floats (3 unit vertex normals) per triangle.
+ * cam_scale: tan(view_angle / 2) (perspective) or parallel_scale (parallel).
+ * Outputs: position, normal (3 floats per pixel), material (-1 background),
+ * depth (t, INFINITY background). Background position and normal are 0. */
+__kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 cam_up,
+                      float cam_scale, int parallel, int width, int height,
+                      int n_spheres, global const float4* spheres, global const int* sphere_mat,
+                      int n_planes, global const float4* planes, global const int* plane_mat,
+                      global const float4* nodes, global const float4* tris,
+                      global const float* tri_normals, global const int* tri_mat,
+                      global float* out_position, global float* out_normal,
+                      global int* out_material, global float* out_depth)
+{
+    int col = get_global_id(0), row = get_global_id(1);
+    if (col >= width || row >= height) return;
+    int p = row * width + col;
+
+    float aspect = (float)width / (float)height;
+    float x = pixel_ndc((float)col, (float)width);
+    float y = -pixel_ndc((float)row, (float)height);
+    float sx = x * cam_scale * aspect, sy = y * cam_scale;
+    float3 ro, rd;
+    if (parallel) {
+        ro = parallel_ray_origin(cam_pos.xyz, cam_right.xyz, cam_up.xyz, sx, sy);
+        rd = cam_fwd.xyz;
+    } else {
+        ro = cam_pos.xyz;
+        rd = perspective_ray_direction(cam_fwd.xyz, cam_right.xyz, cam_up.xyz, sx, sy);
+    }
+
+    float t_best = INFINITY;
+    int kind = 0, index = -1;              /* 1 sphere, 2 plane, 3 triangle */
+    float hu = 0.0f, hv = 0.0f;
+
+#if HAS_SPHERES
+    for (int k = 0; k < n_spheres; ++k) {
+        float4 s = spheres[k];
+        float t = intersect_sphere(ro, rd, s.xyz, s.w);
+        if (t < t_best) { t_best = t; kind = 1; index = k; }
+    }
+#endif
+#if HAS_PLANES
+    for (int k = 0; k < n_planes; ++k) {
+        float4 a = planes[3 * k];
+        float t = intersect_plane(ro, rd, a.xyz, planes[3 * k + 1].xyz, planes[3 * k + 2].xyz, a.w);
+        if (t < t_best) { t_best = t; kind = 2; index = k; }
+    }
+#endif
+#if HAS_MESH
+    {
+        int k = trace_bvh(ro, rd, nodes, tris, &t_best, &hu, &hv);
+        if (k >= 0) { kind = 3; index = k; }
+    }
+#endif
+
+    float3 pos = (float3)(0.0f), n = (float3)(0.0f);
+    int mat = -1;
+    if (kind != 0) {
+        pos = ro + t_best * rd;
+        float3 ng = (float3)(0.0f);
+#if HAS_SPHERES
+        if (kind == 1) { ng = normalize(pos - spheres[index].xyz); n = ng; mat = sphere_mat[index]; }
+#endif
+#if HAS_PLANES
+        if (kind == 2) { ng = planes[3 * index + 1].xyz; n = ng; mat = plane_mat[index]; }
+#endif
+#if HAS_MESH
+        if (kind == 3) {
+            float3 v0 = tris[3 * index].xyz;
+            float3 c = cross(tris[3 * index + 1].xyz - v0, tris[3 * index + 2].xyz - v0);
+            float l2 = dot(c, c);
+            n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
+                                   vload3(3 * index + 2, tri_normals), hu, hv);
+            /* a (near-)degenerate triangle has no geometric normal: use the shading one,
+             * and the geometric one when the vertex normals cancel */
+            ng = l2 > PBRVIZ_LEN2_MIN ? c * rsqrt(l2) : n;
+            if (dot(n, n) == 0.0f) n = ng;
+            mat = tri_mat[index];
+        }
+#endif
+        n = face_camera(n, ng, rd);
+    }
+    vstore3(pos, p, out_position);
+    vstore3(n, p, out_normal);
+    out_material[p] = mat;
+    out_depth[p] = t_best;
+}
+
+#endif

@@ -1,0 +1,110 @@
+"""Launch of ``kernels/raycast.cl``: a scene's packed geometry into G-buffer arrays.
+
+The program is compiled once per primitive configuration (``HAS_SPHERES``,
+``HAS_PLANES``, ``HAS_MESH``; the cache of :func:`build_program` keeps it) and
+the mesh buffers (BVH nodes, triangles) are uploaded once per mesh content
+and device, then reused frame after frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .device import get_context, get_queue
+from .program import build_program
+
+__all__ = ["raycast_cl", "BVH_STACK_SIZE"]
+
+#: Private traversal stack of raycast.cl: the BVH depth must stay below it
+#: (a median-split BVH over F triangles is ~log2(F / 4) + 1 deep).
+BVH_STACK_SIZE = 64
+
+_kernels: dict = {}  # id(program) -> its raycast Kernel (programs live for the process)
+
+
+def _defines(geo) -> dict[str, str]:
+    from ..render.bvh import BVH_TFAR_SCALE_F32
+
+    d = {k: str(v) for k, v in geo.features.items()}
+    d["BVH_STACK_SIZE"] = str(BVH_STACK_SIZE)
+    d["PBRVIZ_BVH_TFAR_SCALE"] = f"{np.float32(BVH_TFAR_SCALE_F32):.9e}f"
+    return d
+
+
+def _mesh_buffers(cl, ctx, mesh):
+    key = id(ctx)
+    bufs = mesh.device_cache.get(key)
+    if bufs is None:
+        if mesh.bvh.depth >= BVH_STACK_SIZE:
+            raise ValueError(f"BVH depth {mesh.bvh.depth} exceeds the kernel stack ({BVH_STACK_SIZE})")
+        ro = cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR
+        nf = len(mesh.tris)
+        tris = np.zeros((nf, 3, 4), np.float32)
+        tris[:, :, :3] = mesh.tris
+        bufs = (cl.Buffer(ctx, ro, hostbuf=mesh.bvh.packed_nodes()),
+                cl.Buffer(ctx, ro, hostbuf=tris),
+                cl.Buffer(ctx, ro, hostbuf=np.ascontiguousarray(mesh.tri_normals, np.float32)),
+                cl.Buffer(ctx, ro, hostbuf=np.ascontiguousarray(mesh.tri_material, np.int32)))
+        mesh.device_cache[key] = bufs
+    return bufs
+
+
+def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...] = ()) -> dict:
+    """Run the raycast kernel for ``geo`` (:class:`pbrviz.render.visibility.SceneGeometry`).
+
+    Returns
+    -------
+    dict with ``position``, ``normal`` (H, W, 3) float32, ``material`` (H, W)
+    int32 (-1 background) and ``depth`` (H, W) float32 (inf background).
+    """
+    import pyopencl as cl
+    from pyopencl import cltypes
+
+    ctx, q = get_context(), get_queue()
+    prg = build_program("raycast.cl", _defines(geo), tuple(options))
+    ro = cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR
+
+    def buf(a, dtype):
+        a = np.ascontiguousarray(a, dtype)
+        if a.size == 0:
+            a = np.zeros(4, dtype)                  # the kernel never reads it
+        return cl.Buffer(ctx, ro, hostbuf=a)
+
+    def f4(v):
+        v = np.asarray(v, np.float64).reshape(3)
+        return cltypes.make_float4(float(v[0]), float(v[1]), float(v[2]), 0.0)
+
+    fwd, right, up = camera.basis()
+    parallel = bool(camera.parallel_projection)
+    scale = float(camera.parallel_scale) if parallel else math.tan(math.radians(camera.view_angle) / 2.0)
+    if geo.mesh is not None:
+        nodes, tris, tri_n, tri_m = _mesh_buffers(cl, ctx, geo.mesh)
+    else:
+        nodes = tris = tri_n = buf(np.zeros(0), np.float32)
+        tri_m = buf(np.zeros(0), np.int32)
+
+    n = width * height
+    position = np.empty((height, width, 3), np.float32)
+    normal = np.empty((height, width, 3), np.float32)
+    material = np.empty((height, width), np.int32)
+    depth = np.empty((height, width), np.float32)
+    wo = cl.mem_flags.WRITE_ONLY
+    b_pos, b_nrm = cl.Buffer(ctx, wo, 12 * n), cl.Buffer(ctx, wo, 12 * n)
+    b_mat, b_dep = cl.Buffer(ctx, wo, 4 * n), cl.Buffer(ctx, wo, 4 * n)
+    kern = _kernels.get(id(prg))
+    if kern is None:
+        kern = _kernels[id(prg)] = cl.Kernel(prg, "raycast")
+    kern(q, (width, height), None,
+                f4(camera.position), f4(fwd), f4(right), f4(up),
+                np.float32(scale), np.int32(parallel), np.int32(width), np.int32(height),
+                np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
+                buf(geo.sphere_material, np.int32),
+                np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
+                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep)
+    cl.enqueue_copy(q, position, b_pos)
+    cl.enqueue_copy(q, normal, b_nrm)
+    cl.enqueue_copy(q, material, b_mat)
+    cl.enqueue_copy(q, depth, b_dep, is_blocking=True)
+    return dict(position=position, normal=normal, material=material, depth=depth)
