@@ -20,6 +20,7 @@
 #ifndef PBRVIZ_RAYCAST_CL
 #define PBRVIZ_RAYCAST_CL
 #include "common.h"
+#include "light.cl"
 
 #ifndef HAS_SPHERES
 #define HAS_SPHERES 0
@@ -264,6 +265,56 @@ static int trace_bvh(float3 ro, float3 rd, global const float4* nodes,
 }
 #endif
 
+/* ---- float64 refinement of the visible hit --------------------------------- */
+
+#ifndef PBRVIZ_FP64
+#define PBRVIZ_FP64 0
+#endif
+#if PBRVIZ_FP64
+#define CAM_D_TYPE double                  /* camera in double for the refinement */
+#else
+#define CAM_D_TYPE float                   /* unused without fp64 */
+#endif
+
+#if PBRVIZ_FP64
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+/* The radiance of a sharp highlight is ill-conditioned in the normal (the
+ * GGX tail falls like theta_h^-4, so dD/D ~ 4 dn / theta_h): a float32 ray
+ * from a camera 35 units away moves a sphere's hit point, and so its normal,
+ * by ~2e-6, which changes a roughness-0.05 highlight by ~4e-4. Where the
+ * device has fp64, the nearest sphere's hit (ray, root, point, normal) is
+ * recomputed in double, as the NumPy reference computes it, and rounded once. */
+static double3 ray_dir_f64(global const double* cam, int parallel, float x, float y)
+{
+    double3 fwd = vload3(1, cam), right = vload3(2, cam), up = vload3(3, cam);
+    double sx = (double)x * cam[12] * cam[13], sy = (double)y * cam[12];
+    return parallel ? fwd : normalize(fwd + sx * right + sy * up);
+}
+
+static double3 ray_org_f64(global const double* cam, int parallel, float x, float y)
+{
+    double3 pos = vload3(0, cam), right = vload3(2, cam), up = vload3(3, cam);
+    double sx = (double)x * cam[12] * cam[13], sy = (double)y * cam[12];
+    return parallel ? pos + sx * right + sy * up : pos;
+}
+
+/* Same root choice as intersect_sphere, in double; the unit normal at the hit. */
+static double3 sphere_hit_f64(double3 ro, double3 rd, double3 c, double r, double3* normal)
+{
+    double3 f = ro - c;
+    double b = -dot(f, rd);
+    double3 l = f + b * rd;
+    double disc = fmax(r * r - dot(l, l), 0.0);     /* float32 said it hits: keep the tangent root */
+    double q = b + copysign(sqrt(disc), b);
+    double t0 = (dot(f, f) - r * r) / q, t1 = q;
+    double tn = fmin(t0, t1), tf = fmax(t0, t1);
+    double t = tn > 0.0 ? tn : tf;
+    double3 p = ro + t * rd;
+    *normal = normalize(p - c);
+    return p;
+}
+#endif
+
 /* ---- entry point -------------------------------------------------------- */
 
 /* Buffers a configuration does not use are 1-element dummies.
@@ -280,7 +331,8 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
                       global const float4* nodes, global const float4* tris,
                       global const float* tri_normals, global const int* tri_mat,
                       global float* out_position, global float* out_normal,
-                      global int* out_material, global float* out_depth)
+                      global int* out_material, global float* out_depth,
+                      global const CAM_D_TYPE* cam_d)
 {
     int col = get_global_id(0), row = get_global_id(1);
     if (col >= width || row >= height) return;
@@ -330,7 +382,18 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
         pos = ro + t_best * rd;
         float3 ng = (float3)(0.0f);
 #if HAS_SPHERES
-        if (kind == 1) { ng = normalize(pos - spheres[index].xyz); n = ng; mat = sphere_mat[index]; }
+        if (kind == 1) {
+#if PBRVIZ_FP64
+            double3 dn;
+            double3 dp = sphere_hit_f64(ray_org_f64(cam_d, parallel, x, y), ray_dir_f64(cam_d, parallel, x, y),
+                                        convert_double3(spheres[index].xyz), (double)spheres[index].w, &dn);
+            pos = convert_float3(dp);
+            ng = convert_float3(dn);
+#else
+            ng = normalize(pos - spheres[index].xyz);
+#endif
+            n = ng; mat = sphere_mat[index];
+        }
 #endif
 #if HAS_PLANES
         if (kind == 2) { ng = planes[3 * index + 1].xyz; n = ng; mat = plane_mat[index]; }
@@ -355,6 +418,69 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
     vstore3(n, p, out_normal);
     out_material[p] = mat;
     out_depth[p] = t_best;
+}
+
+
+/* ---- shadow rays ---------------------------------------------------------- */
+
+/* 1 when nothing blocks the segment from ro along rd up to t_max. */
+static int unoccluded(float3 ro, float3 rd, float t_max,
+                      int n_spheres, global const float4* spheres,
+                      int n_planes, global const float4* planes,
+                      global const float4* nodes, global const float4* tris)
+{
+#if HAS_SPHERES
+    for (int k = 0; k < n_spheres; ++k)
+        if (intersect_sphere(ro, rd, spheres[k].xyz, spheres[k].w) < t_max) return 0;
+#endif
+#if HAS_PLANES
+    for (int k = 0; k < n_planes; ++k) {
+        float4 a = planes[3 * k];
+        if (intersect_plane(ro, rd, a.xyz, planes[3 * k + 1].xyz, planes[3 * k + 2].xyz, a.w) < t_max) return 0;
+    }
+#endif
+#if HAS_MESH
+    float t = t_max, hu, hv;
+    if (trace_bvh(ro, rd, nodes, tris, &t, &hu, &hv) >= 0) return 0;
+#endif
+    return 1;
+}
+
+/* Shadow rays from every covered pixel to every light: vis[p * n_lights + l]
+ * is 1 when light l reaches the pixel's point, 0 when something is in the way.
+ * The ray starts `offset` above the surface along the G-buffer normal so it
+ * does not hit its own surface (constants.SHADOW_RAY_OFFSET, scaled by the
+ * scene's size on the host). Lights use the layout of light.cl. */
+__kernel void shadow_rays(int n_pix, global const float* position, global const float* normal,
+                          global const int* material, global const float* lights, int n_lights,
+                          float offset,
+                          int n_spheres, global const float4* spheres,
+                          int n_planes, global const float4* planes,
+                          global const float4* nodes, global const float4* tris,
+                          global uchar* vis)
+{
+    int p = get_global_id(0);
+    if (p >= n_pix) return;
+    if (material[p] < 0) {                       /* background: nothing to shade */
+        for (int l = 0; l < n_lights; ++l) vis[p * n_lights + l] = 1;
+        return;
+    }
+    float3 ro = vload3(p, position) + offset * vload3(p, normal);
+    for (int l = 0; l < n_lights; ++l) {
+        global const float* lt = lights + l * LIGHT_STRIDE;
+        float3 rd;
+        float t_max;
+        if ((int)lt[LIGHT_TYPE] == LIGHT_DIRECTIONAL) {
+            rd = -vload3(0, lt + LIGHT_DIR);
+            t_max = INFINITY;
+        } else {
+            float3 d = vload3(0, lt + LIGHT_POS) - ro;
+            t_max = length(d);
+            rd = d / fmax(t_max, FLT_MIN);
+        }
+        vis[p * n_lights + l] = (uchar)unoccluded(ro, rd, t_max, n_spheres, spheres, n_planes, planes,
+                                                  nodes, tris);
+    }
 }
 
 #endif

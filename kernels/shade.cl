@@ -6,6 +6,7 @@
  *
  * frame[] = camera position (3), ambient RGB (3), background as displayed (3),
  *           exposure, 1/gamma.
+ * vis[] (when compiled with SHADOWS=1): per pixel and light, 1 if lit (raycast.cl shadow_rays).
  */
 #include "brdf.cl"
 #include "light.cl"
@@ -17,6 +18,9 @@
 #ifndef ENCODING
 #define ENCODING ENCODING_GAMMA
 #endif
+#ifndef SHADOWS
+#define SHADOWS 0
+#endif
 
 /* The cosine that multiplies f_r: VTK clamps N.L to [1e-5, 1] (a surface
  * facing away still gets a trace of light); everyone else uses max(N.L, 0). */
@@ -27,7 +31,7 @@ float shading_cosine(float NoL)
 
 /* Outgoing radiance at P toward the camera: sum over lights + ambient. */
 float3 shade_point(float3 P, float3 N, float3 cam, MaterialParams m, float3 ambient,
-                   global const float* lights, int n_lights)
+                   global const float* lights, int n_lights, global const uchar* vis)
 {
     float3 V = normalize(cam - P);
     float3 Lo = (float3)(0.0f);
@@ -46,6 +50,9 @@ float3 shade_point(float3 P, float3 N, float3 cam, MaterialParams m, float3 ambi
             if (type == LIGHT_SPOT)
                 radiance *= spot_factor(dot(-L, vload3(0, lt + LIGHT_DIR)), lt[LIGHT_COS_CUTOFF], lt[LIGHT_EXPONENT]);
         }
+#if SHADOWS
+        radiance *= (float)vis[li];                 /* 0 when a shadow ray was blocked */
+#endif
         float D, G; float3 F;
         float3 f = eval_model(L, V, N, m, &D, &G, &F);
         Lo += f * radiance * shading_cosine(dot(N, L));
@@ -66,7 +73,7 @@ float3 display_color(float3 c, float exposure, float inv_gamma)
 __kernel void shade_kernel(global const float* pos, global const float* nrm,
                            global const int* mat_id, int n_pix,
                            global const float* frame, global const float* lights, int n_lights,
-                           global const float* materials,
+                           global const float* materials, global const uchar* vis,
                            global float* linear_out, global uchar* rgb8_out)
 {
     int i = get_global_id(0);
@@ -79,7 +86,7 @@ __kernel void shade_kernel(global const float* pos, global const float* nrm,
     }
     MaterialParams m = load_material(materials, id);
     float3 c = shade_point(vload3(i, pos), vload3(i, nrm), vload3(0, frame), m,
-                           vload3(1, frame), lights, n_lights);
+                           vload3(1, frame), lights, n_lights, vis + (SHADOWS ? i * n_lights : 0));
     vstore3(c, i, linear_out);
     vstore3(quantize8(display_color(c, frame[9], frame[10])), i, rgb8_out);
 }

@@ -27,24 +27,19 @@ Examples
 from .evaluate import (BACKENDS, DirectionalAlbedo, Terms, directional_albedo, eval_brdf,
                        eval_terms)
 from .models import MODELS, BRDFModel, Material, model, roughness_to_alpha
+# the function pbrviz.render shadows the subpackage's name on purpose: import
+# the rendering modules as `from pbrviz.render.shading import shade`
+from .render.api import RenderResult, render
 
 __version__ = "0.1.0"
 
 
 def __getattr__(name):
-    # render / load_scene pull in the scene and render packages on first use only
-    if name == "render":
-        from .render.api import render
-
-        return render
+    # load_scene pulls in the scene package (trimesh, colour-science) on first use only
     if name == "load_scene":
         from .scene import load_scene
 
         return load_scene
-    if name == "RenderResult":
-        from .render.api import RenderResult
-
-        return RenderResult
     raise AttributeError(f"module 'pbrviz' has no attribute {name!r}")
 
 __all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "eval_brdf",

@@ -9,6 +9,7 @@ and device, then reused frame after frame.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -30,7 +31,14 @@ def _defines(geo) -> dict[str, str]:
     d = {k: str(v) for k, v in geo.features.items()}
     d["BVH_STACK_SIZE"] = str(BVH_STACK_SIZE)
     d["PBRVIZ_BVH_TFAR_SCALE"] = f"{np.float32(BVH_TFAR_SCALE_F32):.9e}f"
+    d["PBRVIZ_FP64"] = "1" if _has_fp64() else "0"
     return d
+
+
+def _has_fp64() -> bool:
+    """Whether the device can refine sphere hits in double (kernels/raycast.cl)."""
+    dev = get_context().devices[0]
+    return "cl_khr_fp64" in dev.extensions and os.environ.get("PBRVIZ_NO_FP64", "") != "1"
 
 
 def _mesh_buffers(cl, ctx, mesh):
@@ -85,6 +93,10 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
         nodes = tris = tri_n = buf(np.zeros(0), np.float32)
         tri_m = buf(np.zeros(0), np.int32)
 
+    aspect = width / height
+    cam_d = np.concatenate([np.asarray(camera.position, np.float64).reshape(3), fwd, right, up,
+                            [scale, aspect]])
+    cam_d = cl.Buffer(ctx, ro, hostbuf=cam_d if _has_fp64() else cam_d.astype(np.float32))
     n = width * height
     position = np.empty((height, width, 3), np.float32)
     normal = np.empty((height, width, 3), np.float32)
@@ -102,9 +114,45 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
                 np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
                 buf(geo.sphere_material, np.int32),
                 np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
-                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep)
+                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d)
     cl.enqueue_copy(q, position, b_pos)
     cl.enqueue_copy(q, normal, b_nrm)
     cl.enqueue_copy(q, material, b_mat)
     cl.enqueue_copy(q, depth, b_dep, is_blocking=True)
     return dict(position=position, normal=normal, material=material, depth=depth)
+
+
+def shadow_rays_cl(geo, gb, lights, offset: float) -> np.ndarray:
+    """Run ``shadow_rays`` (kernels/raycast.cl); returns (N, L) uint8 visibility."""
+    import pyopencl as cl
+
+    ctx, q = get_context(), get_queue()
+    prg = build_program("raycast.cl", _defines(geo))
+    ro = cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR
+
+    def buf(a, dtype):
+        a = np.ascontiguousarray(a, dtype).reshape(-1)
+        if a.size == 0:
+            a = np.zeros(4, dtype)                  # the kernel never reads it
+        return cl.Buffer(ctx, ro, hostbuf=a)
+
+    n = int(gb.material_id.size)
+    n_l = len(lights)
+    vis = np.ones((n, n_l), np.uint8)
+    if n == 0 or n_l == 0:
+        return vis
+    if geo.mesh is not None:
+        nodes, tris, _, _ = _mesh_buffers(cl, ctx, geo.mesh)
+    else:
+        nodes = tris = buf(np.zeros(0), np.float32)
+    b_vis = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, vis.nbytes)
+    key = (id(prg), "shadow_rays")
+    kern = _kernels.get(key)
+    if kern is None:
+        kern = _kernels[key] = cl.Kernel(prg, "shadow_rays")
+    kern(q, (n,), None, np.int32(n), buf(gb.position, np.float32), buf(gb.normal, np.float32),
+         buf(gb.material_id, np.int32), buf(lights, np.float32), np.int32(n_l), np.float32(offset),
+         np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
+         np.int32(len(geo.planes)), buf(geo.planes, np.float32), nodes, tris, b_vis)
+    cl.enqueue_copy(q, vis, b_vis, is_blocking=True)
+    return vis

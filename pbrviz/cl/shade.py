@@ -10,7 +10,7 @@ from .program import build_program, get_kernel
 __all__ = ["shade_cl"]
 
 
-def shade_cl(gb, table, lights, frame, model, display_defines, *, options=()):
+def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, options=()):
     """Shade a G-buffer in float32; returns linear (N, 3) float32 and rgb8 (N, 3) uint8."""
     import pyopencl as cl
 
@@ -35,10 +35,14 @@ def shade_cl(gb, table, lights, frame, model, display_defines, *, options=()):
             a = np.zeros(1, np.float32)  # OpenCL buffers cannot be empty
         return cl.Buffer(ctx, ro, hostbuf=a)
 
+    v = np.ones(1, np.uint8) if vis is None else np.ascontiguousarray(vis, np.uint8).reshape(-1)
+    if v.size == 0:
+        v = np.ones(1, np.uint8)
+    b_vis = cl.Buffer(ctx, ro, hostbuf=v)
     b_lin = cl.Buffer(ctx, mf.WRITE_ONLY, lin.nbytes)
     b_rgb = cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes)
     get_kernel(prg, "shade_kernel")(q, (n,), None, buf(pos), buf(nrm), cl.Buffer(ctx, ro, hostbuf=ids), np.int32(n),
-                     buf(frame), buf(lights), np.int32(len(lights)), buf(table), b_lin, b_rgb)
+                     buf(frame), buf(lights), np.int32(len(lights)), buf(table), b_vis, b_lin, b_rgb)
     cl.enqueue_copy(q, lin, b_lin)
     cl.enqueue_copy(q, rgb8, b_rgb)
     return lin, rgb8

@@ -79,10 +79,11 @@ def _dot(a, b):
     return np.sum(a * b, axis=-1)
 
 
-def shade_point(P, N, cam, params, ambient, lights, n_lights, model):
+def shade_point(P, N, cam, params, ambient, lights, n_lights, vis, model):
     """Outgoing radiance toward ``cam`` at points P (..., 3), sum over lights + ambient.
 
-    ``params`` is (..., MAT_STRIDE) (per point), ``lights`` the flat light table.
+    ``params`` is (..., MAT_STRIDE) (per point), ``lights`` the flat light table,
+    ``vis`` (..., L) shadow-ray visibility (0/1) or None when shadows are off.
     """
     P, N, params = f64(P), f64(N), f64(params)
     lights = f64(lights).reshape(-1, LIGHT_STRIDE)
@@ -102,6 +103,8 @@ def shade_point(P, N, cam, params, ambient, lights, n_lights, model):
             if int(lt[LIGHT_TYPE]) == LIGHT_SPOT:
                 sf = spot_factor(_dot(-L, lt[LIGHT_DIR]), lt[LIGHT_COS_CUTOFF], lt[LIGHT_EXPONENT])
                 radiance = radiance * sf[..., None]
+        if vis is not None:
+            radiance = radiance * f64(vis)[..., li, None]  # 0 when a shadow ray was blocked
         f, _, _, _ = compose.eval_model(L, V, N, params, model)
         Lo += f * radiance * shading_cosine(_dot(N, L), model)[..., None]
     M = compose.MAT

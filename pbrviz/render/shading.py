@@ -62,7 +62,8 @@ def frame_constants(scene: Scene, camera_position) -> np.ndarray:
 
 def display_defines(scene: Scene) -> dict[str, str]:
     d = scene.display
-    return {"TONEMAP": {"none": "TONEMAP_NONE", "reinhard": "TONEMAP_REINHARD",
+    return {"SHADOWS": "1" if scene.shadows else "0",
+            "TONEMAP": {"none": "TONEMAP_NONE", "reinhard": "TONEMAP_REINHARD",
                         "aces": "TONEMAP_ACES"}[d.tonemap],
             "ENCODING": {"srgb": "ENCODING_SRGB", "gamma": "ENCODING_GAMMA"}[d.encoding]}
 
@@ -74,13 +75,18 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     lights = light_table(scene)
     frame = frame_constants(scene, gb.camera_position)
     H, W = gb.shape
+    if backend not in ("numpy", "opencl"):
+        raise ValueError(f"shading backend must be 'numpy' or 'opencl', got {backend!r}")
+    vis = None
+    if scene.shadows and len(lights):
+        from .shadows import shadow_visibility
+
+        vis = shadow_visibility(scene, gb, lights, backend=backend)
     if backend == "opencl":
         from ..cl.shade import shade_cl
 
-        lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene))
+        lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene), vis=vis)
         return lin.reshape(H, W, 3), rgb8.reshape(H, W, 3)
-    if backend != "numpy":
-        raise ValueError(f"shading backend must be 'numpy' or 'opencl', got {backend!r}")
     ids = gb.material_id.reshape(-1)
     cov = ids >= 0
     lin = np.zeros((H * W, 3))
@@ -88,7 +94,7 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
         P = np.asarray(gb.position, dtype=np.float64).reshape(-1, 3)[cov]
         N = np.asarray(gb.normal, dtype=np.float64).reshape(-1, 3)[cov]
         lin[cov] = shade_np.shade_point(P, N, frame[0:3], table[ids[cov]], frame[3:6], lights,
-                                        len(lights), model)
+                                        len(lights), None if vis is None else vis[cov], model)
     disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
     rgb8 = shade_np.quantize8(disp)
     rgb8[~cov] = shade_np.quantize8(frame[6:9])

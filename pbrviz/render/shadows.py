@@ -1,0 +1,72 @@
+"""Shadow rays: which lights reach each covered pixel (off by default, as in the seed).
+
+``scene.shadows = True`` makes :func:`pbrviz.render` multiply each light's
+radiance by this visibility; both backends trace the same rays (OpenCL in
+float32, NumPy in float64).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import SHADOW_RAY_OFFSET
+from .bvh import intersect_bvh
+from .gbuffer import GBuffer
+from .raycast_np import intersect_plane, intersect_sphere
+from .shade_np import LIGHT_DIR, LIGHT_DIRECTIONAL, LIGHT_POS, LIGHT_TYPE
+from .visibility import SceneGeometry
+
+__all__ = ["shadow_offset", "shadow_visibility"]
+
+
+def shadow_offset(geo: SceneGeometry) -> float:
+    """SHADOW_RAY_OFFSET times the diagonal of the scene's finite geometry."""
+    pts = [geo.spheres[:, :3] - geo.spheres[:, 3:], geo.spheres[:, :3] + geo.spheres[:, 3:]]
+    finite = geo.planes[:, 0, 3] > 0
+    pts.append(geo.planes[finite, 0, :3])
+    if geo.mesh is not None:
+        pts.append(geo.mesh.tris.reshape(-1, 3))
+    p = np.concatenate([a.reshape(-1, 3) for a in pts]) if pts else np.zeros((0, 3))
+    diag = float(np.linalg.norm(p.max(0) - p.min(0))) if len(p) else 1.0
+    return SHADOW_RAY_OFFSET * max(diag, 1.0)
+
+
+def _visibility_numpy(geo, gb, lights, offset):
+    pos = np.asarray(gb.position, np.float64).reshape(-1, 3)
+    nrm = np.asarray(gb.normal, np.float64).reshape(-1, 3)
+    cov = gb.material_id.reshape(-1) >= 0
+    vis = np.ones((len(pos), len(lights)), np.uint8)
+    ro = pos[cov] + offset * nrm[cov]
+    for li, lt in enumerate(lights):
+        if int(lt[LIGHT_TYPE]) == LIGHT_DIRECTIONAL:
+            rd = np.broadcast_to(-lt[LIGHT_DIR], ro.shape)
+            t_max = np.full(len(ro), np.inf)
+        else:
+            d = lt[LIGHT_POS] - ro
+            t_max = np.linalg.norm(d, axis=1)
+            rd = d / np.maximum(t_max, np.finfo(np.float32).tiny)[:, None]
+        free = np.ones(len(ro), bool)
+        for s in geo.spheres:
+            free &= ~(intersect_sphere(ro, rd, s[:3], s[3]) < t_max)
+        for p in geo.planes:
+            free &= ~(intersect_plane(ro, rd, p[0, :3], p[1, :3], p[2, :3], p[0, 3]) < t_max)
+        if geo.mesh is not None and free.any():
+            idx = np.nonzero(free)[0]
+            _, tri, _, _ = intersect_bvh(geo.mesh.bvh, geo.mesh.tris, ro[idx], rd[idx], t_max[idx])
+            free[idx[tri >= 0]] = False
+        col = vis[:, li]
+        col[cov] = free
+    return vis
+
+
+def shadow_visibility(scene, gb: GBuffer, lights: np.ndarray, *, backend: str = "opencl") -> np.ndarray:
+    """(H*W, L) uint8: 1 where light l reaches the pixel, 0 where it is blocked."""
+    from .visibility import scene_geometry
+
+    geo = scene_geometry(scene)
+    off = shadow_offset(geo)
+    if backend == "numpy":
+        return _visibility_numpy(geo, gb, lights, off)
+    from ..cl.raycast import shadow_rays_cl
+
+    return shadow_rays_cl(geo, gb, lights, off)
