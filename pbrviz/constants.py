@@ -36,6 +36,11 @@ SEED_D_DENOM_MIN = 1.0e-3
 #: VTK clamps N.V, N.L, N.H and H.L to [1e-5, 1] (vtkPBRFunctions.glsl).
 VTK_DOT_MIN = 1.0e-5
 
+#: VTK's D_GGX guard ``a2 / max(PI * d * d, 1e-8)`` (vtkPBRFunctions.glsl,
+#: VTK 9.7.2), reproduced by ``D_ggx_vtk`` only: it caps VTK's peak at
+#: a^2 / 1e-8, which binds only for roughness below ~0.02.
+VTK_D_DENOM_MIN = 1.0e-8
+
 #: Lower bound for cosines that are divided by (seed Phong's spec/NoL);
 #: a light exactly at the horizon contributes nothing anyway.
 COS_DIV_MIN = 1.0e-7
