@@ -53,6 +53,11 @@ LEN2_MIN = 1.0e-30
 #: (a light on the surface gives irradiance I / POINT_LIGHT_MIN_DIST2).
 POINT_LIGHT_MIN_DIST2 = 1.0e-8
 
+#: Shadow rays start this far above the surface, as a fraction of the scene's
+#: size (its bounding-box diagonal), so they do not hit their own surface
+#: through float32 rounding of the hit point (~1e-7 of the scene size).
+SHADOW_RAY_OFFSET = 1.0e-4
+
 PI = math.pi
 INV_PI = 1.0 / math.pi
 
@@ -67,7 +72,7 @@ def cl_defines() -> dict[str, str]:
     """
     names = [
         "ALPHA_MIN", "FILAMENT_MIN_ROUGHNESS", "FILAMENT_MIN_NOV", "SEED_SPEC_EPS",
-        "SEED_D_DENOM_MIN", "VTK_DOT_MIN", "COS_DIV_MIN", "LEN2_MIN",
+        "SEED_D_DENOM_MIN", "VTK_DOT_MIN", "VTK_D_DENOM_MIN", "COS_DIV_MIN", "LEN2_MIN",
         "POINT_LIGHT_MIN_DIST2",
     ]
     return {f"PBRVIZ_{n}": f"{globals()[n]:.8e}f" for n in names}
