@@ -1,0 +1,78 @@
+"""``pbrviz stress``: the numerical stability sweep (a thin layer over :mod:`pbrviz.stress`)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["add_parser"]
+
+
+class _Bar:
+    """A one-line text progress bar on stderr (no dependency)."""
+
+    def __init__(self, stream=sys.stderr, width=30):
+        self.stream, self.width, self.t0, self.last = stream, width, time.perf_counter(), ""
+
+    def __call__(self, fraction, label=""):
+        f = min(max(float(fraction), 0.0), 1.0)
+        n = int(round(f * self.width))
+        line = f"\r[{'#' * n}{'.' * (self.width - n)}] {f:4.0%} {time.perf_counter() - self.t0:5.0f} s  {label[:40]:40s}"
+        if line != self.last:
+            self.stream.write(line)
+            self.stream.flush()
+            self.last = line
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _cmd_stress(args):
+    from pbrviz.stress import run_stress, write_heatmaps
+
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    json_path = Path(args.json) if args.json else None
+    if json_path is not None and json_path.suffix.lower() != ".json":
+        raise ValueError(f"--json {json_path}: the file name must end in .json")
+    bar = _Bar()
+    try:
+        rep = run_stress(quick=args.quick, seed=args.seed, progress=bar)
+        bar(1.0, "writing heat maps")
+        paths = write_heatmaps(args.out)
+    finally:
+        bar.close()
+    print(rep.table())
+    print()
+    for p in paths:
+        print(f"wrote {p}")
+    if json_path is not None:
+        tmp = json_path.with_name(f".{json_path.name}.tmp")
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            rep.save_json(tmp)
+            tmp.replace(json_path)
+        finally:
+            tmp.unlink(missing_ok=True)
+        print(f"wrote {json_path}")
+
+
+def add_parser(subparsers):
+    """Register ``pbrviz stress`` on an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "stress", help="numerical stability sweep: float32 kernels vs float64 at the edges",
+        description="Evaluate every BRDF term kernel and every model's f_r in float32 (OpenCL and the NumPy "
+                    "twin in float32) against the float64 twin on identical inputs, in named regimes "
+                    "(roughness 0 and denormal alpha, grazing and negative cosines, half vectors next to the "
+                    "normal, wi = -wo, unnormalised/zero vectors, conductor extremes, point lights at d -> 0). "
+                    "Flags formulations whose error exceeds what the inputs' conditioning explains; checks "
+                    "energy (white furnace) and what each guard changes; writes heat maps.",
+        epilog="example: pbrviz stress --quick --json out/stress.json")
+    p.add_argument("--json", default=None, metavar="FILE", help="also write the full report as JSON")
+    p.add_argument("--quick", action="store_true", help="fewer samples (about 20 s instead of a few minutes)")
+    p.add_argument("--out", default="out/stress", metavar="DIR", help="folder for the heat maps (default out/stress)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random input generators (default 0)")
+    p.set_defaults(func=_cmd_stress)
+    return p
