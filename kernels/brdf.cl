@@ -30,6 +30,7 @@
 #define D_GGX_TEXTBOOK 1
 #define D_GGX_SEED 2
 #define D_BECKMANN 3
+#define D_GGX_VTK 4
 
 #define G_SMITH_SEPARABLE 0
 #define G_SMITH_CORRELATED 1
@@ -157,6 +158,7 @@ float3 eval_model(float3 wi, float3 wo, float3 n, MaterialParams m,
     if (MODEL_D == D_GGX) D = D_ggx(NoH, sin2_h, m.alpha_d);
     else if (MODEL_D == D_GGX_TEXTBOOK) D = D_ggx_textbook(NoH, m.alpha_d);
     else if (MODEL_D == D_GGX_SEED) D = D_ggx_seed(NoH, m.alpha_d);
+    else if (MODEL_D == D_GGX_VTK) D = D_ggx_vtk(NoH, m.alpha_d);
     else D = D_beckmann(NoH, sin2_h, m.alpha_d);
     if (!has_h) D = 0.0f;
 

@@ -33,6 +33,18 @@ float D_ggx_textbook(float cos_h, float alpha)
     return a2 / (PBRVIZ_PI * d * d);
 }
 
+/* GGX in VTK's own float32 operation order (VTK 9.7.2 vtkPBRFunctions D_GGX):
+ * d = (cos a^2 - cos) cos + 1, D = a^2 / max(pi d^2, 1e-8). Mathematically the
+ * textbook form; it cancels near the peak like it, but with VTK's roundings,
+ * so pbrviz can reproduce VTK's bytes (model variant "vtk-bytes"). Not for accuracy. */
+float D_ggx_vtk(float cos_h, float alpha)
+{
+    if (cos_h <= 0.0f) return 0.0f;           /* chi+(n.h); VTK's n.h is clamped to >= 1e-5 anyway */
+    float a2 = sq(fmax(alpha, PBRVIZ_ALPHA_MIN));
+    float d = (cos_h * a2 - cos_h) * cos_h + 1.0f;
+    return a2 / fmax(PBRVIZ_PI * d * d, PBRVIZ_VTK_D_DENOM_MIN);
+}
+
 /* The seed's DistributionGGX with its guard nom / max(denom, 0.001): the
  * guard caps the peak at a^2/0.001, wrong whenever pi a^4 < 0.001 (r < 0.37). */
 float D_ggx_seed(float cos_h, float alpha)

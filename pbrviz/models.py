@@ -155,7 +155,7 @@ class Material:
 
 _CHOICES = {
     "kind": ("microfacet", "phong", "blinn-phong", "phong-normalized", "blinn-phong-normalized"),
-    "D": ("ggx", "ggx-textbook", "ggx-seed", "beckmann"),
+    "D": ("ggx", "ggx-textbook", "ggx-seed", "beckmann", "ggx-vtk"),
     "G": ("smith-separable", "smith-correlated", "smith-correlated-fast", "schlick-ggx", "vtk", "none"),
     "F": ("schlick", "dielectric", "conductor", "exact", "one"),
     "diffuse": ("none", "lambert", "seed"),
@@ -169,7 +169,7 @@ _CHOICES = {
 _CL_CODES = {
     "kind": ("KIND_MICROFACET", "KIND_PHONG", "KIND_BLINN_PHONG", "KIND_PHONG_NORMALIZED",
              "KIND_BLINN_PHONG_NORMALIZED"),
-    "D": ("D_GGX", "D_GGX_TEXTBOOK", "D_GGX_SEED", "D_BECKMANN"),
+    "D": ("D_GGX", "D_GGX_TEXTBOOK", "D_GGX_SEED", "D_BECKMANN", "D_GGX_VTK"),
     "G": ("G_SMITH_SEPARABLE", "G_SMITH_CORRELATED", "G_SMITH_CORRELATED_FAST", "G_SCHLICK_GGX",
           "G_VTK", "G_NONE"),
     "F": ("F_SCHLICK", "F_DIELECTRIC", "F_CONDUCTOR", "F_EXACT_MIX", "F_ONE"),
@@ -191,7 +191,7 @@ class BRDFModel:
     Attributes
     ----------
     kind : microfacet | phong | blinn-phong | phong-normalized | blinn-phong-normalized
-    D : ggx | ggx-textbook | ggx-seed | beckmann
+    D : ggx | ggx-textbook | ggx-seed | beckmann | ggx-vtk (VTK's float32 operation order)
     G : smith-separable | smith-correlated | smith-correlated-fast | schlick-ggx | vtk | none
     F : schlick | dielectric | conductor | exact (dielectric/conductor mixed by metallic) | one
     diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic))

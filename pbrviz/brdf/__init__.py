@@ -13,11 +13,11 @@ from .geometry import (G1_schlick_ggx, G1_smith_ggx, G_schlick_ggx, G_smith_corr
                        G_smith_separable, Lambda_ggx, V_smith_correlated,
                        V_smith_correlated_fast, V_smith_separable, V_vtk, k_schlick_direct,
                        k_schlick_ibl)
-from .ndf import D_beckmann, D_ggx, D_ggx_seed, D_ggx_textbook
+from .ndf import D_beckmann, D_ggx, D_ggx_seed, D_ggx_textbook, D_ggx_vtk
 from .phong import blinn_phong_norm, blinn_phong_specular, phong_norm, phong_specular
 
 __all__ = [
-    "D_ggx", "D_ggx_textbook", "D_ggx_seed", "D_beckmann",
+    "D_ggx", "D_ggx_textbook", "D_ggx_vtk", "D_ggx_seed", "D_beckmann",
     "G1_smith_ggx", "Lambda_ggx", "G_smith_separable", "G_smith_correlated",
     "V_smith_separable", "V_smith_correlated", "V_smith_correlated_fast",
     "G1_schlick_ggx", "G_schlick_ggx", "k_schlick_direct", "k_schlick_ibl", "V_vtk",

@@ -52,7 +52,7 @@ def eval_model(wi, wo, n, params, model):
     wi, wo, n = (np.broadcast_to(x, shape + (3,)) for x in (wi, wo, n))
     p = np.broadcast_to(p, shape + (p.shape[-1],))
     albedo, metallic = p[..., MAT["albedo"]], p[..., MAT["metallic"]]
-    zero3 = np.zeros(shape + (3,))
+    zero3 = np.zeros(shape + (3,), p.dtype)  # the working dtype (float32 under working_dtype)
 
     NoL, NoV = _dot(n, wi), _dot(n, wo)
     live = np.ones(shape, dtype=bool)
@@ -91,7 +91,7 @@ def eval_model(wi, wo, n, params, model):
             lobe = phong.phong_specular(RoV, shin)
         else:
             lobe = np.where(has_h, phong.blinn_phong_specular(NoH, shin), 0.0)
-        ones = np.ones(shape)
+        ones = np.ones(shape, p.dtype)
         if kind in ("phong", "blinn-phong"):
             f = albedo * col(kd + ks * lobe / np.maximum(NoL, COS_DIV_MIN))
         else:
@@ -112,6 +112,8 @@ def eval_model(wi, wo, n, params, model):
         D = ndf.D_ggx_textbook(NoH, ad)
     elif Dn == "ggx-seed":
         D = ndf.D_ggx_seed(NoH, ad)
+    elif Dn == "ggx-vtk":
+        D = ndf.D_ggx_vtk(NoH, ad)
     else:
         D = ndf.D_beckmann(NoH, sin2_h, ad)
     D = np.where(has_h, D, 0.0)
@@ -122,7 +124,7 @@ def eval_model(wi, wo, n, params, model):
             if Gn == "schlick-ggx":
                 G = geometry.G_schlick_ggx(NoL, NoV, ag)
             elif Gn == "none":
-                G = np.ones(shape)
+                G = np.ones(shape, p.dtype)
             else:
                 G = geometry.G_smith_separable(NoL, NoV, ag)
             Vis = (G / (4.0 * NoV * NoL + SEED_SPEC_EPS) if seed_denom
@@ -146,7 +148,7 @@ def eval_model(wi, wo, n, params, model):
         fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
         F = fd + (fc - fd) * col(metallic)  # OpenCL mix(a, b, t) = a + (b - a) t
     else:  # "one": the white furnace
-        F = np.ones(shape + (3,))
+        F = np.ones(shape + (3,), p.dtype)
 
     f = col(D * Vis) * F
     dn = model.diffuse

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import ALPHA_MIN, PI, SEED_D_DENOM_MIN
+from ..constants import ALPHA_MIN, PI, SEED_D_DENOM_MIN, VTK_D_DENOM_MIN
 from ._util import f64, sq
 
-__all__ = ["D_ggx", "D_ggx_textbook", "D_ggx_seed", "D_beckmann"]
+__all__ = ["D_ggx", "D_ggx_textbook", "D_ggx_vtk", "D_ggx_seed", "D_beckmann"]
 
 
 def D_ggx(cos_h, sin2_h, alpha):
@@ -45,6 +45,24 @@ def D_ggx_textbook(cos_h, alpha):
     d = sq(c) * (a2 - 1.0) + 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
         out = a2 / (PI * d * d)
+    return np.where(c > 0.0, out, 0.0)
+
+
+def D_ggx_vtk(cos_h, alpha):
+    """GGX in VTK's operation order, a^2 / max(pi ((cos a^2 - cos) cos + 1)^2, 1e-8).
+
+    VTK 9.7.2's ``D_GGX`` (vtkPBRFunctions); equal to :func:`D_ggx_textbook`
+    except for the guard. The float32 kernel reproduces VTK's roundings.
+
+    Examples
+    --------
+    >>> round(float(D_ggx_vtk(1.0, 0.5)), 6) == round(1 / (np.pi * 0.25), 6)
+    True
+    """
+    c = f64(cos_h)
+    a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
+    d = (c * a2 - c) * c + 1.0
+    out = a2 / np.maximum(PI * d * d, VTK_D_DENOM_MIN)
     return np.where(c > 0.0, out, 0.0)
 
 
