@@ -173,9 +173,13 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     Integration: multiple importance sampling (balance heuristic) of cosine-
     weighted and GGX-D-weighted directions, each on a deterministic midpoint
     grid (``method="quadrature"``) or a seeded stratified R2 sequence
-    (``method="qmc"``). The error estimate is the difference from the same
-    rule with a quarter of the samples (the rules converge faster than that,
-    so it is conservative).
+    (``method="qmc"``). The error estimate is |E(n) - E(n/4)| + |E(n/4) - E(n/16)|,
+    the same rule on grids of a half and a quarter of the side: the horizon
+    cuts the sample domain, so the rules converge only about like 1/side and
+    one difference alone can be smaller than the actual error (seen at
+    alpha ~ 0.002); the sum is ~3x the error there and no single accidental
+    agreement of two grids hides it (tests/test_identities.py checks it
+    against runs with 64x the samples).
 
     Parameters
     ----------
@@ -206,4 +210,6 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     side = max(int(np.sqrt(samples)), 8)
     E = np.stack([_albedo_once(m, material, float(u), side, method, backend, seed) for u in mu])
     Ec = np.stack([_albedo_once(m, material, float(u), side // 2, method, backend, seed) for u in mu])
-    return DirectionalAlbedo(E, np.abs(E - Ec), side * side)
+    Ecc = np.stack([_albedo_once(m, material, float(u), max(side // 4, 2), method, backend, seed)
+                    for u in mu])
+    return DirectionalAlbedo(E, np.abs(E - Ec) + np.abs(Ec - Ecc), side * side)
