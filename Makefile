@@ -29,10 +29,10 @@ xvfb:
 demo: $(STAMP)
 	$(VENV)/bin/pbrviz demo --out out
 
-test: $(STAMP)
+test: $(STAMP) xvfb
 	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
 
-test-all: $(STAMP)
+test-all: $(STAMP) xvfb
 	$(PY) -m pytest -q -p no:cacheprovider
 
 clean:

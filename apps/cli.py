@@ -123,6 +123,7 @@ def _cmd_demo(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import crosscheck_cmd, explore_cmd, stress_cmd
     ap = argparse.ArgumentParser(
         prog="pbrviz",
         description="See, check and measure physically based shading: BRDF lobes, "
@@ -170,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out", help="output folder (default: out)")
     p.add_argument("--size", default="768x768", metavar="WxH", help="size of the sphere grid (default 768x768)")
     p.set_defaults(func=_cmd_demo)
+    stress_cmd.add_parser(sub)
+    crosscheck_cmd.add_parser(sub)
+    explore_cmd.add_parser(sub)
     return ap
 
 

@@ -13,7 +13,15 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction"]
+__all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "TWIN_MODULES"]
+
+#: The modules holding the NumPy float64 twins of the kernels (DESIGN rule 1),
+#: each with an ``__all__`` naming its twins: ``pbrviz.brdf`` for the BRDF
+#: terms, ``pbrviz.render.raycast_np`` for ``raycast.cl`` and
+#: ``pbrviz.render.shade_np`` for ``shade.cl`` and the light/display helpers,
+#: ``pbrviz.lobe_np`` for ``lobe.cl``.
+#: ``tests/test_twins.py`` checks names and signatures in both directions.
+TWIN_MODULES = ("pbrviz.brdf", "pbrviz.render.raycast_np", "pbrviz.render.shade_np", "pbrviz.lobe_np")
 
 
 def kernel_dir() -> Path:

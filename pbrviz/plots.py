@@ -11,7 +11,7 @@ import numpy as np
 from .evaluate import eval_terms
 from .models import Material, model as get_model
 
-__all__ = ["plane_of_incidence", "plot_lobe_slices"]
+__all__ = ["plane_of_incidence", "plot_lobe_slices", "plot_lobe_polar"]
 
 
 def plane_of_incidence(theta_i_deg: float, n: int = 721):
@@ -69,6 +69,7 @@ def plot_lobe_slices(models=("learnopengl", "vtk", "filament", "exact"), *,
                 v = np.log10(1.0 + v)
             ax.plot(np.radians(deg), v, label=m.name, lw=1.4)
         ax.set_theta_zero_location("N")
+        ax.set_theta_direction(-1)  # clockwise: the light (negative angles) on the left
         ax.set_thetamin(-90)
         ax.set_thetamax(90)
         ax.set_title(f"roughness {r:g}", fontsize=10)
@@ -78,4 +79,80 @@ def plot_lobe_slices(models=("learnopengl", "vtk", "filament", "exact"), *,
     ylab = {"f_r": "f_r cos θi" if cosine else "f_r", "D": "D", "G": "G", "F": "F"}[term]
     fig.suptitle(f"{ylab} in the plane of incidence, θi = {theta_i:g}° "
                  f"({'log10(1+x)' if scale == 'log' else 'linear'})", fontsize=11)
+    return fig
+
+
+def plot_lobe_polar(lobes, *, labels=None, title: str | None = None, ax=None):
+    """The plane-of-incidence slice of 3D lobes (:func:`pbrviz.lobes.lobe`), for print.
+
+    The numbers are the meshes' own: each lobe grid has the light's azimuth
+    and the mirror azimuth as columns (:func:`pbrviz.lobes.lobe_slice`), so the
+    slice is exactly what the 3D plot shows, in its scale. The light is on the
+    left (negative angles), the mirror direction on the right.
+
+    Parameters
+    ----------
+    lobes : a lobe PolyData, or a sequence / MultiBlock of them (overlaid)
+    labels : sequence of str, optional
+        One per lobe; default "model term".
+    title : str, optional
+    ax : a matplotlib polar Axes to draw into, optional (else a new Figure)
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> from pbrviz.lobes import lobe, incident_direction        # doctest: +SKIP
+    >>> import pbrviz                                             # doctest: +SKIP
+    >>> m = lobe("exact", pbrviz.Material(roughness=0.3), "f_r", incident_direction(45))  # doctest: +SKIP
+    >>> plot_lobe_polar(m).savefig("slice.png")                   # doctest: +SKIP
+    """
+    from matplotlib.figure import Figure
+
+    from .lobes import lobe_slice
+
+    if hasattr(lobes, "point_data"):
+        meshes = [lobes]
+    elif hasattr(lobes, "keys") and hasattr(lobes, "n_blocks"):
+        meshes = [lobes[k] for k in lobes.keys()]
+    else:
+        meshes = list(lobes)
+    if not meshes:
+        raise ValueError("plot_lobe_polar needs at least one lobe mesh")
+    if ax is None:
+        fig = Figure(figsize=(5.6, 3.6), dpi=100, layout="constrained")
+        ax = fig.add_subplot(1, 1, 1, projection="polar")
+    else:
+        fig = ax.figure
+    wi = np.asarray(meshes[0].field_data["wi"])
+    theta_i = float(np.degrees(np.arccos(np.clip(wi[2], -1.0, 1.0))))
+    top = 0.0
+    for i, mesh in enumerate(meshes):
+        ang, val = lobe_slice(mesh)
+        fd = mesh.field_data
+        lab = labels[i] if labels is not None else f"{fd['model'][0]} {fd['term'][0]}"
+        ax.plot(np.radians(ang), val, lw=1.5, label=lab)
+        top = max(top, float(np.max(val)) if val.size else 0.0)
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)  # clockwise: negative angles (the light's side) on the left
+    ax.set_thetamin(-90)
+    ax.set_thetamax(90)
+    if top > 0:
+        ax.set_rmax(1.05 * top)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(4))
+    ax.tick_params(axis="y", labelsize=7)
+    fd = meshes[0].field_data
+    if str(fd["term"][0]) not in ("D", "G1"):  # terms with a light: show where it comes from
+        ax.annotate("", xy=(np.radians(-theta_i), ax.get_rmax()), xytext=(0, 0),
+                    arrowprops=dict(arrowstyle="<-", color="0.4"))
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.1), ncol=min(len(meshes), 3), fontsize=8,
+              frameon=False)
+    scale = "log10(1+x)" if str(fd["scale"][0]) == "log" else "linear"
+    cos = " × cos" if int(fd["cosine"][0]) else ""
+    ax.set_title(title or f"{fd['term'][0]}{cos} in the plane of incidence, "
+                          f"θi = {theta_i:.0f}° ({scale})", fontsize=10)
     return fig

@@ -1,0 +1,56 @@
+"""``pbrviz explore``: the interactive lobe explorer (a thin layer over :mod:`apps.explorer`)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+__all__ = ["add_parser"]
+
+
+def _cmd_explore(args):
+    from .explorer import Explorer, ExplorerState, parse_settings, screenshot
+
+    settings = parse_settings(args.set)  # every key and value checked before any window opens
+    if args.pane_size < 64 or args.pane_size > 4096:
+        raise ValueError(f"--pane-size must be in [64, 4096] pixels, got {args.pane_size}")
+    if args.screenshot:
+        out = Path(args.screenshot)
+        if out.suffix.lower() != ".png":
+            raise ValueError(f"--screenshot {out}: the file name must end in .png")
+        screenshot(out, settings, pane_size=args.pane_size)
+        shown = ", ".join(f"{k}={v}" for k, v in settings.items()) or "defaults"
+        print(f"wrote {out}  ({shown})")
+        return
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
+                                                 os.environ.get("WAYLAND_DISPLAY")):
+        raise ValueError("no display to open the explorer window on (DISPLAY is not set); "
+                         "use --screenshot PNG for one frame, or run it under Xvfb: "
+                         "xvfb-run pbrviz explore")
+    app = Explorer(ExplorerState(), pane_size=args.pane_size, off_screen=False)
+    app.set_many(settings)
+    app.show()
+
+
+def add_parser(sub):
+    """Register ``explore`` on the CLI's subparsers."""
+    from .explorer import KEYS
+
+    keys = "; ".join(f"{k}: {v}" for k, v in KEYS.items())
+    p = sub.add_parser(
+        "explore", help="the interactive lobe explorer (PyVista window)",
+        description="Open the lobe explorer: the selected BRDF term as a 3D lobe, a sphere "
+                    "shaded by pbrviz's OpenCL renderer, the same through VTK's PBR mode, and "
+                    "the seed's Phong for contrast, linked by sliders and buttons. With "
+                    "--screenshot it renders one frame offscreen and exits.",
+        epilog=f"settings (--set KEY=VALUE, repeatable): {keys}. "
+               "example: pbrviz explore --screenshot out/explore.png --set roughness=0.3 --set term=D")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="start with this setting (repeatable), e.g. --set roughness=0.3")
+    p.add_argument("--screenshot", metavar="PNG", default=None,
+                   help="render one frame offscreen, write it to PNG and exit")
+    p.add_argument("--pane-size", type=int, default=512, metavar="PX",
+                   help="pixels per side of each of the four panes (default 512)")
+    p.set_defaults(func=_cmd_explore)
+    return p

@@ -1,0 +1,552 @@
+"""BRDF lobes as 3D polar plots: a term over the hemisphere -> ``pyvista.PolyData``.
+
+A lobe is a surface whose radius along each direction ``w`` of the upper
+hemisphere is the value of one term there (BRDF Explorer's 3D plot). The terms
+(z-up shading frame, ``wi`` toward the light, both pointing away from the
+surface, f_r without the cosine, alpha = roughness²):
+
+======  ====================================================================
+``D``   the normal distribution over half-vector directions h = w
+``G1``  Smith masking G1(w) over directions (the G of the pair (n, w))
+``G``   masking-shadowing G(wi, w) over outgoing directions, wi fixed
+``F``   Fresnel over outgoing w: F at the angle between w and the half
+        vector of (wi, w) (mean of the RGB channels)
+``f_r`` the full BRDF f_r(wi, w) over outgoing w (mean of the RGB channels)
+======  ====================================================================
+
+Every value is the one :func:`pbrviz.eval_terms` reports for the same pair of
+directions (``D`` for (w, w), ``G1`` for (n, w), the others for (wi, w)).
+``cosine=True`` multiplies by a cosine: the direction's own cos(theta) for
+``D`` and ``G1`` (their projected forms; the projected D integrates to 1) and
+N.L = cos(theta_i) for the terms with a light (BRDF Explorer's "× N·L").
+``scale="log"`` plots log10(1 + x), as BRDF Explorer does.
+
+The grid is a (theta, phi) grid over the hemisphere, one point at the pole,
+``resolution`` = (n_theta, n_phi) uniform intervals as the coarsest spacing,
+refined geometrically around where the lobe is narrow (the pole for D, the
+mirror direction for f_r, the horizon for G1 and G): the spacing is alpha/12 at
+the peak and 8 % of the distance from it further out, so even roughness 0 (alpha clamped to
+:data:`pbrviz.constants.ALPHA_MIN`) is resolved.
+
+The NumPy backend evaluates the float64 twins (:mod:`pbrviz.lobe_np`); the
+OpenCL backend runs ``kernels/lobe.cl`` compiled for the model and the term
+only. Importing this module does not import pyvista; building a mesh does.
+
+Examples
+--------
+>>> import pbrviz
+>>> from pbrviz.lobes import lobe, incident_direction
+>>> mat = pbrviz.Material(base_color=0.9, metallic=1.0, roughness=0.3)
+>>> mesh = lobe("exact", mat, "f_r", incident_direction(45.0, 0.0))   # doctest: +SKIP
+>>> mesh.point_data["value"].max() > 0                                 # doctest: +SKIP
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import lobe_np
+from .evaluate import BACKENDS
+from .models import Material, material_params, model as get_model
+
+__all__ = ["TERMS", "SCALES", "incident_direction", "mirror_direction", "lobe_axes",
+           "lobe_directions", "lobe_values", "lobe", "lobes", "grid_values", "lobe_slice",
+           "incident_arrow", "mirror_arrow", "surface_disc", "hemisphere_grid",
+           "angle_labels", "add_context", "add_lobe", "plot_lobe", "font_file"]
+
+#: The lobe terms, in the order the explorer lists them.
+TERMS: tuple[str, ...] = ("D", "G1", "G", "F", "f_r")
+#: Radius scales: the value itself, or log10(1 + value).
+SCALES: tuple[str, ...] = ("linear", "log")
+
+_TWIN = {"D": lobe_np.lobe_D, "G1": lobe_np.lobe_G1, "G": lobe_np.lobe_G,
+         "F": lobe_np.lobe_F, "f_r": lobe_np.lobe_f_r}
+_HALF_PI = 0.5 * math.pi
+
+
+# --------------------------------------------------------------------------- directions
+
+def incident_direction(theta_deg: float, phi_deg: float = 0.0) -> np.ndarray:
+    """The unit direction at polar angle theta and azimuth phi (degrees), z up.
+
+    Examples
+    --------
+    >>> incident_direction(0.0).round(12).tolist()
+    [0.0, 0.0, 1.0]
+    >>> incident_direction(90.0, 90.0).round(12).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    t, p = math.radians(float(theta_deg)), math.radians(float(phi_deg))
+    return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)])
+
+
+def mirror_direction(wi) -> np.ndarray:
+    """The mirror reflection of ``wi`` about the normal z: (-x, -y, z)."""
+    w = np.asarray(wi, dtype=np.float64).reshape(3)
+    return np.array([-w[0], -w[1], w[2]])
+
+
+def _check_wi(wi) -> np.ndarray:
+    try:
+        w = np.asarray(wi, dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        raise ValueError(f"wi must be a 3-vector, got {wi!r}") from None
+    n = float(np.linalg.norm(w))
+    if not math.isfinite(n) or n == 0.0:
+        raise ValueError(f"wi must be a finite non-zero 3-vector, got {tuple(w.tolist())}")
+    w = w / n
+    if w[2] < 0.0:
+        raise ValueError(f"wi must point into the upper hemisphere (z >= 0), got {tuple(w.tolist())}")
+    return w
+
+
+def _check(term, scale, backend):
+    if term not in TERMS:
+        raise ValueError(f"term must be one of {', '.join(TERMS)}, got {term!r}")
+    if scale not in SCALES:
+        raise ValueError(f"scale must be one of {', '.join(SCALES)}, got {scale!r}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+
+
+def _resolution(resolution) -> tuple[int, int]:
+    if isinstance(resolution, (int, np.integer)):
+        nt, nphi = int(resolution), 2 * int(resolution)
+    else:
+        try:
+            nt, nphi = (int(v) for v in resolution)
+        except (TypeError, ValueError):
+            raise ValueError(f"resolution must be an int or (n_theta, n_phi), got {resolution!r}") from None
+    if nt < 2 or nphi < 4:
+        raise ValueError(f"resolution must have n_theta >= 2 and n_phi >= 4, got ({nt}, {nphi})")
+    return nt, nphi + (nphi % 2)  # even n_phi: phi_i and phi_i + 180° are both columns
+
+
+def _lobe_width(m, params) -> float:
+    """Angular width (radians) of the model's specular lobe: alpha, or Phong's ~ sqrt(2/(n+2))."""
+    if m.kind == "microfacet":
+        return float(params[4])  # alpha_d after the min-roughness and ALPHA_MIN clamps
+    return math.sqrt(2.0 / (float(params[21]) + 2.0))  # shininess
+
+
+def _graded_side(length: float, s0: float, smax: float, growth: float) -> np.ndarray:
+    """Offsets 0 .. length: spacing s0 near 0, then (growth - 1) x the offset, at most smax.
+
+    A spacing proportional to the distance from the peak keeps the relative
+    resolution of a peaked lobe the same at every distance (its tails included).
+    """
+    if length <= 0.0:
+        return np.zeros(1)
+    pts = [0.0]
+    while pts[-1] < length:
+        pts.append(pts[-1] + min(max(s0, (growth - 1.0) * pts[-1]), smax))
+    out = np.array(pts)
+    return out * (length / out[-1])
+
+
+def _graded_axis(lo, hi, center, s0, smax, growth=1.08):
+    left = center - _graded_side(center - lo, s0, smax, growth)[::-1]
+    right = center + _graded_side(hi - center, s0, smax, growth)[1:]
+    return np.concatenate([left, right])
+
+
+def lobe_axes(model, material: Material, term: str, wi, *, resolution=(90, 180),
+              refine: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The (theta, phi) axes of a lobe's grid, radians; theta[0] = 0 is the pole.
+
+    ``phi`` starts at the azimuth of ``wi``, so the plane of incidence
+    (phi_i and phi_i + pi) is always two columns of the grid.
+    """
+    m = get_model(model)
+    w = _check_wi(wi)
+    nt, nphi = _resolution(resolution)
+    params = material_params(m, material)
+    phi_i = math.atan2(w[1], w[0]) if (w[0] or w[1]) else 0.0
+    dt, dphi = _HALF_PI / nt, 2.0 * math.pi / nphi
+    width = _lobe_width(m, params)
+    s0 = width / 12.0
+    theta = np.linspace(0.0, _HALF_PI, nt + 1)
+    phi = phi_i + dphi * np.arange(nphi)
+    if not refine or s0 >= dt:
+        return theta, phi
+    if term == "D":
+        theta = _graded_axis(0.0, _HALF_PI, 0.0, s0, dt)
+    elif term in ("G1", "G"):  # masking falls from 1 to 0 within ~alpha of the horizon
+        theta = _graded_axis(0.0, _HALF_PI, _HALF_PI, s0, dt)
+    elif term == "f_r":  # the specular peak sits near the mirror direction, about 2 alpha wide
+        theta_i = math.acos(min(max(w[2], -1.0), 1.0))
+        theta = _graded_axis(0.0, _HALF_PI, theta_i, 2.0 * s0, dt)
+        sin_t = math.sin(theta_i)
+        sphi = min(2.0 * s0 / max(sin_t, 1e-12), dphi)
+        if sphi < dphi:
+            phi_p = phi_i + math.pi
+            ax = _graded_axis(phi_p - math.pi, phi_p + math.pi, phi_p, sphi, dphi)
+            phi = ax[:-1]  # phi_p + pi is phi_p - pi again
+            if phi.size % 2:  # keep phi_i + pi (the centre) and phi_i (the first) as columns
+                phi = np.insert(phi, 1, 0.5 * (phi[0] + phi[1]))
+    return theta, phi
+
+
+def lobe_directions(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Unit directions of the grid: the pole, then each theta row (theta[1:]) over phi."""
+    t, p = np.meshgrid(theta[1:], phi, indexing="ij")
+    st = np.sin(t)
+    rows = np.stack([st * np.cos(p), st * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
+    return np.concatenate([[[0.0, 0.0, 1.0]], rows])
+
+
+# --------------------------------------------------------------------------- values
+
+def lobe_values(model, material: Material, term: str, wi, directions, *, cosine: bool = False,
+                scale: str = "linear", backend: str = "numpy") -> np.ndarray:
+    """The lobe's value at each direction: the term, × cosine, in the scale.
+
+    Parameters
+    ----------
+    model : str or BRDFModel
+    material : Material
+    term : {"D", "G1", "G", "F", "f_r"}
+    wi : (3,) array_like
+        Toward the light, upper hemisphere (normalised here).
+    directions : (N, 3) array_like
+        Unit directions (half vectors for D).
+    cosine : bool, default False
+        × cos(theta) of the direction for D and G1, × cos(theta_i) for G, F, f_r.
+    scale : {"linear", "log"}
+        ``log`` gives log10(1 + value).
+    backend : {"numpy", "opencl"}
+        float64 twins, or the float32 kernel compiled for this term only.
+
+    Returns
+    -------
+    ndarray (N,)
+        float64 for numpy, float32 for opencl.
+    """
+    _check(term, scale, backend)
+    m = get_model(model)
+    if not isinstance(material, Material):
+        raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
+    w = _check_wi(wi)
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    params = material_params(m, material)
+    if backend == "opencl":
+        from .cl.lobe import lobe_cl
+
+        return lobe_cl(m, params, term, w, d, cosine=cosine, log_scale=(scale == "log"))
+    fn = _TWIN[term]
+    v = fn(d, params, m) if term in ("D", "G1") else fn(w, d, params, m)
+    if cosine:
+        v = v * np.maximum(d[:, 2] if term in ("D", "G1") else w[2], 0.0)
+    if scale == "log":
+        v = lobe_np.log10_1p(v)
+    return np.asarray(v, dtype=np.float64)
+
+
+# --------------------------------------------------------------------------- meshes
+
+def _faces(nt_rows: int, nphi: int) -> np.ndarray:
+    """Triangles of the pole fan and the quads between rows, outward facing."""
+    j = np.arange(nphi)
+    jn = (j + 1) % nphi
+    fan = np.stack([np.zeros(nphi, int), 1 + j, 1 + jn], -1)
+    r = np.arange(nt_rows - 1)[:, None]
+    a = 1 + r * nphi + j
+    b = 1 + r * nphi + jn
+    c = 1 + (r + 1) * nphi + jn
+    d = 1 + (r + 1) * nphi + j
+    quads = np.concatenate([np.stack([a, d, c], -1).reshape(-1, 3),
+                            np.stack([a, c, b], -1).reshape(-1, 3)])
+    tris = np.concatenate([fan, quads])
+    return np.hstack([np.full((len(tris), 1), 3), tris]).ravel()
+
+
+def lobe(model, material: Material, term: str, wi, *, resolution=(90, 180), refine: bool = True,
+         scale: str = "linear", cosine: bool = False, backend: str = "numpy"):
+    """A term as a 3D polar plot over the hemisphere.
+
+    Parameters
+    ----------
+    model : str or BRDFModel
+        A preset of :data:`pbrviz.MODELS` or a model.
+    material : Material
+    term : {"D", "G1", "G", "F", "f_r"}
+        See the module docstring for what each is over.
+    wi : (3,) array_like
+        Toward the light, in the upper hemisphere (:func:`incident_direction`).
+    resolution : int or (int, int), default (90, 180)
+        Uniform (theta, phi) intervals: the coarsest spacing of the grid.
+    refine : bool, default True
+        Refine the grid geometrically where the lobe is narrow.
+    scale : {"linear", "log"}
+    cosine : bool, default False
+    backend : {"numpy", "opencl"}
+
+    Returns
+    -------
+    pyvista.PolyData
+        Triangles; each point is ``radius * w``. Point data: ``value`` (the
+        radius: the term, × cosine, in the scale), ``linear`` (before the log),
+        ``theta``, ``phi`` (radians) and ``direction``. Field data: ``term``,
+        ``model``, ``scale``, ``cosine``, ``wi``, ``theta_axis``, ``phi_axis``,
+        ``max_value`` and ``nonfinite`` (values replaced by 0; always 0).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mesh = lobe("learnopengl", pbrviz.Material(roughness=0.4), "D",
+    ...             incident_direction(30.0))                       # doctest: +SKIP
+    >>> mesh.point_data["value"][0]                  # D at the normal  # doctest: +SKIP
+    """
+    import pyvista as pv
+
+    _check(term, scale, backend)
+    m = get_model(model)
+    w = _check_wi(wi)
+    theta, phi = lobe_axes(m, material, term, w, resolution=resolution, refine=refine)
+    dirs = lobe_directions(theta, phi)
+    lin = np.asarray(lobe_values(m, material, term, w, dirs, cosine=cosine, backend=backend),
+                     dtype=np.float64)
+    bad = ~np.isfinite(lin)
+    lin[bad] = 0.0  # never happens (tests check); a NaN must not reach the picture
+    value = lobe_np.log10_1p(lin) if scale == "log" else lin
+    radius = np.maximum(value, 0.0)
+    mesh = pv.PolyData(dirs * radius[:, None], faces=_faces(len(theta) - 1, len(phi)))
+    t, p = np.meshgrid(theta[1:], phi, indexing="ij")
+    mesh.point_data["value"] = value
+    mesh.point_data["linear"] = lin
+    mesh.point_data["theta"] = np.concatenate([[0.0], t.ravel()])
+    mesh.point_data["phi"] = np.concatenate([[phi[0]], p.ravel()])
+    mesh.point_data["direction"] = dirs
+    mesh.point_data.active_scalars_name = "value"
+    fd = mesh.field_data
+    fd["term"] = [term]
+    fd["model"] = [m.name]
+    fd["scale"] = [scale]
+    fd["backend"] = [backend]
+    fd["cosine"] = np.array([int(bool(cosine))])
+    fd["wi"] = w
+    fd["theta_axis"] = theta
+    fd["phi_axis"] = phi
+    fd["max_value"] = np.array([float(value.max()) if value.size else 0.0])
+    fd["nonfinite"] = np.array([int(bad.sum())])
+    return mesh
+
+
+def lobes(models, material: Material, terms, wi, **kwargs):
+    """Several lobes to overlay: every model × every term, as a ``pyvista.MultiBlock``.
+
+    ``models`` and ``terms`` are a name or a sequence of names; blocks are named
+    ``"model:term"``. Keyword arguments go to :func:`lobe`.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mb = lobes(["learnopengl", "exact"], pbrviz.Material(), "f_r",
+    ...            incident_direction(45))                                 # doctest: +SKIP
+    >>> mb.keys()                                                          # doctest: +SKIP
+    ['learnopengl:f_r', 'exact:f_r']
+    """
+    import pyvista as pv
+
+    models = [models] if isinstance(models, str) or not hasattr(models, "__iter__") else list(models)
+    terms = [terms] if isinstance(terms, str) else list(terms)
+    mb = pv.MultiBlock()
+    for mname in models:
+        for t in terms:
+            mesh = lobe(mname, material, t, wi, **kwargs)
+            mb.append(mesh, f"{get_model(mname).name}:{t}")
+    return mb
+
+
+def grid_values(mesh, name: str = "linear"):
+    """(theta, phi, values (n_theta, n_phi)) of a lobe, the pole row repeated.
+
+    For quadrature over the hemisphere and for slices.
+    """
+    theta = np.asarray(mesh.field_data["theta_axis"])
+    phi = np.asarray(mesh.field_data["phi_axis"])
+    v = np.asarray(mesh.point_data[name], dtype=np.float64)
+    grid = np.concatenate([np.full((1, phi.size), v[0]), v[1:].reshape(theta.size - 1, phi.size)])
+    return theta, phi, grid
+
+
+def lobe_slice(mesh, name: str = "value"):
+    """The lobe in the plane of incidence: signed theta (degrees) and values.
+
+    Negative angles are on the side of the light (azimuth phi_i), positive on
+    the mirror side (phi_i + 180°), as :func:`pbrviz.plots.plane_of_incidence`.
+    The numbers are the mesh's own (its grid has both azimuths as columns).
+    """
+    theta, phi, grid = grid_values(mesh, name)
+    wi = np.asarray(mesh.field_data["wi"])
+    phi_i = math.atan2(wi[1], wi[0]) if (wi[0] or wi[1]) else 0.0
+
+    def column(target):
+        d = np.abs((phi - target + math.pi) % (2 * math.pi) - math.pi)
+        return int(np.argmin(d))
+
+    light, mirror = column(phi_i), column(phi_i + math.pi)
+    ang = np.concatenate([-np.degrees(theta[:0:-1]), np.degrees(theta)])
+    val = np.concatenate([grid[:0:-1, light], grid[:, mirror]])
+    return ang, val
+
+
+# --------------------------------------------------------------------------- context geometry
+
+def font_file() -> str | None:
+    """A TrueType font with Greek letters (matplotlib's DejaVu Sans) for VTK text; None if absent.
+
+    VTK's built-in fonts have no θ or φ.
+    """
+    from pathlib import Path
+
+    try:
+        import matplotlib
+
+        f = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+    except Exception:  # pragma: no cover - matplotlib is a dependency
+        return None
+    return str(f) if f.is_file() else None
+
+
+def incident_arrow(wi, *, length: float = 1.25):
+    """An arrow from ``length * wi`` to the origin: the light arriving."""
+    import pyvista as pv
+
+    w = _check_wi(wi)
+    return pv.Arrow(start=w * length, direction=-w, scale=length, tip_length=0.14,
+                    tip_radius=0.035, shaft_radius=0.009)
+
+
+def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
+    """A short arrow along the mirror direction of ``wi``, from radius ``start`` to ``length``.
+
+    It starts outside the unit hemisphere so that it points at a narrow specular
+    lobe (drawn to radius 1) without hiding it.
+    """
+    import pyvista as pv
+
+    m = mirror_direction(_check_wi(wi))
+    return pv.Arrow(start=m * start, direction=m, scale=length - start, tip_length=0.4,
+                    tip_radius=0.12, shaft_radius=0.04)
+
+
+def surface_disc(radius: float = 1.3, *, resolution: int = 96):
+    """The surface: a disc in the z = 0 plane around the origin."""
+    import pyvista as pv
+
+    return pv.Disc(center=(0.0, 0.0, 0.0), inner=0.0, outer=radius, normal=(0.0, 0.0, 1.0),
+                   r_res=1, c_res=resolution)
+
+
+def hemisphere_grid(radius: float = 1.0, *, theta_step: float = 15.0, phi_step: float = 30.0,
+                    resolution: int = 90):
+    """Parallels every ``theta_step`` and meridians every ``phi_step`` degrees, as lines.
+
+    Note: these are the BRDF angles (theta polar from z, phi azimuth), not
+    ``pyvista.Sphere``'s (there ``theta`` is the azimuth and ``phi`` the polar angle).
+    """
+    import pyvista as pv
+
+    lines, pts = [], []
+
+    def polyline(p):
+        start = sum(len(q) for q in pts)
+        pts.append(p)
+        lines.append(np.concatenate([[len(p)], start + np.arange(len(p))]))
+
+    u = np.linspace(0.0, 2.0 * math.pi, 4 * resolution + 1)
+    for t in np.radians(np.arange(theta_step, 90.0 + 1e-9, theta_step)):
+        polyline(radius * np.stack([math.sin(t) * np.cos(u), math.sin(t) * np.sin(u),
+                                    np.full_like(u, math.cos(t))], -1))
+    v = np.linspace(0.0, _HALF_PI, resolution + 1)
+    for p in np.radians(np.arange(0.0, 360.0 - 1e-9, phi_step)):
+        polyline(radius * np.stack([np.sin(v) * math.cos(p), np.sin(v) * math.sin(p), np.cos(v)], -1))
+    return pv.PolyData(np.concatenate(pts), lines=np.concatenate(lines))
+
+
+def angle_labels(radius: float = 1.0, *, theta_step: float = 30.0, phi_step: float = 90.0,
+                 phi_label: float = 90.0):
+    """Label positions and texts: theta along the meridian at ``phi_label`` and phi on the rim.
+
+    Returns ``(points (K, 3), labels list[str])``.
+    """
+    pts, labels = [], []
+    pl = math.radians(phi_label)
+    for td in np.arange(theta_step, 90.0 + 1e-9, theta_step):
+        t = math.radians(td)
+        pts.append(1.04 * radius * np.array([math.sin(t) * math.cos(pl), math.sin(t) * math.sin(pl),
+                                             math.cos(t)]))
+        labels.append(f"θ {td:g}°")
+    for pd in np.arange(0.0, 360.0 - 1e-9, phi_step):
+        p = math.radians(pd)
+        pts.append(1.18 * radius * np.array([math.cos(p), math.sin(p), 0.0]))
+        labels.append(f"φ {pd:g}°")
+    return np.array(pts), labels
+
+
+def add_context(plotter, wi, *, radius: float = 1.0, labels: bool = True, font_size: int = 12):
+    """Add the surface disc, the hemisphere grid, the incident and mirror arrows.
+
+    Returns a dict of the actors (``disc``, ``grid``, ``incident``, ``mirror``,
+    ``labels``), none of them pickable. To follow a new ``wi``, copy
+    :func:`incident_arrow` / :func:`mirror_arrow` into the arrows' datasets
+    (``actors["incident"].mapper.dataset.copy_from(...)``).
+    """
+    out = {}
+    out["disc"] = plotter.add_mesh(surface_disc(1.3 * radius), color="#9aa3ad", opacity=0.30,
+                                   pickable=False, name="ctx-disc", show_scalar_bar=False)
+    out["grid"] = plotter.add_mesh(hemisphere_grid(radius), color="#c8ced6", opacity=0.35,
+                                   line_width=1, pickable=False, name="ctx-grid")
+    out["incident"] = plotter.add_mesh(incident_arrow(wi, length=1.25 * radius), color="#ffb000",
+                                       pickable=False, name="ctx-incident")
+    out["mirror"] = plotter.add_mesh(mirror_arrow(wi, length=1.25 * radius), color="#5ab4ff",
+                                     pickable=False, name="ctx-mirror")
+    if labels:
+        pts, text = angle_labels(radius)
+        out["labels"] = plotter.add_point_labels(pts, text, font_size=font_size, text_color="#dde3ea",
+                                                 shape=None, show_points=False, always_visible=True,
+                                                 name="ctx-labels", pickable=False,
+                                                 font_file=font_file())
+    return out
+
+
+def add_lobe(plotter, mesh, *, cmap: str = "inferno", clim=None, scalar_bar: bool = True,
+             name: str = "lobe", **kwargs):
+    """Add a lobe coloured by its value (smooth shading); returns the actor."""
+    v = np.asarray(mesh.point_data["value"])
+    top = float(v.max()) if v.size else 1.0
+    clim = clim or (0.0, top if top > 0 else 1.0)
+    sbar = dict(title=f"{mesh.field_data['term'][0]}\n",
+                n_labels=3, fmt="%.3g", vertical=True, position_x=0.83, position_y=0.07,
+                height=0.36, width=0.045, color="#dde3ea", title_font_size=12, label_font_size=11)
+    return plotter.add_mesh(mesh, scalars="value", cmap=cmap, clim=clim, smooth_shading=True,
+                            show_scalar_bar=scalar_bar, scalar_bar_args=sbar if scalar_bar else None,
+                            name=name, **kwargs)
+
+
+def plot_lobe(model, material: Material, term: str, wi, *, plotter=None, off_screen=None,
+              **kwargs):
+    """One lobe with its context in a new (or given) Plotter; returns the plotter.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> p = plot_lobe("vtk", pbrviz.Material(roughness=0.3), "f_r", incident_direction(45),
+    ...               off_screen=True)                                   # doctest: +SKIP
+    >>> p.screenshot("lobe.png")                                         # doctest: +SKIP
+    """
+    import pyvista as pv
+
+    mesh = lobe(model, material, term, wi, **kwargs)
+    p = plotter or pv.Plotter(off_screen=off_screen)
+    top = float(mesh.field_data["max_value"][0])
+    actor = add_lobe(p, mesh)
+    if top > 0:
+        actor.scale = (1.0 / top,) * 3  # fit the lobe into the unit hemisphere of the context
+    add_context(p, wi)
+    p.camera_position = [(2.6, -3.6, 2.4), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
+    return p

@@ -1,0 +1,290 @@
+"""The lobe explorer (apps/explorer.py): state, controls -> panes, screenshot, CLI, a real window.
+
+The app is built offscreen once (small panes, for speed) and driven through
+the same callbacks its widgets call. The real-window test runs the explorer in
+a child process on an Xvfb display.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pv = pytest.importorskip("pyvista")
+
+from pbrviz_apps import explorer as ex  # noqa: E402
+from pbrviz_apps.cli import main  # noqa: E402
+
+PANE = 160
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = ex.Explorer(ex.ExplorerState(), pane_size=PANE, off_screen=True)
+    a.render()
+    yield a
+    a.close()
+
+
+def _snapshot(a):
+    return dict(frames=dict(a.frames), points=np.array(a.lobe_mesh.points, copy=True),
+                pbr=a.images["pbr"].copy(), phong=a.images["phong"].copy(),
+                light=tuple(a.vtk_light.position), rough=a.vtk_actor.prop.roughness)
+
+
+def _changed(before, a):
+    """Which panes were redrawn since ``before`` (by the redraw counters)."""
+    return {p for p in ex.PANES if a.frames[p] != before["frames"][p]}
+
+
+def test_settings_parse_and_report_allowed_values():
+    assert ex.parse_setting("roughness=0.3") == ("roughness", 0.3)
+    assert ex.parse_setting("term=D") == ("term", "D")
+    assert ex.parse_setting("log=on") == ("log_scale", True)
+    assert ex.parse_setting("base_color=#ff8000")[1] == pytest.approx((1.0, 128 / 255, 0.0))
+    assert ex.parse_setting("base_color=0.9,0.6,0.2") == ("base_color", (0.9, 0.6, 0.2))
+    with pytest.raises(ValueError, match="unknown setting 'shine'; the settings are: model, material"):
+        ex.parse_setting("shine=3")
+    with pytest.raises(ValueError, match=r"term: 'X' is not one of: D, G1, G, F, f_r"):
+        ex.parse_setting("term=X")
+    with pytest.raises(ValueError, match=r"roughness: expected a number in \[0, 1\]"):
+        ex.parse_setting("roughness=1.5")
+    with pytest.raises(ValueError, match="theta"):
+        ex.parse_setting("theta=91")
+    with pytest.raises(ValueError, match="is not one of: learnopengl, vtk"):
+        ex.parse_setting("model=cook")
+    with pytest.raises(ValueError, match="key=value"):
+        ex.parse_setting("roughness")
+
+
+def test_roughness_redraws_lobe_and_opencl_panes_vtk_lags(app):
+    before = _snapshot(app)
+    assert app.set("roughness", 0.6)
+    assert _changed(before, app) == {"lobe", "pbr", "phong"}       # the VTK pane lags behind
+    assert not np.allclose(app.lobe_mesh.points.shape, before["points"].shape) or \
+        not np.allclose(app.lobe_mesh.points, before["points"])
+    assert np.any(app.images["pbr"] != before["pbr"])
+    assert np.any(app.images["phong"] != before["phong"])
+    assert app.vtk_actor.prop.roughness == before["rough"]
+    assert app.flush_vtk()                                           # ... and catches up
+    assert app.frames["vtk"] == before["frames"]["vtk"] + 1
+    assert app.vtk_actor.prop.roughness == pytest.approx(0.6)
+    assert not app.flush_vtk()                                       # nothing pending now
+
+
+@pytest.mark.parametrize("key,value", [("term", "D"), ("log_scale", True), ("cosine", True),
+                                       ("term", "G1"), ("log_scale", False), ("cosine", False)])
+def test_lobe_options_change_only_the_lobe(app, key, value):
+    before = _snapshot(app)
+    assert app.set(key, value)
+    assert _changed(before, app) == {"lobe"}
+    assert np.array_equal(app.images["pbr"], before["pbr"])
+    assert app.lobe_mesh.field_data["term"][0] == app.state.term
+    assert app.lobe_mesh.field_data["scale"][0] == ("log" if app.state.log_scale else "linear")
+
+
+def test_model_changes_lobe_and_pbr_only(app):
+    before = _snapshot(app)
+    assert app.set("model", "exact")
+    assert _changed(before, app) == {"lobe", "pbr"}
+    assert app.lobe_mesh.field_data["model"][0] == "exact"
+    assert app.readouts["pbr_title"].endswith("exact")
+    app.set("model", "learnopengl")
+
+
+def test_light_follows_the_incident_angles(app):
+    before = _snapshot(app)
+    app.set("theta", 70.0)
+    app.set("phi", 120.0)
+    assert _changed(before, app) == {"lobe", "pbr", "phong"}
+    app.flush_vtk()
+    wi = app.state.wi()
+    np.testing.assert_allclose(np.array(app.vtk_light.position) / 10.0, wi, atol=1e-12)
+    np.testing.assert_allclose(app.lobe_mesh.field_data["wi"], wi, atol=1e-12)
+    assert np.any(app.images["pbr"] != before["pbr"])
+
+
+def test_material_preset_and_metallic(app):
+    app.set("material", "copper")
+    assert app.state.metallic is None and app.state.effective_metallic() == 1.0
+    app.set("metallic", 0.25)
+    mat = app.state.material_obj()
+    assert mat.metallic == 0.25 and mat.name == "copper"
+    app.set("base_color", "0.2,0.4,0.8")
+    assert app.state.material_obj().base_color == pytest.approx((51 / 255, 102 / 255, 204 / 255))
+    app.flush_vtk()
+    assert app.vtk_actor.prop.metallic == pytest.approx(0.25)
+    app.set("material", "gold")
+    assert app.state.base_color is None
+
+
+def test_widgets_call_the_same_callbacks(app):
+    """A slider, a radio button and a checkbox, operated as VTK operates them."""
+    w, _, _ = app._widgets["roughness"]
+    w.GetRepresentation().SetValue(0.42)
+    w.InvokeEvent("InteractionEvent")
+    assert app.state.roughness == pytest.approx(0.42)
+    radio = app._radio["F"]
+    radio.GetRepresentation().SetState(1)
+    radio.InvokeEvent("StateChangedEvent")
+    assert app.state.term == "F" and app.lobe_mesh.field_data["term"][0] == "F"
+    assert all(app._radio[t].GetRepresentation().GetState() == int(t == "F") for t in app._radio)
+    box = app._checks["log_scale"]
+    box.GetRepresentation().SetState(1)
+    box.InvokeEvent("StateChangedEvent")
+    assert app.state.log_scale is True
+    app.set("log_scale", False)
+    assert box.GetRepresentation().GetState() == 0                    # set() moves the widget
+    app.set("theta", 33.0)
+    assert app._widgets["theta"][0].GetRepresentation().GetValue() == pytest.approx(33.0)
+    assert "33" in app._widgets["theta"][1].GetInput()
+
+
+def test_bad_values_through_set_are_rejected(app):
+    with pytest.raises(ValueError, match="roughness"):
+        app.set("roughness", 2.0)
+    with pytest.raises(ValueError, match="unknown setting"):
+        app.set("shininess", 3)
+
+
+@pytest.mark.parametrize("settings", [dict(roughness=0.0, theta=90.0), dict(roughness=1.0, theta=90.0),
+                                      dict(roughness=0.0, theta=0.0, log_scale=True, cosine=True)])
+def test_extreme_settings_stay_finite(app, settings):
+    app.set_many(settings)
+    for term in ex._terms():
+        app.set("term", term)
+        assert np.isfinite(app.lobe_mesh.points).all()
+        assert int(app.lobe_mesh.field_data["nonfinite"][0]) == 0
+        assert np.isfinite(app.lobe_actor.scale).all()
+    app.render()
+    assert np.isfinite(app.diff)
+    for name in ("pbr", "phong"):
+        assert app.images[name].dtype == np.uint8
+    app.set_many(dict(roughness=0.3, theta=45.0, log_scale=False, cosine=False, term="f_r"))
+
+
+def test_pick_reads_the_lobe_value(app):
+    from pbrviz.lobes import lobe_values, mirror_direction
+
+    s = app.state
+    d = mirror_direction(s.wi())
+    v = app.pick_direction(3.0 * d)               # a picked point on the (scaled) lobe
+    ref = lobe_values(s.model, s.material_obj(), s.term, s.wi(), d[None, :])[0]
+    assert v == pytest.approx(ref, rel=1e-12)
+    assert f"{s.term} = " in app.readouts["lobe_info"]
+    app.set("roughness", 0.5)                     # the readout follows the lobe
+    assert app.picked[2] == pytest.approx(
+        lobe_values(s.model, s.material_obj(), s.term, s.wi(), d[None, :])[0], rel=1e-9)
+
+
+def test_vtk_pane_matches_pbrviz_vtk_model(app):
+    app.set("model", "vtk")
+    app.render()
+    assert app.diff < 0.1, app.diff               # mean abs. difference in 8-bit levels
+    assert "mean abs. difference" in app.readouts["vtk_info"]
+    app.set("model", "learnopengl")
+
+
+def test_screenshot_has_the_panes(app, tmp_path):
+    img = np.asarray(app.screenshot(tmp_path / "shot.png"))
+    H, W = img.shape[:2]
+    assert (H, W) == (2 * PANE, 2 * PANE + ex._PANEL_PX)
+    assert (tmp_path / "shot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    quads = {"lobe": img[:PANE, :PANE], "pbr": img[:PANE, PANE:2 * PANE],
+             "phong": img[PANE:, :PANE], "vtk": img[PANE:, PANE:2 * PANE],
+             "controls": img[:, 2 * PANE:]}
+    for name, q in quads.items():
+        assert q.reshape(-1, 3).std(axis=0).max() > 8, f"{name} pane is blank"
+    # the sphere panes show the sphere: the centre differs from the corner background
+    for name in ("pbr", "phong", "vtk"):
+        q = quads[name].astype(int)
+        assert np.abs(q[PANE // 2 - 10:PANE // 2 + 10, PANE // 2 - 10:PANE // 2 + 10].mean((0, 1))
+                      - q[PANE - 4, PANE - 4]).max() > 5 or name == "phong"
+    # the pbrviz pane is exactly the OpenCL image (no resampling)
+    assert np.array_equal(quads["pbr"][20:-20, 20:-20], app.images["pbr"][20:-20, 20:-20])
+
+
+def test_cli_screenshot_writes_png(tmp_path, capsys):
+    out = tmp_path / "explore.png"
+    rc = main(["explore", "--screenshot", str(out), "--set", "roughness=0.3", "--set", "term=D",
+               "--pane-size", "128"])
+    assert rc == 0, capsys.readouterr().err
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from PIL import Image
+
+    assert Image.open(out).size == (2 * 128 + ex._PANEL_PX, 2 * 128)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_cli_bad_setting_exits_2(tmp_path, capsys):
+    out = tmp_path / "x.png"
+    assert main(["explore", "--screenshot", str(out), "--set", "rough=0.3"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown setting 'rough'" in err and "roughness" in err
+    assert main(["explore", "--screenshot", str(out), "--set", "term=V"]) == 2
+    assert "D, G1, G, F, f_r" in capsys.readouterr().err
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- a real window
+
+@pytest.fixture(scope="module")
+def xvfb_display():
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.skip("Xvfb not found (make test installs it: apt-get install xvfb)")
+    for n in range(99, 130):
+        if Path(f"/tmp/.X{n}-lock").exists() or Path(f"/tmp/.X11-unix/X{n}").exists():
+            continue
+        proc = subprocess.Popen([exe, f":{n}", "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(100):
+            if Path(f"/tmp/.X11-unix/X{n}").exists() or proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        if proc.poll() is None and Path(f"/tmp/.X11-unix/X{n}").exists():
+            yield f":{n}"
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            return
+        proc.kill()
+    pytest.skip("Xvfb could not be started on any display :99-:129")
+
+
+_GUI_SCRIPT = r"""
+import sys
+from pbrviz_apps.explorer import Explorer, ExplorerState
+app = Explorer(ExplorerState(), pane_size=160, off_screen=False)
+app.open()
+cls = app.plotter.render_window.GetClassName()
+app.set("roughness", 0.6)
+app.set("term", "D")
+for _ in range(5):
+    app.plotter.update()
+    app.tick()
+app.flush_vtk()
+ok = app.frames["lobe"] >= 2 and app.state.term == "D"
+app.close()
+print("WINDOW", cls, "OK" if ok else "BAD")
+"""
+
+
+@pytest.mark.gui
+def test_real_window_under_xvfb(xvfb_display):
+    env = dict(os.environ, DISPLAY=xvfb_display, PYVISTA_OFF_SCREEN="false")
+    res = subprocess.run([sys.executable, "-c", _GUI_SCRIPT], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    line = [l for l in res.stdout.splitlines() if l.startswith("WINDOW")][-1]
+    assert line.endswith("OK"), res.stdout + res.stderr[-2000:]
+    assert "XOpenGL" in line, line          # a real X window, not the EGL offscreen fallback
