@@ -40,13 +40,14 @@ def __getattr__(name):
         from .scene import load_scene
 
         return load_scene
-    if name in ("lobe", "lobes", "lobe_values", "incident_direction", "plot_lobe"):
-        from . import lobes  # the lobe layer imports pyvista
+    if name in ("lobe", "lobe_values", "incident_direction", "plot_lobe"):
+        import importlib
 
-        return getattr(lobes, name)
+        # the lobe layer imports pyvista; pbrviz.lobes (the module) also holds lobes() for overlays
+        return getattr(importlib.import_module("pbrviz.lobes"), name)
     raise AttributeError(f"module 'pbrviz' has no attribute {name!r}")
 
 __all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "eval_brdf",
            "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo", "BACKENDS",
-           "render", "load_scene", "RenderResult", "lobe", "lobes", "lobe_values",
+           "render", "load_scene", "RenderResult", "lobe", "lobe_values",
            "incident_direction", "plot_lobe", "__version__"]
