@@ -75,11 +75,12 @@
 #define MAT_AO 23
 
 typedef struct {
-    float3 albedo, f0, f90, eta, k;
-    float metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
+    REAL3 albedo, f0, f90, eta, k;
+    REAL metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
 } MaterialParams;
 
-static MaterialParams load_material(global const float* table, int id)
+#if PBRVIZ_WIDTH == 1
+static PBRVIZ_FN MaterialParams load_material(global const float* table, int id)
 {
     global const float* p = table + id * MAT_STRIDE;
     MaterialParams m;
@@ -99,70 +100,117 @@ static MaterialParams load_material(global const float* table, int id)
     m.ao = p[MAT_AO];
     return m;
 }
+#else
+/* 8 or 16 pixels: one load per parameter when they share a material (the
+ * usual case inside an object), else a gather of each lane's row. */
+#if PBRVIZ_WIDTH == 8
+#define GATHER(t, r, k) ((float8)(t[r.s0 + k], t[r.s1 + k], t[r.s2 + k], t[r.s3 + k], \
+                                  t[r.s4 + k], t[r.s5 + k], t[r.s6 + k], t[r.s7 + k]))
+#else
+#define GATHER(t, r, k) ((float16)(t[r.s0 + k], t[r.s1 + k], t[r.s2 + k], t[r.s3 + k], \
+                                   t[r.s4 + k], t[r.s5 + k], t[r.s6 + k], t[r.s7 + k], \
+                                   t[r.s8 + k], t[r.s9 + k], t[r.sa + k], t[r.sb + k], \
+                                   t[r.sc + k], t[r.sd + k], t[r.se + k], t[r.sf + k]))
+#endif
+
+static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
+{
+    MaterialParams m;
+    IDX row = max(id, 0) * MAT_STRIDE;        /* background lanes read material 0, then are discarded */
+    if (all(row == (IDX)(row.s0))) {
+        global const float* p = table + row.s0;
+#define LD1(k) ((REAL)(p[k]))
+#define LD3(k) r3(LD1(k), LD1((k) + 1), LD1((k) + 2))
+        m.albedo = LD3(MAT_ALBEDO); m.f0 = LD3(MAT_F0); m.f90 = LD3(MAT_F90);
+        m.eta = LD3(MAT_ETA); m.k = LD3(MAT_K);
+        m.metallic = LD1(MAT_METALLIC); m.alpha_d = LD1(MAT_ALPHA_D); m.alpha_g = LD1(MAT_ALPHA_G);
+        m.ior = LD1(MAT_IOR); m.kd = LD1(MAT_KD); m.ks = LD1(MAT_KS);
+        m.shininess = LD1(MAT_SHININESS); m.ambient = LD1(MAT_AMBIENT); m.ao = LD1(MAT_AO);
+#undef LD1
+#undef LD3
+        return m;
+    }
+#define GA1(k) GATHER(table, row, k)
+#define GA3(k) r3(GA1(k), GA1((k) + 1), GA1((k) + 2))
+    m.albedo = GA3(MAT_ALBEDO); m.f0 = GA3(MAT_F0); m.f90 = GA3(MAT_F90);
+    m.eta = GA3(MAT_ETA); m.k = GA3(MAT_K);
+    m.metallic = GA1(MAT_METALLIC); m.alpha_d = GA1(MAT_ALPHA_D); m.alpha_g = GA1(MAT_ALPHA_G);
+    m.ior = GA1(MAT_IOR); m.kd = GA1(MAT_KD); m.ks = GA1(MAT_KS);
+    m.shininess = GA1(MAT_SHININESS); m.ambient = GA1(MAT_AMBIENT); m.ao = GA1(MAT_AO);
+#undef GA1
+#undef GA3
+    return m;
+}
+#endif
 
 /* f_r(wi, wo) of the compiled model, and its D, G and F for eval_terms.
  * G is reported as the masking-shadowing factor (V * 4 NoL NoV for the
- * visibility forms); for Phong models D holds the specular lobe, G = 1, F = 0. */
-float3 eval_model(float3 wi, float3 wo, float3 n, MaterialParams m,
-                  float* D_out, float* G_out, float3* F_out)
+ * visibility forms); for Phong models D holds the specular lobe, G = 1, F = 0.
+ * Everything that depends on the pixel is a select, so the same code runs on
+ * 8 pixels at once (common.h); `live` is the model's horizon rule. */
+PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
+                 REAL* D_out, REAL* G_out, REAL3* F_out)
 {
-    *D_out = 0.0f; *G_out = 0.0f; *F_out = (float3)(0.0f);
-    float NoL = dot(n, wi);
-    float NoV = dot(n, wo);
-
+    REAL NoL = r3_dot(n, wi);
+    REAL NoV = r3_dot(n, wo);
+    RINT live = (RINT)(-1);                                    /* all pixels */
     if (MODEL_HORIZON == HORIZON_ZERO) {
-        if (!(NoL > 0.0f && NoV > 0.0f)) return (float3)(0.0f); /* reflection only: nothing below the horizon (also catches NaN) */
+        live = (NoL > 0.0f) & (NoV > 0.0f);                    /* reflection only: nothing below the horizon (also catches NaN) */
     } else if (MODEL_HORIZON == HORIZON_SEED) {
         NoL = fmax(NoL, 0.0f); NoV = fmax(NoV, 0.0f);          /* the seed's max(dot, 0) */
     } else if (MODEL_HORIZON == HORIZON_VTK) {
         NoL = clamp(NoL, PBRVIZ_VTK_DOT_MIN, 1.0f);            /* VTK clamps, never zeroes */
         NoV = clamp(NoV, PBRVIZ_VTK_DOT_MIN, 1.0f);
     } else { /* HORIZON_FILAMENT */
-        if (!(NoL > 0.0f)) return (float3)(0.0f);              /* Filament skips lights below the horizon */
+        live = NoL > 0.0f;                                     /* Filament skips lights below the horizon */
         NoL = fmin(NoL, 1.0f);
         NoV = clamp(NoV, PBRVIZ_FILAMENT_MIN_NOV, 1.0f);       /* Filament's clampNoV */
     }
 
     /* half vector; wi = -wo leaves it undefined: the specular lobe is 0 there */
-    float3 hs = wi + wo;
-    float len2 = dot(hs, hs);
-    int has_h = len2 > PBRVIZ_LEN2_MIN;
-    float3 h = has_h ? hs / sqrt(len2) : n;
-    float NoH = dot(n, h);
-    float3 nxh = cross(n, h);
-    float sin2_h = dot(nxh, nxh);
-    float VoH = dot(wo, h);
+    REAL3 hs = r3_add(wi, wo);
+    REAL len2 = r3_dot(hs, hs);
+    RINT has_h = len2 > PBRVIZ_LEN2_MIN;
+    REAL3 h = r3_where(has_h, r3_scale(hs, 1.0f / sqrt(len2)), n);
+    REAL NoH = r3_dot(n, h);
+    REAL3 nxh = r3_cross(n, h);
+    REAL sin2_h = r3_dot(nxh, nxh);
+    REAL VoH = r3_dot(wo, h);
+    REAL3 zero3 = r3_splat(0.0f);
 
     if (MODEL_KIND != KIND_MICROFACET) {
-        float lobe;
+        REAL lobe;
         if ((MODEL_KIND == KIND_PHONG) | (MODEL_KIND == KIND_PHONG_NORMALIZED)) {
-            float RoV = 2.0f * dot(n, wi) * dot(n, wo) - dot(wi, wo); /* reflect(-wi, n) . wo */
+            REAL RoV = 2.0f * r3_dot(n, wi) * r3_dot(n, wo) - r3_dot(wi, wo); /* reflect(-wi, n) . wo */
             lobe = phong_specular(RoV, m.shininess);
         } else {
-            lobe = has_h ? blinn_phong_specular(NoH, m.shininess) : 0.0f;
+            lobe = where(has_h, blinn_phong_specular(NoH, m.shininess), 0.0f);
         }
-        *D_out = lobe; *G_out = 1.0f;
+        REAL3 f;
         if ((MODEL_KIND == KIND_PHONG) | (MODEL_KIND == KIND_BLINN_PHONG)) {
             /* the seed's (kd NoL + ks lobe) * color, divided by NoL to be an f_r */
-            return m.albedo * (m.kd + m.ks * lobe / fmax(NoL, PBRVIZ_COS_DIV_MIN));
+            f = r3_scale(m.albedo, m.kd + m.ks * lobe / fmax(NoL, PBRVIZ_COS_DIV_MIN));
+        } else {
+            REAL norm = (MODEL_KIND == KIND_PHONG_NORMALIZED) ? phong_norm(m.shininess)
+                                                              : blinn_phong_norm(m.shininess);
+            f = r3_scale(m.albedo, m.kd * PBRVIZ_INV_PI + m.ks * norm * lobe);
         }
-        float norm = (MODEL_KIND == KIND_PHONG_NORMALIZED) ? phong_norm(m.shininess)
-                                                           : blinn_phong_norm(m.shininess);
-        return m.albedo * (m.kd * PBRVIZ_INV_PI + m.ks * norm * lobe);
+        *D_out = where(live, lobe, 0.0f); *G_out = where(live, (REAL)(1.0f), 0.0f); *F_out = zero3;
+        return r3_where(live, f, zero3);
     }
 
     if (MODEL_HORIZON == HORIZON_SEED) { NoH = fmax(NoH, 0.0f); VoH = clamp(VoH, 0.0f, 1.0f); }
     if (MODEL_HORIZON == HORIZON_VTK) { NoH = clamp(NoH, PBRVIZ_VTK_DOT_MIN, 1.0f); VoH = clamp(VoH, PBRVIZ_VTK_DOT_MIN, 1.0f); }
 
-    float D;
+    REAL D;
     if (MODEL_D == D_GGX) D = D_ggx(NoH, sin2_h, m.alpha_d);
     else if (MODEL_D == D_GGX_TEXTBOOK) D = D_ggx_textbook(NoH, m.alpha_d);
     else if (MODEL_D == D_GGX_SEED) D = D_ggx_seed(NoH, m.alpha_d);
     else if (MODEL_D == D_GGX_VTK) D = D_ggx_vtk(NoH, m.alpha_d);
     else D = D_beckmann(NoH, sin2_h, m.alpha_d);
-    if (!has_h) D = 0.0f;
+    D = where(has_h, D, 0.0f);
 
-    float G, Vis;
+    REAL G, Vis;
     if (MODEL_G == G_SCHLICK_GGX) {
         G = G_schlick_ggx(NoL, NoV, m.alpha_g);
         Vis = (MODEL_DENOM == DENOM_SEED) ? G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
@@ -182,19 +230,19 @@ float3 eval_model(float3 wi, float3 wo, float3 n, MaterialParams m,
         G = Vis * 4.0f * NoL * NoV;
     }
 
-    float3 F;
+    REAL3 F;
     if (MODEL_F == F_SCHLICK) F = F_schlick(VoH, m.f0, m.f90);
-    else if (MODEL_F == F_DIELECTRIC) F = (float3)(F_dielectric(VoH, m.ior));
+    else if (MODEL_F == F_DIELECTRIC) F = r3_splat(F_dielectric(VoH, m.ior));
     else if (MODEL_F == F_CONDUCTOR) F = F_conductor(VoH, m.eta, m.k);
-    else if (MODEL_F == F_EXACT_MIX) F = mix((float3)(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
-    else F = (float3)(1.0f);
+    else if (MODEL_F == F_EXACT_MIX) F = r3_mix(r3_splat(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
+    else F = r3_splat(1.0f);
 
-    float3 fr = D * Vis * F;
-    if (MODEL_DIFFUSE == DIFFUSE_LAMBERT) fr += (1.0f - m.metallic) * f_lambert(m.albedo);
-    else if (MODEL_DIFFUSE == DIFFUSE_SEED) fr += kD_seed(F, m.metallic) * f_lambert(m.albedo);
+    REAL3 fr = r3_scale(F, D * Vis);
+    if (MODEL_DIFFUSE == DIFFUSE_LAMBERT) fr = r3_add(fr, r3_scale(f_lambert(m.albedo), 1.0f - m.metallic));
+    else if (MODEL_DIFFUSE == DIFFUSE_SEED) fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
 
-    *D_out = D; *G_out = G; *F_out = F;
-    return fr;
+    *D_out = where(live, D, 0.0f); *G_out = where(live, G, 0.0f); *F_out = r3_where(live, F, zero3);
+    return r3_where(live, fr, zero3);
 }
 
 #endif

@@ -4,15 +4,15 @@
 #include "common.h"
 
 /* Lambert: albedo / pi, so the directional albedo is the albedo itself. */
-float3 f_lambert(float3 albedo)
+PBRVIZ_FN REAL3 f_lambert(REAL3 albedo)
 {
-    return albedo * PBRVIZ_INV_PI;
+    return r3_scale(albedo, PBRVIZ_INV_PI);
 }
 
 /* The seed's diffuse weight kD = (1 - kS)(1 - metallic) with kS = F. */
-float3 kD_seed(float3 F, float metallic)
+PBRVIZ_FN REAL3 kD_seed(REAL3 F, REAL metallic)
 {
-    return (1.0f - F) * (1.0f - metallic);
+    return r3_scale(r3_sub(r3_splat(1.0f), F), 1.0f - metallic);
 }
 
 #endif

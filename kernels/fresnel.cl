@@ -9,24 +9,24 @@
 #include "common.h"
 
 /* Schlick: f0 + (f90 - f0) (1 - cos)^5, cos clamped to [0, 1] as the seed does. */
-float3 F_schlick(float cos_i, float3 f0, float3 f90)
+PBRVIZ_FN REAL3 F_schlick(REAL cos_i, REAL3 f0, REAL3 f90)
 {
-    float m = 1.0f - clamp(cos_i, 0.0f, 1.0f);
-    return f0 + (f90 - f0) * pow5(m);
+    REAL m = 1.0f - clamp(cos_i, 0.0f, 1.0f);
+    return r3_add(f0, r3_scale(r3_sub(f90, f0), pow5(m)));
 }
 
 /* Exact unpolarised Fresnel reflectance of a dielectric interface with
  * relative index eta (transmitted / incident side), pbrt-v4 FrDielectric. */
-float F_dielectric(float cos_i, float eta)
+PBRVIZ_FN REAL F_dielectric(REAL cos_i, REAL eta)
 {
-    float c = clamp(cos_i, -1.0f, 1.0f);
-    if (c < 0.0f) { eta = 1.0f / eta; c = -c; }   /* arriving from inside: flip the interface */
-    float sin2_t = sin2_from_cos(c) / sq(eta);
-    if (sin2_t >= 1.0f) return 1.0f;               /* total internal reflection */
-    float cos_t = sqrt(fmax(1.0f - sin2_t, 0.0f)); /* >= 0 already; fmax absorbs rounding */
-    float r_par = (eta * c - cos_t) / (eta * c + cos_t);
-    float r_perp = (c - eta * cos_t) / (c + eta * cos_t);
-    return 0.5f * (sq(r_par) + sq(r_perp));
+    REAL c = clamp(cos_i, -1.0f, 1.0f);
+    eta = where(c < 0.0f, 1.0f / eta, eta);        /* arriving from inside: flip the interface */
+    c = fabs(c);
+    REAL sin2_t = sin2_from_cos(c) / sq(eta);
+    REAL cos_t = sqrt(fmax(1.0f - sin2_t, 0.0f));  /* fmax absorbs rounding (and TIR, answered below) */
+    REAL r_par = (eta * c - cos_t) / (eta * c + cos_t);
+    REAL r_perp = (c - eta * cos_t) / (c + eta * cos_t);
+    return where(sin2_t >= 1.0f, 1.0f, 0.5f * (sq(r_par) + sq(r_perp)));  /* total internal reflection */
 }
 
 /* One channel of the exact conductor Fresnel (complex index eta + i k).
@@ -35,27 +35,27 @@ float F_dielectric(float cos_i, float eta)
  * Rp = Rs ((a c - s^2)^2 + b^2 c^2) / ((a c + s^2)^2 + b^2 c^2):
  * pbrt-v3's t1 - t2 and t3 - t4 written as sums of squares, and a^2 / b^2
  * taken from whichever of A +- t0 does not cancel ((A - t0)(A + t0) = 4 eta^2 k^2). */
-static float fr_conductor1(float c, float eta, float k)
+static PBRVIZ_FN REAL fr_conductor1(REAL c, REAL eta, REAL k)
 {
-    float s2 = sin2_from_cos(c);
-    float t0 = sq(eta) - sq(k) - s2;
-    float A = hypot(t0, 2.0f * eta * k);
-    float a2, b2;
-    if (t0 >= 0.0f) { a2 = 0.5f * (A + t0); b2 = (A + t0 > 0.0f) ? 2.0f * sq(eta * k) / (A + t0) : 0.0f; }
-    else            { b2 = 0.5f * (A - t0); a2 = 2.0f * sq(eta * k) / (A - t0); }
-    float a = sqrt(a2);
-    float rs = (sq(a - c) + b2) / fmax(sq(a + c) + b2, FLT_MIN);  /* eta = k = 0, c = 0 only */
-    float p = a * c, q = b2 * sq(c);
-    float rp_rs = (sq(p - s2) + q) / fmax(sq(p + s2) + q, FLT_MIN);
+    REAL s2 = sin2_from_cos(c);
+    REAL t0 = sq(eta) - sq(k) - s2;
+    REAL A = hypot(t0, 2.0f * eta * k);
+    REAL ek2 = 2.0f * sq(eta * k);
+    RINT pos = t0 >= 0.0f;
+    REAL a2 = where(pos, 0.5f * (A + t0), ek2 / (A - t0));
+    REAL b2 = where(pos, where(A + t0 > 0.0f, ek2 / (A + t0), 0.0f), 0.5f * (A - t0));
+    REAL a = sqrt(a2);
+    REAL rs = (sq(a - c) + b2) / fmax(sq(a + c) + b2, FLT_MIN);  /* eta = k = 0, c = 0 only */
+    REAL p = a * c, q = b2 * sq(c);
+    REAL rp_rs = (sq(p - s2) + q) / fmax(sq(p + s2) + q, FLT_MIN);
     return 0.5f * (rs + rs * rp_rs);
 }
 
 /* Exact conductor Fresnel per RGB channel, complex index eta + i k. */
-float3 F_conductor(float cos_i, float3 eta, float3 k)
+PBRVIZ_FN REAL3 F_conductor(REAL cos_i, REAL3 eta, REAL3 k)
 {
-    float c = clamp(cos_i, 0.0f, 1.0f);       /* reflection from outside only */
-    return (float3)(fr_conductor1(c, eta.x, k.x), fr_conductor1(c, eta.y, k.y),
-                    fr_conductor1(c, eta.z, k.z));
+    REAL c = clamp(cos_i, 0.0f, 1.0f);        /* reflection from outside only */
+    return r3(fr_conductor1(c, eta.x, k.x), fr_conductor1(c, eta.y, k.y), fr_conductor1(c, eta.z, k.z));
 }
 
 #endif

@@ -22,25 +22,24 @@
 
 /* Smooth range window (Karis 2013): (1 - (d/r)^4)^2 clamped to [0, 1];
  * radius <= 0 means no window. */
-float window_falloff(float dist2, float radius)
+PBRVIZ_FN REAL window_falloff(REAL dist2, REAL radius)
 {
-    if (radius <= 0.0f) return 1.0f;
-    float x = dist2 / sq(radius);                    /* (d/r)^2 */
-    float w = clamp(1.0f - x * x, 0.0f, 1.0f);
-    return w * w;
+    REAL x = dist2 / sq(radius);                     /* (d/r)^2 */
+    REAL w = clamp(1.0f - x * x, 0.0f, 1.0f);
+    return where(radius <= 0.0f, 1.0f, w * w);
 }
 
 /* Inverse-square falloff with the optional window; d^2 is floored so a
  * light on the surface stays finite (constants.POINT_LIGHT_MIN_DIST2). */
-float point_falloff(float dist2, float radius)
+PBRVIZ_FN REAL point_falloff(REAL dist2, REAL radius)
 {
     return window_falloff(dist2, radius) / fmax(dist2, PBRVIZ_POINT_LIGHT_MIN_DIST2);
 }
 
 /* VTK's spot cone: a hard edge at the cutoff, cos(angle)^exponent inside. */
-float spot_factor(float cos_axis, float cos_cutoff, float exponent)
+PBRVIZ_FN REAL spot_factor(REAL cos_axis, REAL cos_cutoff, REAL exponent)
 {
-    return (cos_axis >= cos_cutoff) ? pow(fmax(cos_axis, 0.0f), exponent) : 0.0f;
+    return where(cos_axis >= cos_cutoff, pow(fmax(cos_axis, 0.0f), exponent), 0.0f);
 }
 
 #endif

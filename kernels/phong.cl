@@ -10,26 +10,27 @@
 #define PBRVIZ_PHONG_CL
 #include "common.h"
 
-/* Phong's lobe: max(r.v, 0)^n with r the mirror direction of the light. */
-float phong_specular(float RoV, float shininess)
+/* Phong's lobe: max(r.v, 0)^n with r the mirror direction of the light;
+ * r.v is clamped to 1 so non-unit input cannot overflow the power. */
+PBRVIZ_FN REAL phong_specular(REAL RoV, REAL shininess)
 {
-    return pow(fmax(RoV, 0.0f), shininess);
+    return pow(clamp(RoV, 0.0f, 1.0f), shininess);
 }
 
-/* Blinn-Phong's lobe: max(n.h, 0)^n. */
-float blinn_phong_specular(float NoH, float shininess)
+/* Blinn-Phong's lobe: max(n.h, 0)^n (n.h clamped to 1, as for Phong). */
+PBRVIZ_FN REAL blinn_phong_specular(REAL NoH, REAL shininess)
 {
-    return pow(fmax(NoH, 0.0f), shininess);
+    return pow(clamp(NoH, 0.0f, 1.0f), shininess);
 }
 
 /* Normalisation of the Phong lobe: (n + 2) / (2 pi). */
-float phong_norm(float shininess)
+PBRVIZ_FN REAL phong_norm(REAL shininess)
 {
     return (shininess + 2.0f) / (2.0f * PBRVIZ_PI);
 }
 
 /* Normalisation of the Blinn-Phong lobe: (n + 8) / (8 pi). */
-float blinn_phong_norm(float shininess)
+PBRVIZ_FN REAL blinn_phong_norm(REAL shininess)
 {
     return (shininess + 8.0f) / (8.0f * PBRVIZ_PI);
 }

@@ -2,11 +2,15 @@
  * the ambient term, then display (tone map + encode + 8-bit).
  *
  * Compiled per model (brdf.cl's MODEL_* defines) and per display choice
- * (TONEMAP, ENCODING), so a frame pays only for what it uses.
+ * (TONEMAP, ENCODING), so a frame pays only for what it uses. Further
+ * specialisations (shade_wide.cl sets them from the scene):
+ *   N_LIGHTS     the light count as a constant (the loop is unrolled);
+ *   LIGHT_KINDS  bit mask of the light types present (1 point, 2 directional, 4 spot);
+ *   CULL_LIGHTS  1: loop over a per-tile list of light indices instead of all lights;
+ *   SHADOWS      1: multiply each light by its shadow-ray visibility (scalar kernel only).
  *
  * frame[] = camera position (3), ambient RGB (3), background as displayed (3),
  *           exposure, 1/gamma.
- * vis[] (when compiled with SHADOWS=1): per pixel and light, 1 if lit (raycast.cl shadow_rays).
  */
 #include "brdf.cl"
 #include "light.cl"
@@ -21,55 +25,79 @@
 #ifndef SHADOWS
 #define SHADOWS 0
 #endif
+#ifndef LIGHT_KINDS
+#define LIGHT_KINDS 7
+#endif
+#ifndef CULL_LIGHTS
+#define CULL_LIGHTS 0
+#endif
 
 /* The cosine that multiplies f_r: VTK clamps N.L to [1e-5, 1] (a surface
  * facing away still gets a trace of light); everyone else uses max(N.L, 0). */
-float shading_cosine(float NoL)
+PBRVIZ_FN REAL shading_cosine(REAL NoL)
 {
     return (MODEL_HORIZON == HORIZON_VTK) ? clamp(NoL, PBRVIZ_VTK_DOT_MIN, 1.0f) : fmax(NoL, 0.0f);
 }
 
-/* Outgoing radiance at P toward the camera: sum over lights + ambient. */
-float3 shade_point(float3 P, float3 N, float3 cam, MaterialParams m, float3 ambient,
-                   global const float* lights, int n_lights, global const uchar* vis)
+/* Outgoing radiance at P toward the camera: sum over lights + ambient.
+ * With CULL_LIGHTS the lights are light_index[0 .. n_lights); vis (SHADOWS)
+ * holds this pixel's visibility per light. Light type and count are the same
+ * for every pixel, so their branches cost nothing in the 8-wide kernel. */
+PBRVIZ_FN REAL3 shade_point(REAL3 P, REAL3 N, REAL3 cam, MaterialParams m, REAL3 ambient,
+                  global const float* lights, int n_lights, global const int* light_index,
+                  global const uchar* vis)
 {
-    float3 V = normalize(cam - P);
-    float3 Lo = (float3)(0.0f);
+    REAL3 V = r3_normalize(r3_sub(cam, P));
+    REAL3 Lo = r3_splat(0.0f);
+#ifdef N_LIGHTS
+#pragma unroll
+    for (int li = 0; li < N_LIGHTS; ++li) {
+#else
     for (int li = 0; li < n_lights; ++li) {
-        global const float* lt = lights + li * LIGHT_STRIDE;
-        int type = (int)lt[LIGHT_TYPE];
-        float3 radiance = vload3(0, lt + LIGHT_RADIANCE);
-        float3 L;
+#endif
+        int gi = CULL_LIGHTS ? light_index[li] : li;
+        global const float* lt = lights + gi * LIGHT_STRIDE;
+        int type = (LIGHT_KINDS == 1) ? LIGHT_POINT : (LIGHT_KINDS == 2) ? LIGHT_DIRECTIONAL
+                 : (int)lt[LIGHT_TYPE];
+        REAL3 radiance = r3_from(vload3(0, lt + LIGHT_RADIANCE));
+        REAL3 L;
         if (type == LIGHT_DIRECTIONAL) {
-            L = -vload3(0, lt + LIGHT_DIR);
+            L = r3_neg(r3_from(vload3(0, lt + LIGHT_DIR)));
         } else {
-            float3 d = vload3(0, lt + LIGHT_POS) - P;
-            float dist2 = dot(d, d);
-            L = d / sqrt(fmax(dist2, PBRVIZ_POINT_LIGHT_MIN_DIST2));  /* light on the surface: any L, falloff is finite */
-            radiance *= point_falloff(dist2, lt[LIGHT_RADIUS]);
-            if (type == LIGHT_SPOT)
-                radiance *= spot_factor(dot(-L, vload3(0, lt + LIGHT_DIR)), lt[LIGHT_COS_CUTOFF], lt[LIGHT_EXPONENT]);
+            REAL3 d = r3_sub(r3_from(vload3(0, lt + LIGHT_POS)), P);
+            REAL dist2 = r3_dot(d, d);
+            L = r3_scale(d, 1.0f / sqrt(fmax(dist2, PBRVIZ_POINT_LIGHT_MIN_DIST2)));  /* light on the surface: any L, falloff is finite */
+            /* no window (radius 0, the same for every pixel): point_falloff's window is 1 */
+            radiance = r3_scale(radiance, (lt[LIGHT_RADIUS] > 0.0f)
+                                ? point_falloff(dist2, (REAL)(lt[LIGHT_RADIUS]))
+                                : 1.0f / fmax(dist2, PBRVIZ_POINT_LIGHT_MIN_DIST2));
+            if (((LIGHT_KINDS & 4) != 0) && type == LIGHT_SPOT)
+                radiance = r3_scale(radiance, spot_factor(r3_dot(r3_neg(L), r3_from(vload3(0, lt + LIGHT_DIR))),
+                                                          (REAL)(lt[LIGHT_COS_CUTOFF]), (REAL)(lt[LIGHT_EXPONENT])));
         }
 #if SHADOWS
-        radiance *= (float)vis[li];                 /* 0 when a shadow ray was blocked */
+        radiance = r3_scale(radiance, (REAL)(vis[gi]));  /* 0 when a shadow ray was blocked */
 #endif
-        float D, G; float3 F;
-        float3 f = eval_model(L, V, N, m, &D, &G, &F);
-        Lo += f * radiance * shading_cosine(dot(N, L));
+        REAL D, G; REAL3 F;
+        REAL3 f = eval_model(L, V, N, m, &D, &G, &F);
+        Lo = r3_add(Lo, r3_scale(r3_mul(f, radiance), shading_cosine(r3_dot(N, L))));
     }
-    float amb = (MODEL_KIND == KIND_MICROFACET) ? m.ao : m.ambient;  /* seed PBR: ambient*albedo*ao; seed Phong: strength*albedo */
-    return Lo + ambient * m.albedo * amb;
+    REAL amb = (MODEL_KIND == KIND_MICROFACET) ? m.ao : m.ambient;  /* seed PBR: ambient*albedo*ao; seed Phong: strength*albedo */
+    return r3_add(Lo, r3_scale(r3_mul(ambient, m.albedo), amb));
 }
 
 /* Tone map + encode one linear colour, as compiled. */
-float3 display_color(float3 c, float exposure, float inv_gamma)
+PBRVIZ_FN REAL3 display_color(REAL3 c, REAL exposure, REAL inv_gamma)
 {
-    float3 x = c * exposure;
+    REAL3 x = r3_scale(c, exposure);
     if (TONEMAP == TONEMAP_REINHARD) x = tonemap_reinhard(x);
     else if (TONEMAP == TONEMAP_ACES) x = tonemap_aces(x);
     return (ENCODING == ENCODING_SRGB) ? encode_srgb(x) : encode_gamma(x, inv_gamma);
 }
 
+#if PBRVIZ_WIDTH == 1
+/* One pixel per work-item, AoS G-buffer: the general kernel (any light list,
+ * shadows), also the "generic" path the benchmark compares against. */
 __kernel void shade_kernel(global const float* pos, global const float* nrm,
                            global const int* mat_id, int n_pix,
                            global const float* frame, global const float* lights, int n_lights,
@@ -86,7 +114,9 @@ __kernel void shade_kernel(global const float* pos, global const float* nrm,
     }
     MaterialParams m = load_material(materials, id);
     float3 c = shade_point(vload3(i, pos), vload3(i, nrm), vload3(0, frame), m,
-                           vload3(1, frame), lights, n_lights, vis + (SHADOWS ? i * n_lights : 0));
+                           vload3(1, frame), lights, n_lights, mat_id /* unused */,
+                           vis + (SHADOWS ? i * n_lights : 0));
     vstore3(c, i, linear_out);
     vstore3(quantize8(display_color(c, frame[9], frame[10])), i, rgb8_out);
 }
+#endif

@@ -87,6 +87,15 @@ _FUNC = re.compile(
     r"\((?P<params>[^)]*)\)\s*\{", re.M)
 
 
+#: common.h's width-generic types, as they are in the per-pixel build the
+#: twins are compared with (PBRVIZ_WIDTH=1)
+_WIDTH1 = {"REAL": "float", "REAL3": "float3", "RINT": "int"}
+
+
+def _scalar_type(typ: str) -> str:
+    return " ".join(_WIDTH1.get(t, t) for t in typ.split())
+
+
 @lru_cache(maxsize=1)
 def device_functions() -> tuple[DeviceFunction, ...]:
     """Every non-static device function in ``kernels/*.cl`` and ``*.h``.
@@ -100,6 +109,7 @@ def device_functions() -> tuple[DeviceFunction, ...]:
             continue
         text = re.sub(r"/\*.*?\*/", "", path.read_text(), flags=re.S)
         text = re.sub(r"//[^\n]*", "", text)
+        text = text.replace("PBRVIZ_FN ", "")  # common.h's always-inline marker
         for m in _FUNC.finditer(text):
             if m.group("static") or m.group("ret") in ("__kernel", "kernel", "void", "return"):
                 continue
@@ -112,6 +122,7 @@ def device_functions() -> tuple[DeviceFunction, ...]:
                 if not p:
                     continue
                 *typ, pname = p.replace("*", " * ").split()
-                params.append((" ".join(typ), pname))
-            out.append(DeviceFunction(m.group("name"), m.group("ret"), tuple(params), path.name))
+                params.append((_scalar_type(" ".join(typ)), pname))
+            out.append(DeviceFunction(m.group("name"), _scalar_type(m.group("ret")), tuple(params),
+                                      path.name))
     return tuple(out)

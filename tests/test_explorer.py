@@ -282,6 +282,8 @@ print("WINDOW", cls, "OK" if ok else "BAD")
 @pytest.mark.gui
 def test_real_window_under_xvfb(xvfb_display):
     env = dict(os.environ, DISPLAY=xvfb_display, PYVISTA_OFF_SCREEN="false")
+    # the offscreen tests in this process may have asked VTK for EGL windows (vtk_backend)
+    env.pop("VTK_DEFAULT_OPENGL_WINDOW", None)
     res = subprocess.run([sys.executable, "-c", _GUI_SCRIPT], env=env, capture_output=True,
                          text=True, timeout=120)
     assert res.returncode == 0, res.stderr[-2000:]

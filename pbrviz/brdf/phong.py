@@ -11,13 +11,13 @@ __all__ = ["phong_specular", "blinn_phong_specular", "phong_norm", "blinn_phong_
 
 
 def phong_specular(RoV, shininess):
-    """Phong's lobe max(r.v, 0)^n."""
-    return np.power(np.maximum(f64(RoV), 0.0), f64(shininess))
+    """Phong's lobe max(r.v, 0)^n (r.v clamped to 1: non-unit input cannot overflow)."""
+    return np.power(np.clip(f64(RoV), 0.0, 1.0), f64(shininess))
 
 
 def blinn_phong_specular(NoH, shininess):
-    """Blinn-Phong's lobe max(n.h, 0)^n."""
-    return np.power(np.maximum(f64(NoH), 0.0), f64(shininess))
+    """Blinn-Phong's lobe max(n.h, 0)^n (n.h clamped to 1, as for Phong)."""
+    return np.power(np.clip(f64(NoH), 0.0, 1.0), f64(shininess))
 
 
 def phong_norm(shininess):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from .device import get_context, get_queue
@@ -45,4 +47,153 @@ def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, opti
                      buf(frame), buf(lights), np.int32(len(lights)), buf(table), b_vis, b_lin, b_rgb)
     cl.enqueue_copy(q, lin, b_lin)
     cl.enqueue_copy(q, rgb8, b_rgb)
+    return lin, rgb8
+
+
+TILE = 16  # kernels/shade_wide.cl TILE
+
+
+def wide_width() -> int:
+    """Pixels per work-item of shade_wide.cl: 16 where the device's native float
+    vectors are 16 wide (AVX-512), else 8. PBRVIZ_WIDE_WIDTH=8|16 overrides."""
+    env = os.environ.get("PBRVIZ_WIDE_WIDTH")
+    if env in ("8", "16"):
+        return int(env)
+    return 16 if get_context().devices[0].native_vector_width_float >= 16 else 8
+
+
+def light_kinds(lights) -> int:
+    """Bit mask of the light types present (1 point, 2 directional, 4 spot)."""
+    kinds = 0
+    for t in np.asarray(lights).reshape(-1, 16)[:, 0].astype(int):
+        kinds |= 1 << t
+    return kinds or 1
+
+
+def tile_light_lists(position, covered, lights, tile: int = TILE):
+    """Per 16x16 tile, the lights whose radius window reaches the tile's surface.
+
+    A light is left out of a tile when its window is 0 on the whole bounding
+    box of the tile's visible points (distance from the light to the box >=
+    radius): its contribution there is exactly 0, so culling changes nothing
+    beyond float rounding at the window's edge. Lights without a window and
+    directional lights are in every list.
+
+    Returns (lists (n_tiles, max_per_tile) int32, counts (n_tiles,) int32, max_per_tile).
+    """
+    H, W = covered.shape
+    th, tw = -(-H // tile), -(-W // tile)
+    P = np.full((th * tile, tw * tile, 3), np.nan, np.float64)
+    P[:H, :W][covered] = np.asarray(position, np.float64)[covered]
+    blocks = P.reshape(th, tile, tw, tile, 3)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN (empty) tiles
+            lo = np.nanmin(blocks, axis=(1, 3)).reshape(-1, 3)
+            hi = np.nanmax(blocks, axis=(1, 3)).reshape(-1, 3)
+    empty = np.isnan(lo[:, 0])
+    L = np.asarray(lights, np.float64).reshape(-1, 16)
+    n_t = th * tw
+    if len(L) == 0:
+        return np.zeros((n_t, 1), np.int32), np.zeros(n_t, np.int32), 1
+    centre, radius = L[:, 1:4], L[:, 10]
+    always = (L[:, 0] == 1) | (radius <= 0)
+    closest = np.clip(centre[None, :, :], lo[:, None, :], hi[:, None, :])
+    d2 = np.sum((closest - centre[None]) ** 2, axis=-1)
+    reach = always[None, :] | (d2 < radius[None, :] ** 2)
+    reach[empty] = False
+    counts = reach.sum(axis=1).astype(np.int32)
+    mx = max(int(counts.max()), 1)
+    lists = np.zeros((n_t, mx), np.int32)
+    t_idx, l_idx = np.nonzero(reach)  # row-major: light indices ascending within a tile
+    pos_in = np.arange(len(t_idx)) - np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    lists[t_idx, pos_in] = l_idx
+    return lists, counts, mx
+
+
+def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specialize: bool = True,
+                  cull: bool = False, options=()):
+    """Shade a G-buffer with the wide kernel (kernels/shade_wide.cl), 8 or 16 pixels per work-item.
+
+    ``specialize``: compile the light count and light types in (N_LIGHTS,
+    LIGHT_KINDS); ``cull``: per-tile light lists from the radius windows.
+    Returns linear (N, 3) float32 and rgb8 (N, 3) uint8, as :func:`shade_cl`.
+    """
+    import pyopencl as cl
+
+    ctx, q = get_context(), get_queue()
+    mf = cl.mem_flags
+    H, W = gb.shape
+    vw = wide_width()
+    W8 = -(-W // vw) * vw
+    pos = np.asarray(gb.position, dtype=np.float32)
+    nrm = np.asarray(gb.normal, dtype=np.float32)
+    ids = np.asarray(gb.material_id, dtype=np.int32)
+    if W8 != W:  # pad each row with background so W-pixel groups never straddle rows
+        pos = np.pad(pos, ((0, 0), (0, W8 - W), (0, 0)))
+        nrm = np.pad(nrm, ((0, 0), (0, W8 - W), (0, 0)))
+        ids = np.pad(ids, ((0, 0), (0, W8 - W)), constant_values=-1)
+    pos, nrm, ids = (np.ascontiguousarray(a).reshape(-1) for a in (pos, nrm, ids))
+    n_pix = H * W8
+    n_groups = n_pix // vw
+    lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
+    defines = dict(model.cl_defines())
+    defines.update(display_defines)
+    if defines.get("SHADOWS", "0") != "0":
+        raise ValueError("the 8-wide kernel has no shadows; use the per-pixel kernel")
+    defines.pop("SHADOWS", None)
+    defines["PBRVIZ_WIDTH"] = str(vw)
+    if specialize and not cull:
+        defines["N_LIGHTS"] = str(len(lights))
+    if specialize:
+        defines["LIGHT_KINDS"] = str(light_kinds(lights))
+    if cull:
+        defines["CULL_LIGHTS"] = "1"
+        lists, counts, mx = tile_light_lists(np.asarray(gb.position).reshape(H, W, 3)[:, :W],
+                                             np.asarray(gb.material_id).reshape(H, W) >= 0, lights)
+        # the kernel's tile grid is over the padded width
+        tw_pad, tw = -(-W8 // TILE), -(-W // TILE)
+        if tw_pad != tw:
+            th = -(-H // TILE)
+            l2 = np.zeros((th, tw_pad, mx), np.int32)
+            c2 = np.zeros((th, tw_pad), np.int32)
+            l2[:, :tw] = lists.reshape(th, tw, mx)
+            c2[:, :tw] = counts.reshape(th, tw)
+            lists, counts = l2.reshape(-1, mx), c2.reshape(-1)
+    else:
+        lists, counts, mx = np.zeros(1, np.int32), np.zeros(1, np.int32), 1
+    prg = build_program("shade_wide.cl", defines, tuple(options))
+    keep = []  # host arrays the device uses in place (USE_HOST_PTR: no copies on a CPU device)
+
+    def buf(a, dtype=np.float32, flags=mf.READ_ONLY):
+        a = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
+        if a.size == 0:
+            a = np.zeros(1, dtype)  # OpenCL buffers cannot be empty
+        keep.append(a)
+        return cl.Buffer(ctx, flags | mf.USE_HOST_PTR, hostbuf=a)
+
+    # only groups with a covered pixel are launched; the rest is background, filled here once
+    active = np.flatnonzero((ids.reshape(n_groups, vw) >= 0).any(axis=1)).astype(np.int32)
+    lin = np.zeros((n_pix, 3), np.float32)
+    rgb8 = np.empty((n_pix, 3), np.uint8)
+    rgb8[...] = np.rint(np.clip(np.asarray(frame[6:9], np.float32), 0, 1) * np.float32(255)).astype(np.uint8)
+    b_lin = buf(lin, flags=mf.READ_WRITE)
+    b_rgb = buf(rgb8, np.uint8, flags=mf.READ_WRITE)
+    if len(active):
+        get_kernel(prg, "shade_wide_kernel")(
+            q, (len(active),), None, buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
+            buf(ids, np.int32), np.int32(W8), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
+            buf(lists, np.int32), buf(counts, np.int32), np.int32(mx), b_lin, b_rgb)
+    # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
+    for b, a in ((b_lin, lin), (b_rgb, rgb8)):
+        view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
+        if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
+            a[...] = view  # a device with its own memory: copy back
+        view.base.release(q)
+    q.finish()
+    if W8 != W:
+        lin = lin.reshape(H, W8, 3)[:, :W].reshape(-1, 3)
+        rgb8 = rgb8.reshape(H, W8, 3)[:, :W].reshape(-1, 3)
     return lin, rgb8

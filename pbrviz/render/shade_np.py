@@ -79,11 +79,13 @@ def _dot(a, b):
     return np.sum(a * b, axis=-1)
 
 
-def shade_point(P, N, cam, params, ambient, lights, n_lights, vis, model):
+def shade_point(P, N, cam, params, ambient, lights, n_lights, light_index, vis, model):
     """Outgoing radiance toward ``cam`` at points P (..., 3), sum over lights + ambient.
 
     ``params`` is (..., MAT_STRIDE) (per point), ``lights`` the flat light table,
-    ``vis`` (..., L) shadow-ray visibility (0/1) or None when shadows are off.
+    ``light_index`` the indices of the lights to use (None: the first ``n_lights``,
+    as the kernel without CULL_LIGHTS), ``vis`` (..., L) shadow-ray visibility
+    (0/1) or None when shadows are off.
     """
     P, N, params = f64(P), f64(N), f64(params)
     lights = f64(lights).reshape(-1, LIGHT_STRIDE)
@@ -91,7 +93,8 @@ def shade_point(P, N, cam, params, ambient, lights, n_lights, vis, model):
     V = V / np.linalg.norm(V, axis=-1, keepdims=True)
     Lo = np.zeros(P.shape)
     for li in range(int(n_lights)):
-        lt = lights[li]
+        gi = li if light_index is None else int(light_index[li])
+        lt = lights[gi]
         radiance = np.broadcast_to(lt[LIGHT_RADIANCE], P.shape)
         if int(lt[LIGHT_TYPE]) == LIGHT_DIRECTIONAL:
             L = np.broadcast_to(-lt[LIGHT_DIR], P.shape)
@@ -104,7 +107,7 @@ def shade_point(P, N, cam, params, ambient, lights, n_lights, vis, model):
                 sf = spot_factor(_dot(-L, lt[LIGHT_DIR]), lt[LIGHT_COS_CUTOFF], lt[LIGHT_EXPONENT])
                 radiance = radiance * sf[..., None]
         if vis is not None:
-            radiance = radiance * f64(vis)[..., li, None]  # 0 when a shadow ray was blocked
+            radiance = radiance * f64(vis)[..., gi, None]  # 0 when a shadow ray was blocked
         f, _, _, _ = compose.eval_model(L, V, N, params, model)
         Lo += f * radiance * shading_cosine(_dot(N, L), model)[..., None]
     M = compose.MAT

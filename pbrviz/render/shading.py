@@ -68,8 +68,22 @@ def display_defines(scene: Scene) -> dict[str, str]:
             "ENCODING": {"srgb": "ENCODING_SRGB", "gamma": "ENCODING_GAMMA"}[d.encoding]}
 
 
-def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl"):
-    """Linear radiance (H, W, 3) float32 and displayed bytes (H, W, 3) uint8."""
+def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl",
+          kernel: str = "auto", cull: bool | None = None):
+    """Linear radiance (H, W, 3) float32 and displayed bytes (H, W, 3) uint8.
+
+    Parameters
+    ----------
+    backend : {"opencl", "numpy"}
+    kernel : {"auto", "wide", "generic"}
+        OpenCL only. ``wide``: 8 pixels per work-item, compiled for the scene's
+        light count and types (shade_wide.cl); ``generic``: one pixel per
+        work-item, any lights, shadows (shade.cl). ``auto``: wide unless the
+        scene has shadows.
+    cull : bool, optional
+        Per-tile light lists from the lights' radius windows (wide kernel).
+        Default: on when at least 8 lights have a window.
+    """
     mats = [scene.materials[n] for n in scene.material_names()]
     table = material_table(model, mats)
     lights = light_table(scene)
@@ -82,10 +96,19 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
         from .shadows import shadow_visibility
 
         vis = shadow_visibility(scene, gb, lights, backend=backend)
+    if kernel not in ("auto", "wide", "generic"):
+        raise ValueError(f"kernel must be 'auto', 'wide' or 'generic', got {kernel!r}")
     if backend == "opencl":
-        from ..cl.shade import shade_cl
+        from ..cl.shade import shade_cl, shade_wide_cl
 
-        lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene), vis=vis)
+        if kernel == "wide" and vis is not None:
+            raise ValueError("the wide kernel has no shadows: use kernel='generic' or 'auto'")
+        if kernel == "generic" or (kernel == "auto" and vis is not None):
+            lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene), vis=vis)
+        else:
+            if cull is None:
+                cull = int(np.sum(lights[:, 10] > 0)) >= 8 if len(lights) else False
+            lin, rgb8 = shade_wide_cl(gb, table, lights, frame, model, display_defines(scene), cull=cull)
         return lin.reshape(H, W, 3), rgb8.reshape(H, W, 3)
     ids = gb.material_id.reshape(-1)
     cov = ids >= 0
@@ -94,7 +117,7 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
         P = np.asarray(gb.position, dtype=np.float64).reshape(-1, 3)[cov]
         N = np.asarray(gb.normal, dtype=np.float64).reshape(-1, 3)[cov]
         lin[cov] = shade_np.shade_point(P, N, frame[0:3], table[ids[cov]], frame[3:6], lights,
-                                        len(lights), None if vis is None else vis[cov], model)
+                                        len(lights), None, None if vis is None else vis[cov], model)
     disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
     rgb8 = shade_np.quantize8(disp)
     rgb8[~cov] = shade_np.quantize8(frame[6:9])

@@ -1,0 +1,137 @@
+/* shade_wide.cl -- the fast shading kernel: W = 8 or 16 pixels per work-item
+ * in floatW (PBRVIZ_WIDTH=W, the device's native float vector width), the
+ * same shade.cl / brdf.cl code as the per-pixel kernel.
+ *
+ * Layout: the host pads each image row to a multiple of W pixels (padding is
+ * background), so a work-item's W pixels lie in one row and one 16-pixel tile.
+ * Inputs stay AoS (x y z per pixel, as the ray caster writes them) and are
+ * de-interleaved with shuffles; outputs are interleaved back the same way.
+ * With CULL_LIGHTS=1 each 16x16 tile has its own list of light indices
+ * (tile_lights[tile * max_per_tile ...], tile_count[tile]), made on the host
+ * from the lights' radius windows and the tile's bounding box.
+ */
+#if PBRVIZ_WIDTH != 8 && PBRVIZ_WIDTH != 16
+#error "shade_wide.cl is compiled with -DPBRVIZ_WIDTH=8 or 16"
+#endif
+#if defined(SHADOWS) && SHADOWS
+#error "shadows use the per-pixel shade_kernel"
+#endif
+#include "shade.cl"
+
+#define TILE 16
+
+/* 8 float3 (24 floats at p + 24 i) -> (x, y, z) as three float8 */
+static PBRVIZ_FN void load_aos8(global const float* p, int i, float8* ox, float8* oy, float8* oz)
+{
+    float8 a = vload8(3 * i, p), b = vload8(3 * i + 1, p), c = vload8(3 * i + 2, p);
+    float8 x = shuffle2(a, b, (uint8)(0, 3, 6, 9, 12, 15, 0, 0));
+    float8 y = shuffle2(a, b, (uint8)(1, 4, 7, 10, 13, 0, 0, 0));
+    float8 z = shuffle2(a, b, (uint8)(2, 5, 8, 11, 14, 0, 0, 0));
+    x = shuffle2(x, c, (uint8)(0, 1, 2, 3, 4, 5, 10, 13));
+    y = shuffle2(y, c, (uint8)(0, 1, 2, 3, 4, 8, 11, 14));
+    z = shuffle2(z, c, (uint8)(0, 1, 2, 3, 4, 9, 12, 15));
+    *ox = x; *oy = y; *oz = z;
+}
+
+static PBRVIZ_FN void store_aos8(float8 x, float8 y, float8 z, global float* p, int i)
+{
+    float8 a = shuffle2(x, y, (uint8)(0, 8, 0, 1, 9, 0, 2, 10));
+    a = shuffle2(a, z, (uint8)(0, 1, 8, 3, 4, 9, 6, 7));
+    float8 b = shuffle2(x, y, (uint8)(0, 3, 11, 0, 4, 12, 0, 5));
+    b = shuffle2(b, z, (uint8)(10, 1, 2, 11, 4, 5, 12, 7));
+    float8 c = shuffle2(x, y, (uint8)(13, 0, 6, 14, 0, 7, 15, 0));
+    c = shuffle2(c, z, (uint8)(0, 13, 2, 3, 14, 5, 6, 15));
+    vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
+}
+
+static PBRVIZ_FN void store_aos8_u8(uchar8 x, uchar8 y, uchar8 z, global uchar* p, int i)
+{
+    uchar8 a = shuffle2(x, y, (uchar8)(0, 8, 0, 1, 9, 0, 2, 10));
+    a = shuffle2(a, z, (uchar8)(0, 1, 8, 3, 4, 9, 6, 7));
+    uchar8 b = shuffle2(x, y, (uchar8)(0, 3, 11, 0, 4, 12, 0, 5));
+    b = shuffle2(b, z, (uchar8)(10, 1, 2, 11, 4, 5, 12, 7));
+    uchar8 c = shuffle2(x, y, (uchar8)(13, 0, 6, 14, 0, 7, 15, 0));
+    c = shuffle2(c, z, (uchar8)(0, 13, 2, 3, 14, 5, 6, 15));
+    vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
+}
+
+/* W pixels: one 8-pixel block (W = 8) or two (W = 16); j counts W-pixel groups */
+#if PBRVIZ_WIDTH == 8
+typedef uchar8 UCHARW;
+#define CONVERT_UCHARW convert_uchar_sat_rte
+static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
+{
+    REAL3 v; load_aos8(p, j, &v.x, &v.y, &v.z); return v;
+}
+static PBRVIZ_FN void store_aos(REAL3 v, global float* p, int j) { store_aos8(v.x, v.y, v.z, p, j); }
+static PBRVIZ_FN void store_aos_u8(uchar8 x, uchar8 y, uchar8 z, global uchar* p, int j)
+{
+    store_aos8_u8(x, y, z, p, j);
+}
+static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar8(convert_char8(c)); }
+#else
+typedef uchar16 UCHARW;
+static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
+{
+    float8 x0, y0, z0, x1, y1, z1;
+    load_aos8(p, 2 * j, &x0, &y0, &z0);
+    load_aos8(p, 2 * j + 1, &x1, &y1, &z1);
+    return r3((float16)(x0, x1), (float16)(y0, y1), (float16)(z0, z1));
+}
+static PBRVIZ_FN void store_aos(REAL3 v, global float* p, int j)
+{
+    store_aos8(v.x.lo, v.y.lo, v.z.lo, p, 2 * j);
+    store_aos8(v.x.hi, v.y.hi, v.z.hi, p, 2 * j + 1);
+}
+static PBRVIZ_FN void store_aos_u8(uchar16 x, uchar16 y, uchar16 z, global uchar* p, int j)
+{
+    store_aos8_u8(x.lo, y.lo, z.lo, p, 2 * j);
+    store_aos8_u8(x.hi, y.hi, z.hi, p, 2 * j + 1);
+}
+static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar16(convert_char16(c)); }
+#endif
+
+#define VLOADW_INT(i, p) CONCAT(vload, PBRVIZ_WIDTH)(i, p)
+#define CONCAT(a, b) CONCAT_(a, b)
+#define CONCAT_(a, b) a##b
+
+/* One work-item per W-pixel group that has a covered pixel: groups[g] is the
+ * group's index in the padded image (row-major, width_pad / W groups per
+ * row). Groups of background only are never launched: the host fills their
+ * output with the background once, so uncovered pixels cost next to nothing. */
+__kernel void shade_wide_kernel(global const int* groups, int n_active,
+                                global const float* pos, global const float* nrm,
+                                global const int* mat_id, int width_pad,
+                                global const float* frame, global const float* lights, int n_lights,
+                                global const float* materials,
+                                global const int* tile_lights, global const int* tile_count,
+                                int max_per_tile,
+                                global float* linear_out, global uchar* rgb8_out)
+{
+    int g = get_global_id(0);
+    if (g >= n_active) return;
+    int i = groups[g];
+    IDX id = VLOADW_INT(i, mat_id);
+    float3 bg = vload3(2, frame);
+    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
+    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
+    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+    MaterialParams m = load_material(materials, id);
+    int nl = n_lights;
+    global const int* list = tile_lights;
+    if (CULL_LIGHTS) {
+        int px = (PBRVIZ_WIDTH * i) % width_pad, py = (PBRVIZ_WIDTH * i) / width_pad;
+        int tile = (py / TILE) * ((width_pad + TILE - 1) / TILE) + px / TILE;
+        nl = tile_count[tile];
+        list = tile_lights + tile * max_per_tile;
+    }
+    REAL3 c = shade_point(load_aos(pos, i), load_aos(nrm, i), r3_from(vload3(0, frame)), m,
+                          r3_from(vload3(1, frame)), lights, nl, list, (global const uchar*)0);
+    RINT cov = id >= 0;
+    c = r3_where(cov, c, r3_splat(0.0f));
+    store_aos(c, linear_out, i);
+    REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
+    UCHARW msk = mask_u8(cov);
+    store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
+                 select(bz, quantize8(d.z), msk), rgb8_out, i);
+}
