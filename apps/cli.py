@@ -123,7 +123,7 @@ def _cmd_demo(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import crosscheck_cmd, explore_cmd, stress_cmd
+    from . import bench_cmd, crosscheck_cmd, explore_cmd, figures_cmd, stress_cmd
     ap = argparse.ArgumentParser(
         prog="pbrviz",
         description="See, check and measure physically based shading: BRDF lobes, "
@@ -174,6 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
     stress_cmd.add_parser(sub)
     crosscheck_cmd.add_parser(sub)
     explore_cmd.add_parser(sub)
+    bench_cmd.add_parser(sub)
+    figures_cmd.add_parser(sub)
     return ap
 
 

@@ -1,0 +1,38 @@
+"""``pbrviz bench``: every path timed in one run, with its error; ratios, not assertions."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def _progress(i, n, label):
+    w = 28
+    k = int(round(w * i / max(n, 1)))
+    sys.stderr.write(f"\r[{'#' * k}{'.' * (w - k)}] {i}/{n} {label:<20s}")
+    if i == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def _cmd_bench(args):
+    from pbrviz.bench import run_bench, write_outputs
+
+    report = run_bench(quick=args.quick, progress=_progress)
+    print(report.table())
+    for p in write_outputs(report, Path(args.out), Path(args.json) if args.json else None):
+        print(f"wrote {p}")
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "bench", help="time every path against its error (table, JSON, Pareto plot)",
+        description="Time every path on the same inputs in one run (warm-up, then the median of "
+                    "several runs; kernel builds timed separately), measure each path's error "
+                    "against the float64 NumPy reference, print a table, write the run time "
+                    "against error plot with the Pareto front. Speeds are ratios from this run.",
+        epilog="example: pbrviz bench --quick --json out/bench.json")
+    p.add_argument("--json", metavar="FILE", help="write every path and the ratios as JSON")
+    p.add_argument("--quick", action="store_true", help="small sizes (what make test runs)")
+    p.add_argument("--out", default="out/bench", help="folder for the plot (default out/bench)")
+    p.set_defaults(func=_cmd_bench)

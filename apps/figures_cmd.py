@@ -1,0 +1,65 @@
+"""``pbrviz figures``: regenerate the gallery (headless, reproducible)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+
+class _Bar:
+    """A one-line text progress bar on stderr (no extra dependency)."""
+
+    def __init__(self, total: int, stream=sys.stderr, width: int = 28):
+        self.total, self.stream, self.width, self.t0 = total, stream, width, time.perf_counter()
+
+    def show(self, done: int, label: str):
+        f = done / max(self.total, 1)
+        n = int(round(f * self.width))
+        self.stream.write(f"\r[{'#' * n}{'.' * (self.width - n)}] {done}/{self.total} {label:<24s} "
+                          f"{time.perf_counter() - self.t0:6.1f} s")
+        self.stream.flush()
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _cmd_figures(args):
+    from pbrviz.figures import FIGURES, make_figure
+
+    if args.list:
+        for name, fn in FIGURES.items():
+            print(f"{name:16s} {(fn.__doc__ or '').strip().splitlines()[0]}")
+        return
+    names = args.only or list(FIGURES)
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figure {unknown[0]!r}; the figures are: {', '.join(FIGURES)} "
+                         "(see pbrviz figures --list)")
+    size = int(args.size)
+    if not 16 <= size <= 4096:
+        raise ValueError(f"--size must be between 16 and 4096 pixels, got {size}")
+    out = Path(args.out)
+    bar = _Bar(len(names))
+    written = []
+    for i, name in enumerate(names):
+        bar.show(i, name)
+        written += make_figure(name, out, size=size).files
+    bar.show(len(names), "done")
+    bar.close()
+    for p in written:
+        print(f"wrote {p}")
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser(
+        "figures", help="regenerate the figure gallery",
+        description="Write every figure of the gallery (PNG, and PDF/SVG for 2D plots) with a JSON "
+                    "sidecar holding its caption and parameters. Same command, same bytes.",
+        epilog="examples: pbrviz figures --list;  pbrviz figures --only sphere-grid energy --size 256")
+    p.add_argument("--out", default="out/figures", help="output folder (default: out/figures)")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="only these figures (see --list)")
+    p.add_argument("--size", default="384", help="pixel size of rendered panels (default 384)")
+    p.add_argument("--list", action="store_true", help="list the figures and exit")
+    p.set_defaults(func=_cmd_figures)

@@ -1,0 +1,497 @@
+"""``pbrviz bench``: run time against error, every path timed in one run.
+
+Each path is run once to warm up (kernel builds are timed separately), then
+``repeat`` times; the median is reported. Each path's error is measured
+against the float64 NumPy reference on the same inputs. Speed claims are
+ratios of paths timed in the same run — never asserted in tests.
+
+Examples
+--------
+>>> from pbrviz.bench import run_bench
+>>> report = run_bench(quick=True)                 # doctest: +SKIP
+>>> print(report.table())                          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["run_bench", "BenchReport", "PathResult", "time_call"]
+
+
+@dataclass
+class PathResult:
+    """One timed path: median seconds per call and its error against the reference."""
+
+    name: str
+    group: str
+    seconds: float
+    error: float | None
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class BenchReport:
+    paths: list = field(default_factory=list)
+    ratios: dict = field(default_factory=dict)
+    scaling: dict = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    def add(self, *a, **kw) -> PathResult:
+        p = PathResult(*a, **kw)
+        self.paths.append(p)
+        return p
+
+    def get(self, name: str) -> PathResult | None:
+        return next((p for p in self.paths if p.name == name), None)
+
+    def to_json(self) -> dict:
+        return {"paths": [{"name": p.name, "group": p.group, "seconds": p.seconds,
+                           "error": p.error, "note": p.note, **({"extra": p.extra} if p.extra else {})}
+                          for p in self.paths],
+                "ratios": self.ratios, "scaling": self.scaling, "meta": self.meta}
+
+    def table(self) -> str:
+        lines = [f"{'path':44s} {'group':10s} {'time':>12s} {'max rel err':>12s}  note"]
+        for p in self.paths:
+            err = "ref" if p.error == 0.0 else ("-" if p.error is None else f"{p.error:.2e}")
+            lines.append(f"{p.name:44s} {p.group:10s} {_fmt_t(p.seconds):>12s} {err:>12s}  {p.note}")
+        lines.append("")
+        lines.append("ratios (same run):")
+        for k, v in self.ratios.items():
+            lines.append(f"  {k:34s} {'n/a' if v is None else f'{v:,.3g}'}")
+        return "\n".join(lines)
+
+
+def _fmt_t(s: float) -> str:
+    if s >= 1:
+        return f"{s:.3f} s"
+    if s >= 1e-3:
+        return f"{s * 1e3:.2f} ms"
+    return f"{s * 1e6:.1f} us"
+
+
+def time_call(fn, *, repeat: int = 5, warmup: int = 1) -> float:
+    """Median wall time of ``fn()`` over ``repeat`` calls after ``warmup`` calls."""
+    for _ in range(warmup):
+        fn()
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def _rel_err(got, ref, floor=1e-6):
+    got, ref = np.asarray(got, np.float64), np.asarray(ref, np.float64)
+    return float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), floor))) if ref.size else 0.0
+
+
+# --------------------------------------------------------------------------- paths
+
+def _peak_flops(report: BenchReport, quick: bool):
+    """float32 peak from explicit float8 multiply-adds (2 flops each)."""
+    import pyopencl as cl
+
+    from .cl import build_program, get_context, get_queue
+    from .cl.program import get_kernel
+
+    from .cl.shade import wide_width
+
+    iters = 1024 if quick else 4096
+    vw = wide_width()
+    prg = build_program("bench.cl", {"ITERS": str(iters), "PEAK_WIDTH": str(vw)})
+    ctx, q = get_context(), get_queue()
+    n = 1 << (14 if quick else 16)
+    out = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, 4 * n)
+    k = get_kernel(prg, "peak_fma")
+
+    def run():
+        k(q, (n,), None, out)
+        q.finish()
+
+    t = time_call(run, repeat=3)
+    flops = n * iters * 8 * vw * 2 / t
+    report.add(f"peak: float{vw} multiply-add", "peak", t, None, f"{flops / 1e9:.1f} GFLOP/s")
+    report.ratios["peak_flops"] = flops
+    return flops
+
+
+def _shade_inputs(scene, gb, m):
+    from .models import material_table
+    from .render.shading import display_defines, frame_constants, light_table
+
+    table = material_table(m, [scene.materials[n] for n in scene.material_names()])
+    return table, light_table(scene), frame_constants(scene, gb.camera_position), display_defines(scene)
+
+
+def _shading_paths(report: BenchReport, quick: bool, repeat: int):
+    """Shading one fixed G-buffer (the `spheres` scene, 4 point lights, learnopengl)."""
+    import pbrviz
+    from .brdf._util import working_dtype
+    from .cl.program import build_stats
+    from .cl.shade import shade_cl, shade_wide_cl, wide_width
+    from .render.shading import shade
+    from .render.visibility import gbuffer
+    from .scene import load_scene
+
+    w, h = (480, 270) if quick else (1920, 1080)
+    scene = load_scene("spheres")
+    gb = gbuffer(scene, backend="opencl", width=w, height=h)
+    # every path shades the same float32-rounded G-buffer
+    gb.position = np.asarray(gb.position, np.float32)
+    gb.normal = np.asarray(gb.normal, np.float32)
+    m = pbrviz.model("learnopengl")
+    cov = gb.mask
+    n_eval = int(cov.sum()) * len(scene.lights)
+    t_np = time_call(lambda: shade(gb, scene, m, backend="numpy"), repeat=1 if not quick else 2, warmup=0)
+    ref, _ = shade(gb, scene, m, backend="numpy")
+    note = f"{w}x{h}, {len(scene.lights)} point lights, {cov.mean():.0%} covered"
+    report.add("shade G-buffer: numpy float64", "shading", t_np, 0.0, note)
+    with working_dtype(np.float32):
+        t32 = time_call(lambda: shade(gb, scene, m, backend="numpy"), repeat=1, warmup=0)
+        out32, _ = shade(gb, scene, m, backend="numpy")
+    report.add("shade G-buffer: numpy float32", "shading", t32, _rel_err(out32[cov], ref[cov]))
+    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    vw = wide_width()
+    paths = {
+        "opencl generic (1 pixel/work-item, run-time lights)":
+            lambda: shade_cl(gb, table, lights, frame, m, dd),
+        f"opencl wide x{vw}, run-time lights":
+            lambda: shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False),
+        f"opencl wide x{vw}, specialised (4 point lights)":
+            lambda: shade_wide_cl(gb, table, lights, frame, m, dd),
+        f"opencl wide x{vw}, specialised, -cl-fast-relaxed-math":
+            lambda: shade_wide_cl(gb, table, lights, frame, m, dd, options=("-cl-fast-relaxed-math",)),
+    }
+    outs = {}
+    for label, fn in paths.items():
+        b0 = build_stats["seconds"]
+        t0 = time.perf_counter()
+        fn()
+        first = time.perf_counter() - t0
+        t = time_call(fn, repeat=repeat, warmup=0)
+        lin, img = fn()
+        outs[label] = (lin, img)
+        err = _rel_err(lin.reshape(h, w, 3)[cov], ref[cov])
+        report.add(f"shade G-buffer: {label}", "shading", t, err,
+                   f"first call {first:.2f} s (build {build_stats['seconds'] - b0:.2f} s)")
+    gen = report.paths[-4]
+    rt, spec = report.paths[-3], report.paths[-2]
+    lg, ig = outs[gen.name.split(": ", 1)[1]]
+    ls_, is_ = outs[spec.name.split(": ", 1)[1]]
+    report.meta["specialized_vs_generic_identical"] = bool(np.array_equal(lg, ls_) and np.array_equal(ig, is_))
+    report.meta["specialized_vs_generic_max_abs_diff"] = float(np.abs(lg - ls_).max())
+    report.ratios["opencl_vs_numpy_shading"] = t_np / spec.seconds
+    report.ratios["specialized_vs_generic"] = gen.seconds / spec.seconds
+    report.ratios["specialized_vs_runtime_wide"] = rt.seconds / spec.seconds
+    report.ratios["pixel_lights_per_second"] = n_eval / spec.seconds
+    report.meta["shading_pixel_lights"] = n_eval
+    return n_eval
+
+
+def _culling_paths(report: BenchReport, quick: bool, repeat: int):
+    """256 windowed point lights over the sphere grid: per-tile culling against none."""
+    import pbrviz
+    from .cl.shade import shade_wide_cl, tile_light_lists
+    from .render.visibility import gbuffer
+    from .scene import load_scene
+    from .scene.types import PointLight
+
+    scene = load_scene("spheres")
+    rng = np.random.default_rng(5)
+    n_l = 64 if quick else 256
+    xy = rng.uniform(-8.5, 8.5, (n_l, 2))
+    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy]
+    w, h = (384, 384) if quick else (1024, 1024)
+    gb = gbuffer(scene, backend="opencl", width=w, height=h)
+    m = pbrviz.model("learnopengl")
+    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    t_off = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False), repeat=repeat)
+    t_on = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd, cull=True), repeat=repeat)
+    a, ia = shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False)
+    b, ib = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
+    _, counts, mx = tile_light_lists(gb.position, gb.mask, lights)
+    diff = float(np.abs(a - b).max())
+    report.add(f"{n_l} windowed lights: no culling", "culling", t_off, None, f"{w}x{h}")
+    report.add(f"{n_l} windowed lights: per-tile culling", "culling", t_on, None,
+               f"mean {counts[counts > 0].mean():.1f}, max {mx} lights per 16x16 tile; max |diff| {diff:.1e}")
+    report.ratios["culled_vs_unculled"] = t_off / t_on
+    report.meta["culling_max_abs_diff"] = diff
+    report.meta["culling_bytes_identical"] = bool(np.array_equal(ia, ib))
+
+
+def _frame_paths(report: BenchReport, quick: bool, repeat: int):
+    """Whole frames of `spheres`: pbrviz OpenCL, pbrviz NumPy, VTK's PBR render."""
+    import pbrviz
+    from .render.vtk_backend import render_vtk, vtk_expressible
+    from .scene import load_scene
+
+    size = 256 if quick else 1024
+    scene = load_scene("spheres")
+    vscene, _ = vtk_expressible(scene)
+    m = "vtk"
+    t_cl = time_call(lambda: pbrviz.render(vscene, model=m, size=size), repeat=repeat)
+    ref = pbrviz.render(vscene, model=m, size=size, backend="numpy")
+    t_np = time_call(lambda: pbrviz.render(vscene, model=m, size=size, backend="numpy"), repeat=1, warmup=0)
+    cl_res = pbrviz.render(vscene, model=m, size=size)
+    cov = ref.mask & cl_res.mask
+    report.add(f"frame spheres {size}^2: pbrviz opencl", "frame", t_cl,
+               _rel_err(cl_res.linear[cov], ref.linear[cov]), "ray cast + shade + encode")
+    report.add(f"frame spheres {size}^2: pbrviz numpy", "frame", t_np, 0.0)
+    t_vtk = time_call(lambda: render_vtk(vscene, size=(size, size), surface=False), repeat=max(2, repeat // 2))
+    report.add(f"frame spheres {size}^2: VTK PBR (offscreen, llvmpipe)", "frame", t_vtk, None,
+               "plotter build + render + read back")
+    report.ratios["opencl_vs_vtk_frame"] = t_vtk / t_cl
+    report.ratios["opencl_vs_numpy_frame"] = t_np / t_cl
+
+
+def _scaling(report: BenchReport, quick: bool):
+    """Time against pixel count, light count and triangle count."""
+    import trimesh
+
+    import pbrviz
+    from .cl.shade import shade_wide_cl
+    from .render.visibility import gbuffer
+    from .scene import load_scene
+    from .scene.types import Camera, Mesh, PointLight, Scene
+
+    scene = load_scene("spheres")
+    px = {}
+    for s in ((128, 256, 512) if quick else (256, 512, 1024, 2048)):
+        px[s * s] = time_call(lambda: pbrviz.render(scene, size=s), repeat=3)
+    m = pbrviz.model("learnopengl")
+    gb = gbuffer(scene, backend="opencl", width=512, height=512)
+    nl = {}
+    for n in ((1, 4, 16) if quick else (1, 4, 16, 64, 256)):
+        sc = load_scene("spheres")
+        sc.lights = [PointLight((10 * np.cos(k), 10 * np.sin(k), 10), (1, 1, 1), 300 / n) for k in range(n)]
+        table, lights, frame, dd = _shade_inputs(sc, gb, m)
+        nl[n] = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd), repeat=3)
+    tri = {}
+    for sub in ((2, 4, 5) if quick else (3, 5, 7, 8)):
+        ico = trimesh.creation.icosphere(subdivisions=sub)
+        v = np.asarray(ico.vertices)
+        mesh = Mesh(vertices=v, faces=np.asarray(ico.faces), normals=v / np.linalg.norm(v, axis=1, keepdims=True))
+        sc = Scene(camera=Camera(position=(0, 0, 4)), objects=[mesh], width=512, height=512)
+        gbuffer(sc, backend="opencl")  # BVH build and upload, cached
+        tri[len(ico.faces)] = time_call(lambda: gbuffer(sc, backend="opencl"), repeat=3)
+    report.scaling = {"pixels": px, "lights": nl, "triangles": tri}
+    report.meta["scaling_notes"] = ("pixels: whole spheres frames (opencl); lights: wide shading of a "
+                                    "512x512 spheres G-buffer; triangles: ray casting an icosphere at 512x512")
+
+
+def _approximation_paths(report: BenchReport, quick: bool, repeat: int):
+    """Approximations against their exact forms, on the same 1M inputs."""
+    from . import brdf
+    from .cl import call_function
+
+    n = 1 << (16 if quick else 20)
+    rng = np.random.default_rng(7)
+    c = rng.uniform(1e-3, 1.0, n).astype(np.float32)
+    c2 = rng.uniform(1e-3, 1.0, n).astype(np.float32)
+    a = rng.uniform(0.01, 1.0, n).astype(np.float32)
+    f0 = np.full((n, 3), 0.04, np.float32)
+    f90 = np.ones((n, 3), np.float32)
+    eta = np.full(n, 1.5, np.float32)
+
+    def pair(name_a, args_a, ref_a, name_b, args_b, ref_b, label):
+        ta = time_call(lambda: call_function(name_a, *args_a), repeat=repeat)
+        tb = time_call(lambda: call_function(name_b, *args_b), repeat=repeat)
+        exact = np.asarray(ref_b, np.float64)
+        approx_err = _rel_err(np.asarray(ref_a, np.float64).reshape(exact.shape), exact, 1e-30)
+        report.add(f"{label}: {name_a}", "approx", ta, approx_err, f"vs {name_b} (the exact form)")
+        report.add(f"{label}: {name_b}", "approx", tb, _rel_err(call_function(name_b, *args_b), exact, 1e-30),
+                   "exact form, float32")
+
+    pair("F_schlick", (c, f0, f90), brdf.F_schlick(c, f0, f90)[:, 0],
+         "F_dielectric", (c, eta), brdf.F_dielectric(c, eta), "Fresnel")
+    k = (a / 2).astype(np.float32)  # Schlick-GGX approximates Smith with k = alpha/2
+    pair("G_schlick_ggx", (c, c2, k), brdf.G_schlick_ggx(c, c2, k),
+         "G_smith_separable", (c, c2, a), brdf.G_smith_separable(c, c2, a), "Smith G")
+    pair("V_smith_correlated_fast", (c, c2, a), brdf.V_smith_correlated_fast(c, c2, a),
+         "V_smith_correlated", (c, c2, a), brdf.V_smith_correlated(c, c2, a), "visibility")
+
+    # pow(x, 5) built-in against pow5's multiplications
+    import pyopencl as cl
+
+    from .cl import build_program, get_context, get_queue
+    from .cl.program import get_kernel
+
+    prg = build_program("bench.cl")
+    ctx, q = get_context(), get_queue()
+    x = (1.0 - c).astype(np.float32)
+    bx = cl.Buffer(ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=x)
+    bo = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, x.nbytes)
+    ref = x.astype(np.float64) ** 5
+    for kname in ("pow5_builtin", "pow5_mul"):
+        kern = get_kernel(prg, kname)
+        out = np.empty_like(x)
+
+        def run():
+            kern(q, (n,), None, bx, bo)
+            q.finish()
+
+        t = time_call(run, repeat=repeat)
+        cl.enqueue_copy(q, out, bo)
+        report.add(f"x^5: {kname}", "approx", t, _rel_err(out, ref, 1e-30))
+
+
+def _lobe_paths(report: BenchReport, quick: bool):
+    """Lobe resolution: time to build the D lobe mesh, and the error of the
+    projected integral of D (exactly 1) by the midpoint rule on a grid of that
+    resolution (the numbers a coarse lobe is drawn from)."""
+    import pbrviz
+    from .lobes import incident_direction, lobe, lobe_values
+
+    mat = pbrviz.Material(roughness=0.3)
+    wi = incident_direction(40.0)
+    res_list = ((16, 32), (32, 64), (64, 128)) if quick else ((16, 32), (32, 64), (64, 128), (128, 256))
+    for nt, nph in res_list:
+        t = time_call(lambda: lobe("exact", mat, "D", wi, resolution=(nt, nph), cosine=True), repeat=3)
+        th = (np.arange(nt) + 0.5) * (np.pi / 2) / nt
+        ph = (np.arange(nph) + 0.5) * 2 * np.pi / nph
+        T, P = np.meshgrid(th, ph, indexing="ij")
+        d = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
+        v = lobe_values("exact", mat, "D", wi, d, cosine=True).reshape(nt, nph)
+        integral = float(np.sum(v * np.sin(T)) * (np.pi / 2 / nt) * (2 * np.pi / nph))
+        report.add(f"lobe D: {nt}x{nph} grid", "lobe", t, abs(integral - 1.0),
+                   "error: |projected integral of D - 1| (midpoint rule)")
+
+
+def _albedo_paths(report: BenchReport, quick: bool):
+    """Directional albedo: sample count against error (reference: 4x the largest count)."""
+    import pbrviz
+
+    mat = pbrviz.Material(base_color=1.0, metallic=1.0, roughness=0.2)
+    m = pbrviz.model("exact").replace(F="one", diffuse="none")
+    counts = (256, 1024, 4096) if quick else (256, 1024, 4096, 16384)
+    ref = pbrviz.directional_albedo(m, mat, 0.5, samples=counts[-1] * 16).E[0, 0]
+    for s in counts:
+        t = time_call(lambda: pbrviz.directional_albedo(m, mat, 0.5, samples=s), repeat=1, warmup=0)
+        e = pbrviz.directional_albedo(m, mat, 0.5, samples=s).E[0, 0]
+        report.add(f"directional albedo: {s} samples", "albedo", t, abs(e - ref) / ref,
+                   "exact GGX, r = 0.2, mu = 0.5")
+
+
+def _first_frame(report: BenchReport):
+    """A fresh process with the kernel cache warm: seconds beyond Python imports."""
+    code = ("import time, pbrviz, pbrviz.render.api, pbrviz.render.visibility, pbrviz.render.shading, "
+            "pbrviz.scene, pyopencl\nt0 = time.perf_counter()\n"
+            "pbrviz.render('spheres', size=(512, 512))\nprint(time.perf_counter() - t0)\n")
+    env = dict(os.environ)
+    subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, check=True)  # warm the caches
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    t = float(out.stdout.strip().splitlines()[-1])
+    report.add("first frame, fresh process (cache warm)", "frame", t, None, "spheres 512x512, after imports")
+    report.ratios["first_frame_seconds"] = t
+
+
+# ------------------------------------------------------------------------ driver
+
+def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) -> BenchReport:
+    """Run every benchmark path and return the report (no files written)."""
+    report = BenchReport()
+    rep = repeat or (3 if quick else 5)
+    from .cl import get_context
+
+    dev = get_context().devices[0]
+    report.meta = {"device": dev.name, "platform": dev.platform.name, "python": platform.python_version(),
+                   "machine": platform.machine(), "cores": os.cpu_count(), "quick": quick}
+    steps = [("peak", lambda: _peak_flops(report, quick)),
+             ("shading", lambda: _shading_paths(report, quick, rep)),
+             ("culling", lambda: _culling_paths(report, quick, rep)),
+             ("frames", lambda: _frame_paths(report, quick, rep)),
+             ("approximations", lambda: _approximation_paths(report, quick, rep)),
+             ("lobe resolution", lambda: _lobe_paths(report, quick)),
+             ("albedo", lambda: _albedo_paths(report, quick))]
+    if not quick:
+        steps += [("scaling", lambda: _scaling(report, quick)),
+                  ("first frame", lambda: _first_frame(report))]
+    for i, (name, fn) in enumerate(steps):
+        if progress:
+            progress(i, len(steps), name)
+        fn()
+    if progress:
+        progress(len(steps), len(steps), "done")
+    flops = report.ratios.get("peak_flops")
+    ple = report.ratios.get("pixel_lights_per_second")
+    if flops and ple:
+        report.ratios["peak_fraction"] = ple * FLOPS_PER_PIXEL_LIGHT / flops
+        report.meta["flops_per_pixel_light"] = FLOPS_PER_PIXEL_LIGHT
+    for k in ("opencl_vs_numpy_shading", "opencl_vs_vtk_frame", "specialized_vs_generic",
+              "culled_vs_unculled", "pixel_lights_per_second", "peak_flops", "peak_fraction",
+              "first_frame_seconds"):
+        report.ratios.setdefault(k, None)
+    return report
+
+
+#: Floating-point operations of one learnopengl pixel-light evaluation, counted
+#: by hand from kernels/shade.cl + brdf.cl (vector setup, normalisations with
+#: one sqrt and divide each counted as 1, D, G, F per channel, diffuse, accumulate).
+FLOPS_PER_PIXEL_LIGHT = 110
+
+
+def pareto_front(points):
+    """Indices of points not dominated in (time, error) (both smaller is better)."""
+    idx = []
+    for i, (t, e) in enumerate(points):
+        if not any((t2 <= t and e2 <= e) and (t2 < t or e2 < e) for j, (t2, e2) in enumerate(points) if j != i):
+            idx.append(i)
+    return idx
+
+
+def plot_report(report: BenchReport):
+    """Run time against error per group, Pareto front marked (matplotlib Figure)."""
+    from matplotlib.figure import Figure
+
+    groups = [g for g in dict.fromkeys(p.group for p in report.paths) if g not in ("peak", "frame")]
+    fig = Figure(figsize=(5.0 * len(groups), 4.2), dpi=100, layout="constrained")
+    for gi, g in enumerate(groups):
+        ax = fig.add_subplot(1, len(groups), gi + 1)
+        ps = [p for p in report.paths if p.group == g and p.error is not None]
+        pts = [(p.seconds, max(p.error, 1e-17)) for p in ps]
+        front = set(pareto_front(pts))
+        for i, (p, (t, e)) in enumerate(zip(ps, pts)):
+            ax.scatter(t, e, s=40, color="C3" if i in front else "C0", zorder=3)
+            ax.annotate(p.name.split(": ", 1)[-1], (t, e), fontsize=7, xytext=(4, 3),
+                        textcoords="offset points")
+        fp = sorted(pts[i] for i in front)
+        if fp:
+            ax.step([t for t, _ in fp], [e for _, e in fp], where="post", color="C3", lw=1,
+                    label="Pareto front")
+            ax.legend(fontsize=8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("median time per call [s]")
+        ax.set_ylabel("max relative error vs float64 (1e-17 = exact)")
+        ax.set_title(g, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    fig.suptitle(f"pbrviz bench — run time against error ({report.meta.get('device', '')})", fontsize=11)
+    return fig
+
+
+def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | None):
+    written = []
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        p = out_dir / "bench_time_vs_error.png"
+        plot_report(report).savefig(p)
+        written.append(p)
+    if json_path is not None:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(report.to_json(), indent=2))
+        written.append(json_path)
+    return written

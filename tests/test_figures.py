@@ -1,0 +1,73 @@
+"""The gallery: every figure builds at a tiny size, twice to the same bytes,
+and the CLI's --only / --list / bad names behave."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from pbrviz.figures import FIGURES, make_figure
+
+TINY = 48
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    a, b = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
+    recs = {}
+    for name in FIGURES:
+        recs[name] = make_figure(name, a, size=TINY)
+        make_figure(name, b, size=TINY)
+    return a, b, recs
+
+
+def test_every_figure_builds_with_caption_and_params(two_runs):
+    a, _, recs = two_runs
+    for name, rec in recs.items():
+        assert rec.files, name
+        assert rec.caption and isinstance(rec.params, dict), name
+        side = json.loads((a / f"{name}.json").read_text())
+        assert side["caption"] == rec.caption and side["name"] == name
+        for f in rec.files:
+            assert f.exists() and f.stat().st_size > 200, f
+
+
+def test_same_command_twice_gives_the_same_bytes(two_runs):
+    a, b, _ = two_runs
+    files = sorted(p.name for p in a.iterdir())
+    assert files == sorted(p.name for p in b.iterdir())
+    for f in files:
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+
+
+def test_png_metadata_holds_the_caption(two_runs):
+    from PIL import Image
+
+    a, _, recs = two_runs
+    img = Image.open(a / "sphere_grid.png")
+    assert img.text["Description"] == recs["sphere-grid"].caption
+    assert json.loads(img.text["Comment"])["scene"] == "spheres"
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "pbrviz_apps.cli", "figures", *args],
+                          capture_output=True, text=True)
+
+
+def test_cli_list_and_only(tmp_path):
+    r = _cli("--list")
+    assert r.returncode == 0 and all(n in r.stdout for n in FIGURES)
+    r = _cli("--only", "radiometry", "--size", str(TINY), "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["radiometry.json", "radiometry.pdf",
+                                                          "radiometry.png", "radiometry.svg"]
+
+
+def test_cli_bad_name_is_one_clear_line(tmp_path):
+    r = _cli("--only", "nosuchfigure", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0 and "nosuchfigure" in r.stderr and "--list" in r.stderr
+    assert not (tmp_path / "x").exists()
