@@ -31,6 +31,9 @@
 #ifndef HAS_MESH
 #define HAS_MESH 0
 #endif
+#ifndef SPHERE_TILES
+#define SPHERE_TILES 0      /* 1: per-tile sphere lists from their screen bounds (many spheres) */
+#endif
 #ifndef BVH_STACK_SIZE
 #define BVH_STACK_SIZE 64
 #endif
@@ -332,7 +335,9 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
                       global const float* tri_normals, global const int* tri_mat,
                       global float* out_position, global float* out_normal,
                       global int* out_material, global float* out_depth,
-                      global const CAM_D_TYPE* cam_d)
+                      global const CAM_D_TYPE* cam_d,
+                      global const int* tile_spheres, global const int* tile_count,
+                      int max_per_tile, int tiles_x)
 {
     int col = get_global_id(0), row = get_global_id(1);
     if (col >= width || row >= height) return;
@@ -356,7 +361,16 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
     float hu = 0.0f, hv = 0.0f;
 
 #if HAS_SPHERES
+#if SPHERE_TILES
+    /* only the spheres whose screen bounds touch this 16x16 tile (host-built,
+     * ascending index, so ties resolve as in the full loop) */
+    int tile = (row / 16) * tiles_x + col / 16;
+    global const int* list = tile_spheres + tile * max_per_tile;
+    for (int q = 0; q < tile_count[tile]; ++q) {
+        int k = list[q];
+#else
     for (int k = 0; k < n_spheres; ++k) {
+#endif
         float4 s = spheres[k];
         float t = intersect_sphere(ro, rd, s.xyz, s.w);
         if (t < t_best) { t_best = t; kind = 1; index = k; }

@@ -456,3 +456,25 @@ def test_twins_interpolate_normal_and_face_camera():
     ref = raycast_np.face_camera(n0, ng, rd)
     np.testing.assert_array_equal(got, ref)
     assert np.all(np.sum(raycast_np.face_camera(ng, ng, rd) * rd, -1) <= 0)
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_sphere_tiles_change_nothing(parallel, monkeypatch):
+    """Per-tile sphere lists (screen bounds of each sphere's bounding box) give
+    the same G-buffer, bit for bit, as testing every sphere per pixel; also with
+    spheres behind and around the camera."""
+    import pbrviz.cl.raycast as R
+    from pbrviz.scene.types import Camera, Scene, Sphere
+
+    rng = np.random.default_rng(11)
+    objs = [Sphere(center=tuple(rng.uniform(-6, 6, 3)), radius=float(rng.uniform(0.2, 1.5)), material="a")
+            for _ in range(40)]
+    objs.append(Sphere(center=(0, 0, 9.5), radius=1.0, material="a"))  # around the camera
+    cam = Camera(position=(0, 0, 9), focal_point=(0, 0, 0), view_up=(0, 1, 0), view_angle=50,
+                 parallel_projection=parallel, parallel_scale=6.0)
+    sc = Scene(camera=cam, width=97, height=61, objects=objs, materials={"a": Material()})
+    tiled = gbuffer(sc, backend="opencl")
+    monkeypatch.setattr(R, "SPHERE_TILE_MIN", 10**9)
+    full = gbuffer(sc, backend="opencl")
+    assert (tiled.material_id == full.material_id).all()
+    assert np.array_equal(tiled.position, full.position) and np.array_equal(tiled.normal, full.normal)

@@ -108,13 +108,23 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
     kern = _kernels.get(id(prg))
     if kern is None:
         kern = _kernels[id(prg)] = cl.Kernel(prg, "raycast")
+    tiles = sphere_tiles(geo.spheres, camera, width, height) if len(geo.spheres) >= SPHERE_TILE_MIN else None
+    if tiles is not None:
+        prg = build_program("raycast.cl", {**_defines(geo), "SPHERE_TILES": "1"}, tuple(options))
+        kern = _kernels.get(id(prg))
+        if kern is None:
+            kern = _kernels[id(prg)] = cl.Kernel(prg, "raycast")
+        t_list, t_count, t_max, t_x = tiles
+    else:
+        t_list, t_count, t_max, t_x = np.zeros(1, np.int32), np.zeros(1, np.int32), 1, 1
     kern(q, (width, height), None,
                 f4(camera.position), f4(fwd), f4(right), f4(up),
                 np.float32(scale), np.int32(parallel), np.int32(width), np.int32(height),
                 np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
                 buf(geo.sphere_material, np.int32),
                 np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
-                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d)
+                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d,
+                buf(t_list, np.int32), buf(t_count, np.int32), np.int32(t_max), np.int32(t_x))
     cl.enqueue_copy(q, position, b_pos)
     cl.enqueue_copy(q, normal, b_nrm)
     cl.enqueue_copy(q, material, b_mat)
@@ -156,3 +166,63 @@ def shadow_rays_cl(geo, gb, lights, offset: float) -> np.ndarray:
          np.int32(len(geo.planes)), buf(geo.planes, np.float32), nodes, tris, b_vis)
     cl.enqueue_copy(q, vis, b_vis, is_blocking=True)
     return vis
+
+
+#: from this many spheres on, each 16x16 tile gets its own list of spheres
+SPHERE_TILE_MIN = 8
+
+
+def sphere_tiles(spheres, camera, width: int, height: int, tile: int = 16):
+    """Per 16x16 pixel tile, the spheres whose screen bounds touch it.
+
+    Bounds: the projection of each sphere's bounding box (its convex hull
+    contains the sphere's projection), widened by a pixel; a sphere reaching
+    behind the camera plane covers every tile. Lists are in ascending sphere
+    index, so the kernel resolves equal t exactly as the full loop does.
+    Returns (lists (n_tiles, max) int32, counts (n_tiles,) int32, max, tiles_x).
+    """
+    sp = np.asarray(spheres, np.float64).reshape(-1, 4)
+    fwd, right, up = camera.basis()
+    pos = np.asarray(camera.position, np.float64)
+    aspect = width / height
+    d = sp[:, :3] - pos
+    x, y, z = d @ right, d @ up, d @ fwd
+    r = sp[:, 3]
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], np.float64)
+    cx = x[:, None] + corners[None, :, 0] * r[:, None]
+    cy = y[:, None] + corners[None, :, 1] * r[:, None]
+    cz = z[:, None] + corners[None, :, 2] * r[:, None]
+    if camera.parallel_projection:
+        s = float(camera.parallel_scale)
+        nx, ny = cx / (s * aspect), cy / s
+        full = np.zeros(len(sp), bool)
+    else:
+        t = math.tan(math.radians(camera.view_angle) / 2.0)
+        full = cz.min(axis=1) <= 1e-9 * (np.abs(z) + r)   # reaches behind the camera: everywhere
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nx, ny = cx / (cz * t * aspect), cy / (cz * t)
+    # ndc -> pixel index: col = (nx + 1) / 2 * W - 0.5, row = (1 - ny) / 2 * H - 0.5
+    c0 = np.floor((nx.min(1) + 1) / 2 * width - 0.5) - 1
+    c1 = np.ceil((nx.max(1) + 1) / 2 * width - 0.5) + 1
+    r0 = np.floor((1 - ny.max(1)) / 2 * height - 0.5) - 1
+    r1 = np.ceil((1 - ny.min(1)) / 2 * height - 0.5) + 1
+    tw, th = -(-width // tile), -(-height // tile)
+    tx0 = np.where(full, 0, np.clip(c0 // tile, 0, tw)).astype(int)
+    tx1 = np.where(full, tw - 1, np.clip(c1 // tile, -1, tw - 1)).astype(int)
+    ty0 = np.where(full, 0, np.clip(r0 // tile, 0, th)).astype(int)
+    ty1 = np.where(full, th - 1, np.clip(r1 // tile, -1, th - 1)).astype(int)
+    counts = np.zeros((th, tw), np.int32)
+    for k in range(len(sp)):
+        if tx0[k] <= tx1[k] and ty0[k] <= ty1[k]:
+            counts[ty0[k]:ty1[k] + 1, tx0[k]:tx1[k] + 1] += 1
+    mx = max(int(counts.max()) if counts.size else 0, 1)
+    lists = np.zeros((th, tw, mx), np.int32)
+    fill = np.zeros((th, tw), np.int32)
+    for k in range(len(sp)):
+        if tx0[k] <= tx1[k] and ty0[k] <= ty1[k]:
+            sl = (slice(ty0[k], ty1[k] + 1), slice(tx0[k], tx1[k] + 1))
+            f = fill[sl]
+            ii, jj = np.indices(f.shape)
+            lists[ty0[k] + ii, tx0[k] + jj, f] = k
+            fill[sl] += 1
+    return lists.reshape(-1, mx), counts.reshape(-1), mx, tw
