@@ -98,6 +98,7 @@ def _cmd_compare(args):
 
 def _cmd_demo(args):
     import pbrviz
+    from pbrviz.figures import make_figure
     from pbrviz.plots import plot_lobe_slices
     from PIL import Image
 
@@ -114,10 +115,9 @@ def _cmd_demo(args):
     p = out / "lobes_f_r.png"
     _write_atomic(p, lambda t: fig.savefig(t, format="png"))
     written.append(p)
-    fig = plot_lobe_slices(roughness=(0.1, 0.3, 0.6), theta_i=45.0, term="D", scale="log")
-    p = out / "lobes_D.png"
-    _write_atomic(p, lambda t: fig.savefig(t, format="png"))
-    written.append(p)
+    # a quick subset of the gallery (pbrviz figures makes all of it)
+    for name in ("lobes", "sphere-grid", "energy", "radiometry"):
+        written += make_figure(name, out / "figures", size=256).files
     for p in written:
         print(f"wrote {p}")
 
@@ -167,7 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="the main job: write the demo images",
                        description="Write the demo images into --out: the seed's sphere grid "
-                                   "(learnopengl), Phong vs PBR, and lobe slices of every preset.")
+                                   "(learnopengl), Phong vs PBR, lobe slices of every preset and a "
+                                   "quick subset of the figure gallery in --out/figures.")
     p.add_argument("--out", default="out", help="output folder (default: out)")
     p.add_argument("--size", default="768x768", metavar="WxH", help="size of the sphere grid (default 768x768)")
     p.set_defaults(func=_cmd_demo)

@@ -261,7 +261,8 @@ def fig_lobes(out: Path, *, size: int = 384) -> Figure:
             vmax = float(np.max(mesh["value"])) or 1.0
             mesh = mesh.scale(1.0 / vmax, inplace=False)  # every lobe drawn to the same height
             p = pv.Plotter(off_screen=True, window_size=(cell, cell), lighting="light_kit")
-            p.add_mesh(mesh, scalars="value", cmap="inferno", show_scalar_bar=False, smooth_shading=True)
+            p.add_mesh(mesh, scalars="value", cmap="inferno", clim=[0.0, vmax], show_scalar_bar=False,
+                       smooth_shading=True)  # colour from 0 to the lobe's maximum
             add_context(p, wi, labels=False)
             p.camera_position = [(3.2, -2.6, 1.9), (0, 0, 0.35), (0, 0, 1)]
             p.set_background("white")
