@@ -19,6 +19,18 @@ def _cmd_bench(args):
     from pbrviz.bench import run_bench, write_outputs
 
     report = run_bench(quick=args.quick, progress=_progress)
+    if not args.quick:
+        # the explorer's latency, measured here in the application layer (the library never
+        # calls the GUI): a roughness change to the redrawn lobe + OpenCL panes, and to VTK's
+        from .explorer import measure_latency
+
+        lat = measure_latency(size=512, n=10)
+        report.add("explorer: control change -> lobe + OpenCL panes (512^2)", "latency",
+                   lat["fast_ms"] / 1e3, None, f"lobe {lat['lobe_ms']:.0f} ms, PBR {lat['pbr_ms']:.0f} ms, "
+                   f"Phong {lat['phong_ms']:.0f} ms, window render {lat['render_ms']:.0f} ms")
+        report.add("explorer: control change -> VTK pane caught up (512^2)", "latency",
+                   lat["vtk_ms"] / 1e3, None)
+        report.ratios["explorer_latency_ms"] = lat["fast_ms"]
     print(report.table())
     for p in write_outputs(report, Path(args.out), Path(args.json) if args.json else None):
         print(f"wrote {p}")

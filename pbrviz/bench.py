@@ -457,29 +457,37 @@ def plot_report(report: BenchReport):
     """Run time against error per group, Pareto front marked (matplotlib Figure)."""
     from matplotlib.figure import Figure
 
-    groups = [g for g in dict.fromkeys(p.group for p in report.paths) if g not in ("peak", "frame")]
-    fig = Figure(figsize=(5.0 * len(groups), 4.2), dpi=100, layout="constrained")
+    groups = [g for g in dict.fromkeys(p.group for p in report.paths)
+              if any(q.group == g and q.error is not None for q in report.paths)]
+    ncol = min(3, max(len(groups), 1))
+    nrow = -(-len(groups) // ncol)
+    fig = Figure(figsize=(5.6 * ncol, 4.4 * nrow), dpi=100, layout="constrained")
     for gi, g in enumerate(groups):
-        ax = fig.add_subplot(1, len(groups), gi + 1)
+        ax = fig.add_subplot(nrow, ncol, gi + 1)
         ps = [p for p in report.paths if p.group == g and p.error is not None]
         pts = [(p.seconds, max(p.error, 1e-17)) for p in ps]
         front = set(pareto_front(pts))
         for i, (p, (t, e)) in enumerate(zip(ps, pts)):
             ax.scatter(t, e, s=40, color="C3" if i in front else "C0", zorder=3)
-            ax.annotate(p.name.split(": ", 1)[-1], (t, e), fontsize=7, xytext=(4, 3),
-                        textcoords="offset points")
+            label = p.name.split(": ", 1)[-1].replace("opencl ", "").replace(" (1 pixel/work-item, run-time lights)", "")
+            ax.annotate(label, (t, e), fontsize=7, xytext=(5, 4 + 9 * (i % 3)), textcoords="offset points",
+                        arrowprops=dict(arrowstyle="-", color="0.7", lw=0.5))
         fp = sorted(pts[i] for i in front)
         if fp:
-            ax.step([t for t, _ in fp], [e for _, e in fp], where="post", color="C3", lw=1,
-                    label="Pareto front")
-            ax.legend(fontsize=8)
+            ax.step([t for t, _ in fp], [e for _, e in fp], where="post", color="C3", lw=1, label="Pareto front")
+            ax.legend(fontsize=8, loc="lower left")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("median time per call [s]")
-        ax.set_ylabel("max relative error vs float64 (1e-17 = exact)")
+        ax.set_ylabel("max relative error vs float64 (1e-17: the reference)")
         ax.set_title(g, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-    fig.suptitle(f"pbrviz bench — run time against error ({report.meta.get('device', '')})", fontsize=11)
+    r = report.ratios
+    fmt = lambda k: "n/a" if r.get(k) is None else f"{r[k]:.3g}"  # noqa: E731
+    fig.suptitle(f"pbrviz bench — run time against error ({report.meta.get('device', '')}); OpenCL vs NumPy "
+                 f"shading {fmt('opencl_vs_numpy_shading')}x, vs VTK frame {fmt('opencl_vs_vtk_frame')}x, "
+                 f"specialised vs generic {fmt('specialized_vs_generic')}x, culled {fmt('culled_vs_unculled')}x",
+                 fontsize=11)
     return fig
 
 

@@ -110,26 +110,26 @@ class DirectionalAlbedo(NamedTuple):
     samples: int
 
 
-def _grid(n_side, method, seed):
+def _grid(n_side, method, shift):
+    """Points in [0, 1)^2, moved by ``shift`` modulo 1 (a Cranley-Patterson rotation)."""
     if method == "quadrature":  # midpoint rule on a product grid
         u = (np.arange(n_side) + 0.5) / n_side
         u1, u2 = np.meshgrid(u, u, indexing="ij")
-        return u1.ravel(), u2.ravel()
-    # stratified quasi-Monte Carlo: R2 sequence with a seeded Cranley-Patterson shift
-    n = n_side * n_side
-    g = 1.32471795724474602596
-    i = np.arange(1, n + 1)
-    shift = np.random.default_rng(seed).random(2)
-    return (shift[0] + i / g) % 1.0, (shift[1] + i / g**2) % 1.0
+        u1, u2 = u1.ravel(), u2.ravel()
+    else:  # quasi-Monte Carlo: the R2 sequence (Roberts 2018)
+        g = 1.32471795724474602596
+        i = np.arange(1, n_side * n_side + 1)
+        u1, u2 = i / g, i / g**2
+    return (u1 + shift[0]) % 1.0, (u2 + shift[1]) % 1.0
 
 
-def _albedo_once(m, material, mu, n_side, method, backend, seed):
+def _albedo_once(m, material, mu, n_side, method, backend, shift):
     params = material_params(m, material)
     alpha = params[4]
     if m.kind != "microfacet":  # a GGX of about the Phong lobe's width, as the second strategy
         alpha = float(np.sqrt(2.0 / (material.shininess + 2.0)))
     alpha = max(alpha, 1e-3)  # sampling width only: keeps the warp finite
-    u1, u2 = _grid(n_side, method, seed)
+    u1, u2 = _grid(n_side, method, shift)
     n = u1.size
     sin_o = np.sqrt(max(1.0 - mu * mu, 0.0))
     wo = np.array([sin_o, 0.0, mu])
@@ -171,15 +171,15 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     is the white-furnace quantity: at most 1 for an energy-conserving model.
 
     Integration: multiple importance sampling (balance heuristic) of cosine-
-    weighted and GGX-D-weighted directions, each on a deterministic midpoint
-    grid (``method="quadrature"``) or a seeded stratified R2 sequence
-    (``method="qmc"``). The error estimate is |E(n) - E(n/4)| + |E(n/4) - E(n/16)|,
-    the same rule on grids of a half and a quarter of the side: the horizon
-    cuts the sample domain, so the rules converge only about like 1/side and
-    one difference alone can be smaller than the actual error (seen at
-    alpha ~ 0.002); the sum is ~3x the error there and no single accidental
-    agreement of two grids hides it (tests/test_identities.py checks it
-    against runs with 64x the samples).
+    weighted and GGX-D-weighted directions, each on a midpoint grid
+    (``method="quadrature"``) or an R2 sequence (``method="qmc"``). The rule is
+    applied 8 times with seeded random Cranley-Patterson shifts (randomised
+    quadrature / QMC): E is their mean and the error estimate 3.5 standard
+    errors of it (Student's t, 7 degrees of freedom). Differences of grids
+    of two sizes were tried first and were up to 27x too small (the horizon
+    cuts the sample domain, so the grids converge erratically); the spread of
+    shifted copies is an honest statistical estimate (tests/test_identities.py
+    checks it against runs with 64x the samples). Same seed, same numbers.
 
     Parameters
     ----------
@@ -188,7 +188,7 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     cos_theta_o : float or array_like (M,)
         Cosine of the viewing angle, in (0, 1].
     samples : int
-        Samples per strategy (rounded to a square), at least 64.
+        Samples per strategy in all (8 shifted grids, each rounded to a square), at least 64.
 
     Examples
     --------
@@ -207,9 +207,16 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
         raise ValueError(f"cos_theta_o must be in (0, 1], got {cos_theta_o!r}")
     if int(samples) < 64:
         raise ValueError(f"samples must be at least 64, got {samples}")
-    side = max(int(np.sqrt(samples)), 8)
-    E = np.stack([_albedo_once(m, material, float(u), side, method, backend, seed) for u in mu])
-    Ec = np.stack([_albedo_once(m, material, float(u), side // 2, method, backend, seed) for u in mu])
-    Ecc = np.stack([_albedo_once(m, material, float(u), max(side // 4, 2), method, backend, seed)
-                    for u in mu])
-    return DirectionalAlbedo(E, np.abs(E - Ec) + np.abs(Ec - Ecc), side * side)
+    side = max(int(np.sqrt(samples / _SHIFTS)), 8)
+    shifts = np.random.default_rng(seed).random((_SHIFTS, 2))
+    Ek = np.stack([np.stack([_albedo_once(m, material, float(u), side, method, backend, sh) for u in mu])
+                   for sh in shifts])                       # (K, M, 3)
+    E = Ek.mean(axis=0)
+    # each shifted rule is an unbiased estimate; their spread gives the error
+    # (Student's t, K - 1 = 7 degrees of freedom, 99.5 %: 3.5 standard errors)
+    err = 3.5 * Ek.std(axis=0, ddof=1) / np.sqrt(_SHIFTS) + 1e-12 * np.abs(E)
+    return DirectionalAlbedo(E, err, _SHIFTS * side * side)
+
+
+#: randomly shifted copies of the rule behind every directional_albedo estimate
+_SHIFTS = 8

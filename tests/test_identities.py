@@ -211,17 +211,13 @@ def test_white_furnace_opencl_matches_numpy():
     ("filament", 0.5, 0.0),      # alpha = 0.045^2: the former single-difference estimate
     ("learnopengl", 0.5, 0.045),  # |E(n) - E(n/4)| was 1.7x too small for these two
     ("filament", 1.0, 0.5),
-    pytest.param("exact", 0.2, 0.3, marks=pytest.mark.xfail(strict=True, reason=(
-        "directional_albedo's grid-difference error estimate is not honest here: actual "
-        "error 4.2e-5, estimate 1.5e-6 (27x too small) at the default 16384 samples; the "
-        "midpoint grids converge erratically. Needs a randomised estimate (several "
-        "Cranley-Patterson shifts, error from their spread)."))),
+    ("exact", 0.2, 0.3),         # the grid-difference estimate was 27x too small here
 ])
 def test_directional_albedo_error_estimate_is_honest(name, mu, r):
     """|E(default 16384 samples) - E(2^20 samples)| <= error(default) + error(2^20).
 
-    The 2^20 run's own estimate uses grids of side 1024/512/256, none shared
-    with the default run's 128/64/32, so the check is not circular."""
+    Both are means over 8 randomly shifted grids (sides 45 and 362), so the
+    fine run is an independent, far more accurate estimate: the check is not circular."""
     m = pbrviz.model(name).replace(F="one", diffuse="none")
     mat = pbrviz.Material(roughness=r)
     c = pbrviz.directional_albedo(m, mat, mu)
