@@ -143,6 +143,17 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
 }
 #endif
 
+/* The compiled model's Fresnel term at cos = v.h (also used by lobe.cl). */
+static PBRVIZ_FN REAL3 model_fresnel(REAL VoH, MaterialParams m)
+{
+    if (MODEL_F == F_SCHLICK) return F_schlick(VoH, m.f0, m.f90);
+    if (MODEL_F == F_DIELECTRIC) return r3_splat(F_dielectric(VoH, m.ior));
+    if (MODEL_F == F_CONDUCTOR) return F_conductor(VoH, m.eta, m.k);
+    if (MODEL_F == F_EXACT_MIX)
+        return r3_mix(r3_splat(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
+    return r3_splat(1.0f);                    /* F_ONE: the white furnace */
+}
+
 /* f_r(wi, wo) of the compiled model, and its D, G and F for eval_terms.
  * G is reported as the masking-shadowing factor (V * 4 NoL NoV for the
  * visibility forms); for Phong models D holds the specular lobe, G = 1, F = 0.
@@ -230,12 +241,7 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
         G = Vis * 4.0f * NoL * NoV;
     }
 
-    REAL3 F;
-    if (MODEL_F == F_SCHLICK) F = F_schlick(VoH, m.f0, m.f90);
-    else if (MODEL_F == F_DIELECTRIC) F = r3_splat(F_dielectric(VoH, m.ior));
-    else if (MODEL_F == F_CONDUCTOR) F = F_conductor(VoH, m.eta, m.k);
-    else if (MODEL_F == F_EXACT_MIX) F = r3_mix(r3_splat(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
-    else F = r3_splat(1.0f);
+    REAL3 F = model_fresnel(VoH, m);
 
     REAL3 fr = r3_scale(F, D * Vis);
     if (MODEL_DIFFUSE == DIFFUSE_LAMBERT) fr = r3_add(fr, r3_scale(f_lambert(m.albedo), 1.0f - m.metallic));

@@ -116,12 +116,7 @@ float lobe_F(float3 wi, float3 w, MaterialParams m)
     float VoH = dot(w, h);
     if (MODEL_HORIZON == HORIZON_SEED) VoH = clamp(VoH, 0.0f, 1.0f);
     if (MODEL_HORIZON == HORIZON_VTK) VoH = clamp(VoH, PBRVIZ_VTK_DOT_MIN, 1.0f);
-    float3 F;
-    if (MODEL_F == F_SCHLICK) F = F_schlick(VoH, m.f0, m.f90);
-    else if (MODEL_F == F_DIELECTRIC) F = (float3)(F_dielectric(VoH, m.ior));
-    else if (MODEL_F == F_CONDUCTOR) F = F_conductor(VoH, m.eta, m.k);
-    else if (MODEL_F == F_EXACT_MIX) F = mix((float3)(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
-    else F = (float3)(1.0f);
+    float3 F = model_fresnel(VoH, m);
     return (F.x + F.y + F.z) / 3.0f;
 }
 

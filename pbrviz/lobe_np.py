@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .brdf import compose, fresnel, geometry, ndf, phong
-from .brdf._util import col, f64
-from .brdf.compose import MAT
+from .brdf import compose, geometry, ndf, phong
+from .brdf._util import f64
+from .brdf.compose import MAT, model_fresnel
 from .constants import FILAMENT_MIN_NOV, LEN2_MIN, VTK_DOT_MIN
 
 __all__ = ["lobe_D", "lobe_G1", "lobe_G", "lobe_F", "lobe_f_r", "log10_1p"]
@@ -127,19 +127,7 @@ def lobe_F(wi, w, params, model):
         VoH = np.clip(VoH, 0.0, 1.0)
     elif model.horizon == "vtk":
         VoH = np.clip(VoH, VTK_DOT_MIN, 1.0)
-    Fn = model.F
-    if Fn == "schlick":
-        F = fresnel.F_schlick(VoH, p[..., MAT["f0"]], p[..., MAT["f90"]])
-    elif Fn == "dielectric":
-        F = np.repeat(col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]])), 3, axis=-1)
-    elif Fn == "conductor":
-        F = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
-    elif Fn == "exact":
-        fd = col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]]))
-        fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
-        F = fd + (fc - fd) * col(p[..., MAT["metallic"]])
-    else:
-        F = np.ones(VoH.shape + (3,))
+    F = model_fresnel(model, VoH, p)
     return np.where(live, F.mean(axis=-1), 0.0)
 
 

@@ -28,6 +28,22 @@ def _dot(a, b):
     return np.sum(a * b, axis=-1)
 
 
+def model_fresnel(model, VoH, p):
+    """The model's Fresnel term at cos = v.h, (..., 3) (brdf.cl's static model_fresnel)."""
+    Fn = model.F
+    if Fn == "schlick":
+        return fresnel.F_schlick(VoH, p[..., MAT["f0"]], p[..., MAT["f90"]])
+    if Fn == "dielectric":
+        return np.repeat(col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]])), 3, axis=-1)
+    if Fn == "conductor":
+        return fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
+    if Fn == "exact":
+        fd = col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]]))
+        fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
+        return fd + (fc - fd) * col(p[..., MAT["metallic"]])  # OpenCL mix(a, b, t) = a + (b - a) t
+    return np.ones(np.shape(VoH) + (3,), p.dtype)  # "one": the white furnace
+
+
 def eval_model(wi, wo, n, params, model):
     """f_r(wi, wo) of ``model`` with its D, G and F, in float64.
 
@@ -136,19 +152,7 @@ def eval_model(wi, wo, n, params, model):
                    "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
             G = Vis * 4.0 * NoL * NoV
 
-    Fn = model.F
-    if Fn == "schlick":
-        F = fresnel.F_schlick(VoH, p[..., MAT["f0"]], p[..., MAT["f90"]])
-    elif Fn == "dielectric":
-        F = np.repeat(col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]])), 3, axis=-1)
-    elif Fn == "conductor":
-        F = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
-    elif Fn == "exact":
-        fd = col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]]))
-        fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
-        F = fd + (fc - fd) * col(metallic)  # OpenCL mix(a, b, t) = a + (b - a) t
-    else:  # "one": the white furnace
-        F = np.ones(shape + (3,), p.dtype)
+    F = model_fresnel(model, VoH, p)
 
     f = col(D * Vis) * F
     dn = model.diffuse
