@@ -2,23 +2,17 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-
-def _progress(i, n, label):
-    w = 28
-    k = int(round(w * i / max(n, 1)))
-    sys.stderr.write(f"\r[{'#' * k}{'.' * (w - k)}] {i}/{n} {label:<20s}")
-    if i == n:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+from .progress import Bar
 
 
 def _cmd_bench(args):
     from pbrviz.bench import run_bench, write_outputs
 
-    report = run_bench(quick=args.quick, progress=_progress)
+    bar = Bar()
+    report = run_bench(quick=args.quick, progress=bar.step)
+    bar.close()
     if not args.quick:
         # the explorer's latency, measured here in the application layer (the library never
         # calls the GUI): a roughness change to the redrawn lobe + OpenCL panes, and to VTK's

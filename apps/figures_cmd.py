@@ -2,27 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
-
-class _Bar:
-    """A one-line text progress bar on stderr (no extra dependency)."""
-
-    def __init__(self, total: int, stream=sys.stderr, width: int = 28):
-        self.total, self.stream, self.width, self.t0 = total, stream, width, time.perf_counter()
-
-    def show(self, done: int, label: str):
-        f = done / max(self.total, 1)
-        n = int(round(f * self.width))
-        self.stream.write(f"\r[{'#' * n}{'.' * (self.width - n)}] {done}/{self.total} {label:<24s} "
-                          f"{time.perf_counter() - self.t0:6.1f} s")
-        self.stream.flush()
-
-    def close(self):
-        self.stream.write("\n")
-        self.stream.flush()
+from .progress import Bar
 
 
 def _cmd_figures(args):
@@ -41,12 +23,12 @@ def _cmd_figures(args):
     if not 16 <= size <= 4096:
         raise ValueError(f"--size must be between 16 and 4096 pixels, got {size}")
     out = Path(args.out)
-    bar = _Bar(len(names))
+    bar = Bar()
     written = []
     for i, name in enumerate(names):
-        bar.show(i, name)
+        bar.step(i, len(names), name)
         written += make_figure(name, out, size=size).files
-    bar.show(len(names), "done")
+    bar.step(len(names), len(names), "done")
     bar.close()
     for p in written:
         print(f"wrote {p}")

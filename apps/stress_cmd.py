@@ -2,31 +2,11 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
 __all__ = ["add_parser"]
 
-
-class _Bar:
-    """A one-line text progress bar on stderr (no dependency)."""
-
-    def __init__(self, stream=sys.stderr, width=30):
-        self.stream, self.width, self.t0, self.last = stream, width, time.perf_counter(), ""
-
-    def __call__(self, fraction, label=""):
-        f = min(max(float(fraction), 0.0), 1.0)
-        n = int(round(f * self.width))
-        line = f"\r[{'#' * n}{'.' * (self.width - n)}] {f:4.0%} {time.perf_counter() - self.t0:5.0f} s  {label[:40]:40s}"
-        if line != self.last:
-            self.stream.write(line)
-            self.stream.flush()
-            self.last = line
-
-    def close(self):
-        self.stream.write("\n")
-        self.stream.flush()
+from .progress import Bar
 
 
 def _cmd_stress(args):
@@ -37,7 +17,7 @@ def _cmd_stress(args):
     json_path = Path(args.json) if args.json else None
     if json_path is not None and json_path.suffix.lower() != ".json":
         raise ValueError(f"--json {json_path}: the file name must end in .json")
-    bar = _Bar()
+    bar = Bar()
     try:
         rep = run_stress(quick=args.quick, seed=args.seed, progress=bar)
         bar(1.0, "writing heat maps")
