@@ -10,6 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from pbrviz.atomic import write_atomic
+
 __all__ = ["main", "UsageError"]
 
 
@@ -29,17 +31,6 @@ def _cmd_models(args):
     for name in pbrviz.MODELS:
         m = pbrviz.model(name)
         print(f"{name:24s} {m.description}")
-
-
-def _write_atomic(path: Path, write):
-    """Write through a temporary file so a failure leaves nothing half-written."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _cmd_scenes(args):
@@ -91,7 +82,7 @@ def _cmd_compare(args):
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise UsageError(f"-o {out}: compare writes a .png")
-    _write_atomic(out, lambda t: Image.fromarray(img).save(t, format="PNG"))
+    write_atomic(out, lambda t: Image.fromarray(img).save(t, format="PNG"))
     times = ", ".join(f"{r.model} {r.timings['total'] * 1e3:.0f} ms" for r in results)
     print(f"wrote {out}  ({times})")
 
@@ -109,11 +100,11 @@ def _cmd_demo(args):
     img, _ = _compare_image("phong-vs-pbr", ["phong", "blinn-phong", "learnopengl", "exact"],
                             "opencl", None)
     p = out / "phong_vs_pbr.png"
-    _write_atomic(p, lambda t: Image.fromarray(img).save(t, format="PNG"))
+    write_atomic(p, lambda t: Image.fromarray(img).save(t, format="PNG"))
     written.append(p)
     fig = plot_lobe_slices(roughness=(0.1, 0.3, 0.6), theta_i=45.0)
     p = out / "lobes_f_r.png"
-    _write_atomic(p, lambda t: fig.savefig(t, format="png"))
+    write_atomic(p, lambda t: fig.savefig(t, format="png"))
     written.append(p)
     # a quick subset of the gallery (pbrviz figures makes all of it)
     for name in ("lobes", "sphere-grid", "energy", "radiometry"):

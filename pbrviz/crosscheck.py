@@ -63,6 +63,7 @@ import numpy as np
 
 from .models import model as get_model
 from .scene.types import DirectionalLight, PointLight, Scene, SpotLight
+from .atomic import write_atomic
 
 __all__ = ["crosscheck", "CrosscheckReport", "interior_mask", "delta_e_2000", "REPORT_KEYS",
            "consistent_model"]
@@ -129,7 +130,7 @@ class CrosscheckReport:
         """The report as JSON text; also written to ``path`` (whole or not at all) when given."""
         text = json.dumps(self.to_dict(), indent=indent, sort_keys=False) + "\n"
         if path is not None:
-            _write_atomic(Path(path), lambda p: p.write_text(text))
+            write_atomic(Path(path), lambda p: p.write_text(text))
         return text
 
     def summary(self) -> str:
@@ -191,18 +192,8 @@ class CrosscheckReport:
         if path.suffix.lower() != ".png":
             raise ValueError(f"heatmap file {path.name}: the extension must be .png")
         fig = self.figure()
-        _write_atomic(path, lambda p: fig.savefig(p, format="png"))
+        write_atomic(path, lambda p: fig.savefig(p, format="png"))
         return path
-
-
-def _write_atomic(path: Path, write):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial{path.suffix}")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _window_all(ok: np.ndarray, r: int) -> np.ndarray:
