@@ -116,7 +116,17 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, int id)
 static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
 {
     MaterialParams m;
-    IDX row = max(id, 0) * MAT_STRIDE;        /* background lanes read material 0, then are discarded */
+    /* background lanes (id < 0) take the group's largest id, so a group at an
+     * object's edge still loads one material (their results are discarded) */
+#if PBRVIZ_WIDTH == 16
+    int8 h8 = max(id.lo, id.hi);
+#else
+    int8 h8 = id;
+#endif
+    int4 h4 = max(h8.lo, h8.hi);
+    int2 h2 = max(h4.lo, h4.hi);
+    int top = max(max(h2.x, h2.y), 0);
+    IDX row = select(id, (IDX)(top), id < 0) * MAT_STRIDE;
     if (all(row == (IDX)(row.s0))) {
         global const float* p = table + row.s0;
 #define LD1(k) ((REAL)(p[k]))

@@ -135,3 +135,21 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
     store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
                  select(bz, quantize8(d.z), msk), rgb8_out, i);
 }
+
+/* The groups without a covered pixel: zero radiance and the background colour
+ * as displayed (a separate, tiny kernel, so the shading kernel's work-items
+ * are all real work). */
+__kernel void fill_background_kernel(global const int* groups, int n_groups,
+                                     global const float* frame,
+                                     global float* linear_out, global uchar* rgb8_out)
+{
+    int g = get_global_id(0);
+    if (g >= n_groups) return;
+    int i = groups[g];
+    float3 bg = vload3(2, frame);
+    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
+    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
+    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+    store_aos(r3_splat(0.0f), linear_out, i);
+    store_aos_u8(bx, by, bz, rgb8_out, i);
+}

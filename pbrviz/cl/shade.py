@@ -114,11 +114,14 @@ def tile_light_lists(position, covered, lights, tile: int = TILE):
 
 
 def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specialize: bool = True,
-                  cull: bool = False, options=()):
+                  cull: bool = False, options=(), out=None):
     """Shade a G-buffer with the wide kernel (kernels/shade_wide.cl), 8 or 16 pixels per work-item.
 
     ``specialize``: compile the light count and light types in (N_LIGHTS,
     LIGHT_KINDS); ``cull``: per-tile light lists from the radius windows.
+    ``out``: (linear (N, 3) float32, rgb8 (N, 3) uint8) arrays to write into
+    (an interactive loop reuses them: fresh arrays cost page faults, which on
+    this VM are a large part of a frame); rows must not need padding.
     Returns linear (N, 3) float32 and rgb8 (N, 3) uint8, as :func:`shade_cl`.
     """
     import pyopencl as cl
@@ -174,17 +177,27 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         keep.append(a)
         return cl.Buffer(ctx, flags | mf.USE_HOST_PTR, hostbuf=a)
 
-    # only groups with a covered pixel are launched; the rest is background, filled here once
-    active = np.flatnonzero((ids.reshape(n_groups, vw) >= 0).any(axis=1)).astype(np.int32)
-    lin = np.zeros((n_pix, 3), np.float32)
-    rgb8 = np.empty((n_pix, 3), np.uint8)
-    rgb8[...] = np.rint(np.clip(np.asarray(frame[6:9], np.float32), 0, 1) * np.float32(255)).astype(np.uint8)
+    # only groups with a covered pixel are shaded; the others get the background from a tiny kernel
+    covered = (ids.reshape(n_groups, vw) >= 0).any(axis=1)
+    active = np.flatnonzero(covered).astype(np.int32)
+    idle = np.flatnonzero(~covered).astype(np.int32)
+    if out is not None and W8 == W:
+        lin, rgb8 = out
+        if lin.shape != (n_pix, 3) or lin.dtype != np.float32 or rgb8.shape != (n_pix, 3) or rgb8.dtype != np.uint8:
+            raise ValueError(f"out must be float32 and uint8 arrays of shape ({n_pix}, 3)")
+    else:
+        lin = np.empty((n_pix, 3), np.float32)
+        rgb8 = np.empty((n_pix, 3), np.uint8)
     b_lin = buf(lin, flags=mf.READ_WRITE)
     b_rgb = buf(rgb8, np.uint8, flags=mf.READ_WRITE)
+    b_frame = buf(frame)
+    if len(idle):
+        get_kernel(prg, "fill_background_kernel")(q, (len(idle),), None, buf(idle, np.int32),
+                                                   np.int32(len(idle)), b_frame, b_lin, b_rgb)
     if len(active):
         get_kernel(prg, "shade_wide_kernel")(
             q, (len(active),), None, buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
-            buf(ids, np.int32), np.int32(W8), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
+            buf(ids, np.int32), np.int32(W8), b_frame, buf(lights), np.int32(len(lights)), buf(table),
             buf(lists, np.int32), buf(counts, np.int32), np.int32(mx), b_lin, b_rgb)
     # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
     for b, a in ((b_lin, lin), (b_rgb, rgb8)):
