@@ -110,26 +110,29 @@ class DirectionalAlbedo(NamedTuple):
     samples: int
 
 
-def _grid(n_side, method, shift):
-    """Points in [0, 1)^2, moved by ``shift`` modulo 1 (a Cranley-Patterson rotation)."""
-    if method == "quadrature":  # midpoint rule on a product grid
-        u = (np.arange(n_side) + 0.5) / n_side
-        u1, u2 = np.meshgrid(u, u, indexing="ij")
-        u1, u2 = u1.ravel(), u2.ravel()
-    else:  # quasi-Monte Carlo: the R2 sequence (Roberts 2018)
-        g = 1.32471795724474602596
-        i = np.arange(1, n_side * n_side + 1)
-        u1, u2 = i / g, i / g**2
-    return (u1 + shift[0]) % 1.0, (u2 + shift[1]) % 1.0
+def _grid(n_side, method, rng):
+    """Points in [0, 1)^2: one per cell of an n_side x n_side grid at a random place
+    in its cell (jittered stratification: unbiased, and as accurate as the midpoint
+    rule for smooth integrands), or the R2 sequence moved by a random shift
+    modulo 1 (a Cranley-Patterson rotation)."""
+    if method == "quadrature":
+        i = np.arange(n_side)
+        c1, c2 = np.meshgrid(i, i, indexing="ij")
+        j = rng.random((2, n_side * n_side))
+        return (c1.ravel() + j[0]) / n_side, (c2.ravel() + j[1]) / n_side
+    g = 1.32471795724474602596  # the R2 sequence (Roberts 2018)
+    k = np.arange(1, n_side * n_side + 1)
+    shift = rng.random(2)
+    return (k / g + shift[0]) % 1.0, (k / g**2 + shift[1]) % 1.0
 
 
-def _albedo_once(m, material, mu, n_side, method, backend, shift):
+def _albedo_once(m, material, mu, n_side, method, backend, rng):
     params = material_params(m, material)
     alpha = params[4]
     if m.kind != "microfacet":  # a GGX of about the Phong lobe's width, as the second strategy
         alpha = float(np.sqrt(2.0 / (material.shininess + 2.0)))
     alpha = max(alpha, 1e-3)  # sampling width only: keeps the warp finite
-    u1, u2 = _grid(n_side, method, shift)
+    u1, u2 = _grid(n_side, method, rng)
     n = u1.size
     sin_o = np.sqrt(max(1.0 - mu * mu, 0.0))
     wo = np.array([sin_o, 0.0, mu])
@@ -171,15 +174,16 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     is the white-furnace quantity: at most 1 for an energy-conserving model.
 
     Integration: multiple importance sampling (balance heuristic) of cosine-
-    weighted and GGX-D-weighted directions, each on a midpoint grid
-    (``method="quadrature"``) or an R2 sequence (``method="qmc"``). The rule is
-    applied 8 times with seeded random Cranley-Patterson shifts (randomised
-    quadrature / QMC): E is their mean and the error estimate 3.5 standard
-    errors of it (Student's t, 7 degrees of freedom). Differences of grids
-    of two sizes were tried first and were up to 27x too small (the horizon
-    cuts the sample domain, so the grids converge erratically); the spread of
-    shifted copies is an honest statistical estimate (tests/test_identities.py
-    checks it against runs with 64x the samples). Same seed, same numbers.
+    weighted and GGX-D-weighted directions, each on a jittered stratified
+    grid (``method="quadrature"``: one point at a random place in each cell)
+    or a randomly shifted R2 sequence (``method="qmc"``). The rule is applied
+    8 times with independent seeded randomisations: E is their mean and the
+    error estimate 3.5 standard errors of it (Student's t, 7 degrees of
+    freedom). Differences of fixed grids of two sizes were tried first and
+    were up to 27x too small (the horizon cuts the sample domain, so grids
+    converge erratically); the spread of randomised copies is an honest
+    statistical estimate (tests/test_identities.py checks it against runs with
+    64x the samples). Same seed, same numbers.
 
     Parameters
     ----------
@@ -208,11 +212,11 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     if int(samples) < 64:
         raise ValueError(f"samples must be at least 64, got {samples}")
     side = max(int(np.sqrt(samples / _SHIFTS)), 8)
-    shifts = np.random.default_rng(seed).random((_SHIFTS, 2))
-    Ek = np.stack([np.stack([_albedo_once(m, material, float(u), side, method, backend, sh) for u in mu])
-                   for sh in shifts])                       # (K, M, 3)
+    rngs = [np.random.default_rng([seed, k]) for k in range(_SHIFTS)]
+    Ek = np.stack([np.stack([_albedo_once(m, material, float(u), side, method, backend, r) for u in mu])
+                   for r in rngs])                          # (K, M, 3)
     E = Ek.mean(axis=0)
-    # each shifted rule is an unbiased estimate; their spread gives the error
+    # each randomised rule is an unbiased estimate; their spread gives the error
     # (Student's t, K - 1 = 7 degrees of freedom, 99.5 %: 3.5 standard errors)
     err = 3.5 * Ek.std(axis=0, ddof=1) / np.sqrt(_SHIFTS) + 1e-12 * np.abs(E)
     return DirectionalAlbedo(E, err, _SHIFTS * side * side)
