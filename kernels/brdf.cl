@@ -168,7 +168,7 @@ static PBRVIZ_FN REAL3 model_fresnel(REAL VoH, MaterialParams m)
  * G is reported as the masking-shadowing factor (V * 4 NoL NoV for the
  * visibility forms); for Phong models D holds the specular lobe, G = 1, F = 0.
  * Everything that depends on the pixel is a select, so the same code runs on
- * 8 pixels at once (common.h); `live` is the model's horizon rule. */
+ * 8 or 16 pixels at once (common.h); `live` is the model's horizon rule. */
 PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
                  REAL* D_out, REAL* G_out, REAL3* F_out)
 {

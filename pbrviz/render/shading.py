@@ -76,7 +76,8 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     ----------
     backend : {"opencl", "numpy"}
     kernel : {"auto", "wide", "generic"}
-        OpenCL only. ``wide``: 8 pixels per work-item, compiled for the scene's
+        OpenCL only. ``wide``: 8 or 16 pixels per work-item (the device's native
+        float width), compiled for the scene's
         light count and types (shade_wide.cl); ``generic``: one pixel per
         work-item, any lights, shadows (shade.cl). ``auto``: wide unless the
         scene has shadows.
