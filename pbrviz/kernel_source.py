@@ -48,10 +48,18 @@ def read_source(name: str) -> str:
     """The text of ``kernels/name`` with its ``#include "..."`` lines inlined.
 
     Inlining (each file once) makes the program text, and so every cache key,
-    cover the whole source, includes and all.
+    cover the whole source, includes and all. The result is kept until a file
+    in ``kernels/`` changes (a frame asks for its programs every time).
     """
-    seen: set[str] = set()
     kdir = kernel_dir()
+    stamp = tuple((p.name, p.stat().st_mtime_ns) for p in sorted(kdir.glob("*.[ch]*")))
+    return _read_source(name, str(kdir), stamp)
+
+
+@lru_cache(maxsize=64)
+def _read_source(name: str, kdir_s: str, stamp) -> str:
+    seen: set[str] = set()
+    kdir = Path(kdir_s)
 
     def expand(fname: str) -> str:
         if fname in seen:
