@@ -141,3 +141,28 @@ def test_exr_round_trip(tmp_path):
     write_exr(tmp_path / "a.exr", img)
     assert (read_exr(tmp_path / "a.exr") == img).all()
     assert (tmp_path / "a.exr").read_bytes()[:4] == bytes([0x76, 0x2F, 0x31, 0x01])
+
+
+@pytest.mark.parametrize("name", ["knot", "studio", "spheres"])
+def test_tile_culling_and_wide_kernel_change_nothing(name):
+    """Mixed light types plus 40 windowed point lights, an odd image width (row
+    padding): the wide kernel with per-tile culling, without it, and the
+    per-pixel generic kernel give the same bytes; linear radiance differs only
+    where a culled light's window is 0 anyway (here: not at all)."""
+    from pbrviz.bench import _shade_inputs
+    from pbrviz.cl.shade import shade_cl, shade_wide_cl
+    from pbrviz.render.visibility import gbuffer
+    from pbrviz.scene import load_scene
+
+    scene = load_scene(name)
+    rng = np.random.default_rng(1)
+    scene.lights = scene.lights + [PointLight(tuple(rng.uniform(-5, 5, 3)), (1, 1, 1), 5.0,
+                                              radius=float(rng.uniform(0.5, 4))) for _ in range(40)]
+    gb = gbuffer(scene, backend="opencl", width=301, height=207)
+    m = pbrviz.model(scene.model)
+    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    a = shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False)
+    b = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
+    g = shade_cl(gb, table, lights, frame, m, dd)
+    assert np.abs(a[0] - b[0]).max() <= 1e-6 * max(1.0, float(np.abs(a[0]).max()))
+    assert np.array_equal(a[1], b[1]) and np.array_equal(a[1], g[1])

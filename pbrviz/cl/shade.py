@@ -83,25 +83,32 @@ def tile_light_lists(position, covered, lights, tile: int = TILE):
     """
     H, W = covered.shape
     th, tw = -(-H // tile), -(-W // tile)
-    P = np.full((th * tile, tw * tile, 3), np.nan, np.float64)
-    P[:H, :W][covered] = np.asarray(position, np.float64)[covered]
-    blocks = P.reshape(th, tile, tw, tile, 3)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN (empty) tiles
-            lo = np.nanmin(blocks, axis=(1, 3)).reshape(-1, 3)
-            hi = np.nanmax(blocks, axis=(1, 3)).reshape(-1, 3)
-    empty = np.isnan(lo[:, 0])
+    cov = np.zeros((th * tile, tw * tile), bool)
+    cov[:H, :W] = covered
+    P = np.zeros((th * tile, tw * tile, 3), np.float32)
+    P[:H, :W] = np.asarray(position, np.float32).reshape(H, W, 3)
+    c4 = cov.reshape(th, tile, tw, tile)
+    empty = ~c4.any(axis=(1, 3)).reshape(-1)
+    lo = np.empty((th * tw, 3), np.float64)
+    hi = np.empty((th * tw, 3), np.float64)
+    for a in range(3):  # one axis at a time keeps the temporaries image-sized, not 3x
+        blk = P[..., a].reshape(th, tile, tw, tile)
+        lo[:, a] = np.where(c4, blk, np.inf).min(axis=(1, 3)).reshape(-1)
+        hi[:, a] = np.where(c4, blk, -np.inf).max(axis=(1, 3)).reshape(-1)
+    # float32 positions: widen the box by their rounding so no reached light is dropped
+    with np.errstate(invalid="ignore"):  # empty tiles: inf boxes, dropped below
+        pad = 4 * np.finfo(np.float32).eps * np.maximum(np.abs(lo), np.abs(hi))
+        lo, hi = lo - pad, hi + pad
     L = np.asarray(lights, np.float64).reshape(-1, 16)
     n_t = th * tw
     if len(L) == 0:
         return np.zeros((n_t, 1), np.int32), np.zeros(n_t, np.int32), 1
     centre, radius = L[:, 1:4], L[:, 10]
     always = (L[:, 0] == 1) | (radius <= 0)
-    closest = np.clip(centre[None, :, :], lo[:, None, :], hi[:, None, :])
-    d2 = np.sum((closest - centre[None]) ** 2, axis=-1)
+    d2 = np.zeros((n_t, len(L)))
+    for a in range(3):  # squared distance from each light to each tile's box, axis by axis
+        c = centre[None, :, a]
+        d2 += (np.clip(c, lo[:, a, None], hi[:, a, None]) - c) ** 2
     reach = always[None, :] | (d2 < radius[None, :] ** 2)
     reach[empty] = False
     counts = reach.sum(axis=1).astype(np.int32)
