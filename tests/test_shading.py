@@ -166,3 +166,17 @@ def test_tile_culling_and_wide_kernel_change_nothing(name):
     g = shade_cl(gb, table, lights, frame, m, dd)
     assert np.abs(a[0] - b[0]).max() <= 1e-6 * max(1.0, float(np.abs(a[0]).max()))
     assert np.array_equal(a[1], b[1]) and np.array_equal(a[1], g[1])
+
+
+def test_tile_bounds_kernel_matches_numpy():
+    """kernels/tiles.cl's per-tile boxes equal the NumPy ones exactly (min/max of
+    the same float32 positions), empty tiles included, on a padded size."""
+    from pbrviz.cl.shade import tile_bounds, tile_bounds_cl
+    from pbrviz.render.visibility import gbuffer
+    from pbrviz.scene import load_scene
+
+    gb = gbuffer(load_scene("knot"), backend="opencl", width=301, height=207)
+    lo, hi, empty = tile_bounds(gb.position, gb.mask)
+    lo2, hi2, empty2 = tile_bounds_cl(gb.position, gb.material_id)
+    assert (empty == empty2).all() and empty.any() and not empty.all()
+    assert np.array_equal(lo[~empty], lo2[~empty]) and np.array_equal(hi[~empty], hi2[~empty])

@@ -70,17 +70,9 @@ def light_kinds(lights) -> int:
     return kinds or 1
 
 
-def tile_light_lists(position, covered, lights, tile: int = TILE):
-    """Per 16x16 tile, the lights whose radius window reaches the tile's surface.
-
-    A light is left out of a tile when its window is 0 on the whole bounding
-    box of the tile's visible points (distance from the light to the box >=
-    radius): its contribution there is exactly 0, so culling changes nothing
-    beyond float rounding at the window's edge. Lights without a window and
-    directional lights are in every list.
-
-    Returns (lists (n_tiles, max_per_tile) int32, counts (n_tiles,) int32, max_per_tile).
-    """
+def tile_bounds(position, covered, tile: int = TILE):
+    """Per tile, the bounding box of its covered points: (lo, hi) (n_tiles, 3) float64
+    and ``empty`` (n_tiles,) bool. NumPy; :func:`tile_bounds_cl` is the same on the device."""
     H, W = covered.shape
     th, tw = -(-H // tile), -(-W // tile)
     cov = np.zeros((th * tile, tw * tile), bool)
@@ -95,12 +87,51 @@ def tile_light_lists(position, covered, lights, tile: int = TILE):
         blk = P[..., a].reshape(th, tile, tw, tile)
         lo[:, a] = np.where(c4, blk, np.inf).min(axis=(1, 3)).reshape(-1)
         hi[:, a] = np.where(c4, blk, -np.inf).max(axis=(1, 3)).reshape(-1)
+    return lo, hi, empty
+
+
+def tile_bounds_cl(position, material, tile: int = TILE):
+    """:func:`tile_bounds` by the kernel in kernels/tiles.cl (one work-item per tile)."""
+    import pyopencl as cl
+
+    H, W = material.shape
+    th, tw = -(-H // tile), -(-W // tile)
+    n_t = th * tw
+    ctx, q = get_context(), get_queue()
+    prg = build_program("tiles.cl", {"TILE": str(tile)})
+    mf = cl.mem_flags
+    pos = np.ascontiguousarray(position, np.float32).reshape(-1)
+    mat = np.ascontiguousarray(material, np.int32).reshape(-1)
+    lo = np.empty((n_t, 3), np.float32)
+    hi = np.empty((n_t, 3), np.float32)
+    b_lo, b_hi = cl.Buffer(ctx, mf.WRITE_ONLY, lo.nbytes), cl.Buffer(ctx, mf.WRITE_ONLY, hi.nbytes)
+    get_kernel(prg, "tile_bounds")(q, (n_t,), None, cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=pos),
+                                   cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=mat),
+                                   np.int32(W), np.int32(H), np.int32(tw), np.int32(n_t), b_lo, b_hi)
+    cl.enqueue_copy(q, lo, b_lo)
+    cl.enqueue_copy(q, hi, b_hi)
+    return lo.astype(np.float64), hi.astype(np.float64), ~np.isfinite(lo[:, 0])
+
+
+def tile_light_lists(position, covered, lights, tile: int = TILE, *, bounds=None):
+    """Per 16x16 tile, the lights whose radius window reaches the tile's surface.
+
+    A light is left out of a tile when its window is 0 on the whole bounding
+    box of the tile's visible points (distance from the light to the box >=
+    radius): its contribution there is exactly 0, so culling changes nothing
+    beyond float rounding at the window's edge. Lights without a window and
+    directional lights are in every list. ``bounds``: (lo, hi, empty) from
+    :func:`tile_bounds_cl` (default: :func:`tile_bounds`).
+
+    Returns (lists (n_tiles, max_per_tile) int32, counts (n_tiles,) int32, max_per_tile).
+    """
+    lo, hi, empty = bounds if bounds is not None else tile_bounds(position, covered, tile)
     # float32 positions: widen the box by their rounding so no reached light is dropped
     with np.errstate(invalid="ignore"):  # empty tiles: inf boxes, dropped below
         pad = 4 * np.finfo(np.float32).eps * np.maximum(np.abs(lo), np.abs(hi))
         lo, hi = lo - pad, hi + pad
     L = np.asarray(lights, np.float64).reshape(-1, 16)
-    n_t = th * tw
+    n_t = len(lo)
     if len(L) == 0:
         return np.zeros((n_t, 1), np.int32), np.zeros(n_t, np.int32), 1
     centre, radius = L[:, 1:4], L[:, 10]
@@ -161,8 +192,9 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         defines["LIGHT_KINDS"] = str(light_kinds(lights))
     if cull:
         defines["CULL_LIGHTS"] = "1"
-        lists, counts, mx = tile_light_lists(np.asarray(gb.position).reshape(H, W, 3)[:, :W],
-                                             np.asarray(gb.material_id).reshape(H, W) >= 0, lights)
+        mat2 = np.asarray(gb.material_id).reshape(H, W)
+        lists, counts, mx = tile_light_lists(None, mat2 >= 0, lights,
+                                             bounds=tile_bounds_cl(gb.position, mat2))
         # the kernel's tile grid is over the padded width
         tw_pad, tw = -(-W8 // TILE), -(-W // TILE)
         if tw_pad != tw:
