@@ -164,6 +164,35 @@ static PBRVIZ_FN REAL3 model_fresnel(REAL VoH, MaterialParams m)
     return r3_splat(1.0f);                    /* F_ONE: the white furnace */
 }
 
+/* The compiled model's masking-shadowing G and the visibility Vis it uses in
+ * D F Vis (G / (4 NoL NoV), with the seed's + 0.0001 where the model says so);
+ * for the visibility forms G = 4 NoL NoV Vis (also used by lobe.cl). */
+static PBRVIZ_FN REAL model_G_vis(REAL NoL, REAL NoV, MaterialParams m, REAL* Vis_out)
+{
+    REAL G, Vis;
+    if (MODEL_G == G_SCHLICK_GGX) {
+        G = G_schlick_ggx(NoL, NoV, m.alpha_g);
+        Vis = (MODEL_DENOM == DENOM_SEED) ? G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
+                                          : G / fmax(4.0f * NoV * NoL, FLT_MIN);
+    } else if (MODEL_G == G_NONE) {
+        G = 1.0f;
+        Vis = (MODEL_DENOM == DENOM_SEED) ? 1.0f / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
+                                          : 1.0f / fmax(4.0f * NoV * NoL, FLT_MIN);
+    } else if ((MODEL_G == G_SMITH_SEPARABLE) & (MODEL_DENOM == DENOM_SEED)) {
+        G = G_smith_separable(NoL, NoV, m.alpha_g);
+        Vis = G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS);
+    } else {
+        if (MODEL_G == G_SMITH_SEPARABLE) Vis = V_smith_separable(NoL, NoV, m.alpha_g);
+        else if (MODEL_G == G_SMITH_CORRELATED) Vis = V_smith_correlated(NoL, NoV, m.alpha_g);
+        else if (MODEL_G == G_SMITH_CORRELATED_FAST) Vis = V_smith_correlated_fast(NoL, NoV, m.alpha_g);
+        else Vis = V_vtk(NoL, NoV, m.alpha_g);
+        G = Vis * 4.0f * NoL * NoV;
+    }
+
+    *Vis_out = Vis;
+    return G;
+}
+
 /* f_r(wi, wo) of the compiled model, and its D, G and F for eval_terms.
  * G is reported as the masking-shadowing factor (V * 4 NoL NoV for the
  * visibility forms); for Phong models D holds the specular lobe, G = 1, F = 0.
@@ -231,25 +260,8 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
     else D = D_beckmann(NoH, sin2_h, m.alpha_d);
     D = where(has_h, D, 0.0f);
 
-    REAL G, Vis;
-    if (MODEL_G == G_SCHLICK_GGX) {
-        G = G_schlick_ggx(NoL, NoV, m.alpha_g);
-        Vis = (MODEL_DENOM == DENOM_SEED) ? G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
-                                          : G / fmax(4.0f * NoV * NoL, FLT_MIN);
-    } else if (MODEL_G == G_NONE) {
-        G = 1.0f;
-        Vis = (MODEL_DENOM == DENOM_SEED) ? 1.0f / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
-                                          : 1.0f / fmax(4.0f * NoV * NoL, FLT_MIN);
-    } else if ((MODEL_G == G_SMITH_SEPARABLE) & (MODEL_DENOM == DENOM_SEED)) {
-        G = G_smith_separable(NoL, NoV, m.alpha_g);
-        Vis = G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS);
-    } else {
-        if (MODEL_G == G_SMITH_SEPARABLE) Vis = V_smith_separable(NoL, NoV, m.alpha_g);
-        else if (MODEL_G == G_SMITH_CORRELATED) Vis = V_smith_correlated(NoL, NoV, m.alpha_g);
-        else if (MODEL_G == G_SMITH_CORRELATED_FAST) Vis = V_smith_correlated_fast(NoL, NoV, m.alpha_g);
-        else Vis = V_vtk(NoL, NoV, m.alpha_g);
-        G = Vis * 4.0f * NoL * NoV;
-    }
+    REAL Vis;
+    REAL G = model_G_vis(NoL, NoV, m, &Vis);
 
     REAL3 F = model_fresnel(VoH, m);
 

@@ -56,16 +56,8 @@ static float lobe_G_pair(float3 l, float3 v, MaterialParams m)
     float NoL = l.z, NoV = v.z;
     if (!lobe_horizon(&NoL, &NoV)) return 0.0f;
     if (MODEL_KIND != KIND_MICROFACET) return 1.0f;
-    if (MODEL_G == G_SCHLICK_GGX) return G_schlick_ggx(NoL, NoV, m.alpha_g);
-    if (MODEL_G == G_NONE) return 1.0f;
-    if ((MODEL_G == G_SMITH_SEPARABLE) & (MODEL_DENOM == DENOM_SEED))
-        return G_smith_separable(NoL, NoV, m.alpha_g);
     float Vis;
-    if (MODEL_G == G_SMITH_SEPARABLE) Vis = V_smith_separable(NoL, NoV, m.alpha_g);
-    else if (MODEL_G == G_SMITH_CORRELATED) Vis = V_smith_correlated(NoL, NoV, m.alpha_g);
-    else if (MODEL_G == G_SMITH_CORRELATED_FAST) Vis = V_smith_correlated_fast(NoL, NoV, m.alpha_g);
-    else Vis = V_vtk(NoL, NoV, m.alpha_g);
-    return Vis * 4.0f * NoL * NoV;
+    return model_G_vis(NoL, NoV, m, &Vis);
 }
 
 /* D over half-vector directions: the D of the pair (w, w). */

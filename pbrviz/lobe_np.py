@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .brdf import compose, geometry, ndf, phong
+from .brdf import compose, ndf, phong
 from .brdf._util import f64
-from .brdf.compose import MAT, model_fresnel
+from .brdf.compose import MAT, model_fresnel, model_G_vis
 from .constants import FILAMENT_MIN_NOV, LEN2_MIN, VTK_DOT_MIN
 
 __all__ = ["lobe_D", "lobe_G1", "lobe_G", "lobe_F", "lobe_f_r", "log10_1p"]
@@ -51,21 +51,7 @@ def _G_pair(l, v, params, model):
     shape = np.broadcast_shapes(NoL.shape, NoV.shape)
     if model.kind != "microfacet":
         return np.where(live, 1.0, 0.0) * np.ones(shape)
-    ag = p[..., MAT["alpha_g"]]
-    Gn = model.G
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if Gn == "schlick-ggx":
-            G = geometry.G_schlick_ggx(NoL, NoV, ag)
-        elif Gn == "none":
-            G = np.ones(shape)
-        elif Gn == "smith-separable" and model.denominator == "seed":
-            G = geometry.G_smith_separable(NoL, NoV, ag)
-        else:
-            Vis = {"smith-separable": geometry.V_smith_separable,
-                   "smith-correlated": geometry.V_smith_correlated,
-                   "smith-correlated-fast": geometry.V_smith_correlated_fast,
-                   "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
-            G = Vis * 4.0 * NoL * NoV
+    G, _ = model_G_vis(model, NoL, NoV, p)
     return np.where(live, G, 0.0)
 
 

@@ -44,6 +44,31 @@ def model_fresnel(model, VoH, p):
     return np.ones(np.shape(VoH) + (3,), p.dtype)  # "one": the white furnace
 
 
+def model_G_vis(model, NoL, NoV, p):
+    """The model's G and the visibility it uses (brdf.cl's static model_G_vis)."""
+    shape = np.broadcast_shapes(np.shape(NoL), np.shape(NoV))
+    ag = p[..., MAT["alpha_g"]]
+    Gn, seed_denom = model.G, model.denominator == "seed"
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if Gn in ("schlick-ggx", "none") or (Gn == "smith-separable" and seed_denom):
+            if Gn == "schlick-ggx":
+                G = geometry.G_schlick_ggx(NoL, NoV, ag)
+            elif Gn == "none":
+                G = np.ones(shape, p.dtype)
+            else:
+                G = geometry.G_smith_separable(NoL, NoV, ag)
+            Vis = (G / (4.0 * NoV * NoL + SEED_SPEC_EPS) if seed_denom
+                   else G / np.maximum(4.0 * NoV * NoL, _TINY))
+        else:
+            Vis = {"smith-separable": geometry.V_smith_separable,
+                   "smith-correlated": geometry.V_smith_correlated,
+                   "smith-correlated-fast": geometry.V_smith_correlated_fast,
+                   "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
+            G = Vis * 4.0 * NoL * NoV
+
+    return G, Vis
+
+
 def eval_model(wi, wo, n, params, model):
     """f_r(wi, wo) of ``model`` with its D, G and F, in float64.
 
@@ -120,7 +145,7 @@ def eval_model(wi, wo, n, params, model):
     if hz == "vtk":
         NoH, VoH = np.clip(NoH, VTK_DOT_MIN, 1.0), np.clip(VoH, VTK_DOT_MIN, 1.0)
 
-    ad, ag = p[..., MAT["alpha_d"]], p[..., MAT["alpha_g"]]
+    ad = p[..., MAT["alpha_d"]]
     Dn = model.D
     if Dn == "ggx":
         D = ndf.D_ggx(NoH, sin2_h, ad)
@@ -134,23 +159,7 @@ def eval_model(wi, wo, n, params, model):
         D = ndf.D_beckmann(NoH, sin2_h, ad)
     D = np.where(has_h, D, 0.0)
 
-    Gn, seed_denom = model.G, model.denominator == "seed"
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if Gn in ("schlick-ggx", "none") or (Gn == "smith-separable" and seed_denom):
-            if Gn == "schlick-ggx":
-                G = geometry.G_schlick_ggx(NoL, NoV, ag)
-            elif Gn == "none":
-                G = np.ones(shape, p.dtype)
-            else:
-                G = geometry.G_smith_separable(NoL, NoV, ag)
-            Vis = (G / (4.0 * NoV * NoL + SEED_SPEC_EPS) if seed_denom
-                   else G / np.maximum(4.0 * NoV * NoL, _TINY))
-        else:
-            Vis = {"smith-separable": geometry.V_smith_separable,
-                   "smith-correlated": geometry.V_smith_correlated,
-                   "smith-correlated-fast": geometry.V_smith_correlated_fast,
-                   "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
-            G = Vis * 4.0 * NoL * NoV
+    G, Vis = model_G_vis(model, NoL, NoV, p)
 
     F = model_fresnel(model, VoH, p)
 
