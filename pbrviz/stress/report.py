@@ -1,0 +1,299 @@
+"""The report (:class:`StressReport`: table, JSON) and the sweep itself (:func:`run_stress`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+import numpy as np
+from ..models import MODELS
+
+from .conditioning import BACKENDS, C_OPS, FLAG_FACTOR, _eval_term, _stats
+from .terms import TERM_FUNCTIONS
+from .studies import _approximations, _d_near_peak, _energy, _guards
+from .composite import _eval_model_item, _model_regimes, composite_tolerance
+
+
+# --------------------------------------------------------------------------- the report
+
+@dataclass
+class StressReport:
+    """Everything :func:`run_stress` measured. ``rows`` holds one dict per (function, backend, regime)."""
+
+    rows: list
+    energy: dict
+    guards: dict
+    approximations: dict
+    seconds: float
+    quick: bool
+    seed: int
+    meta: dict = field(default_factory=dict)
+
+    # ---- summaries
+    def _by(self, key):
+        out = {}
+        for r in self.rows:
+            out.setdefault(r[key], []).append(r)
+        return out
+
+    def max_rel_err(self, *, domain=True) -> dict:
+        """{function: {backend: max relative error}} over the accuracy domain (or all valid input)."""
+        k = "max_rel_domain" if domain else "max_rel"
+        out = {}
+        for r in self.rows:
+            d = out.setdefault(r["function"], {})
+            d[r["backend"]] = max(d.get(r["backend"], 0.0), r[k])
+        return out
+
+    def unstable(self) -> list:
+        """The flagged (function, backend, regime): observed error vs the conditioning's explanation."""
+        out = []
+        for r in self.rows:
+            if r["flagged"]:
+                w = r["worst"]
+                out.append(dict(function=r["function"], backend=r["backend"], regime=r["regime"],
+                                observed=w["observed"], explained=w["explained"], ratio=w["ratio"],
+                                relative=w["relative"], at=w["at"]))
+        return out
+
+    def is_flagged(self, function, regime=None, backend=None) -> bool:
+        return any(r["flagged"] for r in self.rows if r["function"] == function
+                   and (regime is None or r["regime"] == regime) and (backend is None or r["backend"] == backend))
+
+    def nan_inf(self):
+        """NaN / Inf counts of the composite f_r on valid input, every model and evaluation together."""
+        nan = inf = 0
+        by_model = {}
+        for r in self.rows:
+            if r["function"].startswith("f_r["):
+                nan += r["nan"]
+                inf += r["inf"]
+                d = by_model.setdefault(r["function"], {"nan": 0, "inf": 0})
+                d["nan"] += r["nan"]
+                d["inf"] += r["inf"]
+        return nan, inf, by_model
+
+    def to_json(self) -> dict:
+        """A JSON-serialisable dict (see the module docstring for the measures)."""
+        nan, inf, by_model = self.nan_inf()
+        return dict(
+            pbrviz_stress=1, quick=self.quick, seed=self.seed, seconds=round(self.seconds, 2),
+            definitions=dict(
+                relative_error="|x32 - x64| / |x64| where |x64| > 1e-30 (absolute error below: max_abs_tiny)",
+                valid="unit directions, roughness in [0, 1], finite parameters in the Material ranges",
+                accuracy_domain="valid and roughness >= 0.01 (alpha >= 1e-4), cosines >= 1e-4",
+                explained=f"(sum_j kappa_j + {C_OPS:g}) * 2^-24 relative + {C_OPS:g} FLT_MIN absolute, kappa_j = "
+                          "|x_j df/dx_j / f| by central differences in float64 over the natural inputs",
+                unstable=f"observed error > {FLAG_FACTOR:g} x explained at some valid input",
+                backends="opencl = float32 kernel, numpy32 = the NumPy twin in float32; reference numpy64"),
+            nan_count=nan, inf_count=inf, nan_inf_by_model=by_model,
+            max_rel_err=self.max_rel_err(domain=True), max_rel_err_valid=self.max_rel_err(domain=False),
+            unstable=self.unstable(), energy=self.energy, guards=self.guards,
+            approximations=self.approximations, regimes=self.rows, meta=self.meta)
+
+    def save_json(self, path):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(self.to_json(), indent=1, default=_json_default))
+
+    def worst_rows(self):
+        """Per (function, backend) the row of the regime with the largest relative error on valid input."""
+        best = {}
+        for r in self.rows:
+            key = (r["function"], r["backend"])
+            if key not in best or (r["max_rel"], r["flagged"]) > (best[key]["max_rel"], best[key]["flagged"]):
+                best[key] = r
+        return best
+
+    def table(self) -> str:
+        """A plain-text summary for the terminal."""
+        L = []
+        mode = "quick" if self.quick else "full"
+        L.append(f"pbrviz stress ({mode}, seed {self.seed}, {self.seconds:.1f} s): float32 vs the float64 twin "
+                 "on identical float32-rounded inputs")
+        L.append(f"unstable = error > {FLAG_FACTOR:g} x (sum kappa + {C_OPS:g}) 2^-24 (conditioning); "
+                 "domain = r >= 0.01, cos >= 1e-4")
+        L.append("")
+        hdr = (f"{'function':26s} {'worst regime (valid)':20s} {'opencl':>9s} {'numpy32':>9s} {'ulps':>9s} "
+               f"{'domain max':>10s} {'NaN/Inf/neg':>12s}  flagged")
+        L.append(hdr)
+        L.append("-" * len(hdr))
+        best = self.worst_rows()
+        funcs = list(dict.fromkeys(r["function"] for r in self.rows))
+        for fn in funcs:
+            rc, rn = best.get((fn, "opencl")), best.get((fn, "numpy32"))
+            w = rc if rc["max_rel"] >= rn["max_rel"] else rn
+            rows = [r for r in self.rows if r["function"] == fn]
+            dom = max(r["max_rel_domain"] for r in rows)
+            ulps = max(r["max_ulps"] for r in rows)
+            nan = sum(r["nan"] for r in rows)
+            inf = sum(r["inf"] for r in rows)
+            neg = sum(r["neg"] for r in rows)
+            fl = {}
+            for r in rows:
+                if r["flagged"]:
+                    fl.setdefault(r["regime"], set()).add(r["backend"])
+            flg = [g if len(b) == len(BACKENDS) else f"{g}[{next(iter(b))}]" for g, b in sorted(fl.items())]
+            L.append(f"{fn:26s} {w['regime']:20s} {rc['max_rel']:9.2e} {rn['max_rel']:9.2e} {_fmt_ulps(ulps):>9s} "
+                     f"{dom:10.2e} {f'{nan}/{inf}/{neg}':>12s}  {'UNSTABLE ' + ','.join(flg) if flg else '-'}")
+        nan, inf, _ = self.nan_inf()
+        L.append("")
+        L.append(f"composite f_r on valid input, all models and evaluations: NaN {nan}, Inf {inf}")
+        us = self.unstable()
+        if us:
+            L.append("")
+            L.append("flagged (worst input per function and regime, either backend): observed error vs explained")
+            best = {}
+            for u in us:
+                key = (u["function"], u["regime"])
+                if key not in best or u["ratio"] > best[key]["ratio"]:
+                    best[key] = u
+            for u in sorted(best.values(), key=lambda u: -u["ratio"])[:16]:
+                at = ", ".join(f"{k}={_short(v)}" for k, v in u["at"].items())
+                kind = "" if u["relative"] else " abs"
+                ratio = "inf" if not math.isfinite(u["ratio"]) else f"{u['ratio']:.0f}"
+                L.append(f"  {u['function'][:24]:24s} {u['regime']:14s} {u['observed']:.2e} vs {u['explained']:.1e}"
+                         f"{kind} (x{ratio}) at {at}")
+        L.append("")
+        L.append("approximations (float64, against the exact formula)")
+        v = self.approximations["V_smith_correlated_fast"]
+        L.append(f"  V_smith_correlated_fast vs V_smith_correlated: up to {v['max_rel']:.1%} "
+                 f"(alpha {v['worst']['alpha']:g}, NoL {v['worst']['NoL']:.3g}, NoV {v['worst']['NoV']:.3g}); "
+                 "always below: " + str(all(r["underestimates"] for r in v["by_alpha"])))
+        f = self.approximations["F_schlick"]
+        L.append(f"  F_schlick vs F_dielectric (ior 1.5): up to {f['max_rel']:.1%} at cos {f['worst']['cos']:.3g}")
+        a05 = next((r for r in v["by_alpha"] if abs(r["alpha"] - 0.05) < 1e-9), None)
+        if a05:
+            L.append(f"  V_smith_correlated_fast at alpha 0.05: up to {a05['max_rel']:.1%}")
+        dp = self.approximations.get("D_ggx_near_peak_float32")
+        if dp:
+            L.append("")
+            L.append("GGX D near the peak (sin^2 theta_h <= 1e-4), float32 vs float64, max over theta_h (opencl / numpy32)")
+            for name, rows in dp.items():
+                L.append(f"  {name:16s} " + "  ".join(f"r={r['roughness']:g}: {r['opencl']:.1e}/{r['numpy32']:.1e}"
+                                                      for r in rows))
+        L.append("")
+        L.append("energy: max directional albedo E(mu) with F = 1, no diffuse (white furnace)")
+        for name, rec in self.energy.items():
+            parts = []
+            for b in ("numpy", "opencl"):
+                e = rec[b]
+                parts.append(f"{b} {e['max_E']:.4f} at r={e['at']['roughness']:g}, mu={e['at']['mu']:g}"
+                             + ("  GAIN" if e["gain"] else ""))
+            L.append(f"  {name:12s} " + ";  ".join(parts))
+        L.append("")
+        L.append("guards: guarded vs unguarded (float64), max relative change and where")
+        for name, g in self.guards.items():
+            at = ", ".join(f"{k}={_short(v)}" for k, v in (g.get("where") or {}).items())
+            L.append(f"  {name:22s} {g['max_rel_change']:9.3g}  at {at}")
+            L.append(f"  {'':22s} {g['at_limit']}")
+        return "\n".join(L)
+
+
+def _fmt_ulps(u):
+    return "inf" if not math.isfinite(u) else (f"{u:.0f}" if u < 1e6 else f"{u:.1e}")
+
+
+def _short(v):
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    if isinstance(v, list):  # an RGB triple: its first channel is enough for a table
+        return _short(v[0]) + ",.." if v else "()"
+    return str(v)
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    raise TypeError(type(o))
+
+
+# --------------------------------------------------------------------------- the sweep
+
+def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None = None) -> StressReport:
+    """Sweep every term kernel and every model's f_r at the numerical edges.
+
+    Parameters
+    ----------
+    quick : bool, default False
+        Fewer samples per regime (2 000 instead of 40 000 per term, fewer
+        materials, 1 024 instead of 16 384 samples per albedo): the test suite's
+        variant, about 20 s on two CPU cores.
+    seed : int, default 0
+        Seeds every random input generator (the adversarial lists are fixed).
+    progress : callable(fraction, label), optional
+        Called as the sweep advances (fraction in [0, 1]).
+
+    Returns
+    -------
+    StressReport
+        ``.to_json()`` for the numbers, ``.table()`` for the terminal;
+        :func:`write_heatmaps` draws the figures.
+
+    See Also
+    --------
+    pbrviz.eval_terms, pbrviz.directional_albedo
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    n = 2000 if quick else 40000
+    per, n_mat = (60, 6) if quick else (400, 16)
+    # progress weights: terms 0.45, models 0.35, energy 0.15, guards 0.05
+    report = progress or (lambda f, label: None)
+    rows = []
+    for i, spec in enumerate(TERM_FUNCTIONS):
+        report(0.45 * i / len(TERM_FUNCTIONS), spec.name)
+        srng = np.random.default_rng([seed, i])
+        for case in spec.cases(srng, n):
+            outs, ref, expl = _eval_term(spec, case)
+            for b in BACKENDS:
+                rows.append(_stats(outs[b], ref, expl, case.valid, case.domain, case.nat, b, spec.name, case.regime))
+    mrng = np.random.default_rng([seed, 1000])
+    regimes = _model_regimes(mrng, per, n_mat, quick)
+    for j, mname in enumerate(MODELS):
+        report(0.45 + 0.35 * j / len(MODELS), f"f_r[{mname}]")
+        for regime, valid, dom_ok, items in regimes:
+            acc = {b: [] for b in BACKENDS}
+            refs, expls, doms, nats, tols = [], [], [], [], []
+            for mat, wi, wo, dmask in items:
+                tols.append(np.full(wi.shape[0], composite_tolerance(mname, mat)))
+                outs, ref, expl = _eval_model_item(mname, mat, wi, wo)
+                for b in BACKENDS:
+                    acc[b].append(outs[b])
+                refs.append(ref)
+                expls.append(expl)
+                doms.append(dmask & dom_ok)
+                k = wi.shape[0]
+                nats.append(dict(roughness=np.full(k, mat.roughness), metallic=np.full(k, mat.metallic),
+                                 cos_i=wi[:, 2], cos_o=wo[:, 2]))
+            ref = np.concatenate(refs)
+            expl = np.concatenate(expls)
+            dom = np.concatenate(doms)
+            nat = {k: np.concatenate([d[k] for d in nats]) for k in nats[0]}
+            vmask = np.full(ref.shape[0], valid)
+            for b in BACKENDS:
+                rows.append(_stats(np.concatenate(acc[b]), ref, expl, vmask, dom, nat, b, f"f_r[{mname}]", regime,
+                                   tol=np.concatenate(tols)))
+    report(0.8, "energy (white furnace)")
+    energy = _energy(quick, lambda f: report(0.8 + 0.15 * f, "energy (white furnace)"))
+    report(0.95, "guards")
+    guards = _guards()
+    approx = _approximations()
+    approx["D_ggx_near_peak_float32"] = _d_near_peak()
+    report(1.0, "done")
+    from ..cl.device import get_context
+
+    try:
+        dev = get_context().devices[0]
+        meta = dict(device=f"{dev.name.strip()} ({dev.platform.name.strip()})")
+    except Exception:  # pragma: no cover - the report must not fail on a device query
+        meta = {}
+    meta.update(samples_per_regime=n, model_directions=per, model_materials=n_mat)
+    return StressReport(rows, energy, guards, approx, time.perf_counter() - t0, quick, seed, meta)
