@@ -1,0 +1,78 @@
+"""The figure gallery: every figure of pbrviz as a function, headless and reproducible.
+
+Each figure function takes an output folder and a base ``size`` (pixels of
+the rendered panels) and returns a :class:`Figure` record with the files it
+wrote, a caption and the parameters that made it. The same record is written
+next to the images as ``NAME.json`` and into the PNG text chunks, so every
+image says how it was made. Seeds are fixed and no timestamps are written:
+the same call twice gives the same bytes.
+
+Where figures live
+------------------
+Here, in the library, one module per figure (``pbrviz.figures.lobes`` makes
+``lobes``, ...), with the record and the deterministic writers in
+:mod:`pbrviz.figures.common` and the registry :data:`FIGURES` in this module.
+A figure builds on the library's own stress sweep, bench and cross-check, so
+it belongs on the library side of the apps boundary; the apps only parse
+arguments (``pbrviz figures``, :mod:`pbrviz_apps.figures_cmd`). There are no
+per-figure scripts: ``pbrviz figures NAME`` (or :func:`make_figure`) makes any
+one of them. To add a figure, add a module with one ``fig_*`` function
+returning a :class:`Figure` and list it in :data:`FIGURES`.
+
+Examples
+--------
+>>> from pbrviz.figures import FIGURES, make_figure
+>>> sorted(FIGURES)[:2]                                  # doctest: +SKIP
+['crosscheck', 'energy']
+>>> rec = make_figure("radiometry", "out/figures")       # doctest: +SKIP
+>>> rec.files                                            # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+from .common import Figure
+from .bench import fig_bench
+from .crosscheck import fig_crosscheck
+from .energy import fig_energy
+from .lobes import fig_lobes
+from .phong_vs_pbr import fig_phong_vs_pbr
+from .radiometry import fig_radiometry
+from .sphere_grid import fig_sphere_grid
+from .stability import fig_stability
+
+__all__ = ["FIGURES", "Figure", "make_figure", "figure_names"]
+
+#: name -> figure function; ``pbrviz figures --list`` prints them in this order.
+FIGURES: dict[str, Callable[..., Figure]] = {
+    "lobes": fig_lobes,
+    "sphere-grid": fig_sphere_grid,
+    "phong-vs-pbr": fig_phong_vs_pbr,
+    "energy": fig_energy,
+    "radiometry": fig_radiometry,
+    "crosscheck": fig_crosscheck,
+    "stability": fig_stability,
+    "bench": fig_bench,
+}
+
+
+def figure_names() -> list[str]:
+    return list(FIGURES)
+
+
+def make_figure(name: str, out_dir, *, size: int = 384) -> Figure:
+    """Make one figure into ``out_dir`` and write its ``NAME.json`` sidecar."""
+    if name not in FIGURES:
+        raise ValueError(f"unknown figure {name!r}; the figures are: {', '.join(FIGURES)}")
+    if not (16 <= int(size) <= 4096):
+        raise ValueError(f"size must be between 16 and 4096 pixels, got {size}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = FIGURES[name](out, size=int(size))
+    side = out / f"{name}.json"
+    side.write_text(json.dumps(rec.sidecar(), indent=2, sort_keys=True) + "\n")
+    rec.files.append(side)
+    return rec
