@@ -152,7 +152,7 @@ def test_finite_plane_is_a_square_along_plane_axes(backend):
         np.testing.assert_allclose([u @ u, v @ v, u @ nn, v @ nn, u @ v], [1, 1, 0, 0, 0], atol=1e-12)
         np.testing.assert_allclose(np.cross(u, v), nn, atol=1e-12)
         try:                                        # the VTK backend must draw the same square
-            from pbrviz.render.vtk_backend import _plane_axes
+            from pbrviz.render.vtk_backend.translate import _plane_axes
         except ImportError:
             continue
         np.testing.assert_allclose(np.array(_plane_axes(n)), np.array([u, v]), atol=1e-12)

@@ -1,0 +1,139 @@
+"""What VTK's PBR mode can express (:func:`vtk_unsupported`, :func:`vtk_expressible`) and PyVista's 8-bit colour rounding (:func:`quantize_colors`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import numpy as np
+from ...models import model as get_model
+from ...scene.types import DirectionalLight, Display, Plane, Scene, SpotLight
+
+from .model import is_vtk_model
+
+
+# ---------------------------------------------------------------------------- what VTK can express
+
+def vtk_unsupported(scene: Scene, model=None) -> list[str]:
+    """The features of ``scene`` (rendered with ``model``, default the scene's) VTK cannot express.
+
+    Each entry names the feature and says what :func:`vtk_expressible` does about it.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import Scene, PointLight
+    >>> s = Scene(lights=[PointLight()], model="vtk", ambient=(0.03, 0.03, 0.03))
+    >>> vtk_unsupported(s)
+    ['ambient (0.03, 0.03, 0.03): VTK has no ambient term without an environment map (compared with ambient = 0)']
+    """
+    return _expressible(scene, model)[1]
+
+
+def vtk_expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
+    """The variant of ``scene`` VTK can render, and what was changed to get it.
+
+    Nonzero ambient -> 0; tone mapping -> none; sRGB or other gamma -> pure
+    gamma 2.2; exposure -> 1; shadows -> off; light radius windows -> none;
+    spot cones >= 90° -> 89.9°; infinite planes -> a large finite square;
+    no lights -> one zero-intensity light; a non-VTK model -> ``vtk``.
+
+    Returns
+    -------
+    scene2 : Scene
+        A copy (the input is not modified); ``scene2.model`` is ``"vtk"``.
+    changes : list of str
+        One line per change, empty when the scene was VTK-expressible already.
+    """
+    return _expressible(scene, model)
+
+
+def _fmt(v):
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    return "(" + ", ".join(f"{x:g}" for x in a) + ")" if a.size > 1 else f"{float(a[0]):g}"
+
+
+def _expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
+    changes: list[str] = []
+    m = get_model(model if model is not None else scene.model)
+    amb = np.broadcast_to(np.asarray(scene.ambient, dtype=np.float64), (3,))
+    if np.any(amb != 0.0):
+        changes.append(f"ambient {_fmt(amb)}: VTK has no ambient term without an environment "
+                       f"map (compared with ambient = 0)")
+    d = scene.display
+    if d.tonemap != "none":
+        changes.append(f"tonemap {d.tonemap!r}: VTK does no tone mapping (compared with none)")
+    if d.encoding != "gamma" or d.gamma != 2.2:
+        what = "sRGB encoding" if d.encoding != "gamma" else f"gamma {d.gamma:g}"
+        changes.append(f"{what}: VTK encodes with pure gamma 2.2 (compared with gamma 2.2)")
+    if d.exposure != 1.0:
+        changes.append(f"exposure {d.exposure:g}: VTK has no exposure (compared with 1)")
+    if scene.shadows:
+        changes.append("shadows: VTK's PBR mode casts no shadows here (compared without)")
+    lights = []
+    for i, lt in enumerate(scene.lights):
+        lt = dataclasses.replace(lt)
+        if getattr(lt, "radius", None):
+            changes.append(f"lights[{i}].radius {lt.radius:g}: VTK has no windowed lights "
+                           f"(compared with plain 1/d²)")
+            lt.radius = None
+        if isinstance(lt, SpotLight) and lt.cone_angle >= 90.0:
+            changes.append(f"lights[{i}].cone_angle {lt.cone_angle:g}: VTK ignores cones of 90° "
+                           f"or more (compared with 89.9°)")
+            lt.cone_angle = 89.9
+        lights.append(lt)
+    if not lights:
+        changes.append("no lights: VTK would add its own headlight (compared with one light of "
+                       "intensity 0)")
+        lights.append(DirectionalLight(intensity=0.0))
+    objects = []
+    for i, ob in enumerate(scene.objects):
+        if isinstance(ob, Plane) and not ob.size:
+            size = _big_plane_size(scene, ob)
+            changes.append(f"objects[{i}]: infinite plane: VTK needs finite geometry (compared "
+                           f"with a {size:g} x {size:g} square)")
+            ob = dataclasses.replace(ob, size=size)
+        objects.append(ob)
+    if not is_vtk_model(m):
+        changes.append(f"model {m.name!r}: VTK renders only its own model (compared with 'vtk')")
+    s2 = dataclasses.replace(scene, lights=lights, objects=objects, ambient=(0.0, 0.0, 0.0),
+                             display=Display(tonemap="none", encoding="gamma", gamma=2.2,
+                                             exposure=1.0),
+                             shadows=False, model="vtk", materials=dict(scene.materials))
+    return s2, changes
+
+
+def _big_plane_size(scene: Scene, plane: Plane) -> float:
+    """A square big enough to reach the horizon of the view for practical purposes."""
+    cam = scene.camera
+    dist = float(np.linalg.norm(np.asarray(cam.position, float) - np.asarray(plane.point, float)))
+    return float(f"{max(100.0 * max(dist, 1.0), 100.0):.3g}")
+
+
+def quantize_colors(scene: Scene) -> tuple[Scene, list[str]]:
+    """``scene`` with material base colours and light colours rounded to 8 bits, as PyVista does.
+
+    PyVista's colour parsing (``pv.Color``) stores 8 bits per channel: 0.5
+    becomes 128/255. Returns the quantised copy and one note per colour that changed.
+    """
+    notes = []
+    mats = {}
+    for name, mat in scene.materials.items():
+        q = _q8(mat.base_color)
+        if q != tuple(mat.base_color):
+            notes.append(f"materials[{name!r}].base_color {_fmt(mat.base_color)} -> "
+                         f"{_fmt(q)} (8-bit)")
+        mats[name] = mat.replace(base_color=q)
+    lights = []
+    for i, lt in enumerate(scene.lights):
+        q = _q8(lt.color)
+        if q != tuple(np.asarray(lt.color, dtype=np.float64).tolist()):
+            notes.append(f"lights[{i}].color {_fmt(lt.color)} -> {_fmt(q)} (8-bit)")
+        lights.append(dataclasses.replace(lt, color=q))
+    return dataclasses.replace(scene, materials=mats, lights=lights), notes
+
+
+def _q8(c) -> tuple:
+    """PyVista's 8-bit colour rounding of an RGB triple in [0, 1] (``pv.Color(c).float_rgb``)."""
+    import pyvista as pv
+
+    a = np.clip(np.broadcast_to(np.asarray(c, dtype=np.float64), (3,)), 0.0, 1.0)
+    return tuple(float(v) for v in pv.Color(tuple(a.tolist())).float_rgb)
