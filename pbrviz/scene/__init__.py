@@ -10,7 +10,9 @@ True
 
 from .builtin import BUILTIN_SCENES, builtin_scene
 from .errors import SceneError
-from .load import load_scene, scene_from_dict, scene_to_dict
+from .dump import scene_to_dict
+from .load import load_scene
+from .parse import scene_from_dict
 from .presets import MATERIAL_PRESETS, material_preset
 from .types import (Camera, DirectionalLight, Display, Mesh, Plane, PointLight, Scene, Sphere,
                     SpotLight)

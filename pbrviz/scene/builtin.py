@@ -107,7 +107,7 @@ def spheres_scene() -> Scene:
 
 
 def _phong_vs_pbr() -> Scene:
-    from .load import scene_from_dict
+    from .parse import scene_from_dict
 
     return scene_from_dict({
         "name": "phong-vs-pbr",
@@ -132,7 +132,7 @@ def _phong_vs_pbr() -> Scene:
 
 
 def _knot() -> Scene:
-    from .load import scene_from_dict
+    from .parse import scene_from_dict
 
     return scene_from_dict({
         "name": "knot",
