@@ -38,7 +38,7 @@
 #define BVH_STACK_SIZE 64
 #endif
 #if HAS_MESH && !defined(PBRVIZ_BVH_TFAR_SCALE)
-#error "HAS_MESH needs PBRVIZ_BVH_TFAR_SCALE (pbrviz.render.bvh.BVH_TFAR_SCALE_F32)"
+#error "HAS_MESH needs PBRVIZ_BVH_TFAR_SCALE (pbrviz.constants.BVH_TFAR_SCALE_F32)"
 #endif
 
 /* ---- camera ------------------------------------------------------------ */

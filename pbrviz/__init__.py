@@ -14,6 +14,17 @@ Conventions (the same everywhere in pbrviz):
 Importing pbrviz is cheap: no OpenCL context, VTK window or kernel build
 happens until something asks for it.
 
+Structure (layers; each imports only those before it, ``tests/test_layering.py``):
+:mod:`pbrviz.constants` (every guard), :mod:`pbrviz.brdf` (NumPy float64 twins
+of the kernel functions) and :mod:`pbrviz.models` (presets, materials);
+:mod:`pbrviz.scene` (dataclasses, file format, loading); :mod:`pbrviz.tiles`
+(host-side tile lists); :mod:`pbrviz.cl` (the OpenCL runtime, the only user of
+pyopencl); :mod:`pbrviz.evaluate`; :mod:`pbrviz.render` (visibility, shading,
+display; ``render.vtk_backend`` renders with VTK); :mod:`pbrviz.lobes` and
+:mod:`pbrviz.plots` (PyVista / matplotlib); and the tools built on all of it:
+:mod:`pbrviz.stress`, :mod:`pbrviz.bench`, :mod:`pbrviz.crosscheck`,
+:mod:`pbrviz.figures`. The command line and the explorer are ``pbrviz_apps``.
+
 Examples
 --------
 >>> import numpy as np, pbrviz

@@ -103,26 +103,13 @@ def _rel_err(got, ref, floor=1e-6):
 
 def _peak_flops(report: BenchReport, quick: bool):
     """float32 peak from explicit float8 multiply-adds (2 flops each)."""
-    import pyopencl as cl
-
-    from .cl import build_program, get_context, get_queue
-    from .cl.program import get_kernel
-
+    from .cl.microbench import peak_fma_runner
     from .cl.shade import wide_width
 
     iters = 1024 if quick else 4096
     vw = wide_width()
-    prg = build_program("bench.cl", {"ITERS": str(iters), "PEAK_WIDTH": str(vw)})
-    ctx, q = get_context(), get_queue()
     n = 1 << (14 if quick else 16)
-    out = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, 4 * n)
-    k = get_kernel(prg, "peak_fma")
-
-    def run():
-        k(q, (n,), None, out)
-        q.finish()
-
-    t = time_call(run, repeat=3)
+    t = time_call(peak_fma_runner(iters=iters, n=n, width=vw), repeat=3)
     flops = n * iters * 8 * vw * 2 / t
     report.add(f"peak: float{vw} multiply-add", "peak", t, None, f"{flops / 1e9:.1f} GFLOP/s")
     report.ratios["peak_flops"] = flops
@@ -205,7 +192,8 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
 def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     """256 windowed point lights over the sphere grid: per-tile culling against none."""
     import pbrviz
-    from .cl.shade import shade_wide_cl, tile_light_lists
+    from .cl.shade import shade_wide_cl
+    from .tiles import tile_light_lists
     from .render.visibility import gbuffer
     from .scene import load_scene
     from .scene.types import PointLight
@@ -325,28 +313,14 @@ def _approximation_paths(report: BenchReport, quick: bool, repeat: int):
          "V_smith_correlated", (c, c2, a), brdf.V_smith_correlated(c, c2, a), "visibility")
 
     # pow(x, 5) built-in against pow5's multiplications
-    import pyopencl as cl
+    from .cl.microbench import pow5_runner
 
-    from .cl import build_program, get_context, get_queue
-    from .cl.program import get_kernel
-
-    prg = build_program("bench.cl")
-    ctx, q = get_context(), get_queue()
     x = (1.0 - c).astype(np.float32)
-    bx = cl.Buffer(ctx, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=x)
-    bo = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY, x.nbytes)
     ref = x.astype(np.float64) ** 5
     for kname in ("pow5_builtin", "pow5_mul"):
-        kern = get_kernel(prg, kname)
-        out = np.empty_like(x)
-
-        def run():
-            kern(q, (n,), None, bx, bo)
-            q.finish()
-
+        run, fetch = pow5_runner(x, kname)
         t = time_call(run, repeat=repeat)
-        cl.enqueue_copy(q, out, bo)
-        report.add(f"x^5: {kname}", "approx", t, _rel_err(out, ref, 1e-30))
+        report.add(f"x^5: {kname}", "approx", t, _rel_err(fetch(), ref, 1e-30))
 
 
 def _lobe_paths(report: BenchReport, quick: bool):

@@ -38,7 +38,8 @@ VTK_DOT_MIN = 1.0e-5
 
 #: VTK's D_GGX guard ``a2 / max(PI * d * d, 1e-8)`` (vtkPBRFunctions.glsl,
 #: VTK 9.7.2), reproduced by ``D_ggx_vtk`` only: it caps VTK's peak at
-#: a^2 / 1e-8, which binds only for roughness below ~0.02.
+#: a^2 / 1e-8 (a = r^2, so at the peak d = a^2 and the guard binds when
+#: PI r^8 < 1e-8), i.e. only for roughness below ~0.087.
 VTK_D_DENOM_MIN = 1.0e-8
 
 #: Lower bound for cosines that are divided by (seed Phong's spec/NoL);
@@ -57,6 +58,15 @@ POINT_LIGHT_MIN_DIST2 = 1.0e-8
 #: size (its bounding-box diagonal), so they do not hit their own surface
 #: through float32 rounding of the hit point (~1e-7 of the scene size).
 SHADOW_RAY_OFFSET = 1.0e-4
+
+#: Slab test guard: the far t of a ray/box test is multiplied by 1 + 2 gamma(3)
+#: (gamma(n) = n u / (1 - n u), u the unit roundoff) so that rounding in
+#: (bound - origin) * (1 / d) can never drop a box the ray touches, e.g. the
+#: flat box of an axis-aligned face (Ize, "Robust BVH Ray Traversal", JCGT
+#: 2(2), 2013). Passed to raycast.cl as -DPBRVIZ_BVH_TFAR_SCALE (float32).
+BVH_TFAR_SCALE_F32 = 1.0 + 2.0 * (3 * 2.0 ** -24 / (1.0 - 3 * 2.0 ** -24))
+#: The same guard for the float64 reference traversal (pbrviz.render.bvh).
+BVH_TFAR_SCALE_F64 = 1.0 + 2.0 * (3 * 2.0 ** -53 / (1.0 - 3 * 2.0 ** -53))
 
 PI = math.pi
 INV_PI = 1.0 / math.pi

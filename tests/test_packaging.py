@@ -96,3 +96,19 @@ def pbrviz_expect():
 
     return pbrviz.eval_brdf("exact", pbrviz.Material(roughness=0.5), [0.0, 0.0, 1.0],
                             [0.0, 0.0, 1.0])[0].tolist()
+
+
+def test_every_package_directory_is_listed_in_pyproject():
+    """A new subpackage missing from pyproject.toml ``packages`` would be left out of the
+    wheel silently (the editable install still finds it); catch it without building."""
+    import tomllib
+
+    cfg = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(cfg["packages"])
+    dirs = {v: k for k, v in cfg["package-dir"].items()}   # folder -> package name
+    found = set()
+    for init in list((REPO / "pbrviz").rglob("__init__.py")) + list((REPO / "apps").rglob("__init__.py")):
+        rel = init.parent.relative_to(REPO).parts
+        top = dirs[rel[0]]
+        found.add(".".join((top,) + rel[1:]))
+    assert found - listed == set(), f"packages missing from pyproject.toml: {sorted(found - listed)}"

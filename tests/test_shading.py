@@ -171,7 +171,8 @@ def test_tile_culling_and_wide_kernel_change_nothing(name):
 def test_tile_bounds_kernel_matches_numpy():
     """kernels/tiles.cl's per-tile boxes equal the NumPy ones exactly (min/max of
     the same float32 positions), empty tiles included, on a padded size."""
-    from pbrviz.cl.shade import tile_bounds, tile_bounds_cl
+    from pbrviz.cl.shade import tile_bounds_cl
+    from pbrviz.tiles import tile_bounds
     from pbrviz.render.visibility import gbuffer
     from pbrviz.scene import load_scene
 

@@ -14,6 +14,8 @@ import os
 import numpy as np
 
 from .device import get_context, get_queue
+from ..constants import BVH_TFAR_SCALE_F32
+from ..tiles import sphere_tiles
 from .program import build_program
 
 __all__ = ["raycast_cl", "BVH_STACK_SIZE"]
@@ -26,8 +28,6 @@ _kernels: dict = {}  # id(program) -> its raycast Kernel (programs live for the 
 
 
 def _defines(geo) -> dict[str, str]:
-    from ..render.bvh import BVH_TFAR_SCALE_F32
-
     d = {k: str(v) for k, v in geo.features.items()}
     d["BVH_STACK_SIZE"] = str(BVH_STACK_SIZE)
     d["PBRVIZ_BVH_TFAR_SCALE"] = f"{np.float32(BVH_TFAR_SCALE_F32):.9e}f"
@@ -170,59 +170,3 @@ def shadow_rays_cl(geo, gb, lights, offset: float) -> np.ndarray:
 
 #: from this many spheres on, each 16x16 tile gets its own list of spheres
 SPHERE_TILE_MIN = 8
-
-
-def sphere_tiles(spheres, camera, width: int, height: int, tile: int = 16):
-    """Per 16x16 pixel tile, the spheres whose screen bounds touch it.
-
-    Bounds: the projection of each sphere's bounding box (its convex hull
-    contains the sphere's projection), widened by a pixel; a sphere reaching
-    behind the camera plane covers every tile. Lists are in ascending sphere
-    index, so the kernel resolves equal t exactly as the full loop does.
-    Returns (lists (n_tiles, max) int32, counts (n_tiles,) int32, max, tiles_x).
-    """
-    sp = np.asarray(spheres, np.float64).reshape(-1, 4)
-    fwd, right, up = camera.basis()
-    pos = np.asarray(camera.position, np.float64)
-    aspect = width / height
-    d = sp[:, :3] - pos
-    x, y, z = d @ right, d @ up, d @ fwd
-    r = sp[:, 3]
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], np.float64)
-    cx = x[:, None] + corners[None, :, 0] * r[:, None]
-    cy = y[:, None] + corners[None, :, 1] * r[:, None]
-    cz = z[:, None] + corners[None, :, 2] * r[:, None]
-    if camera.parallel_projection:
-        s = float(camera.parallel_scale)
-        nx, ny = cx / (s * aspect), cy / s
-        full = np.zeros(len(sp), bool)
-    else:
-        t = math.tan(math.radians(camera.view_angle) / 2.0)
-        full = cz.min(axis=1) <= 1e-9 * (np.abs(z) + r)   # reaches behind the camera: everywhere
-        with np.errstate(divide="ignore", invalid="ignore"):
-            nx, ny = cx / (cz * t * aspect), cy / (cz * t)
-    # ndc -> pixel index: col = (nx + 1) / 2 * W - 0.5, row = (1 - ny) / 2 * H - 0.5
-    c0 = np.floor((nx.min(1) + 1) / 2 * width - 0.5) - 1
-    c1 = np.ceil((nx.max(1) + 1) / 2 * width - 0.5) + 1
-    r0 = np.floor((1 - ny.max(1)) / 2 * height - 0.5) - 1
-    r1 = np.ceil((1 - ny.min(1)) / 2 * height - 0.5) + 1
-    tw, th = -(-width // tile), -(-height // tile)
-    tx0 = np.where(full, 0, np.clip(c0 // tile, 0, tw)).astype(int)
-    tx1 = np.where(full, tw - 1, np.clip(c1 // tile, -1, tw - 1)).astype(int)
-    ty0 = np.where(full, 0, np.clip(r0 // tile, 0, th)).astype(int)
-    ty1 = np.where(full, th - 1, np.clip(r1 // tile, -1, th - 1)).astype(int)
-    counts = np.zeros((th, tw), np.int32)
-    for k in range(len(sp)):
-        if tx0[k] <= tx1[k] and ty0[k] <= ty1[k]:
-            counts[ty0[k]:ty1[k] + 1, tx0[k]:tx1[k] + 1] += 1
-    mx = max(int(counts.max()) if counts.size else 0, 1)
-    lists = np.zeros((th, tw, mx), np.int32)
-    fill = np.zeros((th, tw), np.int32)
-    for k in range(len(sp)):
-        if tx0[k] <= tx1[k] and ty0[k] <= ty1[k]:
-            sl = (slice(ty0[k], ty1[k] + 1), slice(tx0[k], tx1[k] + 1))
-            f = fill[sl]
-            ii, jj = np.indices(f.shape)
-            lists[ty0[k] + ii, tx0[k] + jj, f] = k
-            fill[sl] += 1
-    return lists.reshape(-1, mx), counts.reshape(-1), mx, tw

@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from .device import get_context, get_queue
+from ..tiles import TILE, tile_light_lists
 from .program import build_program, get_kernel
 
 __all__ = ["shade_cl"]
@@ -50,7 +51,6 @@ def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, opti
     return lin, rgb8
 
 
-TILE = 16  # kernels/shade_wide.cl TILE
 
 
 def wide_width() -> int:
@@ -70,28 +70,8 @@ def light_kinds(lights) -> int:
     return kinds or 1
 
 
-def tile_bounds(position, covered, tile: int = TILE):
-    """Per tile, the bounding box of its covered points: (lo, hi) (n_tiles, 3) float64
-    and ``empty`` (n_tiles,) bool. NumPy; :func:`tile_bounds_cl` is the same on the device."""
-    H, W = covered.shape
-    th, tw = -(-H // tile), -(-W // tile)
-    cov = np.zeros((th * tile, tw * tile), bool)
-    cov[:H, :W] = covered
-    P = np.zeros((th * tile, tw * tile, 3), np.float32)
-    P[:H, :W] = np.asarray(position, np.float32).reshape(H, W, 3)
-    c4 = cov.reshape(th, tile, tw, tile)
-    empty = ~c4.any(axis=(1, 3)).reshape(-1)
-    lo = np.empty((th * tw, 3), np.float64)
-    hi = np.empty((th * tw, 3), np.float64)
-    for a in range(3):  # one axis at a time keeps the temporaries image-sized, not 3x
-        blk = P[..., a].reshape(th, tile, tw, tile)
-        lo[:, a] = np.where(c4, blk, np.inf).min(axis=(1, 3)).reshape(-1)
-        hi[:, a] = np.where(c4, blk, -np.inf).max(axis=(1, 3)).reshape(-1)
-    return lo, hi, empty
-
-
 def tile_bounds_cl(position, material, tile: int = TILE):
-    """:func:`tile_bounds` by the kernel in kernels/tiles.cl (one work-item per tile)."""
+    """:func:`pbrviz.tiles.tile_bounds` by the kernel in kernels/tiles.cl (one work-item per tile)."""
     import pyopencl as cl
 
     H, W = material.shape
@@ -111,44 +91,6 @@ def tile_bounds_cl(position, material, tile: int = TILE):
     cl.enqueue_copy(q, lo, b_lo)
     cl.enqueue_copy(q, hi, b_hi)
     return lo.astype(np.float64), hi.astype(np.float64), ~np.isfinite(lo[:, 0])
-
-
-def tile_light_lists(position, covered, lights, tile: int = TILE, *, bounds=None):
-    """Per 16x16 tile, the lights whose radius window reaches the tile's surface.
-
-    A light is left out of a tile when its window is 0 on the whole bounding
-    box of the tile's visible points (distance from the light to the box >=
-    radius): its contribution there is exactly 0, so culling changes nothing
-    beyond float rounding at the window's edge. Lights without a window and
-    directional lights are in every list. ``bounds``: (lo, hi, empty) from
-    :func:`tile_bounds_cl` (default: :func:`tile_bounds`).
-
-    Returns (lists (n_tiles, max_per_tile) int32, counts (n_tiles,) int32, max_per_tile).
-    """
-    lo, hi, empty = bounds if bounds is not None else tile_bounds(position, covered, tile)
-    # float32 positions: widen the box by their rounding so no reached light is dropped
-    with np.errstate(invalid="ignore"):  # empty tiles: inf boxes, dropped below
-        pad = 4 * np.finfo(np.float32).eps * np.maximum(np.abs(lo), np.abs(hi))
-        lo, hi = lo - pad, hi + pad
-    L = np.asarray(lights, np.float64).reshape(-1, 16)
-    n_t = len(lo)
-    if len(L) == 0:
-        return np.zeros((n_t, 1), np.int32), np.zeros(n_t, np.int32), 1
-    centre, radius = L[:, 1:4], L[:, 10]
-    always = (L[:, 0] == 1) | (radius <= 0)
-    d2 = np.zeros((n_t, len(L)))
-    for a in range(3):  # squared distance from each light to each tile's box, axis by axis
-        c = centre[None, :, a]
-        d2 += (np.clip(c, lo[:, a, None], hi[:, a, None]) - c) ** 2
-    reach = always[None, :] | (d2 < radius[None, :] ** 2)
-    reach[empty] = False
-    counts = reach.sum(axis=1).astype(np.int32)
-    mx = max(int(counts.max()), 1)
-    lists = np.zeros((n_t, mx), np.int32)
-    t_idx, l_idx = np.nonzero(reach)  # row-major: light indices ascending within a tile
-    pos_in = np.arange(len(t_idx)) - np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    lists[t_idx, pos_in] = l_idx
-    return lists, counts, mx
 
 
 def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specialize: bool = True,

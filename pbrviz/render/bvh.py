@@ -30,23 +30,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# the slab test's far-t guards live with the other guards (reasons there)
+from ..constants import BVH_TFAR_SCALE_F32, BVH_TFAR_SCALE_F64
 from .raycast_np import intersect_triangle
 
 __all__ = ["BVH", "build_bvh", "intersect_bvh", "BVH_TFAR_SCALE_F32", "BVH_TFAR_SCALE_F64"]
 
-
-def _gamma(n: int, dtype) -> float:
-    eps = float(np.finfo(dtype).eps) / 2.0  # unit roundoff
-    return n * eps / (1.0 - n * eps)
-
-
-#: Slab test guard: the far t of a ray/box test is multiplied by 1 + 2 gamma(3)
-#: so that rounding in (bound - origin) * (1 / d) can never drop a box the ray
-#: touches, e.g. the flat box of an axis-aligned face (Ize, "Robust BVH Ray
-#: Traversal", JCGT 2(2), 2013). Passed to raycast.cl as -DPBRVIZ_BVH_TFAR_SCALE.
-BVH_TFAR_SCALE_F32 = 1.0 + 2.0 * _gamma(3, np.float32)
-#: The same guard for the float64 reference traversal.
-BVH_TFAR_SCALE_F64 = 1.0 + 2.0 * _gamma(3, np.float64)
 
 
 @dataclass
