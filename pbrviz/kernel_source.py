@@ -19,9 +19,10 @@ __all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "T
 #: each with an ``__all__`` naming its twins: ``pbrviz.brdf`` for the BRDF
 #: terms, ``pbrviz.render.raycast_np`` for ``raycast.cl`` and
 #: ``pbrviz.render.shade_np`` for ``shade.cl`` and the light/display helpers,
-#: ``pbrviz.lobe_np`` for ``lobe.cl``.
+#: ``pbrviz.lobe_np`` for ``lobe.cl``, ``pbrviz.ibl.envmap_np`` for ``envmap.cl``.
 #: ``tests/test_twins.py`` checks names and signatures in both directions.
-TWIN_MODULES = ("pbrviz.brdf", "pbrviz.render.raycast_np", "pbrviz.render.shade_np", "pbrviz.lobe_np")
+TWIN_MODULES = ("pbrviz.brdf", "pbrviz.render.raycast_np", "pbrviz.render.shade_np", "pbrviz.lobe_np",
+                "pbrviz.ibl.envmap_np")
 
 
 def kernel_dir() -> Path:

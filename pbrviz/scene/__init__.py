@@ -14,10 +14,10 @@ from .dump import scene_to_dict
 from .load import load_scene
 from .parse import scene_from_dict
 from .presets import MATERIAL_PRESETS, material_preset
-from .types import (Camera, DirectionalLight, Display, Mesh, Plane, PointLight, Scene, Sphere,
-                    SpotLight)
+from .types import (Camera, DirectionalLight, Display, Environment, Mesh, Plane, PointLight, Scene,
+                    Sphere, SpotLight)
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
-           "Display", "Scene", "load_scene", "scene_from_dict", "scene_to_dict",
+           "Display", "Scene", "Environment", "load_scene", "scene_from_dict", "scene_to_dict",
            "builtin_scene", "BUILTIN_SCENES", "SceneError", "MATERIAL_PRESETS",
            "material_preset"]

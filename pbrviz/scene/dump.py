@@ -8,6 +8,7 @@ import numpy as np
 from ..models import Material
 from .types import DirectionalLight, Mesh, Plane, PointLight, Scene, Sphere, SpotLight
 
+from ._environment import environment_to_dict
 from .schema import _DISPLAY_KEYS
 
 
@@ -57,6 +58,8 @@ def scene_to_dict(scene: Scene, *, base_dir=None) -> dict:
         "lights": [_light_to_dict(light) for light in scene.lights],
         "objects": [_object_to_dict(o, base_dir=base_dir) for o in scene.objects],
     }
+    if scene.environment is not None:
+        out["environment"] = environment_to_dict(scene.environment, base_dir=base_dir)
     return out
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from ..models import MODELS, Material
 from . import _check as ck
+from ._environment import parse_environment
 from .errors import SceneError
 from .kelvin import TEMPERATURE_RANGE, kelvin_to_rgb
 from .meshes import load_mesh_file, smooth_normals, transform_mesh
@@ -78,6 +79,7 @@ def scene_from_dict(d, *, source="<dict>", base_dir=None, default_name="scene") 
         shadows=top.get("shadows", ck.boolean, False),
         model=top.get("model", ck.choice(MODELS), "learnopengl"),
         name=top.get("name", ck.string, default_name),
+        environment=parse_environment(top, base_dir=base_dir),
     )
 
 def _array(top: ck.Table, key: str) -> list:

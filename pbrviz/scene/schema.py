@@ -108,7 +108,7 @@ OBJECT_TYPES = ("sphere", "plane", "mesh")
 MAX_IMAGE_SIDE = 16384
 
 _TOP_KEYS = ("name", "model", "width", "height", "size", "ambient", "background", "shadows",
-             "camera", "display", "materials", "lights", "objects")
+             "camera", "display", "materials", "lights", "objects", "environment")
 _CAMERA_KEYS = tuple(f.name for f in dataclasses.fields(Camera))
 _DISPLAY_KEYS = tuple(f.name for f in dataclasses.fields(Display))
 _MATERIAL_FIELDS = tuple(f.name for f in dataclasses.fields(Material) if f.name != "name")

@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..ibl.envmap import Environment
 from ..models import Material
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
-           "Display", "Scene", "LIGHT_STRIDE", "LIGHT_POINT", "LIGHT_DIRECTIONAL", "LIGHT_SPOT"]
+           "Display", "Scene", "Environment", "LIGHT_STRIDE", "LIGHT_POINT", "LIGHT_DIRECTIONAL", "LIGHT_SPOT"]
 
 
 def _vec3(x) -> np.ndarray:
@@ -187,6 +188,7 @@ class Scene:
     shadows: bool = False
     model: str = "learnopengl"
     name: str = "scene"
+    environment: Environment | None = None  # image-based lighting (pbrviz.ibl.envmap)
 
     def material_names(self) -> list[str]:
         """Material names in table order (material id = index)."""
