@@ -218,8 +218,8 @@ def env_frame(up=(0.0, 1.0, 0.0), rotation=0.0) -> np.ndarray:
 
     Examples
     --------
-    >>> env_frame((0, 0, 1))[:9].reshape(3, 3) @ [0, 0, 1]
-    array([0., 1., 0.])
+    >>> (env_frame((0, 0, 1))[:9].reshape(3, 3) @ [0, 0, 1]).round(12).tolist()
+    [0.0, 1.0, 0.0]
     """
     a = np.asarray(up, dtype=np.float64)
     a = a / np.linalg.norm(a)

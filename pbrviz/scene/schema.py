@@ -25,6 +25,12 @@ dataclasses in :mod:`pbrviz.scene.types`.
     parallel_projection = false
     parallel_scale = 1.0             # half the view height in world units, > 0
 
+    [environment]                # image-based lighting (keys: pbrviz.scene._environment)
+    map = "studio"               # uniform | studio | sky, or a .hdr / .exr file
+    intensity = 1.0
+    rotation = 0.0               # degrees about the up axis (default up: +y)
+    background = true            # draw it behind the scene
+
     [display]
     tonemap = "reinhard"         # none | reinhard (c / (1 + c)) | aces (Narkowicz 2015)
     encoding = "gamma"           # gamma (c^(1/gamma)) | srgb (IEC 61966-2-1)
