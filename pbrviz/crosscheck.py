@@ -39,6 +39,17 @@ curve) to linear RGB with sRGB/Rec. 709 primaries, then to XYZ
 (``colour.sRGB_to_XYZ(..., apply_cctf_decoding=False)``, D65), to CIE Lab
 (``colour.XYZ_to_Lab``, D65) and compared with CIE ΔE 2000 (``colour.delta_E``).
 
+Environments (image-based lighting)
+------------------------------------
+When the scene has an ``environment``, VTK renders it through its IBL
+(``set_environment_texture``, :mod:`pbrviz.render.vtk_ibl`) and pbrviz adds
+the ``vtk`` IBL variant (:func:`pbrviz.render.vtk_ibl.vtk_ibl_radiance`: VTK's
+BRDF table, spherical harmonics and prefiltered cube map, reproduced in
+float64) to the lights' radiance on the same surface, in world coordinates,
+before VTK's ``pow(x, 1/2.2)``. The report adds the fractions within 1 and 2
+levels (``within_1_fraction``, ``within_2_fraction``), the environment and
+VTK's IBL parameters (``ibl``).
+
 The physically consistent model
 -------------------------------
 VTK's visibility term uses alpha = r where its D uses alpha = r².
@@ -70,7 +81,8 @@ __all__ = ["crosscheck", "CrosscheckReport", "interior_mask", "delta_e_2000", "R
 
 #: Keys every :meth:`CrosscheckReport.to_json` has.
 REPORT_KEYS = ("identical_fraction", "max_byte_diff", "delta_e_mean", "delta_e_p99",
-               "interior_pixels", "vtk_version", "consistent_model_delta_e_mean")
+               "interior_pixels", "vtk_version", "consistent_model_delta_e_mean",
+               "within_1_fraction", "within_2_fraction")
 
 
 def consistent_model():
@@ -118,6 +130,10 @@ class CrosscheckReport:
     interior: np.ndarray = field(repr=False)
     delta_e: np.ndarray = field(repr=False)
     consistent_image: np.ndarray = field(repr=False, default=None)
+    within_1_fraction: float = math.nan
+    within_2_fraction: float = math.nan
+    environment: str | None = None
+    ibl: dict | None = None
 
     def to_dict(self) -> dict:
         """The figures as plain JSON-able values (no arrays)."""
@@ -138,11 +154,16 @@ class CrosscheckReport:
         rows = [("scene", self.scene_name), ("size", "x".join(map(str, self.size))),
                 ("vtk version", self.vtk_version), ("interior pixels", f"{self.interior_pixels}"),
                 ("byte-identical", f"{100 * self.identical_fraction:.3f} %"),
+                ("within 1 / 2 levels", f"{100 * self.within_1_fraction:.3f} % / "
+                                        f"{100 * self.within_2_fraction:.3f} %"),
                 ("max byte diff", f"{self.max_byte_diff}"),
                 ("dE2000 mean", f"{self.delta_e_mean:.4f}"),
                 ("dE2000 p99", f"{self.delta_e_p99:.4f}"),
                 (f"dE mean {self.consistent_model}", f"{self.consistent_model_delta_e_mean:.3f}"),
                 ("dE mean filament", f"{self.filament_delta_e_mean:.3f}")]
+        if self.environment is not None:
+            rows.insert(2, ("environment", f"{self.environment} (VTK's IBL vs the 'vtk' IBL "
+                                           f"variant)"))
         w = max(len(k) for k, _ in rows)
         lines = [f"{k:<{w}}  {v}" for k, v in rows]
         if self.not_matched:
@@ -160,7 +181,8 @@ class CrosscheckReport:
         axs[0].imshow(self.vtk_image, interpolation="nearest")
         axs[0].set_title(f"VTK {self.vtk_version} PBR")
         axs[1].imshow(self.pbrviz_image, interpolation="nearest")
-        axs[1].set_title(f"pbrviz '{self.model}', same surface")
+        ibl = " + 'vtk' IBL variant" if self.environment is not None else ""
+        axs[1].set_title(f"pbrviz '{self.model}'{ibl}, same surface")
         im = axs[2].imshow(diff, cmap="magma", vmin=0, vmax=max(1, int(diff.max())),
                            interpolation="nearest")
         if self.interior.any():
@@ -335,10 +357,26 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     gb = GBuffer(P, N, mid, cov, np.where(cov, np.linalg.norm(P, axis=-1), np.inf), np.zeros(3))
     svc = _to_view(s2, fr.view_matrix)
     m = get_model(model) if model is not None else _default_model()
-    _, img = shade(gb, svc, m, backend="opencl")
+    lin, img = shade(gb, svc, m, backend="opencl")
     cm = consistent_model()
-    _, img_c = shade(gb, svc, cm, backend="opencl")
-    _, img_f = shade(gb, svc, get_model("filament"), backend="opencl")
+    lin_c, img_c = shade(gb, svc, cm, backend="opencl")
+    lin_f, img_f = shade(gb, svc, get_model("filament"), backend="opencl")
+    env = getattr(s2, "environment", None)
+    env_desc = ibl_info = None
+    if env is not None:
+        # VTK's IBL term on VTK's own surface, in world coordinates, added to every
+        # model's lights before VTK's pow(x, 1/2.2) (so the consistent / filament
+        # figures still isolate the direct-light differences)
+        from .render import vtk_ibl
+
+        Rv = fr.view_matrix[:3, :3]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            V = -P / np.linalg.norm(P, axis=-1, keepdims=True)
+        ibl = vtk_ibl.vtk_ibl_radiance(s2, N @ Rv, np.nan_to_num(V) @ Rv, mid)
+        img, img_c, img_f = (_vtk_bytes(x + ibl, im, cov) for x, im in
+                             ((lin, img), (lin_c, img_c), (lin_f, img_f)))
+        env_desc = repr(env) if not isinstance(env, np.ndarray) else f"array {env.shape}"
+        ibl_info = {**vtk_ibl.VTK_IBL, "anisotropy": vtk_ibl.ENV_ANISOTROPY}
     t2 = time.perf_counter()
 
     inner = interior_mask(fr.actor, erode) & _cone_edges(svc, P, cov, erode)
@@ -352,11 +390,13 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
         ident = float(np.mean(d_in == 0))
         mx = int(d_in.max())
         hist = np.bincount(d_in, minlength=2).tolist()
+        w1, w2 = float(np.mean(d_in <= 1)), float(np.mean(d_in <= 2))
         de_mean, de_p99 = float(de[inner].mean()), float(np.percentile(de[inner], 99))
         dc = float(delta_e_2000(vimg[inner], img_c[inner]).mean())
         dfil = float(delta_e_2000(vimg[inner], img_f[inner]).mean())
     else:
         ident, mx, hist, de_mean, de_p99, dc, dfil = math.nan, 0, [], math.nan, math.nan, math.nan, math.nan
+        w1 = w2 = math.nan
     t3 = time.perf_counter()
     return CrosscheckReport(
         identical_fraction=ident, max_byte_diff=mx, delta_e_mean=de_mean, delta_e_p99=de_p99,
@@ -365,7 +405,17 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
         byte_diff_histogram=hist, scene_name=scene.name, size=(w, h), model=m.name,
         erode=erode, not_matched=list(changes), quantized=list(quantized),
         timings={"vtk": t1 - t0, "pbrviz": t2 - t1, "compare": t3 - t2, "total": t3 - t0},
-        vtk_image=vimg, pbrviz_image=img, interior=inner, delta_e=de, consistent_image=img_c)
+        vtk_image=vimg, pbrviz_image=img, interior=inner, delta_e=de, consistent_image=img_c,
+        within_1_fraction=w1, within_2_fraction=w2, environment=env_desc, ibl=ibl_info)
+
+
+def _vtk_bytes(linear, image, cov):
+    """VTK's output encoding of linear radiance: pow(x, 1/2.2), 8 bits; background bytes kept."""
+    from .render.shade_np import encode_gamma, quantize8
+
+    out = np.array(image, copy=True)
+    out[cov] = quantize8(encode_gamma(np.asarray(linear, np.float64)[cov], 1.0 / 2.2))
+    return out
 
 
 def _default_model():

@@ -81,8 +81,9 @@ def _expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
             lt.cone_angle = 89.9
         lights.append(lt)
     if not lights:
-        changes.append("no lights: VTK would add its own headlight (compared with one light of "
-                       "intensity 0)")
+        if getattr(scene, "environment", None) is None:  # lit by the environment alone: fine
+            changes.append("no lights: VTK would add its own headlight (compared with one light "
+                           "of intensity 0)")
         lights.append(DirectionalLight(intensity=0.0))
     objects = []
     for i, ob in enumerate(scene.objects):

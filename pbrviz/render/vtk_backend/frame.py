@@ -95,6 +95,11 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
             objs.append((poly, pts, tris, nrm, actor))
         for lt in scene.lights:
             ren.AddLight(_vtk_light(lt))
+        env = getattr(scene, "environment", None)
+        if env is not None:  # VTK's image-based lighting (render/vtk_ibl.py)
+            from ..vtk_ibl import apply_environment
+
+            apply_environment(pl, env)
         vcam = ren.GetActiveCamera()
         _apply_camera(vcam, scene.camera)
         pl.camera_set = True
@@ -137,6 +142,10 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
         merged.cell_data["_pbrviz_tri"] = np.arange(len(all_tri), dtype=np.float64)
         for *_, pbr_actor in objs:
             ren.RemoveActor(pbr_actor)
+        if env is not None:
+            from ..vtk_ibl import remove_environment
+
+            remove_environment(pl)
         mmap = vtk.vtkPolyDataMapper()
         mmap.SetInputData(merged)
         mmap.SetVBOShiftScaleMethod(mmap.DISABLE_SHIFT_SCALE)

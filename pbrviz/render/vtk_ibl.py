@@ -1,0 +1,851 @@
+"""VTK's image-based lighting, reproduced in NumPy float64: the ``vtk`` IBL variant.
+
+What VTK 9.7 computes when an actor with ``pbr=True`` is lit by
+``Plotter.set_environment_texture(texture)`` (an equirectangular 2D texture,
+not a cube map), read from VTK's sources (tag v9.7.0; the installed wheel is
+9.7.2, whose shaders were dumped at run time and are the same) and
+reproduced by the functions below. File names are under
+``Rendering/OpenGL2/`` unless said otherwise.
+
+BRDF table (``vtkPBRLUTTexture.cxx``; :func:`vtk_lut_rows`)
+    512 x 512 texels (``LUTSize``), 1024 samples per texel (``LUTSamples``),
+    one full-screen-quad pass; texel (i, j) is computed at
+    NdV = (i + 0.5)/512, roughness r = (j + 0.5)/512. Samples: the Hammersley
+    point set (i/N, radical inverse of i, bit-reversed uint32 / 2^32), GGX
+    importance sampling of H with alpha = r² (``cosTheta = sqrt((1 - y) /
+    (1 + (a² - 1) y))``, a = r²) in a frame whose tangent is
+    normalize(cross((1, 0, 0), N)) (N = +z, so H_local (x, y) lands at (y, -x)),
+    V = (sqrt(1 - NdV²), 0, NdV), L = reflect. G: Schlick-GGX with
+    **k = r²/2** (LearnOpenGL's IBL k), G_Vis = G VdH / (NdH NdV),
+    Fc = (1 - VdH)^5, A = mean((1 - Fc) G_Vis), B = mean(Fc G_Vis) over all N
+    samples (those with N·L <= 0 count as 0). Stored as **GL_RG16** (16-bit
+    unsigned normalised: rounded to k/65535), sampled bilinearly with clamp to
+    edge at (NdV, r).
+Diffuse irradiance: 9 spherical-harmonic coefficients, on the CPU
+    (``Filters/General/vtkSphericalHarmonics.cxx``; :func:`vtk_sh9`), because
+    ``vtkRenderer::UseSphericalHarmonics`` is on by default and the texture is
+    not a cube map (``vtkOpenGLRenderer::DeviceRender``). Computed in double
+    over **every texel of the full-resolution map** (no resampling): texel
+    (row i from the bottom, column j) at theta = (i + 0.5)/H pi,
+    phi = ((j + 0.5)/W 2 - 1) pi, direction (sin t cos p, -cos t, sin t sin p),
+    weight 2 pi²/(W H) sin theta, the sum renormalised to 4 pi; basis constants
+    0.282095, 0.488603, 1.092548, 0.315392, 0.546274. The coefficients are
+    stored as float32; the mapper multiplies them by the clamped-cosine
+    convolution divided by pi (1, 2/3, 1/4: ``vtkOpenGLPolyDataMapper.cxx``
+    ``SetLightingShaderParameters``) and the fragment shader evaluates
+    ``max(0, sum)`` at envMatrix N: that is E(n)/pi, Ramamoorthi & Hanrahan's
+    irradiance over pi. The 256² irradiance cube map (``vtkPBRIrradianceTexture``,
+    a pi/64-step Riemann sum) is used only for cube-map environments.
+Specular prefilter (``vtkPBRPrefilterTexture.cxx``; :func:`vtk_prefilter`)
+    A cube map with faces of the input texture's **height** H (``PrefilterSize``),
+    **5 levels** (``PrefilterLevels``), level k of size H >> k computed at
+    roughness **k/5** (0, 0.2, 0.4, 0.6, 0.8 — the last level is r = 0.8, not 1),
+    with ``int(r 512 / (0.65 r + 0.35) + 1)`` Hammersley samples
+    (1, 214, 336, 416, 471; ``PrefilterMaxSamples`` 512), GGX importance
+    sampling with N = V = R, weight N·L (Karis). Each sample reads the
+    equirectangular texture with ``textureLod`` at the mip level of the
+    sample's solid angle (filtered importance sampling, Krivanek & Colbert
+    2008): lod = 0.5 (2 + log2(1/(N_s D)) - log2(pi/(6 H²))), 0 at r = 0.
+    The equirectangular lookup is ``u = atan(z, x) 0.1591 + 0.5``,
+    ``v = asin(y) 0.3183 + 0.5`` (truncated 1/2pi and 1/pi), v = 0 at the
+    bottom row; the texture is GL_RGB32F with a glGenerateMipmap box-filter
+    chain, trilinear, GL_REPEAT in both directions (PyVista's default, also at
+    the poles). Stored as **GL_RGB16F** (half floats). Rendered per texel
+    with GL's cube-face orientation.
+Fragment shader (``vtkOpenGLPolyDataMapper.cxx``; :func:`shade_vtk_ibl`)
+    NdV = clamp(N·V, 1e-5, 1); R = normalize(envMatrix reflect(-V, N));
+    prefiltered = textureLod(prefilterTex, R, **r · 4**) — the level is
+    picked by lod = 4 r over levels made at roughness lod/5, so a material of
+    roughness r reads the level of roughness 0.8 r (at r = 1 the r = 0.8
+    level); trilinear between levels, seamless cube filtering.
+    (A, B) = LUT(NdV, r). Then (the Fdez-Aguera 2019 multiple-scattering
+    split sum, "see https://bruop.github.io/ibl/")::
+
+        Fr = max(1 - r, F0) - F0;  k_S = F0 + Fr (1 - NdV)^5   # roughness-aware Schlick
+        FssEss = k_S A + F90 B
+        Ems = 1 - (A + B);  F_avg = F0 + (1 - F0)/21
+        FmsEms = Ems FssEss F_avg / max(1 - F_avg Ems, 1e-5)
+        k_D = (1 - metallic) 0.96 albedo (1 - FssEss - FmsEms)
+        color = FssEss prefiltered + (FmsEms + k_D) irradiance + Lo(lights)
+
+    then pow(color, 1/2.2) into an 8-bit framebuffer, as for point lights.
+    No sRGB decode of the map unless ``is_srgb`` (then pow(x, 2.2)); float
+    maps are used as they are.
+Orientation
+    With up = +y VTK's equirectangular convention is pbrviz's (phi = atan2(z, x),
+    u = 0.5 + phi/2pi, row 0 of the map = up) once the map is handed over
+    top-first through ``pv.Texture`` (which flips it into VTK's bottom-first
+    image order). Rotation about up and another up axis go through
+    ``vtkRenderer::SetEnvironmentRotationMatrix`` (envMatrix = view-to-world
+    times that matrix): :func:`vtk_environment_matrix`.
+
+What the reproduction cannot do exactly: the GPU's own rounding (float32
+shading, pow, the half-float and unorm16 stores, llvmpipe's texture-filter
+arithmetic) and its seamless-cube corner rule (here: the missing texel of a
+corner footprint is the mean of the other three, as the GL spec suggests).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample_ggx",
+           "vtk_lut_rows", "vtk_lut_lookup", "vtk_brdf_lut", "vtk_sh9", "vtk_sh_uniforms",
+           "vtk_sh_irradiance", "equirect_mips", "equirect_sample_lod", "cube_face_dirs",
+           "vtk_prefilter", "cube_sample_lod", "VTKIBLTables", "vtk_ibl_tables", "shade_vtk_ibl",
+           "prefilter_samples", "vtk_ibl_radiance", "environment_parts", "vtk_environment_texture",
+           "apply_environment", "remove_environment", "vtk_gpu_tables", "ENV_ANISOTROPY"]
+
+#: VTK 9.7's IBL parameters (defaults of vtkPBRLUTTexture, vtkPBRPrefilterTexture,
+#: vtkOpenGLPolyDataMapper), as this module reproduces them.
+VTK_IBL = {
+    "lut_size": 512,             # vtkPBRLUTTexture::LUTSize
+    "lut_samples": 1024,         # vtkPBRLUTTexture::LUTSamples
+    "lut_format": "RG16 unorm",
+    "lut_k": "r^2/2",            # Schlick-GGX k in GeometrySmith
+    "irradiance": "SH9 on the CPU, full-resolution map (vtkSphericalHarmonics)",
+    "prefilter_levels": 5,       # vtkPBRPrefilterTexture::PrefilterLevels
+    "prefilter_max_samples": 512,  # vtkPBRPrefilterTexture::PrefilterMaxSamples
+    "prefilter_size": "map height H, level k: H >> k",
+    "prefilter_roughness": "k / 5",
+    "prefilter_format": "RGB16F",
+    "shader_lod": "roughness * (levels - 1) = 4 r",
+    "diffuse_weight": "(1 - metallic) * 0.96 * albedo",
+}
+
+#: MaximumAnisotropicFiltering of the environment texture handed to VTK: 1 (off).
+#: vtkTexture's default is 4, and Mesa's llvmpipe then filters anisotropically
+#: even in vtkPBRPrefilterTexture's ``textureLod`` lookups (GLSL defines their
+#: derivatives as zero), from the screen-space derivatives of the prefilter's
+#: full-screen pass: the prefiltered map then depends on the rasteriser's 2 x 2
+#: quads (measured: level 0 off by up to 1.4 on a radiance step of 8, i.e. 17 %;
+#: with 1, within half-float rounding of this module).
+ENV_ANISOTROPY = 1.0
+
+PI_GLSL = 3.14159265359      # the shaders' own PI constant
+INV_2PI_GLSL = 0.1591        # vtkPBRPrefilterTexture's u = atan(z, x) * 0.1591 + 0.5
+INV_PI_GLSL = 0.3183         # ... v = asin(y) * 0.3183 + 0.5
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _dot(a, b):
+    return np.sum(a * b, axis=-1)
+
+
+def _f16(x):
+    """Round to IEEE half precision (GL_RGB16F storage), back to float64."""
+    return np.asarray(x, dtype=np.float64).astype(np.float16).astype(np.float64)
+
+
+def _unorm16(x):
+    """Round to 16-bit unsigned normalised (GL_RG16 storage)."""
+    return np.rint(np.clip(np.asarray(x, np.float64), 0.0, 1.0) * 65535.0) / 65535.0
+
+
+# ----------------------------------------------------------------------------- orientation
+
+def vtk_environment_matrix(frame=None) -> np.ndarray:
+    """The matrix M for ``vtkRenderer.SetEnvironmentRotationMatrix`` and lookups at M d.
+
+    ``frame`` is the 10-float environment frame of :func:`pbrviz.ibl.env_frame`
+    (world-to-environment rotation R, row-major, then the rotation about up in
+    radians); None is the identity. pbrviz looks a world direction d up at
+    phi(R d) + rotation; VTK looks it up at phi(M d), so M = R_y(-rotation) R
+    (R_y(a) = [[cos a, 0, sin a], [0, 1, 0], [-sin a, 0, cos a]] lowers phi by a).
+
+    Examples
+    --------
+    >>> M = vtk_environment_matrix(np.r_[np.eye(3).ravel(), np.pi / 2])
+    >>> np.round(M @ [1.0, 0.0, 0.0], 12).tolist()  # phi 0 is looked up at phi 90°
+    [0.0, 0.0, 1.0]
+    """
+    if frame is None:
+        return np.eye(3)
+    f = np.asarray(frame, dtype=np.float64).reshape(-1)
+    R = f[:9].reshape(3, 3)
+    a = -float(f[9])
+    c, s = math.cos(a), math.sin(a)
+    Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return Ry @ R
+
+
+# ----------------------------------------------------------------------------- sampling
+
+def _radical_inverse(i):
+    """VTK's RadicalInverse_VdC: bit-reversed uint32, float(bits) * 2^-32 (float32 convert)."""
+    b = np.asarray(i, dtype=np.uint64) & 0xFFFFFFFF
+    b = ((b << 16) | (b >> 16)) & 0xFFFFFFFF
+    b = ((b & 0x55555555) << 1) | ((b & 0xAAAAAAAA) >> 1)
+    b = ((b & 0x33333333) << 2) | ((b & 0xCCCCCCCC) >> 2)
+    b = ((b & 0x0F0F0F0F) << 4) | ((b & 0xF0F0F0F0) >> 4)
+    b = ((b & 0x00FF00FF) << 8) | ((b & 0xFF00FF00) >> 8)
+    return b.astype(np.float32).astype(np.float64) * 2.3283064365386963e-10
+
+
+def hammersley(n: int) -> np.ndarray:
+    """VTK's Hammersley points (n, 2): (i/n, radical inverse of i), i = 0 .. n-1.
+
+    Examples
+    --------
+    >>> hammersley(4).tolist()
+    [[0.0, 0.0], [0.25, 0.5], [0.5, 0.25], [0.75, 0.75]]
+    """
+    i = np.arange(int(n))
+    return np.stack([i / float(n), _radical_inverse(i)], axis=-1)
+
+
+def importance_sample_ggx(rd, N, roughness):
+    """VTK's ImportanceSampleGGX: half vectors (..., 3) around unit normals N (..., 3).
+
+    alpha = roughness², cos theta = sqrt((1 - y)/(1 + (alpha² - 1) y)),
+    phi = 2 pi x; tangent = normalize(cross(up, N)) with up = +z unless
+    |N.z| >= 0.999 (then +x), bitangent = cross(N, tangent).
+    """
+    rd = np.asarray(rd, dtype=np.float64)
+    N = np.asarray(N, dtype=np.float64)
+    a = float(roughness) ** 2
+    phi = 2.0 * PI_GLSL * rd[..., 0]
+    y = rd[..., 1]
+    cos_t = np.sqrt((1.0 - y) / (1.0 + (a * a - 1.0) * y))
+    sin_t = np.sqrt(np.maximum(1.0 - cos_t * cos_t, 0.0))
+    hx, hy, hz = np.cos(phi) * sin_t, np.sin(phi) * sin_t, cos_t
+    up = np.where((np.abs(N[..., 2]) < 0.999)[..., None], np.array([0.0, 0.0, 1.0]),
+                  np.array([1.0, 0.0, 0.0]))
+    t = _unit(np.cross(up, N))
+    b = np.cross(N, t)
+    return _unit(t * hx[..., None] + b * hy[..., None] + N * hz[..., None])
+
+
+def prefilter_samples(roughness: float, max_samples: int = 512) -> int:
+    """VTK's sample count for a prefilter level: int(r max / (0.65 r + 0.35) + 1) in float32.
+
+    Examples
+    --------
+    >>> [prefilter_samples(k / 5) for k in range(5)]
+    [1, 214, 336, 416, 471]
+    """
+    r = np.float32(roughness)
+    return int(r * np.float32(max_samples) / (np.float32(0.65) * r + np.float32(1.0 - 0.65))
+               + np.float32(1.0))
+
+
+# ----------------------------------------------------------------------------- BRDF table
+
+@lru_cache(maxsize=64)
+def _lut_row(j: int, size: int, samples: int) -> np.ndarray:
+    """One roughness row (size, 2) of VTK's table, unorm16-rounded."""
+    r = (j + 0.5) / size
+    ndv = (np.arange(size) + 0.5) / size
+    rd = hammersley(samples)
+    Hs = importance_sample_ggx(rd, np.array([0.0, 0.0, 1.0]), r)         # (S, 3)
+    V = np.stack([np.sqrt(1.0 - ndv * ndv), np.zeros(size), ndv], -1)    # (size, 3)
+    vdh_raw = V @ Hs.T                                                   # (size, S)
+    L = 2.0 * vdh_raw[..., None] * Hs[None] - V[:, None]
+    L = L / np.linalg.norm(L, axis=-1, keepdims=True)
+    ndl = np.maximum(L[..., 2], 0.0)
+    ndh = np.maximum(Hs[:, 2], 0.0)[None]
+    vdh = np.maximum(vdh_raw, 0.0)
+    k = r * r / 2.0
+    nv = np.maximum(ndv, 0.0)[:, None]
+    G = (ndl / (ndl * (1.0 - k) + k)) * (nv / (nv * (1.0 - k) + k))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gvis = np.where(ndl > 0.0, G * vdh / (ndh * nv), 0.0)
+    fc = (1.0 - vdh) ** 5
+    A = np.sum((1.0 - fc) * gvis, axis=1) / samples
+    B = np.sum(fc * gvis, axis=1) / samples
+    return _unorm16(np.stack([A, B], -1))
+
+
+def vtk_lut_rows(rows, *, size: int = 512, samples: int = 1024) -> np.ndarray:
+    """Rows (len(rows), size, 2) of VTK's BRDF table (scale A, bias B), as stored (RG16).
+
+    Row j is roughness (j + 0.5)/size, column i is NdV = (i + 0.5)/size.
+    Only the rows a render needs are computed (and cached).
+    """
+    return np.stack([_lut_row(int(j), int(size), int(samples)) for j in rows])
+
+
+def vtk_brdf_lut(*, size: int = 512, samples: int = 1024) -> np.ndarray:
+    """VTK's whole BRDF table (size, size, 2): [roughness row, NdV column, (A, B)].
+
+    The full 512² x 1024 table takes minutes in NumPy; figures use smaller sizes.
+    """
+    return vtk_lut_rows(range(size), size=size, samples=samples)
+
+
+def vtk_lut_lookup(ndv, roughness, *, size: int = 512, samples: int = 1024) -> np.ndarray:
+    """Bilinear, clamp-to-edge (A, B) at (NdV, roughness), as ``texture(brdfTex, ...)``.
+
+    ``ndv`` is an array (...); ``roughness`` a scalar (one material).
+    """
+    ndv = np.asarray(ndv, dtype=np.float64)
+    y = float(roughness) * size - 0.5
+    j0 = int(math.floor(y))
+    fy = y - j0
+    ja, jb = min(max(j0, 0), size - 1), min(max(j0 + 1, 0), size - 1)
+    rows = vtk_lut_rows((ja, jb), size=size, samples=samples)            # (2, size, 2)
+    x = ndv * size - 0.5
+    i0 = np.floor(x)
+    fx = (x - i0)[..., None]
+    ia = np.clip(i0, 0, size - 1).astype(np.int64)
+    ib = np.clip(i0 + 1, 0, size - 1).astype(np.int64)
+    top = rows[0][ia] * (1 - fx) + rows[0][ib] * fx
+    bot = rows[1][ia] * (1 - fx) + rows[1][ib] * fx
+    return top * (1 - fy) + bot * fy
+
+
+# ----------------------------------------------------------------------------- SH irradiance
+
+def vtk_sh9(L) -> np.ndarray:
+    """vtkSphericalHarmonics: 9 coefficients per channel (3, 9) of a top-first map, float32.
+
+    ``L`` is the equirectangular radiance (H, W, 3) in the pbrviz convention
+    (row 0 = up); VTK reads it bottom-first (row i from the bottom at
+    theta = (i + 0.5)/H pi, direction y = -cos theta), which is the same sphere.
+    """
+    L = np.asarray(L, dtype=np.float64)
+    H, W = L.shape[:2]
+    Lb = L[::-1]                                       # VTK's image rows, bottom first
+    theta = (np.arange(H) + 0.5) / H * np.pi
+    phi = ((np.arange(W) + 0.5) / W * 2.0 - 1.0) * np.pi
+    st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
+    n = np.stack(np.broadcast_arrays(st * np.cos(phi)[None], -ct, st * np.sin(phi)[None]), -1)
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
+    one = np.ones_like(x)
+    basis = np.stack([0.282095 * one, -0.488603 * y, 0.488603 * z, -0.488603 * x,
+                      1.092548 * x * y, -1.092548 * y * z, 0.315392 * (3.0 * z * z - 1.0),
+                      -1.092548 * x * z, 0.546274 * (x * x - y * y)], -1)   # (H, W, 9)
+    w = (2.0 * np.pi * np.pi / (W * H)) * np.broadcast_to(st, (H, W))
+    coeff = np.einsum("hw,hwk,hwc->ck", w, basis, Lb)
+    coeff *= 4.0 * np.pi / w.sum()
+    return coeff.astype(np.float32)
+
+
+_SH_UNIFORM = np.array([0.282095, -0.488603 * (2.0 / 3.0), 0.488603 * (2.0 / 3.0),
+                        -0.488603 * (2.0 / 3.0), 1.092548 * 0.25, -1.092548 * 0.25,
+                        0.315392 * 0.25, -1.092548 * 0.25, 0.546274 * 0.25], dtype=np.float32)
+
+
+def vtk_sh_uniforms(sh) -> np.ndarray:
+    """The shRed/shGreen/shBlue uniforms (3, 9): coefficients x basis constant x A_l/pi (float32)."""
+    return (np.asarray(sh, dtype=np.float32) * _SH_UNIFORM[None]).astype(np.float32)
+
+
+def vtk_sh_irradiance(uniforms, n) -> np.ndarray:
+    """The fragment shader's ComputeSH at world normals n (..., 3): E(n)/pi (..., 3), >= 0."""
+    u = np.asarray(uniforms, dtype=np.float64)
+    n = np.asarray(n, dtype=np.float64)
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
+    one = np.ones_like(x)
+    b = np.stack([one, y, z, x, x * y, y * z, 3.0 * z * z - 1.0, x * z, x * x - y * y], -1)
+    return np.maximum(b @ u.T, 0.0)
+
+
+# ----------------------------------------------------------------------------- equirect texture
+
+def equirect_mips(L) -> list:
+    """The GL texture's mip chain of a top-first map: bottom-first float64 levels.
+
+    Level 0 is the map with rows reversed (GL's row 0 = VTK's image row 0 =
+    the bottom); each next level is glGenerateMipmap's 2 x 2 box filter (a
+    dimension of 1 stays 1 and is averaged in pairs along the other).
+    """
+    a = np.asarray(L, dtype=np.float64)[::-1].copy()
+    levels = [a]
+    while a.shape[0] > 1 or a.shape[1] > 1:
+        if a.shape[0] > 1:
+            a = 0.5 * (a[0::2][: a.shape[0] // 2] + a[1::2][: a.shape[0] // 2])
+        if a.shape[1] > 1:
+            a = 0.5 * (a[:, 0::2][:, : a.shape[1] // 2] + a[:, 1::2][:, : a.shape[1] // 2])
+        levels.append(a)
+    return levels
+
+
+def _bilinear_repeat(img, s, t):
+    """GL_LINEAR with GL_REPEAT in both s and t on one level (bottom-first rows)."""
+    h, w = img.shape[:2]
+    x = s * w - 0.5
+    y = t * h - 0.5
+    x0 = np.floor(x)
+    y0 = np.floor(y)
+    fx = (x - x0)[..., None]
+    fy = (y - y0)[..., None]
+    x0 = x0.astype(np.int64)
+    y0 = y0.astype(np.int64)
+    xa, xb = np.mod(x0, w), np.mod(x0 + 1, w)
+    ya, yb = np.mod(y0, h) * w, np.mod(y0 + 1, h) * w
+    flat = img.reshape(h * w, -1)
+
+    def tex(k):
+        return np.take(flat, k, axis=0)
+
+    return ((tex(ya + xa) * (1 - fx) + tex(ya + xb) * fx) * (1 - fy)
+            + (tex(yb + xa) * (1 - fx) + tex(yb + xb) * fx) * fy)
+
+
+def _equirect_st(d):
+    d = _unit(d)
+    s = np.arctan2(d[..., 2], d[..., 0]) * INV_2PI_GLSL + 0.5
+    t = np.arcsin(np.clip(d[..., 1], -1.0, 1.0)) * INV_PI_GLSL + 0.5
+    return s, t
+
+
+def _trilinear(levels, lod, fetch):
+    """GL LINEAR_MIPMAP_LINEAR at explicit lod (<= 0: level 0, magnification)."""
+    nmax = len(levels) - 1
+    lod = np.clip(np.asarray(lod, dtype=np.float64), 0.0, float(nmax))
+    d1 = np.floor(lod).astype(np.int64)
+    frac = lod - d1
+    out = None
+    for k in np.unique(d1):
+        sel = d1 == k
+        a = fetch(levels[k], sel)
+        if k < nmax:
+            f = frac[sel][..., None]
+            if np.any(f > 0):
+                a = a * (1 - f) + fetch(levels[k + 1], sel) * f
+        if out is None:
+            out = np.zeros(lod.shape + a.shape[-1:])
+        out[sel] = a
+    return out if out is not None else np.zeros(lod.shape + (3,))
+
+
+def equirect_sample_lod(mips, d, lod):
+    """``textureLod(inputTex, p(dir), lod)`` of vtkPBRPrefilterTexture's equirect path."""
+    s, t = _equirect_st(d)
+    lod = np.broadcast_to(np.asarray(lod, dtype=np.float64), s.shape)
+    return _trilinear(mips, lod, lambda img, sel: _bilinear_repeat(img, s[sel], t[sel]))
+
+
+# ----------------------------------------------------------------------------- cube maps
+
+def cube_face_dirs(face: int, s, t):
+    """GL cube-map direction (unnormalised) of face coordinates (s, t) in [0, 1].
+
+    Faces +X, -X, +Y, -Y, +Z, -Z as ``GL_TEXTURE_CUBE_MAP_POSITIVE_X + face``,
+    written as vtkPBRPrefilterTexture's n_px .. n_nz (which agree with the GL
+    specification's face table).
+    """
+    s, t = np.broadcast_arrays(np.asarray(s, np.float64), np.asarray(t, np.float64))
+    a, b = 2.0 * s - 1.0, 2.0 * t - 1.0
+    one = np.ones_like(a)
+    return np.stack({0: (one, -b, -a), 1: (-one, -b, a), 2: (a, one, b),
+                     3: (a, -one, -b), 4: (a, -b, one), 5: (-a, -b, -one)}[int(face)], -1)
+
+
+def _cube_face_st(d):
+    """GL face selection: face index, s, t of directions d (..., 3)."""
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+    xm = (ax >= ay) & (ax >= az)
+    ym = ~xm & (ay >= az)
+    face = np.where(xm, np.where(x >= 0, 0, 1), np.where(ym, np.where(y >= 0, 2, 3),
+                                                         np.where(z >= 0, 4, 5)))
+    sc = np.select([face == 0, face == 1, face == 2, face == 3, face == 4], [-z, z, x, x, x], -x)
+    tc = np.select([face == 0, face == 1, face == 2, face == 3, face == 4], [-y, -y, z, -z, -y], -y)
+    ma = np.select([xm, ym], [ax, ay], az)
+    return face, 0.5 * (sc / ma + 1.0), 0.5 * (tc / ma + 1.0)
+
+
+def _cube_fetch(level, face, i, j):
+    """Texel values of a (6, n, n, 3) level at integer (i col, j row) that may be one off the face.
+
+    Off-face texels come from the neighbouring face (seamless filtering): the
+    texel centre's point on the extended face plane is projected onto the cube.
+    Corner texels (off on both axes) are returned as NaN for the caller.
+    """
+    n = level.shape[1]
+    out_i = (i < 0) | (i >= n)
+    out_j = (j < 0) | (j >= n)
+    f, ii, jj = face.copy(), i.copy(), j.copy()
+    edge = out_i ^ out_j
+    if np.any(edge):
+        fe = face[edge]
+        d = np.zeros(fe.shape + (3,))
+        se, te = (i[edge] + 0.5) / n, (j[edge] + 0.5) / n
+        for k in range(6):
+            sel = fe == k
+            if np.any(sel):
+                d[sel] = cube_face_dirs(k, se[sel], te[sel])
+        f2, s2, t2 = _cube_face_st(d)
+        f[edge] = f2
+        ii[edge] = np.clip(np.floor(s2 * n), 0, n - 1).astype(np.int64)
+        jj[edge] = np.clip(np.floor(t2 * n), 0, n - 1).astype(np.int64)
+    corner = out_i & out_j
+    ii = np.clip(ii, 0, n - 1)
+    jj = np.clip(jj, 0, n - 1)
+    v = level[f, jj, ii]
+    v[corner] = np.nan
+    return v
+
+
+def _cube_bilinear(level, face, s, t):
+    n = level.shape[1]
+    x = s * n - 0.5
+    y = t * n - 0.5
+    x0 = np.floor(x)
+    y0 = np.floor(y)
+    fx = (x - x0)[..., None]
+    fy = (y - y0)[..., None]
+    i0, j0 = x0.astype(np.int64), y0.astype(np.int64)
+    t00 = _cube_fetch(level, face, i0, j0)
+    t10 = _cube_fetch(level, face, i0 + 1, j0)
+    t01 = _cube_fetch(level, face, i0, j0 + 1)
+    t11 = _cube_fetch(level, face, i0 + 1, j0 + 1)
+    quad = np.stack([t00, t10, t01, t11])
+    bad = np.isnan(quad[..., 0])
+    if np.any(bad):  # a corner: the missing texel is the mean of the other three
+        mean3 = np.nansum(quad, axis=0) / 3.0
+        quad = np.where(bad[..., None], mean3[None], quad)
+    t00, t10, t01, t11 = quad
+    return (t00 * (1 - fx) + t10 * fx) * (1 - fy) + (t01 * (1 - fx) + t11 * fx) * fy
+
+
+def cube_sample_lod(levels, d, lod):
+    """``textureLod(samplerCube, d, lod)``: trilinear, seamless, over levels [(6, n, n, 3)]."""
+    d = np.asarray(d, dtype=np.float64)
+    face, s, t = _cube_face_st(d)
+    lod = np.broadcast_to(np.asarray(lod, dtype=np.float64), s.shape)
+    return _trilinear(levels, lod, lambda lv, sel: _cube_bilinear(lv, face[sel], s[sel], t[sel]))
+
+
+# ----------------------------------------------------------------------------- prefilter
+
+def _prefilter_level(mips, size: int, base: int, roughness: float, n_samples: int,
+                     chunk: int = 1 << 21) -> np.ndarray:
+    """One level (6, size, size, 3) of vtkPBRPrefilterTexture (before the half-float store)."""
+    c = (np.arange(size) + 0.5) / size
+    s, t = np.meshgrid(c, c)                        # [row j = t, column i = s]
+    normals = _unit(np.stack([cube_face_dirs(f, s, t) for f in range(6)]))  # (6, n, n, 3)
+    nrm = normals.reshape(-1, 3)
+    rd = hammersley(n_samples)
+    sa_texel = PI_GLSL / (6.0 * float(base * base))
+    acc = np.zeros((len(nrm), 3))
+    wsum = np.zeros(len(nrm))
+    a2 = (roughness * roughness) ** 2
+    per = max(1, chunk // max(len(nrm), 1))
+    for k0 in range(0, n_samples, per):
+        r = rd[k0:k0 + per]                          # (k, 2)
+        h = importance_sample_ggx(r[:, None, :], nrm[None], roughness)   # (k, P, 3)
+        ndh = np.maximum(_dot(nrm[None], h), 0.0)
+        l = _unit(2.0 * ndh[..., None] * h - nrm[None])
+        ndl = np.maximum(_dot(nrm[None], l), 0.0)
+        ok = ndl > 0.0
+        if roughness == 0.0:
+            lod = np.zeros(ndl.shape)
+        else:
+            denom = ndh * ndh * (a2 - 1.0) + 1.0
+            D = a2 / (PI_GLSL * denom * denom)
+            with np.errstate(divide="ignore"):
+                sa_sample = 1.0 / (float(n_samples) * D)
+                lod = 0.5 * (2.0 + np.log2(sa_sample) - math.log2(sa_texel))
+        col = np.zeros(ndl.shape + (3,))
+        if np.any(ok):
+            col[ok] = equirect_sample_lod(mips, l[ok], lod[ok])
+        acc += np.sum(col * ndl[..., None], axis=0)
+        wsum += np.sum(ndl, axis=0)
+    return (acc / wsum[:, None]).reshape(6, size, size, 3)
+
+
+def vtk_prefilter(L, *, levels: int = 5, max_samples: int = 512) -> list:
+    """vtkPBRPrefilterTexture of a top-first map: ``levels`` cube levels [(6, n, n, 3)], half floats.
+
+    Level k has faces of H >> k texels (H = map height), roughness k/levels
+    and :func:`prefilter_samples` samples.
+    """
+    L = np.asarray(L, dtype=np.float64)
+    H = L.shape[0]
+    mips = equirect_mips(L)
+    out = []
+    for k in range(int(levels)):
+        size = max(H >> k, 1)
+        r = float(np.float32(k) / np.float32(levels))
+        out.append(_f16(_prefilter_level(mips, size, H, r, prefilter_samples(r, max_samples))))
+    return out
+
+
+# ----------------------------------------------------------------------------- tables + shading
+
+def _disk_cached(key, compute):
+    """(sh, prefilter levels) from ``$PBRVIZ_CACHE_DIR/vtk_ibl/`` by content hash, else computed and stored."""
+    import os
+    from pathlib import Path
+
+    from ..atomic import write_atomic
+
+    root = Path(os.environ.get("PBRVIZ_CACHE_DIR", Path.home() / ".cache" / "pbrviz")) / "vtk_ibl"
+    name = f"{CACHE_VERSION}-{key[0][:32]}-{key[1][0]}x{key[1][1]}-{key[2]}-{key[3]}.npz"
+    path = root / name
+    try:
+        with np.load(path) as z:
+            return z["sh"], [z[f"level{k}"] for k in range(int(z["levels"]))]
+    except (OSError, KeyError, ValueError):
+        pass
+    sh, pre = compute()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        arrays = {"sh": sh, "levels": np.array(len(pre))}
+        arrays.update({f"level{k}": a for k, a in enumerate(pre)})
+        write_atomic(path, lambda p: np.savez(p, **arrays))
+    except OSError:
+        pass  # a read-only cache only costs the recomputation
+    return sh, pre
+
+
+#: Bumped whenever the reproduction changes what it computes (invalidates the disk cache).
+CACHE_VERSION = "v1"
+
+
+class VTKIBLTables:
+    """What VTK precomputes for one environment map: SH uniforms and prefiltered cube levels.
+
+    Attributes
+    ----------
+    sh : (3, 9) float32 — vtkSphericalHarmonics' coefficients
+    sh_uniforms : (3, 9) float32 — what the shader evaluates (E/pi)
+    prefilter : list of (6, n, n, 3) — the prefiltered cube levels (half floats)
+    matrix : (3, 3) — the environment rotation matrix (lookups at matrix @ d)
+    """
+
+    def __init__(self, sh, prefilter, matrix):
+        self.sh = sh
+        self.sh_uniforms = vtk_sh_uniforms(sh)
+        self.prefilter = prefilter
+        self.matrix = np.asarray(matrix, dtype=np.float64)
+
+
+_TABLE_CACHE: dict = {}
+
+
+def vtk_ibl_tables(L, *, frame=None, levels: int = 5, max_samples: int = 512) -> VTKIBLTables:
+    """SH and prefilter of the map ``L`` (H, 2H, 3) as VTK computes them (cached per content)."""
+    import hashlib
+
+    L = np.ascontiguousarray(np.asarray(L, dtype=np.float32))
+    key = (hashlib.sha256(L.tobytes()).hexdigest(), L.shape, int(levels), int(max_samples))
+    if key not in _TABLE_CACHE:
+        if len(_TABLE_CACHE) > 8:
+            _TABLE_CACHE.clear()
+        _TABLE_CACHE[key] = _disk_cached(key, lambda: (
+            vtk_sh9(L), vtk_prefilter(L, levels=levels, max_samples=max_samples)))
+    sh, pre = _TABLE_CACHE[key]
+    return VTKIBLTables(sh, pre, vtk_environment_matrix(frame))
+
+
+def shade_vtk_ibl(tables: VTKIBLTables, N, V, *, albedo, metallic: float, roughness: float,
+                  base_f0: float = 0.04, edge_tint=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """VTK's IBL term (..., 3) (linear, before adding the lights' Lo) for one material.
+
+    Parameters
+    ----------
+    tables : VTKIBLTables
+    N, V : (..., 3) world-space unit normal and unit direction toward the viewer
+    albedo : (3,) linear base colour (Diffuse x Color, as VTK receives it)
+    metallic, roughness, base_f0, edge_tint : the material (base_f0 = ((ior-1)/(ior+1))²)
+
+    Examples
+    --------
+    >>> L = np.full((8, 16, 3), 0.5, np.float32)
+    >>> tb = vtk_ibl_tables(L)
+    >>> c = shade_vtk_ibl(tb, np.array([[0.0, 0, 1]]), np.array([[0.0, 0, 1]]),
+    ...                   albedo=(1, 1, 1), metallic=1.0, roughness=0.5)
+    >>> bool(0.45 < c[0, 0] < 0.5)
+    True
+    """
+    N = np.asarray(N, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    albedo = np.asarray(albedo, dtype=np.float64).reshape(3)
+    m, r = float(metallic), float(roughness)
+    ndv = np.clip(_dot(N, V), 1e-5, 1.0)
+    M = tables.matrix
+    irr = vtk_sh_irradiance(tables.sh_uniforms, N @ M.T)
+    R = 2.0 * _dot(N, V)[..., None] * N - V                   # reflect(-V, N)
+    R = _unit(R @ M.T)
+    pre = cube_sample_lod(tables.prefilter, R, r * (len(tables.prefilter) - 1))
+    ab = vtk_lut_lookup(ndv, r)
+    A, B = ab[..., 0:1], ab[..., 1:2]
+    F0 = (1.0 - m) * float(base_f0) + m * albedo
+    f90 = min(max(float(np.sum(F0)) * (50.0 * 0.33), 0.0), 1.0)
+    F90 = (1.0 - m) * f90 + m * np.asarray(edge_tint, dtype=np.float64).reshape(3)
+    diffuse = (1.0 - m) * (1.0 - 0.04) * albedo
+    Fr = np.maximum(1.0 - r, F0) - F0
+    kS = F0 + Fr * ((1.0 - ndv) ** 5)[..., None]
+    FssEss = kS * A + F90 * B
+    Ems = 1.0 - (A + B)
+    Favg = F0 + (1.0 - F0) / 21.0
+    FmsEms = Ems * FssEss * Favg / np.maximum(1.0 - Favg * Ems, 1e-5)
+    kD = diffuse * (1.0 - FssEss - FmsEms)
+    return FssEss * pre + (FmsEms + kD) * irr
+
+
+def vtk_ibl_radiance(scene, N, V, material_id, *, tables: VTKIBLTables | None = None) -> np.ndarray:
+    """The ``vtk`` IBL variant for a whole image: VTK's IBL term (H, W, 3), linear, float64.
+
+    Parameters
+    ----------
+    scene : Scene
+        Its ``environment`` lights the surface; its materials (in
+        ``scene.material_names()`` order, as ``material_id`` indexes them) give
+        base colour (use the 8-bit colours VTK receives:
+        :func:`~pbrviz.render.vtk_backend.quantize_colors`), metallic,
+        roughness, ior (F0 = ((ior - 1)/(ior + 1))²) and edge tint.
+    N, V : (H, W, 3) world-space unit normals and unit directions toward the camera
+    material_id : (H, W) int, -1 where nothing is hit (left 0)
+    tables : VTKIBLTables, optional
+        Precomputed :func:`vtk_ibl_tables` of the scene's environment.
+
+    Returns
+    -------
+    (H, W, 3) float64
+        To be added to the lights' radiance before VTK's pow(x, 1/2.2).
+    """
+    env = getattr(scene, "environment", None)
+    if env is None:
+        raise ValueError("vtk_ibl_radiance needs a scene with an environment")
+    if tables is None:
+        L, frame, _ = environment_parts(env)
+        tables = vtk_ibl_tables(L, frame=frame)
+    mid = np.asarray(material_id)
+    out = np.zeros(mid.shape + (3,))
+    names = scene.material_names()
+    for k, name in enumerate(names):
+        sel = mid == k
+        if not np.any(sel):
+            continue
+        m = scene.materials[name]
+        ior = float(m.ior)
+        out[sel] = shade_vtk_ibl(tables, np.asarray(N)[sel], np.asarray(V)[sel],
+                                 albedo=m.base_color, metallic=m.metallic, roughness=m.roughness,
+                                 base_f0=((ior - 1.0) / (ior + 1.0)) ** 2, edge_tint=m.edge_tint)
+    return out
+
+
+# ----------------------------------------------------------------------------- the VTK side
+
+def environment_parts(env):
+    """(radiance (H, 2H, 3) float32 top-first, frame or None, background) of an environment.
+
+    ``env`` is a :class:`pbrviz.ibl.Environment` (its ``radiance()`` already
+    includes ``intensity``) or a bare (H, 2H, 3) array (up = +y, no rotation,
+    no background).
+    """
+    if isinstance(env, np.ndarray):
+        L, frame, bg = env, None, False
+    else:
+        L, frame, bg = env.radiance(), env.frame(), bool(getattr(env, "background", False))
+    L = np.ascontiguousarray(np.asarray(L, dtype=np.float32))
+    if L.ndim != 3 or L.shape[2] != 3 or L.shape[1] != 2 * L.shape[0]:
+        raise ValueError(f"environment map of shape {L.shape}: expected (H, 2H, 3)")
+    return L, frame, bg
+
+
+def vtk_environment_texture(L, *, anisotropy: float | None = None):
+    """A ``pv.Texture`` of a top-first float map, set up as PyVista's HDR examples do.
+
+    Float RGB (GL_RGB32F), direct scalars (no colour mapping), mipmaps and
+    linear interpolation on (vtkPBRPrefilterTexture asks for both), repeat wrap
+    (VTK's default), and ``MaximumAnisotropicFiltering`` = ``anisotropy``
+    (default: :data:`ENV_ANISOTROPY`, read at call time; vtkTexture's own default is 4).
+    """
+    import pyvista as pv
+
+    if anisotropy is None:
+        anisotropy = ENV_ANISOTROPY
+
+    tex = pv.Texture(np.ascontiguousarray(np.asarray(L, dtype=np.float32)))
+    tex.SetColorModeToDirectScalars()
+    tex.SetMipmap(True)
+    tex.SetInterpolate(True)
+    tex.SetMaximumAnisotropicFiltering(float(anisotropy))
+    return tex
+
+
+def apply_environment(plotter, env, *, anisotropy: float | None = None) -> None:
+    """Light ``plotter``'s renderer with ``env`` through VTK's IBL (``set_environment_texture``).
+
+    The rotation / up axis go in as the environment rotation matrix
+    (:func:`vtk_environment_matrix`), the background flag as ``show_background``.
+    """
+    L, frame, bg = environment_parts(env)
+    M = vtk_environment_matrix(frame)
+    kw = {}
+    if not np.allclose(M, np.eye(3)):
+        # VTK looks up envMatrix N with envMatrix = inverse(normal matrix) x this
+        # matrix, uploaded to GLSL transposed: handing it M^T makes the lookup M d
+        # (checked with a map holding one bright patch, rotated by 90 degrees).
+        kw["rotation"] = M.T
+    plotter.set_environment_texture(vtk_environment_texture(L, anisotropy=anisotropy), is_srgb=False,
+                                    show_background=bg, **kw)
+
+
+def remove_environment(plotter) -> None:
+    """Switch IBL and the environment background off again (before value passes)."""
+    plotter.renderer.UseImageBasedLightingOff()
+    plotter.renderer.SetBackgroundTexture(None)
+    plotter.renderer.TexturedBackgroundOff()
+
+
+def vtk_gpu_tables(env, *, anisotropy: float | None = None) -> dict:
+    """Read VTK's own IBL tables back from the GPU after one small render.
+
+    Renders a 32 x 32 window with one PBR sphere lit by ``env`` and downloads
+    (``vtkTextureObject.Download(target, level)``) what VTK computed:
+
+    Returns
+    -------
+    dict
+        ``lut`` (512, 512, 2) float64 in [0, 1] ([roughness row, NdV column, (A, B)]),
+        ``prefilter`` list of (6, n, n, 3) float64 cube levels (faces +X..-Z, rows
+        from t = 0), ``sh`` (3, 9) float32 (vtkSphericalHarmonics' output),
+        ``levels``, ``max_samples``, ``lut_size``, ``lut_samples``, ``vtk_version``.
+    """
+    from .vtk_backend import vtk_version
+    from .vtk_backend.translate import _headless_default
+
+    _headless_default()
+    import pyvista as pv
+    from vtkmodules.vtkCommonCore import VTK_FLOAT
+
+    L, _, _ = environment_parts(env)
+    pl = pv.Plotter(off_screen=True, lighting="none", window_size=(32, 32))
+    try:
+        pl.add_mesh(pv.Sphere(), pbr=True, metallic=1.0, roughness=0.5)
+        apply_environment(pl, np.asarray(L), anisotropy=anisotropy)
+        pl.screenshot(return_img=True)
+        ren = pl.renderer
+        pl.ren_win.MakeCurrent()
+
+        def grab(tobj, target, level, n, comps):
+            tobj.Activate()
+            pbo = tobj.Download(int(target), int(level))
+            a = np.zeros(n * n * comps, np.float32)
+            if not pbo.Download2D(VTK_FLOAT, a, [n, n], comps, [0, 0]):
+                raise RuntimeError("VTK could not download an IBL texture from the GPU")
+            tobj.Deactivate()
+            return a.reshape(n, n, comps).astype(np.float64)
+
+        lut_t = ren.GetEnvMapLookupTable()
+        n_lut = int(lut_t.GetLUTSize())
+        lut = grab(lut_t.GetTextureObject(), lut_t.GetTextureObject().GetTarget(), 0, n_lut, 2)
+        lut = lut / 65535.0 if lut.max() > 1.5 else lut   # RG16 comes back as raw integers
+        pf = ren.GetEnvMapPrefiltered()
+        size, levels = int(pf.GetPrefilterSize()), int(pf.GetPrefilterLevels())
+        cube_x = 0x8515                                   # GL_TEXTURE_CUBE_MAP_POSITIVE_X
+        pre = [np.stack([grab(pf.GetTextureObject(), cube_x + f, k, max(size >> k, 1), 3)
+                         for f in range(6)]) for k in range(levels)]
+        sh_arr = ren.GetSphericalHarmonics()
+        sh = np.array([[sh_arr.GetComponent(i, j) for j in range(9)] for i in range(3)],
+                      dtype=np.float32)
+        return {"lut": lut, "prefilter": pre, "sh": sh, "levels": levels,
+                "max_samples": int(pf.GetPrefilterMaxSamples()), "lut_size": n_lut,
+                "lut_samples": int(lut_t.GetLUTSamples()), "prefilter_size": size,
+                "vtk_version": vtk_version()}
+    finally:
+        pl.close()
