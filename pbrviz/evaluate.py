@@ -13,7 +13,7 @@ import numpy as np
 
 from .brdf import compose
 from .constants import PI
-from .models import Material, material_params, model as get_model
+from .models import Material, material_params, model as get_model, phong_alpha
 
 __all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
            "BACKENDS"]
@@ -130,7 +130,7 @@ def _albedo_once(m, material, mu, n_side, method, backend, rng):
     params = material_params(m, material)
     alpha = params[4]
     if m.kind != "microfacet":  # a GGX of about the Phong lobe's width, as the second strategy
-        alpha = float(np.sqrt(2.0 / (material.shininess + 2.0)))
+        alpha = phong_alpha(material.shininess)
     alpha = max(alpha, 1e-3)  # sampling width only: keeps the warp finite
     u1, u2 = _grid(n_side, method, rng)
     n = u1.size

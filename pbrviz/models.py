@@ -29,7 +29,8 @@ from .brdf.compose import MAT, MAT_STRIDE
 from .brdf.geometry import k_schlick_direct, k_schlick_ibl
 from .constants import ALPHA_MIN, FILAMENT_MIN_ROUGHNESS
 
-__all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha",
+__all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "phong_shininess",
+           "phong_alpha",
            "material_params", "material_table", "gulbrandsen_eta_k", "MAT_STRIDE"]
 
 
@@ -42,6 +43,44 @@ def roughness_to_alpha(roughness):
     0.25
     """
     return np.asarray(roughness, dtype=np.float64) ** 2 if np.ndim(roughness) else float(roughness) ** 2
+
+
+#: The Phong exponents a Material accepts (its ``shininess`` range).
+SHININESS_RANGE = (1.0, 1.0e4)
+
+
+def phong_shininess(alpha):
+    """The Phong exponent of about the same lobe width as GGX ``alpha``: n = 2/alpha² - 2.
+
+    The Beckmann-Phong correspondence (Walter et al. 2007, eq. 33: alpha_p =
+    2 alpha_b^-2 - 2), used for GGX too as a width match. ``alpha`` is floored
+    at ``ALPHA_MIN`` (a mirror has no finite exponent) and n is clamped to
+    :data:`SHININESS_RANGE`, the range a Material accepts. The inverse is
+    :func:`phong_alpha`.
+
+    Examples
+    --------
+    >>> phong_shininess(0.09)          # roughness 0.3
+    244.9135802469136
+    >>> phong_shininess(1.0)           # 2/1 - 2 = 0, clamped to the smallest exponent
+    1.0
+    """
+    a = max(float(alpha), ALPHA_MIN)
+    lo, hi = SHININESS_RANGE
+    return min(max(2.0 / (a * a) - 2.0, lo), hi)
+
+
+def phong_alpha(shininess):
+    """The GGX / Beckmann width of about the same lobe as Phong exponent n: sqrt(2 / (n + 2)).
+
+    The inverse of :func:`phong_shininess` (before its clamps).
+
+    Examples
+    --------
+    >>> round(phong_alpha(phong_shininess(0.09)), 12)
+    0.09
+    """
+    return math.sqrt(2.0 / (float(shininess) + 2.0))
 
 
 def _finite(name, x):
@@ -140,7 +179,7 @@ class Material:
         s(self, "ao", _scalar("ao", self.ao, 0.0, 1.0))
         s(self, "diffuse_strength", _scalar("diffuse_strength", self.diffuse_strength, 0.0, 10.0))
         s(self, "specular_strength", _scalar("specular_strength", self.specular_strength, 0.0, 10.0))
-        s(self, "shininess", _scalar("shininess", self.shininess, 1.0, 1.0e4))
+        s(self, "shininess", _scalar("shininess", self.shininess, *SHININESS_RANGE))
         s(self, "ambient_strength", _scalar("ambient_strength", self.ambient_strength, 0.0, 1.0))
 
     def replace(self, **changes) -> "Material":

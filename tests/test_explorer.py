@@ -1,12 +1,14 @@
-"""The lobe explorer (apps/explorer.py): state, controls -> panes, screenshot, CLI, a real window.
+"""The lobe explorer (apps/explorer/): settings, controller, panes, the window, screenshot, CLI.
 
-The app is built offscreen once (small panes, for speed) and driven through
-the same callbacks its widgets call. The real-window test runs the explorer in
-a child process on an Xvfb display.
+Every test that drives the app builds its own (the ``app`` fixture): no test
+sees another's changes. The sphere panes' G-buffer is computed once per pane
+size and process (it never changes), so a fresh app costs about a second.
+The real-window test runs the explorer in a child process on an Xvfb display.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import subprocess
@@ -21,11 +23,13 @@ pv = pytest.importorskip("pyvista")
 
 from pbrviz_apps import explorer as ex  # noqa: E402
 from pbrviz_apps.cli import main  # noqa: E402
+from pbrviz_apps.explorer import panes as P  # noqa: E402
+from pbrviz_apps.explorer.state import Controller, ExplorerState, settings  # noqa: E402
 
 PANE = 160
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def app():
     a = ex.Explorer(ex.ExplorerState(), pane_size=PANE, off_screen=True)
     a.render()
@@ -36,7 +40,7 @@ def app():
 def _snapshot(a):
     return dict(frames=dict(a.frames), points=np.array(a.lobe_mesh.points, copy=True),
                 pbr=a.images["pbr"].copy(), phong=a.images["phong"].copy(),
-                light=tuple(a.vtk_light.position), rough=a.vtk_actor.prop.roughness)
+                vtk=a.images["vtk"].copy(), vtk_scene=a.state.scene())
 
 
 def _changed(before, a):
@@ -52,13 +56,19 @@ def test_settings_parse_and_report_allowed_values():
     assert ex.parse_setting("base_color=0.9,0.6,0.2") == ("base_color", (0.9, 0.6, 0.2))
     with pytest.raises(ValueError, match="unknown setting 'shine'; the settings are: model, material"):
         ex.parse_setting("shine=3")
-    with pytest.raises(ValueError, match=r"term: 'X' is not one of: D, G1, G, F, f_r"):
+    with pytest.raises(ValueError, match=r"term: must be one of: 'D', 'G1', 'G', 'F', 'f_r', got 'X'"):
         ex.parse_setting("term=X")
-    with pytest.raises(ValueError, match=r"roughness: expected a number in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"roughness: must be a finite number in \[0, 1\], got 1.5"):
         ex.parse_setting("roughness=1.5")
+    with pytest.raises(ValueError, match=r"roughness: must be a number in \[0, 1\], got 'abc'"):
+        ex.parse_setting("roughness=abc")
+    with pytest.raises(ValueError, match=r"log_scale: must be true or false, got 'maybe'"):
+        ex.parse_setting("log=maybe")
+    with pytest.raises(ValueError, match=r"base_color: must be one number or 3 numbers"):
+        ex.parse_setting("base_color=2,0,0")
     with pytest.raises(ValueError, match="theta"):
         ex.parse_setting("theta=91")
-    with pytest.raises(ValueError, match="is not one of: learnopengl, vtk"):
+    with pytest.raises(ValueError, match="must be one of: 'learnopengl', 'vtk'"):
         ex.parse_setting("model=cook")
     with pytest.raises(ValueError, match="key=value"):
         ex.parse_setting("roughness")
@@ -72,16 +82,20 @@ def test_roughness_redraws_lobe_and_opencl_panes_vtk_lags(app):
         not np.allclose(app.lobe_mesh.points, before["points"])
     assert np.any(app.images["pbr"] != before["pbr"])
     assert np.any(app.images["phong"] != before["phong"])
-    assert app.vtk_actor.prop.roughness == before["rough"]
+    assert np.array_equal(app.images["vtk"], before["vtk"])
+    assert "vtk" in app.ctl.dirty
     assert app.flush_vtk()                                           # ... and catches up
     assert app.frames["vtk"] == before["frames"]["vtk"] + 1
-    assert app.vtk_actor.prop.roughness == pytest.approx(0.6)
+    assert np.any(app.images["vtk"] != before["vtk"])
     assert not app.flush_vtk()                                       # nothing pending now
 
 
-@pytest.mark.parametrize("key,value", [("term", "D"), ("log_scale", True), ("cosine", True),
-                                       ("term", "G1"), ("log_scale", False), ("cosine", False)])
-def test_lobe_options_change_only_the_lobe(app, key, value):
+@pytest.mark.parametrize("key,value,start", [("term", "D", {}), ("log_scale", True, {}),
+                                             ("cosine", True, {}), ("term", "G1", {}),
+                                             ("log_scale", False, {"log_scale": True}),
+                                             ("cosine", False, {"cosine": True})])
+def test_lobe_options_change_only_the_lobe(app, key, value, start):
+    app.set_many(start)
     before = _snapshot(app)
     assert app.set(key, value)
     assert _changed(before, app) == {"lobe"}
@@ -96,7 +110,6 @@ def test_model_changes_lobe_and_pbr_only(app):
     assert _changed(before, app) == {"lobe", "pbr"}
     assert app.lobe_mesh.field_data["model"][0] == "exact"
     assert app.readouts["pbr_title"].endswith("exact")
-    app.set("model", "learnopengl")
 
 
 def test_light_follows_the_incident_angles(app):
@@ -106,7 +119,9 @@ def test_light_follows_the_incident_angles(app):
     assert _changed(before, app) == {"lobe", "pbr", "phong"}
     app.flush_vtk()
     wi = app.state.wi()
-    np.testing.assert_allclose(np.array(app.vtk_light.position) / 10.0, wi, atol=1e-12)
+    light = app.state.scene().lights[0]        # the one light every sphere pane renders
+    np.testing.assert_allclose(-np.array(light.direction), wi, atol=1e-12)
+    assert np.any(app.images["vtk"] != before["vtk"])
     np.testing.assert_allclose(app.lobe_mesh.field_data["wi"], wi, atol=1e-12)
     assert np.any(app.images["pbr"] != before["pbr"])
 
@@ -119,10 +134,9 @@ def test_material_preset_and_metallic(app):
     assert mat.metallic == 0.25 and mat.name == "copper"
     app.set("base_color", "0.2,0.4,0.8")
     assert app.state.material_obj().base_color == pytest.approx((51 / 255, 102 / 255, 204 / 255))
-    app.flush_vtk()
-    assert app.vtk_actor.prop.metallic == pytest.approx(0.25)
+    assert app.state.scene().materials["sphere"].metallic == 0.25
     app.set("material", "gold")
-    assert app.state.base_color is None
+    assert app.state.base_color is None and app.state.metallic is None
 
 
 def test_widgets_call_the_same_callbacks(app):
@@ -154,11 +168,11 @@ def test_bad_values_through_set_are_rejected(app):
         app.set("shininess", 3)
 
 
-@pytest.mark.parametrize("settings", [dict(roughness=0.0, theta=90.0), dict(roughness=1.0, theta=90.0),
-                                      dict(roughness=0.0, theta=0.0, log_scale=True, cosine=True)])
-def test_extreme_settings_stay_finite(app, settings):
-    app.set_many(settings)
-    for term in ex._terms():
+@pytest.mark.parametrize("values", [dict(roughness=0.0, theta=90.0), dict(roughness=1.0, theta=90.0),
+                                    dict(roughness=0.0, theta=0.0, log_scale=True, cosine=True)])
+def test_extreme_settings_stay_finite(app, values):
+    app.set_many(values)
+    for term in settings()["term"].choices:
         app.set("term", term)
         assert np.isfinite(app.lobe_mesh.points).all()
         assert int(app.lobe_mesh.field_data["nonfinite"][0]) == 0
@@ -167,7 +181,6 @@ def test_extreme_settings_stay_finite(app, settings):
     assert np.isfinite(app.diff)
     for name in ("pbr", "phong"):
         assert app.images[name].dtype == np.uint8
-    app.set_many(dict(roughness=0.3, theta=45.0, log_scale=False, cosine=False, term="f_r"))
 
 
 def test_pick_reads_the_lobe_value(app):
@@ -189,13 +202,12 @@ def test_vtk_pane_matches_pbrviz_vtk_model(app):
     app.render()
     assert app.diff < 0.1, app.diff               # mean abs. difference in 8-bit levels
     assert "mean abs. difference" in app.readouts["vtk_info"]
-    app.set("model", "learnopengl")
 
 
 def test_screenshot_has_the_panes(app, tmp_path):
     img = np.asarray(app.screenshot(tmp_path / "shot.png"))
     H, W = img.shape[:2]
-    assert (H, W) == (2 * PANE, 2 * PANE + ex._PANEL_PX)
+    assert (H, W) == (2 * PANE, 2 * PANE + ex.PANEL_PX)
     assert (tmp_path / "shot.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     quads = {"lobe": img[:PANE, :PANE], "pbr": img[:PANE, PANE:2 * PANE],
              "phong": img[PANE:, :PANE], "vtk": img[PANE:, PANE:2 * PANE],
@@ -219,7 +231,7 @@ def test_cli_screenshot_writes_png(tmp_path, capsys):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     from PIL import Image
 
-    assert Image.open(out).size == (2 * 128 + ex._PANEL_PX, 2 * 128)
+    assert Image.open(out).size == (2 * 128 + ex.PANEL_PX, 2 * 128)
     assert "wrote" in capsys.readouterr().out
 
 
@@ -229,8 +241,70 @@ def test_cli_bad_setting_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown setting 'rough'" in err and "roughness" in err
     assert main(["explore", "--screenshot", str(out), "--set", "term=V"]) == 2
-    assert "D, G1, G, F, f_r" in capsys.readouterr().err
+    assert "'D', 'G1', 'G', 'F', 'f_r'" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_one_light_for_every_pane_phong_model_matches_phong_pane(app):
+    """Bug fixed: the pbrviz pane lit its sphere with intensity pi, the Phong pane with 1, so
+    with model=phong the two showed the same model pi times apart (mean 139.6 vs 106.1 of 255 at
+    256², and the VTK readout said 163/255). Now every pane renders the one scene."""
+    app.set("model", "phong")
+    scene = app.state.scene()
+    assert [lt.intensity for lt in scene.lights] == [pytest.approx(math.pi)]
+    assert np.array_equal(app.images["pbr"], app.images["phong"])
+
+
+def test_phong_exponent_is_the_librarys(app):
+    from pbrviz.models import phong_alpha, phong_shininess, roughness_to_alpha
+
+    app.set("roughness", 0.4)
+    n = app.state.material_obj().shininess
+    assert n == phong_shininess(roughness_to_alpha(0.4)) == pytest.approx(2 / 0.16**2 - 2)
+    assert phong_alpha(n) == pytest.approx(0.16, rel=1e-12)
+    assert f"{n:.4g}" in app.readouts["phong_info"]
+    assert phong_shininess(0.0) == 1.0e4 and phong_shininess(1.0) == 1.0  # Material's range
+
+
+def test_panes_are_the_librarys_renders():
+    """The pbrviz pane is pbrviz's render of the state's scene (against the float64 reference:
+    float32 shading, at most 1 level off) and the VTK pane is render_vtk of the same scene."""
+    import pbrviz
+    from pbrviz.render.vtk_backend import render_vtk
+
+    ctl = Controller(ExplorerState(roughness=0.45, theta=30.0, phi=60.0), pane_size=96)
+    ctl.refresh()
+    scene = ctl.state.scene()
+    ref = pbrviz.render(scene, backend="numpy", size=96).image
+    d = np.abs(ctl.image("pbr").astype(int) - ref.astype(int))
+    assert d.max() <= 1, d.max()
+    vtk = render_vtk(scene, size=96, model="vtk", strict=False, surface=False,
+                     sphere_resolution=P.VTK_SPHERE_RESOLUTION).image
+    assert np.array_equal(ctl.image("vtk"), vtk)
+
+
+def test_model_options_become_settings_by_themselves():
+    """A BRDFModel choice field listed as a model option gets a validated setting that redraws
+    the lobe and pbrviz panes (here the F field stands in for multiscatter)."""
+    ctl = Controller(pane_size=64, model_options=("F",))
+    spec = ctl.table["F"]
+    assert spec.kind == "choice" and "exact" in spec.choices and spec.affects == {"lobe", "pbr"}
+    ctl.dirty.clear()
+    assert ctl.set("F", "exact")
+    assert ctl.state.brdf_model().F == "exact" and ctl.dirty == {"lobe", "pbr"}
+    with pytest.raises(ValueError, match="setting F: must be one of: .*got 'fresnel'"):
+        ctl.set("F", "fresnel")
+    assert ctl.state.brdf_model().F == "exact"
+
+
+def test_refusals_are_shown_and_change_nothing():
+    ctl = Controller(pane_size=64)
+    seen = []
+    ctl.listen(lambda what, payload: seen.append((what, payload)))
+    msg = ctl.try_set("roughness", "-1")
+    assert msg.startswith("setting roughness: must be a finite number in [0, 1], got -1.0"), msg
+    assert ("error", msg) in seen and ctl.state.roughness == 0.3 and ctl.error == msg
+    assert ctl.try_set("roughness", "0.5") is None and ctl.error is None
 
 
 # --------------------------------------------------------------------------- a real window

@@ -3,11 +3,10 @@
 
 from __future__ import annotations
 
-import math
 import numpy as np
 from ..brdf import compose
 from ..brdf._util import working_dtype
-from ..models import Material, material_params, model as get_model
+from ..models import Material, material_params, model as get_model, phong_alpha
 
 from .regimes import COS_DOMAIN_MIN, COS_GRAZING, R_DOMAIN_MIN, R_SWEEP, _cos_mix, _logu, _mask
 from .conditioning import _DELTA, _explained
@@ -182,5 +181,5 @@ def composite_tolerance(mname, mat) -> float:
     if m.kind == "microfacet":
         alpha = float(material_params(m, mat)[compose.MAT["alpha_d"]])
     else:
-        alpha = math.sqrt(2.0 / (mat.shininess + 2.0))
+        alpha = phong_alpha(mat.shininess)
     return 1e-5 + 1e-6 / alpha

@@ -1,0 +1,28 @@
+"""The lobe explorer: panes and controls over the library's scene -> render -> VTK path.
+
+=============  ==================================================================
+``state``      settings, their validation (the library's validators), the state,
+               and the controller that knows what each change recomputes
+``panes``      what each pane shows, computed by the library (lobes, render, VTK)
+``desktop``    the PyVista window (``pbrviz explore``)
+=============  ==================================================================
+
+The views (the desktop window here; a web page can be another) display what
+the one controller computes; none of them computes anything itself.
+"""
+
+from __future__ import annotations
+
+from .desktop import PANEL_PX, Explorer, measure_latency, screenshot
+from .state import (FAST_PANES, PANES, Controller, ExplorerState, parse_setting, parse_settings,
+                    parse_value, settings)
+
+__all__ = ["Explorer", "ExplorerState", "Controller", "settings", "parse_value", "parse_setting",
+           "parse_settings", "screenshot", "measure_latency", "PANES", "FAST_PANES", "PANEL_PX",
+           "KEYS"]
+
+
+def __getattr__(name):
+    if name == "KEYS":  # every setting and what its value may be (built on first use)
+        return {k: s.describe for k, s in settings().items()}
+    raise AttributeError(name)

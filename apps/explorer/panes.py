@@ -1,0 +1,178 @@
+"""What each explorer pane shows, computed by the library and nothing else.
+
+=========  ==================================================================
+``lobe``   the selected term as a 3D polar plot (:func:`pbrviz.lobes.lobe`)
+``pbr``    the sphere scene (:meth:`.ExplorerState.scene`) shaded by pbrviz
+           (:mod:`pbrviz.render`: the ray-cast G-buffer, then
+           :func:`~pbrviz.render.shading.shade`) with the selected model
+``phong``  the same scene and G-buffer shaded with the seed's ``phong`` model,
+           its exponent matched to the roughness
+           (:func:`pbrviz.models.phong_shininess`), for contrast
+``vtk``    the same scene rendered by VTK's own PBR mode through the library's
+           translation (:func:`pbrviz.render.vtk_backend.render_vtk`), and its
+           mean difference from the ``pbr`` pane in 8-bit levels
+=========  ==================================================================
+
+Each pane is a function of the controller's state returning a small result
+(an image or a mesh plus its caption lines); the views only display them.
+The G-buffer is computed once per pane size (the camera never moves).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["PaneCache", "ImagePane", "LobePane", "compute", "pane_difference",
+           "VTK_SPHERE_RESOLUTION"]
+
+#: Tessellation of the VTK pane's sphere (``pv.Sphere`` theta and phi resolution):
+#: fine enough that VTK's interpolated normals match the analytic sphere to
+#: well under one 8-bit level over the interior at 512².
+VTK_SPHERE_RESOLUTION = 256
+
+
+@dataclass
+class ImagePane:
+    """A sphere pane: its pixels (row 0 at the top) and caption lines."""
+
+    image: np.ndarray
+    title: str
+    info: str
+    timings: dict = field(default_factory=dict)
+
+
+@dataclass
+class LobePane:
+    """The lobe pane: the mesh (:func:`pbrviz.lobes.lobe`), its largest value, caption lines."""
+
+    mesh: object
+    top: float
+    title: str
+    wi: np.ndarray
+    timings: dict = field(default_factory=dict)
+
+
+_GBUFFERS: dict = {}   # pane size -> G-buffer: the camera and the sphere never change
+
+
+class PaneCache:
+    """What does not change with the controls: the sphere's G-buffer and interior mask."""
+
+    def __init__(self, size: int):
+        self.size = int(size)
+        self._mask = None
+
+    def gbuffer(self, scene):
+        """The G-buffer of the sphere scene at the pane size (the library's float64 ray caster).
+
+        Computed once per size and process (read-only afterwards): the sphere
+        panes' camera and geometry are fixed, only materials and light change.
+        """
+        gb = _GBUFFERS.get(self.size)
+        if gb is None:
+            from pbrviz.render.visibility import gbuffer
+
+            gb = _GBUFFERS[self.size] = gbuffer(scene, backend="numpy", width=self.size,
+                                                height=self.size)
+        return gb
+
+    def interior(self, scene) -> np.ndarray:
+        """Sphere pixels whose four neighbours are sphere pixels too (no silhouette).
+
+        At the silhouette VTK's tessellated sphere and pbrviz's analytic one
+        cover slightly different pixels; the comparison leaves them out.
+        """
+        if self._mask is None:
+            m = np.asarray(self.gbuffer(scene).mask, bool)
+            inner = m.copy()
+            inner[1:, :] &= m[:-1, :]
+            inner[:-1, :] &= m[1:, :]
+            inner[:, 1:] &= m[:, :-1]
+            inner[:, :-1] &= m[:, 1:]
+            self._mask = inner
+        return self._mask
+
+
+def _lobe(ctl) -> LobePane:
+    from pbrviz.lobes import lobe
+
+    s = ctl.state
+    t0 = time.perf_counter()
+    mat = s.material_obj()
+    wi = s.wi()
+    mesh = lobe(s.brdf_model(), mat, s.term, wi, resolution=ctl.lobe_resolution,
+                scale="log" if s.log_scale else "linear", cosine=s.cosine, backend=ctl.backend)
+    t1 = time.perf_counter()
+    top = float(mesh.field_data["max_value"][0])
+    cos = " × cos" if s.cosine else ""
+    lg = "log10(1 + x), " if s.log_scale else ""
+    title = (f"{s.term}{cos} · {s.model} · {s.material}  θi={s.theta:.0f}° φi={s.phi:.0f}°\n"
+             f"r={mat.roughness:.2f} m={mat.metallic:.2f}   ({lg}max {top:.4g}, scaled to fit)")
+    return LobePane(mesh, top, title, wi, {"lobe_eval": t1 - t0})
+
+
+def _shaded(ctl, name) -> ImagePane:
+    from pbrviz import model as get_model
+    from pbrviz.render.shading import shade
+
+    s = ctl.state
+    scene = s.scene()
+    gb = ctl.cache.gbuffer(scene)
+    m = s.brdf_model() if name == "pbr" else get_model("phong")
+    t0 = time.perf_counter()
+    _, rgb8 = shade(gb, scene, m, backend=ctl.backend)
+    dt = time.perf_counter() - t0
+    if name == "pbr":
+        return ImagePane(rgb8, f"pbrviz OpenCL · {m.name}",
+                         f"shading {1e3 * dt:.0f} ms, {ctl.pane}×{ctl.pane}", {"pbr_shade": dt})
+    mat = scene.materials["sphere"]
+    return ImagePane(rgb8, "Phong (OpenCL) · the seed's model, no 1/π",
+                     f"shininess n = 2/α² − 2 = {mat.shininess:.4g}", {"phong_shade": dt})
+
+
+def _vtk(ctl) -> ImagePane:
+    from pbrviz.render.vtk_backend import render_vtk
+
+    scene = ctl.state.scene()
+    t0 = time.perf_counter()
+    # the scene is VTK-expressible as built; strict=False only swaps a non-VTK model for
+    # `vtk` (VTK renders nothing else), which the caption says
+    res = render_vtk(scene, size=(ctl.pane, ctl.pane), model="vtk", strict=False,
+                     surface=False, sphere_resolution=VTK_SPHERE_RESOLUTION)
+    dt = time.perf_counter() - t0
+    return ImagePane(res.image, "VTK PBR (VTK's own renderer)", "", {"vtk_render": dt})
+
+
+def compute(name, ctl):
+    """Recompute one pane for the controller's current state."""
+    if name == "lobe":
+        return _lobe(ctl)
+    if name in ("pbr", "phong"):
+        return _shaded(ctl, name)
+    if name == "vtk":
+        return _vtk(ctl)
+    raise ValueError(f"unknown pane {name!r}; the panes are: lobe, pbr, phong, vtk")
+
+
+def pane_difference(ctl) -> float:
+    """Mean |pbrviz − VTK| (8-bit levels) over the sphere's interior; NaN until both are drawn."""
+    a, b = ctl.image("pbr"), ctl.image("vtk")
+    if a is None or b is None:
+        return float("nan")
+    m = ctl.cache.interior(ctl.state.scene())
+    d = np.abs(a.astype(np.int16) - b.astype(np.int16))[m]
+    return float(d.mean()) if d.size else 0.0
+
+
+def vtk_caption(ctl) -> str:
+    """The VTK pane's readout: its difference from the pbrviz pane, and what it compares."""
+    d = pane_difference(ctl)
+    if not np.isfinite(d):
+        return "updating…"
+    stale = "vtk" in ctl.dirty
+    model = ctl.state.model
+    what = f"vs pbrviz [{model}]" + ("" if model in ("vtk", "vtk-bytes") else " (VTK: its own model)")
+    return ("(catching up) " if stale else "") + f"{what}: mean abs. difference {d:.2f} / 255"

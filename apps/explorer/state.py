@@ -1,0 +1,498 @@
+"""The explorer's state and controller: its settings, their validation, and what each change redraws.
+
+This is the one layer the desktop window (:mod:`.desktop`) and the web page
+(:mod:`.web`) share. It knows no widgets and imports no GUI toolkit:
+
+* :data:`SETTINGS` (built by :func:`settings`) lists every control — its kind
+  (choice, number, flag, colour), allowed values, and the panes a change of it
+  redraws. Values are checked by the library's own validators
+  (:mod:`pbrviz.scene._check`, the ones scene files go through), so ``--set``,
+  a slider, a notebook call and a web-socket message get the same refusal.
+* :class:`ExplorerState` holds the values and turns them into the library's
+  objects: one :class:`pbrviz.scene.Scene` (sphere, camera, one directional
+  light) that every sphere pane renders, its material, the model.
+* :class:`Controller` applies changes (:meth:`Controller.set`), tracks which
+  panes are out of date, and recomputes them through :mod:`.panes`. The VTK
+  pane is slow (~0.1 s): it is never redrawn on the fast path, only by
+  :meth:`Controller.catch_up` when the controls pause.
+
+Model options (the fields of :class:`pbrviz.BRDFModel` listed in
+:data:`MODEL_OPTIONS` that exist in the installed library, e.g. the
+multiple-scattering choice) become choice settings by themselves: their
+allowed values come from the library's own table of model choices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Setting", "settings", "ExplorerState", "Controller", "parse_value", "parse_setting",
+           "parse_settings", "canonical_key", "PANES", "FAST_PANES", "MODEL_OPTIONS",
+           "LIGHT_INTENSITY", "CAMERA"]
+
+#: The four panes: the lobe, pbrviz's OpenCL sphere, the seed's Phong, VTK's PBR sphere.
+PANES = ("lobe", "pbr", "phong", "vtk")
+#: The panes a control change redraws at once; ``vtk`` catches up when the controls pause.
+FAST_PANES = ("lobe", "pbr", "phong")
+
+#: BRDFModel fields offered as controls when the installed library has them.
+MODEL_OPTIONS = ("multiscatter",)
+
+#: The directional light of the sphere panes: intensity pi, so that a white Lambertian
+#: surface facing it shows radiance 1 (f_r = 1/pi). Every pane — pbrviz, Phong and VTK —
+#: renders this one light (the seed's Phong has no 1/pi, so it shows pi times the
+#: diffuse of the PBR models, as ``pbrviz compare phong-vs-pbr`` does).
+LIGHT_INTENSITY = math.pi
+#: The sphere panes' camera: looking down -z at the unit sphere, x right, y up.
+CAMERA = dict(position=(0.0, 0.0, 4.5), focal_point=(0.0, 0.0, 0.0), view_up=(0.0, 1.0, 0.0),
+              view_angle=30.0)
+SPHERE_BACKGROUND = (0.16, 0.17, 0.20)
+
+_ALIASES = {"log": "log_scale", "cos": "cosine", "color": "base_color", "colour": "base_color",
+            "base_colour": "base_color", "theta_i": "theta", "phi_i": "phi"}
+_ALL = frozenset(PANES)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One control: what it accepts and which panes a change of it redraws.
+
+    ``kind`` is ``"choice"`` (``choices``), ``"number"`` (``lo``..``hi``,
+    ``step`` for sliders), ``"flag"`` or ``"color"`` (r,g,b or None for the
+    preset's own). ``describe`` is the allowed values in words, for messages.
+    """
+
+    key: str
+    label: str
+    kind: str
+    describe: str
+    affects: frozenset
+    choices: tuple = ()
+    lo: float = 0.0
+    hi: float = 1.0
+    step: float = 0.01
+    model_option: bool = False
+
+    def parser(self):
+        """The library validator (:mod:`pbrviz.scene._check`) for this setting."""
+        from pbrviz.scene import _check
+
+        if self.kind == "choice":
+            return _check.choice(self.choices)
+        if self.kind == "number":
+            return _check.number(lo=self.lo, hi=self.hi)
+        if self.kind == "flag":
+            return _check.boolean
+        if self.kind == "color":
+            return _check.rgb(hi=1.0, scalar_ok=True)
+        raise ValueError(f"setting {self.key}: unknown kind {self.kind!r}")
+
+
+def _model_option_choices() -> dict[str, tuple]:
+    from pbrviz import models
+
+    table = getattr(models, "_CHOICES", {})
+    fields = {f.name for f in dataclasses.fields(models.BRDFModel)}
+    return {k: tuple(table[k]) for k in MODEL_OPTIONS if k in table and k in fields}
+
+
+_SETTINGS: dict[str, Setting] | None = None
+
+
+def settings(extra_model_options=()) -> dict[str, Setting]:
+    """Every setting, in the order the controls show them (built once, on first use).
+
+    ``extra_model_options`` adds BRDFModel choice fields (by name) for this call
+    only — how a test checks that a model option becomes a control by itself.
+    """
+    global _SETTINGS
+    if _SETTINGS is not None and not extra_model_options:
+        return _SETTINGS
+    from pbrviz import MODELS, models
+    from pbrviz.lobes import TERMS
+    from pbrviz.scene.presets import MATERIAL_PRESETS
+
+    lobe = frozenset({"lobe"})
+    spheres = frozenset({"lobe", "pbr", "phong", "vtk"})
+    out = {
+        "model": Setting("model", "BRDF model", "choice", "a BRDF model preset",
+                         frozenset({"lobe", "pbr"}), choices=tuple(MODELS)),
+        "material": Setting("material", "material", "choice", "a material preset", spheres,
+                            choices=tuple(MATERIAL_PRESETS)),
+        "base_color": Setting("base_color", "base colour", "color",
+                              "r,g,b in [0, 1] or #rrggbb (overrides the preset's colour)", spheres),
+        "roughness": Setting("roughness", "roughness r (α = r²)", "number", "a number in [0, 1]",
+                             spheres, lo=0.0, hi=1.0, step=0.01),
+        "metallic": Setting("metallic", "metallic", "number", "a number in [0, 1]",
+                            frozenset({"lobe", "pbr", "vtk"}), lo=0.0, hi=1.0, step=0.01),
+        "theta": Setting("theta", "light θ (deg)", "number",
+                         "incident polar angle in degrees, [0, 90]", spheres, lo=0.0, hi=90.0,
+                         step=1.0),
+        "phi": Setting("phi", "light φ (deg)", "number", "incident azimuth in degrees, [0, 360]",
+                       spheres, lo=0.0, hi=360.0, step=1.0),
+        "term": Setting("term", "lobe term", "choice", "the lobe term", lobe, choices=tuple(TERMS)),
+        "log_scale": Setting("log_scale", "log scale: log10(1 + x)", "flag",
+                             "true/false: plot log10(1 + x)", lobe),
+        "cosine": Setting("cosine", "× cos θ", "flag", "true/false: multiply by the cosine", lobe),
+    }
+    opts = dict(_model_option_choices())
+    table = getattr(models, "_CHOICES", {})
+    for k in extra_model_options:
+        opts[k] = tuple(table[k])
+    for k, choices in opts.items():
+        out[k] = Setting(k, k.replace("_", " "), "choice", f"a {k} choice of the model",
+                         frozenset({"lobe", "pbr"}), choices=choices, model_option=True)
+    if not extra_model_options:
+        _SETTINGS = out
+    return out
+
+
+def canonical_key(key, table=None) -> str:
+    """The setting's own name for ``key`` (aliases such as ``log``, ``colour``); ValueError if none."""
+    table = table or settings()
+    k = str(key).strip()
+    k = _ALIASES.get(k, k)
+    if k not in table:
+        raise ValueError(f"unknown setting {key!r}; the settings are: {', '.join(table)}")
+    return k
+
+
+_TRUE = ("1", "true", "yes", "on")
+_FALSE = ("0", "false", "no", "off")
+
+
+def _from_text(s: Setting, value):
+    """Text (from ``--set`` or a web form) to the Python value the validator checks.
+
+    Only the spelling changes (``"0.3"`` -> 0.3, ``"on"`` -> True, ``"#ff8000"`` ->
+    (1, 0.5, 0)); anything that does not read as the kind is passed on as it
+    is, for the validator to refuse with its own message.
+    """
+    if not isinstance(value, str):
+        if s.kind == "flag" and isinstance(value, (int, np.integer)) and not isinstance(value, bool) \
+                and int(value) in (0, 1):
+            return bool(value)
+        if s.kind == "color" and value is not None and not np.isscalar(value):
+            return list(value)
+        if isinstance(value, np.generic):
+            return value.item()
+        return value
+    t = value.strip()
+    if s.kind == "number":
+        try:
+            return float(t)
+        except ValueError:
+            return t
+    if s.kind == "flag":
+        return True if t.lower() in _TRUE else False if t.lower() in _FALSE else t
+    if s.kind == "color":
+        if t.startswith("#") and len(t) == 7:
+            try:
+                return [int(t[i:i + 2], 16) / 255.0 for i in (1, 3, 5)]
+            except ValueError:
+                return t
+        parts = [p for p in t.replace(" ", ",").split(",") if p]
+        try:
+            nums = [float(p) for p in parts]
+        except ValueError:
+            return t
+        return nums[0] if len(nums) == 1 else nums
+    return t
+
+
+def parse_value(key, value, table=None):
+    """A setting's value from text or a Python value, checked by the library's validators.
+
+    Raises ValueError (a :class:`pbrviz.scene.SceneError`) naming the setting,
+    what is wrong and what is allowed.
+
+    Examples
+    --------
+    >>> parse_value("roughness", "0.25")
+    0.25
+    >>> parse_value("roughness", "1.5")
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: setting roughness: must be a finite number in [0, 1], got 1.5 (roughness is a number in [0, 1])
+    """
+    from pbrviz.scene._check import Table
+    from pbrviz.scene.errors import SceneError
+
+    table = table or settings()
+    k = canonical_key(key, table)
+    s = table[k]
+    v = _from_text(s, value)
+    if s.kind == "color" and (v is None or (isinstance(v, str) and v.lower() in ("none", "preset"))):
+        return None
+    try:
+        out = Table({k: v}, source=None, name=None, allowed=(k,)).get(k, s.parser())
+    except SceneError as e:
+        raise SceneError(f"{e.detail} ({k} is {s.describe})", source=f"setting {k}") from None
+    return out
+
+
+def parse_setting(text, table=None) -> tuple[str, object]:
+    """``"key=value"`` -> (key, value) with the value validated.
+
+    Examples
+    --------
+    >>> parse_setting("roughness=0.3")
+    ('roughness', 0.3)
+    >>> parse_setting("rough=0.3")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown setting 'rough'; the settings are: model, material, base_color, roughness, metallic, theta, phi, term, log_scale, cosine
+    """
+    table = table or settings()
+    if "=" not in str(text):
+        raise ValueError(f"--set wants key=value, got {text!r}; the settings are: {', '.join(table)}")
+    key, value = str(text).split("=", 1)
+    k = canonical_key(key, table)
+    return k, parse_value(k, value, table)
+
+
+def parse_settings(items, table=None) -> dict:
+    """Several ``key=value`` strings -> an ordered dict (later ones win)."""
+    out: dict = {}
+    for it in items or ():
+        k, v = parse_setting(it, table)
+        out.pop(k, None)
+        out[k] = v
+    return out
+
+
+@dataclass
+class ExplorerState:
+    """What the explorer shows: model (and its options), material, light and lobe options.
+
+    ``base_color`` / ``metallic`` of None mean the material preset's own;
+    ``theta`` and ``phi`` are the incident direction in degrees (z up);
+    ``options`` holds the model options (:data:`MODEL_OPTIONS`) that were set.
+    """
+
+    model: str = "learnopengl"
+    material: str = "gold"
+    base_color: tuple | None = None
+    roughness: float = 0.3
+    metallic: float | None = None
+    theta: float = 45.0
+    phi: float = 0.0
+    term: str = "f_r"
+    log_scale: bool = False
+    cosine: bool = False
+    options: dict = field(default_factory=dict)
+
+    def get(self, key):
+        """A setting's current value (the preset's own for an unset metallic)."""
+        if key == "metallic":
+            return self.effective_metallic()
+        if key in self.options or not hasattr(self, key):
+            return self.options.get(key, getattr(self.brdf_model(with_options=False), key, None))
+        return getattr(self, key)
+
+    def preset(self):
+        from pbrviz.scene.presets import MATERIAL_PRESETS
+
+        return MATERIAL_PRESETS[self.material]
+
+    def effective_metallic(self) -> float:
+        return float(self.preset().metallic if self.metallic is None else self.metallic)
+
+    def brdf_model(self, *, with_options: bool = True):
+        """The BRDF model of the lobe and pbrviz panes: the preset with the options set."""
+        from pbrviz import model
+
+        m = model(self.model)
+        return m.replace(**self.options) if with_options and self.options else m
+
+    def wi(self) -> np.ndarray:
+        from pbrviz.lobes import incident_direction
+
+        return incident_direction(self.theta, self.phi)
+
+    def scene(self):
+        """The scene every sphere pane renders: the unit sphere, :data:`CAMERA`, one
+        directional light from :meth:`wi`, no ambient, colours rounded to 8 bits as
+        the VTK pane gets them (the library's :func:`~pbrviz.render.vtk_backend.quantize_colors`).
+
+        The material is the preset with the chosen colour, metallic and roughness;
+        its Phong exponent follows the roughness (:func:`pbrviz.models.phong_shininess`),
+        so the Phong models and the Phong pane follow the same slider.
+        """
+        from pbrviz.models import phong_shininess, roughness_to_alpha
+        from pbrviz.render.vtk_backend import quantize_colors
+        from pbrviz.scene.types import Camera, DirectionalLight, Scene, Sphere
+
+        pre = self.preset()
+        changes = dict(metallic=self.effective_metallic(), roughness=float(self.roughness),
+                       shininess=phong_shininess(roughness_to_alpha(float(self.roughness))))
+        if self.base_color is not None:  # a custom colour: conductor optics follow it
+            changes.update(base_color=tuple(self.base_color), eta=None, k=None)
+        mat = pre.replace(**changes)
+        scene = Scene(camera=Camera(**CAMERA), width=64, height=64,
+                      lights=[DirectionalLight(direction=tuple(-self.wi()),
+                                               intensity=LIGHT_INTENSITY)],
+                      objects=[Sphere(center=(0.0, 0.0, 0.0), radius=1.0, material="sphere")],
+                      materials={"sphere": mat}, ambient=(0.0, 0.0, 0.0),
+                      background=SPHERE_BACKGROUND, model=self.model, name="explorer")
+        return quantize_colors(scene)[0]
+
+    def material_obj(self):
+        """The material every pane uses (:meth:`scene`'s, colour rounded to 8 bits)."""
+        return self.scene().materials["sphere"]
+
+
+class Controller:
+    """The explorer's logic: settings in, out-of-date panes tracked, panes recomputed.
+
+    Parameters
+    ----------
+    state : ExplorerState, optional
+    pane_size : int, default 512
+        Pixels per side of the sphere panes (the images are rendered at this size).
+    backend : {"opencl", "numpy"}
+        For the lobe and the sphere shading (numpy: the float64 reference, slow).
+    lobe_resolution : (int, int)
+        The lobe grid's uniform (theta, phi) intervals, refined near peaks.
+    vtk_lag : float, default 0.15
+        Seconds the VTK pane waits for the controls to pause.
+    model_options : tuple of str
+        BRDFModel choice fields offered as settings besides :data:`MODEL_OPTIONS`.
+
+    Views register with :meth:`listen`; each is called as ``view(pane, result)``
+    after a pane is recomputed (``result`` from :mod:`.panes`), and as
+    ``view("state", key)`` after a setting changed.
+    """
+
+    def __init__(self, state: ExplorerState | None = None, *, pane_size: int = 512,
+                 backend: str = "opencl", lobe_resolution=(72, 144), vtk_lag: float = 0.15,
+                 model_options=()):
+        from . import panes
+
+        self.state = dataclasses.replace(state, options=dict(state.options)) if state is not None \
+            else ExplorerState()
+        self.pane = int(pane_size)
+        if not 64 <= self.pane <= 4096:
+            raise ValueError(f"pane_size must be in [64, 4096] pixels, got {pane_size}")
+        self.backend = backend
+        self.lobe_resolution = lobe_resolution
+        self.table = settings(tuple(model_options))
+        self.frames = {p: 0 for p in PANES}      # recompute counters per pane
+        self.timings: dict[str, float] = {}       # seconds of the last recompute of each part
+        self.results: dict[str, object] = {}      # the last result of each pane
+        self.dirty: set = set(PANES)
+        self.vtk_lag = float(vtk_lag)             # seconds the VTK pane waits for changes to settle
+        self.last_change = 0.0
+        self.error: str | None = None             # the last refused change, for the views to show
+        self._listeners: list = []
+        self.cache = panes.PaneCache(self.pane)
+
+    # ------------------------------------------------------------------ views
+    def listen(self, fn):
+        """Call ``fn(pane, result)`` after each recompute, ``fn("state", key)`` after a change."""
+        self._listeners.append(fn)
+        return fn
+
+    def _emit(self, what, payload):
+        for fn in list(self._listeners):
+            fn(what, payload)
+
+    # ------------------------------------------------------------------ changes
+    def set(self, key, value) -> bool:
+        """Validate and apply one setting; True when something changed (panes then marked dirty).
+
+        A refused value raises ValueError (the same message as ``--set``) and
+        changes nothing.
+        """
+        k = canonical_key(key, self.table)
+        v = parse_value(k, value, self.table)
+        s = self.state
+        spec = self.table[k]
+        if k == "material":
+            if v == s.material:
+                return False
+            s.material, s.base_color, s.metallic = v, None, None   # the preset's own colour, metallic
+            changed_keys = ("material", "metallic", "base_color")
+        elif spec.model_option:
+            if s.get(k) == v:
+                return False
+            s.options[k] = v
+            changed_keys = (k,)
+        else:
+            if k == "metallic" and s.metallic is None and v == s.effective_metallic():
+                return False
+            if v == getattr(s, k):
+                return False
+            setattr(s, k, v)
+            changed_keys = (k,)
+        self.dirty |= spec.affects
+        self.last_change = time.perf_counter()
+        self.error = None
+        for ck in changed_keys:
+            self._emit("state", ck)
+        return True
+
+    def try_set(self, key, value) -> str | None:
+        """:meth:`set` for views that show a refusal rather than raise: the message, or None."""
+        try:
+            self.set(key, value)
+        except ValueError as e:
+            self.error = str(e.args[0] if e.args else e)
+            self._emit("error", self.error)
+            return self.error
+        return None
+
+    def set_many(self, values: dict):
+        for k, v in values.items():
+            self.set(k, v)
+
+    # ------------------------------------------------------------------ recomputing
+    def update(self, panes=FAST_PANES) -> set:
+        """Recompute the dirty panes among ``panes`` (the fast ones by default); returns them."""
+        from . import panes as P
+
+        done = set()
+        for name in PANES:
+            if name in panes and name in self.dirty:
+                t0 = time.perf_counter()
+                res = P.compute(name, self)
+                self.timings[name] = time.perf_counter() - t0
+                self.results[name] = res
+                self.frames[name] += 1
+                self.dirty.discard(name)
+                done.add(name)
+                self._emit(name, res)
+        if "vtk" in done or ("pbr" in done and "vtk" not in self.dirty):
+            self._emit("diff", self.diff())
+        return done
+
+    def settled(self) -> bool:
+        """True when the controls have paused for :attr:`vtk_lag` seconds."""
+        return time.perf_counter() - self.last_change >= self.vtk_lag
+
+    def catch_up(self, *, force: bool = False) -> bool:
+        """Let the slow VTK pane catch up (now with ``force``, else once settled); True if redrawn."""
+        if "vtk" not in self.dirty or not (force or self.settled()):
+            return False
+        self.update(panes=("vtk",))
+        return True
+
+    def refresh(self):
+        """Every pane up to date (the VTK one included), as for a screenshot."""
+        self.update(panes=PANES)
+
+    def diff(self) -> float:
+        """Mean |pbrviz - VTK| in 8-bit levels over the sphere's interior (NaN until both exist)."""
+        from . import panes as P
+
+        return P.pane_difference(self)
+
+    def image(self, name) -> np.ndarray | None:
+        """The (H, W, 3) uint8 image of a sphere pane (None before its first redraw)."""
+        res = self.results.get(name)
+        return None if res is None else res.image
