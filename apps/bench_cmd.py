@@ -18,12 +18,17 @@ def _cmd_bench(args):
         # calls the GUI): a roughness change to the redrawn lobe + OpenCL panes, and to VTK's
         from .explorer import measure_latency
 
-        lat = measure_latency(size=512, n=10)
+        lat = measure_latency(size=512, n=40)
         report.add("explorer: control change -> lobe + OpenCL panes (512^2)", "latency",
-                   lat["fast_ms"] / 1e3, None, f"lobe {lat['lobe_ms']:.0f} ms, PBR {lat['pbr_ms']:.0f} ms, "
-                   f"Phong {lat['phong_ms']:.0f} ms, window render {lat['render_ms']:.0f} ms")
+                   lat["fast_ms"] / 1e3, None,
+                   f"median of a 40-step roughness sweep (p90 {lat['fast_p90_ms']:.0f}, max "
+                   f"{lat['fast_max_ms']:.0f} ms): lobe {lat['lobe_ms']:.0f} ms, PBR "
+                   f"{lat['pbr_ms']:.0f} ms, Phong {lat['phong_ms']:.0f} ms, window render "
+                   f"{lat['render_ms']:.0f} ms (changed panes only; all panes "
+                   f"{lat['full_render_ms']:.0f} ms); kernels compiled during the sweep: "
+                   f"{lat['new_binaries']}")
         report.add("explorer: control change -> VTK pane caught up (512^2)", "latency",
-                   lat["vtk_ms"] / 1e3, None)
+                   lat["vtk_ms"] / 1e3, None, "its own render_vtk, then the window render")
         report.ratios["explorer_latency_ms"] = lat["fast_ms"]
     print(report.table())
     for p in write_outputs(report, Path(args.out), Path(args.json) if args.json else None):

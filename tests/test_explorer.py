@@ -307,6 +307,35 @@ def test_refusals_are_shown_and_change_nothing():
     assert ctl.try_set("roughness", "0.5") is None and ctl.error is None
 
 
+def test_roughness_sweep_launches_the_lobe_kernel_at_one_local_size(monkeypatch):
+    """A new local size makes PoCL compile the kernel again (20-100 ms); the lobe grid's size
+    changes with roughness (19 sizes over 40 steps), so lobe_cl pads the global size to a
+    multiple of a fixed local size instead of letting the driver choose (measured, fresh PoCL
+    cache, 40-step sweep: 14 kernel binaries compiled before, 0 after)."""
+    import pyopencl as cl
+
+    from pbrviz.cl import lobe as cl_lobe
+
+    calls = []
+    real = cl.Kernel.__call__
+
+    def spy(self, queue, global_size, local_size, *args, **kwargs):
+        if self.function_name == "lobe_kernel":
+            calls.append((tuple(global_size), None if local_size is None else tuple(local_size)))
+        return real(self, queue, global_size, local_size, *args, **kwargs)
+
+    monkeypatch.setattr(cl.Kernel, "__call__", spy)
+    ctl = Controller(pane_size=128)
+    sizes = set()
+    for r in np.linspace(0.05, 0.95, 12):
+        ctl.set("roughness", float(r))
+        ctl.update(("lobe",))
+        sizes.add(ctl.results["lobe"].mesh.n_points)
+    assert len(sizes) > 3                       # the grid did change size ...
+    L = cl_lobe.LOCAL_SIZE
+    assert calls and all(loc == (L,) and g[0] % L == 0 for g, loc in calls), calls  # ... the launch did not
+
+
 # --------------------------------------------------------------------------- a real window
 
 @pytest.fixture(scope="module")

@@ -58,7 +58,7 @@ class Explorer:
     """
 
     def __init__(self, state: ExplorerState | None = None, *, pane_size: int = 512,
-                 off_screen: bool | None = None, lobe_resolution=(72, 144),
+                 off_screen: bool | None = None, lobe_resolution=None,
                  backend: str = "opencl", controller: Controller | None = None):
         import pyvista as pv
         from pbrviz.lobes import font_file
@@ -77,6 +77,8 @@ class Explorer:
         self._shown = False
         self._closed = False
         self._needs_render = False
+        self._stale: set = set(PANES)     # panes whose pixels changed since the last window render
+        self.partial = True               # window renders draw only the stale panes (and controls)
         self._font = font_file()
         self._texts: dict = {}
         self._widgets: dict = {}
@@ -120,8 +122,17 @@ class Explorer:
         p = self.plotter
         p.subplot(0, 0)
         self.lobe_renderer = p.renderer
+        self._renderers = {"lobe": p.renderer}
         p.set_background(_BG)
         self.context = add_context(p, self.state.wi(), labels=True, font_size=11)
+        # an opaque context: the translucent disc and grid, pre-blended over the background
+        # they are seen against, so the pane has no translucent geometry to sort or peel
+        for key in ("disc", "grid"):
+            prop = self.context[key].prop
+            a = float(prop.opacity)
+            c = np.asarray(prop.color.float_rgb, dtype=np.float64)
+            prop.color = tuple(a * c + (1.0 - a) * np.asarray(_BG))
+            prop.opacity = 1.0
         p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
         p.camera.view_angle = 30.0
         if "EGL" not in p.render_window.GetClassName() and "OSMesa" not in p.render_window.GetClassName():
@@ -159,6 +170,7 @@ class Explorer:
         p.renderer.SetInteractive(False)  # a picture, not a scene: no rotating it by accident
         setattr(self, f"{name}_image", img)
         setattr(self, f"{name}_renderer", p.renderer)
+        self._renderers[name] = p.renderer
         self._text(f"{name}_title", "", (row, col), "upper_left", 12)
         self._text(f"{name}_info", "", (row, col), "lower_left", 10)
 
@@ -176,6 +188,8 @@ class Explorer:
         return actor
 
     def _set_text(self, name, text):
+        if self.readouts.get(name) != text:
+            self._stale.add(name.split("_")[0])
         self.readouts[name] = text
         actor, corner = self._texts[name]
         actor.SetText(corner, text or " ")
@@ -367,12 +381,30 @@ class Explorer:
         if render:
             self._render()
 
-    def _render(self):
-        if self._shown and not self._closed:
-            t0 = time.perf_counter()
+    def _render(self, *, full: bool = False):
+        """Render the window; unless ``full``, only the panes that changed are drawn.
+
+        The window renders into VTK's own framebuffer, which keeps the pixels of
+        a renderer that is not drawn (``SetDraw(False)``), so an unchanged pane
+        costs nothing; every other render (the interactor's, on expose or when
+        the lobe is rotated) draws every pane as usual.
+        """
+        if not self._shown or self._closed:
+            return
+        t0 = time.perf_counter()
+        skip = [] if full or not self.partial else \
+            [self._renderers[n] for n in PANES if n not in self._stale]
+        for ren in skip:
+            ren.SetDraw(False)
+        try:
             self.plotter.render()
-            self._needs_render = False
-            self.timings["render"] = time.perf_counter() - t0
+        finally:
+            for ren in skip:
+                ren.SetDraw(True)
+        self._stale = set()
+        self._needs_render = False
+        self.timings["render"] = time.perf_counter() - t0
+        self.timings["drawn"] = len(PANES) - len(skip)
 
     def _show_lobe(self, res):
         from pbrviz.lobes import add_lobe, incident_arrow, mirror_arrow
@@ -391,6 +423,7 @@ class Explorer:
             self.lobe_mesh.copy_from(mesh)
             for sb in p.scalar_bars.values():
                 sb.SetTitle(f"{s.term}\n")
+        self._stale.add("lobe")
         self.lobe_actor.mapper.scalar_range = (0.0, top if top > 0 else 1.0)
         fit = 1.0 / top if top > 0 else 1.0
         self.lobe_actor.scale = (fit, fit, fit)
@@ -408,6 +441,7 @@ class Explorer:
         img = getattr(self, f"{name}_image")
         img.point_data["rgb"] = np.ascontiguousarray(res.image[::-1].reshape(-1, 3))  # VTK rows: bottom first
         img.Modified()
+        self._stale.add(name)
         self._set_text(f"{name}_title", res.title)
         if name != "vtk":
             self._set_text(f"{name}_info", res.info)
@@ -437,8 +471,7 @@ class Explorer:
         """Bring every pane up to date and render one complete frame."""
         self._ensure_shown()
         self.ctl.refresh()
-        self.plotter.render()
-        self._needs_render = False
+        self._render(full=True)
 
     def _ensure_shown(self):
         if not self._shown:
@@ -458,7 +491,7 @@ class Explorer:
         d[2] = max(d[2], 0.0)
         d = d / np.linalg.norm(d)
         s = self.state
-        v = float(lobe_values(s.brdf_model(), s.material_obj(), s.term, s.wi(), d[None, :],
+        v = float(lobe_values(s.brdf_model(), self.ctl.scene().materials["sphere"], s.term, s.wi(), d[None, :],
                               cosine=s.cosine, scale="log" if s.log_scale else "linear")[0])
         theta = math.degrees(math.acos(min(max(d[2], -1.0), 1.0)))
         phi = math.degrees(math.atan2(d[1], d[0])) % 360.0
@@ -550,15 +583,32 @@ def screenshot(path, settings: dict | None = None, *, pane_size: int = 512) -> n
         app.close()
 
 
-def measure_latency(size: int = 512, n: int = 20) -> dict:
-    """Median time from a control change to redrawn panes, at ``size`` × ``size`` panes.
+def _pocl_binaries() -> int:
+    """How many kernel binaries PoCL has compiled into its cache (one per kernel and local
+    size; None when the cache folder is unknown)."""
+    import os
+    from pathlib import Path
 
-    Each of ``n`` roughness changes is timed twice: to the lobe and both OpenCL
-    panes redrawn and the frame rendered (``fast_ms``: what a user sees at
-    once), and then to the VTK pane caught up and rendered (``vtk_ms``). The
-    parts: ``lobe_ms`` (term on the grid + mesh + display), ``lobe_eval_ms``
-    (the lobe computation alone), ``pbr_ms`` / ``phong_ms`` (shading into the
-    pane) and ``render_ms`` (one window render).
+    root = os.environ.get("POCL_CACHE_DIR")
+    if not root or not Path(root).is_dir():
+        return None
+    return sum(1 for _ in Path(root).rglob("*.so"))
+
+
+def measure_latency(size: int = 512, n: int = 40, *, vtk_every: int = 8) -> dict:
+    """Time a roughness sweep of ``n`` steps through the explorer at ``size`` × ``size`` panes.
+
+    Each step is one control change, timed to the lobe and both OpenCL panes
+    redrawn and the window rendered (``fast_ms``: what a user sees at once;
+    median, 90th percentile and maximum). Every ``vtk_every`` steps the VTK
+    pane is then made to catch up (``vtk_ms``: its own render_vtk plus the
+    window render). The parts (medians): ``lobe_ms`` (lobe computed and
+    shown), ``lobe_eval_ms`` (:func:`pbrviz.lobes.lobe` alone), ``pbr_ms`` /
+    ``phong_ms`` (shading into the pane), ``render_ms`` (the window render,
+    only the changed panes drawn) and ``full_render_ms`` (every pane drawn, as
+    before). ``new_binaries`` counts the kernel binaries PoCL compiled during
+    the sweep (a new local size compiles the kernel again): 0 means no step
+    recompiled anything.
     """
     app = Explorer(ExplorerState(), pane_size=size, off_screen=True)
     try:
@@ -566,21 +616,34 @@ def measure_latency(size: int = 512, n: int = 20) -> dict:
         for v in (0.2, 0.4):  # warm-up: kernel builds, first renders
             app.set("roughness", v)
             app.flush_vtk()
-        rec = {k: [] for k in ("fast_ms", "vtk_ms", "lobe_ms", "lobe_eval_ms", "pbr_ms", "phong_ms",
+        full = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            app._render(full=True)
+            full.append(1e3 * (time.perf_counter() - t0))
+        bins0 = _pocl_binaries()
+        rec = {k: [] for k in ("fast_ms", "lobe_ms", "lobe_eval_ms", "pbr_ms", "phong_ms",
                                "render_ms")}
+        vtk = []
         for i in range(int(n)):
-            v = 0.15 + 0.7 * (i % 10) / 9.0 + 1e-3 * i
+            v = round(0.05 + 0.9 * i / max(int(n) - 1, 1), 4)
             t0 = time.perf_counter()
             app.set("roughness", v)
-            t1 = time.perf_counter()
-            app.flush_vtk()
-            t2 = time.perf_counter()
-            rec["fast_ms"].append(1e3 * (t1 - t0))
-            rec["vtk_ms"].append(1e3 * (t2 - t1))
+            rec["fast_ms"].append(1e3 * (time.perf_counter() - t0))
             for k in ("lobe", "lobe_eval", "pbr", "phong", "render"):
                 rec[f"{k}_ms"].append(1e3 * app.timings.get(k, float("nan")))
+            if vtk_every and i % int(vtk_every) == 0:
+                t1 = time.perf_counter()
+                app.flush_vtk()
+                vtk.append(1e3 * (time.perf_counter() - t1))
+        bins1 = _pocl_binaries()
+        fast = sorted(rec["fast_ms"])
         out = {k: statistics.median(v) for k, v in rec.items()}
-        out.update(size=size, n=int(n), window=tuple(app.plotter.window_size),
+        out.update(fast_p90_ms=fast[min(len(fast) - 1, int(0.9 * len(fast)))], fast_max_ms=fast[-1],
+                   vtk_ms=statistics.median(vtk) if vtk else float("nan"),
+                   full_render_ms=statistics.median(full),
+                   new_binaries=None if bins0 is None else bins1 - bins0,
+                   size=size, n=int(n), window=tuple(app.plotter.window_size),
                    lobe_points=int(app.lobe_mesh.n_points), diff_levels=app.diff)
         return out
     finally:

@@ -101,7 +101,7 @@ def _lobe(ctl) -> LobePane:
 
     s = ctl.state
     t0 = time.perf_counter()
-    mat = s.material_obj()
+    mat = ctl.scene().materials["sphere"]
     wi = s.wi()
     mesh = lobe(s.brdf_model(), mat, s.term, wi, resolution=ctl.lobe_resolution,
                 scale="log" if s.log_scale else "linear", cosine=s.cosine, backend=ctl.backend)
@@ -119,7 +119,7 @@ def _shaded(ctl, name) -> ImagePane:
     from pbrviz.render.shading import shade
 
     s = ctl.state
-    scene = s.scene()
+    scene = ctl.scene()
     gb = ctl.cache.gbuffer(scene)
     m = s.brdf_model() if name == "pbr" else get_model("phong")
     t0 = time.perf_counter()
@@ -136,7 +136,7 @@ def _shaded(ctl, name) -> ImagePane:
 def _vtk(ctl) -> ImagePane:
     from pbrviz.render.vtk_backend import render_vtk
 
-    scene = ctl.state.scene()
+    scene = ctl.scene()
     t0 = time.perf_counter()
     # the scene is VTK-expressible as built; strict=False only swaps a non-VTK model for
     # `vtk` (VTK renders nothing else), which the caption says
@@ -162,7 +162,7 @@ def pane_difference(ctl) -> float:
     a, b = ctl.image("pbr"), ctl.image("vtk")
     if a is None or b is None:
         return float("nan")
-    m = ctl.cache.interior(ctl.state.scene())
+    m = ctl.cache.interior(ctl.scene())
     d = np.abs(a.astype(np.int16) - b.astype(np.int16))[m]
     return float(d.mean()) if d.size else 0.0
 

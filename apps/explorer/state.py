@@ -357,8 +357,11 @@ class Controller:
         Pixels per side of the sphere panes (the images are rendered at this size).
     backend : {"opencl", "numpy"}
         For the lobe and the sphere shading (numpy: the float64 reference, slow).
-    lobe_resolution : (int, int)
+    lobe_resolution : (int, int), optional
         The lobe grid's uniform (theta, phi) intervals, refined near peaks.
+        Default: sized for the pane, (pane / 8, pane / 4) clipped to [24, 72] x
+        [48, 144] — (64, 128) at 512²: about one grid line per 8 pane pixels
+        at the lobe's typical extent, finer than that is not seen.
     vtk_lag : float, default 0.15
         Seconds the VTK pane waits for the controls to pause.
     model_options : tuple of str
@@ -370,7 +373,7 @@ class Controller:
     """
 
     def __init__(self, state: ExplorerState | None = None, *, pane_size: int = 512,
-                 backend: str = "opencl", lobe_resolution=(72, 144), vtk_lag: float = 0.15,
+                 backend: str = "opencl", lobe_resolution=None, vtk_lag: float = 0.15,
                  model_options=()):
         from . import panes
 
@@ -380,7 +383,11 @@ class Controller:
         if not 64 <= self.pane <= 4096:
             raise ValueError(f"pane_size must be in [64, 4096] pixels, got {pane_size}")
         self.backend = backend
-        self.lobe_resolution = lobe_resolution
+        if lobe_resolution is None:
+            nt = min(max(self.pane // 8, 24), 72)
+            lobe_resolution = (nt, 2 * nt)
+        self.lobe_resolution = tuple(lobe_resolution)
+        self._scene = None                        # the state's scene, until the next change
         self.table = settings(tuple(model_options))
         self.frames = {p: 0 for p in PANES}      # recompute counters per pane
         self.timings: dict[str, float] = {}       # seconds of the last recompute of each part
@@ -431,6 +438,7 @@ class Controller:
             setattr(s, k, v)
             changed_keys = (k,)
         self.dirty |= spec.affects
+        self._scene = None
         self.last_change = time.perf_counter()
         self.error = None
         for ck in changed_keys:
@@ -452,6 +460,12 @@ class Controller:
             self.set(k, v)
 
     # ------------------------------------------------------------------ recomputing
+    def scene(self):
+        """The state's scene (:meth:`ExplorerState.scene`), built once per change."""
+        if self._scene is None:
+            self._scene = self.state.scene()
+        return self._scene
+
     def update(self, panes=FAST_PANES) -> set:
         """Recompute the dirty panes among ``panes`` (the fast ones by default); returns them."""
         from . import panes as P
@@ -467,7 +481,7 @@ class Controller:
                 self.dirty.discard(name)
                 done.add(name)
                 self._emit(name, res)
-        if "vtk" in done or ("pbr" in done and "vtk" not in self.dirty):
+        if "vtk" in done or ("pbr" in done and "vtk" not in self.dirty):  # both up to date
             self._emit("diff", self.diff())
         return done
 
