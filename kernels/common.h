@@ -24,6 +24,15 @@
 #define PBRVIZ_WIDTH 1
 #endif
 
+/* PoCL CPU devices: inlinable, bit-identical built-ins (inline.h; the host
+ * sets PBRVIZ_INLINE_BUILTINS=1 there, other drivers inline their own). */
+#ifndef PBRVIZ_INLINE_BUILTINS
+#define PBRVIZ_INLINE_BUILTINS 0
+#endif
+#if PBRVIZ_INLINE_BUILTINS
+#include "inline.h"
+#endif
+
 #define PBRVIZ_PI     3.14159265358979323846f
 #define PBRVIZ_INV_PI 0.31830988618379067154f
 

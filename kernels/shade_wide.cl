@@ -20,38 +20,48 @@
 
 #define TILE 16
 
+/* shuffle2 with a constant mask: a compile-time shuffle where the built-in
+ * would be an out-of-line call (PoCL, inline.h); the same lanes either way */
+#if PBRVIZ_INLINE_BUILTINS
+#define SHUF_F8(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
+#define SHUF_U8(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
+#else
+#define SHUF_F8(a, b, ...) shuffle2(a, b, (uint8)(__VA_ARGS__))
+#define SHUF_U8(a, b, ...) shuffle2(a, b, (uchar8)(__VA_ARGS__))
+#endif
+
 /* 8 float3 (24 floats at p + 24 i) -> (x, y, z) as three float8 */
 static PBRVIZ_FN void load_aos8(global const float* p, int i, float8* ox, float8* oy, float8* oz)
 {
     float8 a = vload8(3 * i, p), b = vload8(3 * i + 1, p), c = vload8(3 * i + 2, p);
-    float8 x = shuffle2(a, b, (uint8)(0, 3, 6, 9, 12, 15, 0, 0));
-    float8 y = shuffle2(a, b, (uint8)(1, 4, 7, 10, 13, 0, 0, 0));
-    float8 z = shuffle2(a, b, (uint8)(2, 5, 8, 11, 14, 0, 0, 0));
-    x = shuffle2(x, c, (uint8)(0, 1, 2, 3, 4, 5, 10, 13));
-    y = shuffle2(y, c, (uint8)(0, 1, 2, 3, 4, 8, 11, 14));
-    z = shuffle2(z, c, (uint8)(0, 1, 2, 3, 4, 9, 12, 15));
+    float8 x = SHUF_F8(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
+    float8 y = SHUF_F8(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
+    float8 z = SHUF_F8(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
+    x = SHUF_F8(x, c, 0, 1, 2, 3, 4, 5, 10, 13);
+    y = SHUF_F8(y, c, 0, 1, 2, 3, 4, 8, 11, 14);
+    z = SHUF_F8(z, c, 0, 1, 2, 3, 4, 9, 12, 15);
     *ox = x; *oy = y; *oz = z;
 }
 
 static PBRVIZ_FN void store_aos8(float8 x, float8 y, float8 z, global float* p, int i)
 {
-    float8 a = shuffle2(x, y, (uint8)(0, 8, 0, 1, 9, 0, 2, 10));
-    a = shuffle2(a, z, (uint8)(0, 1, 8, 3, 4, 9, 6, 7));
-    float8 b = shuffle2(x, y, (uint8)(0, 3, 11, 0, 4, 12, 0, 5));
-    b = shuffle2(b, z, (uint8)(10, 1, 2, 11, 4, 5, 12, 7));
-    float8 c = shuffle2(x, y, (uint8)(13, 0, 6, 14, 0, 7, 15, 0));
-    c = shuffle2(c, z, (uint8)(0, 13, 2, 3, 14, 5, 6, 15));
+    float8 a = SHUF_F8(x, y, 0, 8, 0, 1, 9, 0, 2, 10);
+    a = SHUF_F8(a, z, 0, 1, 8, 3, 4, 9, 6, 7);
+    float8 b = SHUF_F8(x, y, 0, 3, 11, 0, 4, 12, 0, 5);
+    b = SHUF_F8(b, z, 10, 1, 2, 11, 4, 5, 12, 7);
+    float8 c = SHUF_F8(x, y, 13, 0, 6, 14, 0, 7, 15, 0);
+    c = SHUF_F8(c, z, 0, 13, 2, 3, 14, 5, 6, 15);
     vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
 }
 
 static PBRVIZ_FN void store_aos8_u8(uchar8 x, uchar8 y, uchar8 z, global uchar* p, int i)
 {
-    uchar8 a = shuffle2(x, y, (uchar8)(0, 8, 0, 1, 9, 0, 2, 10));
-    a = shuffle2(a, z, (uchar8)(0, 1, 8, 3, 4, 9, 6, 7));
-    uchar8 b = shuffle2(x, y, (uchar8)(0, 3, 11, 0, 4, 12, 0, 5));
-    b = shuffle2(b, z, (uchar8)(10, 1, 2, 11, 4, 5, 12, 7));
-    uchar8 c = shuffle2(x, y, (uchar8)(13, 0, 6, 14, 0, 7, 15, 0));
-    c = shuffle2(c, z, (uchar8)(0, 13, 2, 3, 14, 5, 6, 15));
+    uchar8 a = SHUF_U8(x, y, 0, 8, 0, 1, 9, 0, 2, 10);
+    a = SHUF_U8(a, z, 0, 1, 8, 3, 4, 9, 6, 7);
+    uchar8 b = SHUF_U8(x, y, 0, 3, 11, 0, 4, 12, 0, 5);
+    b = SHUF_U8(b, z, 10, 1, 2, 11, 4, 5, 12, 7);
+    uchar8 c = SHUF_U8(x, y, 13, 0, 6, 14, 0, 7, 15, 0);
+    c = SHUF_U8(c, z, 0, 13, 2, 3, 14, 5, 6, 15);
     vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
 }
 
@@ -91,9 +101,6 @@ static PBRVIZ_FN void store_aos_u8(uchar16 x, uchar16 y, uchar16 z, global uchar
 static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar16(convert_char16(c)); }
 #endif
 
-#define VLOADW_INT(i, p) CONCAT(vload, PBRVIZ_WIDTH)(i, p)
-#define CONCAT(a, b) CONCAT_(a, b)
-#define CONCAT_(a, b) a##b
 
 /* One work-item per W-pixel group that has a covered pixel: groups[g] is the
  * group's index in the padded image (row-major, width_pad / W groups per
@@ -111,7 +118,11 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
     int g = get_global_id(0);
     if (g >= n_active) return;
     int i = groups[g];
-    IDX id = VLOADW_INT(i, mat_id);
+    #if PBRVIZ_WIDTH == 8
+    IDX id = vload8(i, mat_id);
+#else
+    IDX id = vload16(i, mat_id);
+#endif
     float3 bg = vload3(2, frame);
     UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
     UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));

@@ -22,7 +22,7 @@ from ..kernel_source import device_functions, kernel_dir, read_source
 from .device import get_context, get_queue
 
 __all__ = ["build_program", "get_kernel", "call_function", "KernelBuildError", "build_stats",
-           "cache_dir"]
+           "cache_dir", "inline_builtins"]
 
 _lock = threading.Lock()
 _programs: dict = {}
@@ -41,8 +41,39 @@ def cache_dir() -> Path:
     return d
 
 
+_inline_flag: dict = {}
+
+
+def inline_builtins() -> bool:
+    """Whether kernels are built with ``kernels/inline.h`` (``-DPBRVIZ_INLINE_BUILTINS=1``).
+
+    True on PoCL CPU devices, whose compiler leaves the OpenCL built-ins as
+    out-of-line calls; other drivers inline their own. ``PBRVIZ_INLINE_BUILTINS=0``
+    (or ``1``) in the environment overrides, e.g. to compare both builds.
+
+    Examples
+    --------
+    >>> isinstance(inline_builtins(), bool)             # doctest: +SKIP
+    True
+    """
+    env = os.environ.get("PBRVIZ_INLINE_BUILTINS", "")
+    if env in ("0", "1"):
+        return env == "1"
+    ctx = get_context()
+    got = _inline_flag.get(id(ctx))
+    if got is None:
+        import pyopencl as cl
+
+        dev = ctx.devices[0]
+        got = "portable computing language" in dev.platform.name.lower() and bool(
+            dev.type & cl.device_type.CPU)
+        _inline_flag[id(ctx)] = got
+    return got
+
+
 def _options(defines: dict | None, extra: tuple[str, ...]) -> list[str]:
     d = dict(constants.cl_defines())
+    d["PBRVIZ_INLINE_BUILTINS"] = "1" if inline_builtins() else "0"
     d.update(defines or {})
     opts = [f"-D{k}={v}" for k, v in sorted(d.items())]
     opts += ["-I", str(kernel_dir())]
@@ -70,15 +101,27 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
     KernelBuildError
         With the compiler log, when the program does not build.
     """
+    ctx = get_context()
+    # a frame asks for its programs every time: by file name that is one dict
+    # look-up (no source hash, no stat); a process that edits kernel files
+    # calls clear_program_cache()
+    fast = None
+    if not from_text:
+        fast = (id(ctx), source, tuple(sorted((defines or {}).items())), tuple(options),
+                os.environ.get("PBRVIZ_INLINE_BUILTINS", ""))
+        prg = _fast.get(fast)
+        if prg is not None:
+            return prg
     import pyopencl as cl
 
-    ctx = get_context()
     text = source if from_text else read_source(source)
     opts = _options(defines, tuple(options))
     key = (id(ctx), hashlib.sha256(text.encode()).hexdigest(), tuple(opts))
     with _lock:
         prg = _programs.get(key)
         if prg is not None:
+            if fast is not None:
+                _fast[fast] = prg
             return prg
         t0 = time.perf_counter()
         try:
@@ -89,7 +132,20 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
         build_stats["builds"] += 1
         build_stats["seconds"] += time.perf_counter() - t0
         _programs[key] = prg
+        if fast is not None:
+            _fast[fast] = prg
         return prg
+
+
+_fast: dict = {}
+
+
+def clear_program_cache() -> None:
+    """Forget the in-process programs (after editing files in ``kernels/``)."""
+    with _lock:
+        _fast.clear()
+        _programs.clear()
+        _kernels.clear()
 
 
 _kernels: dict = {}

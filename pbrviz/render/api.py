@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +10,12 @@ import numpy as np
 from ..models import model as get_model
 from .gbuffer import GBuffer
 
-__all__ = ["render", "RenderResult", "RENDER_BACKENDS", "parse_size"]
+__all__ = ["render", "Renderer", "RenderResult", "RENDER_BACKENDS", "RENDER_PATHS", "parse_size",
+           "shared_renderer"]
 
 RENDER_BACKENDS = ("opencl", "numpy")
 
 
-@dataclass
 class RenderResult:
     """A rendered frame.
 
@@ -25,20 +24,61 @@ class RenderResult:
     linear : (H, W, 3) float32 linear radiance (0 on background pixels)
     image : (H, W, 3) uint8, as displayed (tone mapped, encoded, quantised)
     mask : (H, W) bool coverage
-    timings : dict of seconds: ``visibility``, ``shading``, ``total``
+    timings : dict of seconds: ``visibility``, ``shading``, ``total`` (the fused
+        path has one pass: ``fused`` holds it, ``visibility`` + ``shading`` = ``total``
+        there with ``shading`` 0)
     gbuffer : the G-buffer that was shaded
     model, backend, scene_name : what made it
+    path : ``"gbuffer"`` or ``"fused"`` (8-bit pixels in one pass, no G-buffer)
+
+    A frame drawn by the fused path has no G-buffer and no linear radiance;
+    reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
+    (whose 8-bit pixels are byte-identical to the fused ones).
     """
 
-    linear: np.ndarray
-    image: np.ndarray
-    mask: np.ndarray
-    timings: dict
-    gbuffer: GBuffer
-    model: str
-    backend: str
-    scene_name: str = ""
-    metadata: dict = field(default_factory=dict)
+    def __init__(self, linear, image, mask, timings, gbuffer, model, backend, scene_name="", metadata=None,
+                 *, path: str = "gbuffer", complete=None):
+        self._linear = linear
+        self.image = image
+        self.mask = mask
+        self.timings = timings
+        self._gbuffer = gbuffer
+        self.model = model
+        self.backend = backend
+        self.scene_name = scene_name
+        self.metadata = {} if metadata is None else metadata
+        self.path = path
+        self._complete = complete
+
+    def _fill(self):
+        if self._complete is not None:
+            self._linear, self._gbuffer = self._complete()
+            self._complete = None
+
+    @property
+    def linear(self):
+        if self._linear is None:
+            self._fill()
+        return self._linear
+
+    @linear.setter
+    def linear(self, value):
+        self._linear = value
+
+    @property
+    def gbuffer(self):
+        if self._gbuffer is None:
+            self._fill()
+        return self._gbuffer
+
+    @gbuffer.setter
+    def gbuffer(self, value):
+        self._gbuffer = value
+
+    def __repr__(self) -> str:
+        h, w = self.image.shape[:2]
+        return (f"RenderResult({self.scene_name!r}, {w}x{h}, model={self.model!r}, backend={self.backend!r}, "
+                f"path={self.path!r})")
 
     def save(self, path) -> Path:
         """Save by extension: ``.png`` (8-bit, as displayed), ``.npy`` / ``.exr`` (linear).
@@ -94,7 +134,137 @@ def parse_size(size):
     return w, h
 
 
-def render(scene, *, model=None, backend: str = "opencl", size=None) -> RenderResult:
+RENDER_PATHS = ("auto", "fused", "gbuffer")
+
+
+class Renderer:
+    """Draws frames and keeps what consecutive frames share.
+
+    Kept between calls: the fused kernel's output buffers per image size and
+    its device tables (:class:`pbrviz.cl.frame.FrameKernel`), the material
+    tables per (model, materials) and the sphere tile lists per camera, so a
+    warm frame allocates nothing and compiles nothing. An interactive loop
+    keeps one ``Renderer``; :func:`render` uses a shared one.
+
+    Examples
+    --------
+    >>> r = Renderer()                                               # doctest: +SKIP
+    >>> for rough in (0.2, 0.4):                                     # doctest: +SKIP
+    ...     frame = r.render(scene, size=512, copy=False).image
+    """
+
+    def __init__(self):
+        self._frame_kernel = None
+        self._tables: dict = {}
+
+    def _material_table(self, scene, m):
+        from ..models import material_table
+
+        mats = [scene.materials[n] for n in scene.material_names()]
+        try:
+            key = (m, tuple(mats))            # frozen dataclasses: hashable, equal by value
+            hash(key)
+        except TypeError:
+            key = (repr(m), repr(mats))
+        t = self._tables.get(key)
+        if t is None:
+            t = material_table(m, mats)
+            if len(self._tables) > 64:
+                self._tables.clear()
+            self._tables[key] = t
+        return t
+
+    def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
+               copy: bool = True) -> RenderResult:
+        """Render ``scene``; arguments as :func:`render`.
+
+        ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
+        renderer's buffers, overwritten by its next frame of the same size.
+        """
+        from ..scene import Scene, load_scene
+        from .shading import shade
+
+        if not isinstance(scene, Scene):
+            scene = load_scene(scene)
+        if backend not in RENDER_BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(RENDER_BACKENDS)}, got {backend!r}")
+        if path not in RENDER_PATHS:
+            raise ValueError(f"path must be one of {', '.join(RENDER_PATHS)}, got {path!r}")
+        m = get_model(model if model is not None else scene.model)
+        wh = parse_size(size) or (scene.width, scene.height)
+        t0 = time.perf_counter()
+        if backend == "opencl" and path != "gbuffer":
+            why, geo = self._fused_check(scene)
+            if why is None:
+                return self._render_fused(scene, m, wh, geo, t0, copy)
+            if path == "fused":
+                raise ValueError(f"the fused path cannot draw this frame: {why}")
+        elif path == "fused":
+            raise ValueError("the fused path needs backend='opencl'")
+        lin, img, gb, t1 = self._render_gbuffer(scene, m, backend, wh, t0)
+        t2 = time.perf_counter()
+        return RenderResult(lin, img, gb.mask.copy(), {"visibility": t1 - t0, "shading": t2 - t1,
+                                                       "total": t2 - t0},
+                            gb, m.name, backend, scene.name)
+
+    def _render_gbuffer(self, scene, m, backend, wh, t0):
+        from .shading import shade
+        from .visibility import gbuffer
+
+        gb = gbuffer(scene, backend=backend, width=wh[0], height=wh[1])
+        t1 = time.perf_counter()
+        lin, img = shade(gb, scene, m, backend=backend)
+        return lin, img, gb, t1
+
+    def _fused_check(self, scene):
+        from ..cl.frame import fused_unsupported
+        from .shading import light_table
+        from .visibility import scene_geometry
+
+        geo = scene_geometry(scene)
+        lights = light_table(scene)
+        n_win = int(np.sum(lights[:, 10] > 0)) if len(lights) else 0
+        return fused_unsupported(geo, scene, n_win), geo
+
+    def _render_fused(self, scene, m, wh, geo, t0, copy):
+        from ..cl.frame import FrameKernel
+        from .shading import display_defines, frame_constants, light_table
+
+        if self._frame_kernel is None:
+            self._frame_kernel = FrameKernel()
+        w, h = wh
+        with np.errstate(invalid="ignore", divide="ignore"):
+            fwd, right, _ = scene.camera.basis()
+        if not (np.all(np.isfinite(fwd)) and np.all(np.isfinite(right))):
+            raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
+                             "be parallel to the view direction")
+        img, mask = self._frame_kernel.render(
+            geo, scene.camera, w, h, table=self._material_table(scene, m), lights=light_table(scene),
+            frame=frame_constants(scene, scene.camera.position), model=m,
+            display_defines=display_defines(scene), copy=copy)
+        t1 = time.perf_counter()
+
+        def complete():
+            lin, _, gb, _ = self._render_gbuffer(scene, m, "opencl", wh, time.perf_counter())
+            return lin, gb
+
+        return RenderResult(None, img, mask, {"visibility": t1 - t0, "shading": 0.0, "total": t1 - t0,
+                                              "fused": t1 - t0},
+                            None, m.name, "opencl", scene.name, path="fused", complete=complete)
+
+
+_shared: dict = {}
+
+
+def shared_renderer() -> Renderer:
+    """The :class:`Renderer` that :func:`render` uses (one per process)."""
+    r = _shared.get("r")
+    if r is None:
+        r = _shared["r"] = Renderer()
+    return r
+
+
+def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto") -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
     Parameters
@@ -108,6 +278,13 @@ def render(scene, *, model=None, backend: str = "opencl", size=None) -> RenderRe
         ``opencl``: float32 kernels (the fast path); ``numpy``: the float64 reference.
     size : (w, h), "WxH" or int, optional
         Overrides the scene's image size.
+    path : {"auto", "fused", "gbuffer"}
+        OpenCL only. ``fused``: ray cast, shading and display in one kernel
+        writing 8-bit pixels (kernels/frame.cl; spheres and planes, no
+        shadows, no light culling); ``gbuffer``: a G-buffer, then shading
+        (everything: meshes, shadows, culling, linear output). ``auto``: fused
+        where it can draw the scene, else the G-buffer. Both give the same
+        bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
 
     Examples
     --------
@@ -115,21 +292,4 @@ def render(scene, *, model=None, backend: str = "opencl", size=None) -> RenderRe
     >>> res = pbrviz.render("spheres", size=(128, 128))      # doctest: +SKIP
     >>> res.save("out/spheres.png")                          # doctest: +SKIP
     """
-    from ..scene import Scene, load_scene
-    from .shading import shade
-    from .visibility import gbuffer
-
-    if not isinstance(scene, Scene):
-        scene = load_scene(scene)
-    if backend not in RENDER_BACKENDS:
-        raise ValueError(f"backend must be one of {', '.join(RENDER_BACKENDS)}, got {backend!r}")
-    m = get_model(model if model is not None else scene.model)
-    wh = parse_size(size) or (scene.width, scene.height)
-    t0 = time.perf_counter()
-    gb = gbuffer(scene, backend=backend, width=wh[0], height=wh[1])
-    t1 = time.perf_counter()
-    lin, img = shade(gb, scene, m, backend=backend)
-    t2 = time.perf_counter()
-    return RenderResult(lin, img, gb.mask.copy(), {"visibility": t1 - t0, "shading": t2 - t1,
-                                                   "total": t2 - t0},
-                        gb, m.name, backend, scene.name)
+    return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path)

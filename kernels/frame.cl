@@ -1,0 +1,368 @@
+/* frame.cl -- the fused frame: ray cast + shade + tone map + encode in one
+ * pass, W = 8 or 16 pixels of one row per work-item (PBRVIZ_WIDTH), 8-bit
+ * RGB and a coverage byte out; no G-buffer round trip through memory.
+ *
+ * Byte-identical to the G-buffer path (raycast.cl, then shade_wide.cl): every
+ * step below is the same operation, in the same order and with the same
+ * contractions, as the scalar ray caster, done for W pixels at once, and the
+ * shading is shade_wide.cl's own shade_point / display_color on the values
+ * the G-buffer would have held (tests/test_frame.py compares the bytes on
+ * every built-in scene and model). The built-ins have to be bit-identical
+ * between their scalar and vector forms, which kernels/inline.h guarantees:
+ * the host uses this kernel only with PBRVIZ_INLINE_BUILTINS=1.
+ *
+ * Primitives: analytic spheres (per-16x16-tile sphere lists when there are
+ * many, SPHERE_TILES) with the float64 refinement of raycast.cl, and planes.
+ * Meshes and shadows take the G-buffer path (pbrviz/cl/frame.py decides).
+ * New per-pixel lighting terms belong in shade_point (shade.cl): both paths
+ * call it.
+ *
+ * Layout: work-item (g, row) shades pixels [g W, g W + W) of `row`; the
+ * output rows are padded to groups_x W pixels (padding is background).
+ */
+#if PBRVIZ_WIDTH != 8 && PBRVIZ_WIDTH != 16
+#error "frame.cl is compiled with -DPBRVIZ_WIDTH=8 or 16"
+#endif
+#if defined(HAS_MESH) && HAS_MESH
+#error "meshes use the G-buffer path (raycast.cl + shade_wide.cl)"
+#endif
+#include "shade_wide.cl"
+#include "raycast.cl"
+
+#if PBRVIZ_WIDTH == 8
+#define AS_RINT as_int8
+#define AS_RUINT as_uint8
+#define AS_REAL as_float8
+#define AS_DINT as_long8
+#define AS_DUINT as_ulong8
+#define AS_DREAL as_double8
+#define CONVERT_REAL convert_float8
+#define CONVERT_DREAL convert_double8
+#define CONVERT_DINT convert_long8
+#define VSTOREW_U8 vstore8
+#define LANES ((int8)(0, 1, 2, 3, 4, 5, 6, 7))
+typedef double8 DREAL;
+typedef long8 DINT;
+#else
+#define AS_RINT as_int16
+#define AS_RUINT as_uint16
+#define AS_REAL as_float16
+#define AS_DINT as_long16
+#define AS_DUINT as_ulong16
+#define AS_DREAL as_double16
+#define CONVERT_REAL convert_float16
+#define CONVERT_DREAL convert_double16
+#define CONVERT_DINT convert_long16
+#define VSTOREW_U8 vstore16
+#define LANES ((int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+typedef double16 DREAL;
+typedef long16 DINT;
+#endif
+
+/* one int per lane from t[r] (brdf.cl's GATHER is the float version, t[r + k]) */
+#if PBRVIZ_WIDTH == 8
+#define GATHER_I(t, r) ((int8)(t[r.s0], t[r.s1], t[r.s2], t[r.s3], t[r.s4], t[r.s5], t[r.s6], t[r.s7]))
+#else
+#define GATHER_I(t, r) ((int16)(t[r.s0], t[r.s1], t[r.s2], t[r.s3], t[r.s4], t[r.s5], t[r.s6], t[r.s7], \
+                                t[r.s8], t[r.s9], t[r.sa], t[r.sb], t[r.sc], t[r.sd], t[r.se], t[r.sf]))
+#endif
+
+/* ---- the built-ins of the scalar ray caster, for W lanes ----------------------- */
+
+/* dot(a, b) as the built-in: products, then (x + y) + z, no fma */
+static PBRVIZ_FN REAL vdot(REAL3 a, REAL3 b)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    REAL mx = a.x * b.x, my = a.y * b.y, mz = a.z * b.z;
+    return mz + (mx + my);
+}
+
+static PBRVIZ_FN REAL vcopysign(REAL x, REAL y)
+{
+    return AS_REAL((AS_RUINT(x) & 0x7fffffffu) | (AS_RUINT(y) & 0x80000000u));
+}
+
+/* +-1 for an infinite component, +-0 otherwise (normalize of an infinite vector) */
+static PBRVIZ_FN REAL vinf_sign(REAL c)
+{
+    return select(vcopysign((REAL)(0.0f), c), vcopysign((REAL)(1.0f), c),
+                  (AS_RINT(c) & 0x7fffffff) == 0x7f800000);
+}
+
+/* normalize(v) as the built-in (inline.h's pb_normalize), lane by lane:
+ * zero stays zero; tiny lengths are scaled up by 2^86, huge ones down by
+ * 2^-66, infinite components become +-1 (the others +-0). */
+static PBRVIZ_FN REAL3 vnormalize(REAL3 v)
+{
+    RINT zero = (v.x == 0.0f) & (v.y == 0.0f) & (v.z == 0.0f);
+    REAL l2 = vdot(v, v);
+    RINT tiny = l2 < FLT_MIN;
+    RINT huge = (!(l2 < INFINITY)) & (l2 == l2);
+    if (any(tiny | huge)) {
+        REAL s = select(select((REAL)(1.0f), (REAL)(0x1p86f), tiny), (REAL)(0x1p-66f), huge);
+        REAL3 w = r3_where(tiny | huge, r3_scale(v, s), v);
+        REAL l2s = vdot(w, w);
+        RINT inf2 = huge & (!(l2s < INFINITY)) & (l2s == l2s);
+        REAL3 u = r3(vinf_sign(w.x), vinf_sign(w.y), vinf_sign(w.z));
+        v = r3_where(inf2, u, w);
+        l2 = select(l2s, vdot(u, u), inf2);
+    }
+    REAL3 r = r3_scale(v, 1.0f / sqrt(l2));
+    return r3_where(zero, v, r);
+}
+
+/* intersect_sphere (raycast.cl) for W rays: same roots, INFINITY for a miss */
+static PBRVIZ_FN REAL vintersect_sphere(REAL3 ro, REAL3 rd, float3 center, float radius)
+{
+    REAL3 f = r3_sub(ro, r3_from(center));
+    REAL b = -vdot(f, rd);
+    REAL3 l = r3(f.x + b * rd.x, f.y + b * rd.y, f.z + b * rd.z);
+    float r2 = radius * radius;
+    REAL disc = r2 - vdot(l, l);
+    RINT miss = disc < 0.0f;
+    REAL c = vdot(f, f) - r2;
+    REAL q = b + vcopysign(sqrt(disc), b);
+    miss |= q == 0.0f;
+    REAL t0 = c / q, t1 = q;
+    REAL tn = fmin(t0, t1), tf = fmax(t0, t1);
+    REAL t = select(select((REAL)(INFINITY), tf, tf > 0.0f), tn, tn > 0.0f);
+    return select(t, (REAL)(INFINITY), miss);
+}
+
+/* intersect_plane (raycast.cl) for W rays */
+static PBRVIZ_FN REAL vintersect_plane(REAL3 ro, REAL3 rd, float3 point, float3 normal, float3 axis_u,
+                                       float half_size)
+{
+    REAL denom = vdot(rd, r3_from(normal));
+    RINT miss = denom == 0.0f;
+    REAL t = vdot(r3_sub(r3_from(point), ro), r3_from(normal)) / denom;
+    miss |= !((t > 0.0f) & (t < INFINITY));
+    if (half_size > 0.0f) {
+        REAL3 d = r3(ro.x + t * rd.x - point.x, ro.y + t * rd.y - point.y, ro.z + t * rd.z - point.z);
+        float3 axis_v = cross(normal, axis_u);
+        REAL du = vdot(d, r3_from(axis_u)), dv = vdot(d, r3_from(axis_v));
+        miss |= !((fabs(du) <= half_size) & (fabs(dv) <= half_size));
+    }
+    return select(t, (REAL)(INFINITY), miss);
+}
+
+/* ---- float64 lanes, for the sphere-hit refinement -------------------------------- */
+#if PBRVIZ_FP64
+typedef struct { DREAL x, y, z; } DREAL3;
+static PBRVIZ_FN DREAL3 d3(DREAL x, DREAL y, DREAL z) { DREAL3 v; v.x = x; v.y = y; v.z = z; return v; }
+static PBRVIZ_FN DREAL ddot(DREAL3 a, DREAL3 b)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    DREAL mx = a.x * b.x, my = a.y * b.y, mz = a.z * b.z;
+    return mz + (mx + my);
+}
+static PBRVIZ_FN DREAL3 dwhere(DINT c, DREAL3 a, DREAL3 b)
+{
+    return d3(select(b.x, a.x, c), select(b.y, a.y, c), select(b.z, a.z, c));
+}
+static PBRVIZ_FN DREAL dcopysign(DREAL x, DREAL y)
+{
+    return AS_DREAL((AS_DUINT(x) & 0x7fffffffffffffffUL) | (AS_DUINT(y) & 0x8000000000000000UL));
+}
+static PBRVIZ_FN DREAL dinf_sign(DREAL c)
+{
+    return select(dcopysign((DREAL)(0.0), c), dcopysign((DREAL)(1.0), c),
+                  (AS_DINT(c) & 0x7fffffffffffffffL) == 0x7ff0000000000000L);
+}
+/* normalize(double3) as the built-in, lane by lane (2^563 up, 2^-514 down) */
+static PBRVIZ_FN DREAL3 dnormalize(DREAL3 v)
+{
+    DINT zero = (v.x == 0.0) & (v.y == 0.0) & (v.z == 0.0);
+    DREAL l2 = ddot(v, v);
+    DINT tiny = l2 < DBL_MIN;
+    DINT huge = (!(l2 < INFINITY)) & (l2 == l2);
+    if (any(tiny | huge)) {
+        DREAL s = select(select((DREAL)(1.0), (DREAL)(0x1p563), tiny), (DREAL)(0x1p-514), huge);
+        DREAL3 w = dwhere(tiny | huge, d3(v.x * s, v.y * s, v.z * s), v);
+        DREAL l2s = ddot(w, w);
+        DINT inf2 = huge & (!(l2s < INFINITY)) & (l2s == l2s);
+        DREAL3 u = d3(dinf_sign(w.x), dinf_sign(w.y), dinf_sign(w.z));
+        v = dwhere(inf2, u, w);
+        l2 = select(l2s, ddot(u, u), inf2);
+    }
+    DREAL k = 1.0 / sqrt(l2);
+    return dwhere(zero, v, d3(v.x * k, v.y * k, v.z * k));
+}
+#endif
+
+/* ---- entry point -------------------------------------------------------------- */
+
+/* Arguments as raycast (geometry, camera, sphere tiles) and shade_wide_kernel
+ * (frame constants, lights, materials, light tiles); out: rgb8_out (3 bytes
+ * per pixel) and mask_out (1 covered, 0 background) over groups_x W columns. */
+__kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 cam_up,
+                           float cam_scale, int parallel, int width, int height, int groups_x,
+                           int n_spheres, global const float4* spheres, global const int* sphere_mat,
+                           int n_planes, global const float4* planes, global const int* plane_mat,
+                           global const CAM_D_TYPE* cam_d,
+                           global const int* tile_spheres, global const int* tile_scount,
+                           int max_spheres, int tiles_x,
+                           global const float* frame, global const float* lights, int n_lights,
+                           global const float* materials,
+                           global const int* tile_lights, global const int* tile_lcount, int max_lights,
+                           global uchar* rgb8_out, global uchar* mask_out)
+{
+    int g = get_global_id(0), row = get_global_id(1);
+    if (g >= groups_x || row >= height) return;
+    int col0 = g * PBRVIZ_WIDTH;
+    RINT icol = col0 + LANES;
+
+    /* rays through the pixel centres, as raycast.cl */
+    float aspect = (float)width / (float)height;
+    REAL x = (CONVERT_REAL(icol) + 0.5f) / (REAL)((float)width) * 2.0f - 1.0f;   /* pixel_ndc */
+    float y = -pixel_ndc((float)row, (float)height);
+    REAL sx = x * cam_scale * aspect;
+    REAL sy = (REAL)(y * cam_scale);
+    REAL3 ro, rd;
+    if (parallel) {
+        ro = r3(cam_pos.x + sx * cam_right.x + sy * cam_up.x, cam_pos.y + sx * cam_right.y + sy * cam_up.y,
+                cam_pos.z + sx * cam_right.z + sy * cam_up.z);
+        rd = r3_from(cam_fwd.xyz);
+    } else {
+        ro = r3_from(cam_pos.xyz);
+        rd = vnormalize(r3(cam_fwd.x + sx * cam_right.x + sy * cam_up.x, cam_fwd.y + sx * cam_right.y + sy * cam_up.y,
+                           cam_fwd.z + sx * cam_right.z + sy * cam_up.z));
+    }
+
+    REAL t_best = (REAL)(INFINITY);
+    RINT kind = (RINT)(0), index = (RINT)(-1);   /* 1 sphere, 2 plane */
+#if HAS_SPHERES
+#if SPHERE_TILES
+    int stile = (row / 16) * tiles_x + col0 / 16;
+    global const int* slist = tile_spheres + stile * max_spheres;
+    int n_s = tile_scount[stile];
+    for (int q = 0; q < n_s; ++q) {
+        int k = slist[q];
+#else
+    for (int k = 0; k < n_spheres; ++k) {
+#endif
+        float4 s = spheres[k];
+        REAL t = vintersect_sphere(ro, rd, s.xyz, s.w);
+        RINT closer = t < t_best;
+        t_best = select(t_best, t, closer);
+        kind = select(kind, (RINT)(1), closer);
+        index = select(index, (RINT)(k), closer);
+    }
+#endif
+#if HAS_PLANES
+    for (int k = 0; k < n_planes; ++k) {
+        float4 a = planes[3 * k];
+        REAL t = vintersect_plane(ro, rd, a.xyz, planes[3 * k + 1].xyz, planes[3 * k + 2].xyz, a.w);
+        RINT closer = t < t_best;
+        t_best = select(t_best, t, closer);
+        kind = select(kind, (RINT)(2), closer);
+        index = select(index, (RINT)(k), closer);
+    }
+#endif
+    kind = select(kind, (RINT)(0), icol >= width);   /* row padding is background */
+
+    RINT hit = kind != 0;
+    REAL3 pos = r3(ro.x + t_best * rd.x, ro.y + t_best * rd.y, ro.z + t_best * rd.z);
+    REAL3 ng = r3_splat(0.0f);
+    IDX mat = (IDX)(-1);
+#if HAS_SPHERES
+    RINT is_s = kind == 1;
+    if (any(is_s)) {
+        RINT si = select((RINT)(0), index, is_s);
+        global const float* sf = (global const float*)spheres;
+        RINT s4 = 4 * si;
+        REAL cx = GATHER(sf, s4, 0), cy = GATHER(sf, s4, 1), cz = GATHER(sf, s4, 2), cr = GATHER(sf, s4, 3);
+        IDX sm = GATHER_I(sphere_mat, si);
+        REAL3 ps, ns;
+#if PBRVIZ_FP64
+        /* ray_dir_f64 / ray_org_f64 / sphere_hit_f64 of raycast.cl, lane by lane */
+        double3 dpos = vload3(0, cam_d), dfwd = vload3(1, cam_d), dright = vload3(2, cam_d),
+                dup = vload3(3, cam_d);
+        DREAL dsx = CONVERT_DREAL(x) * cam_d[12] * cam_d[13];
+        DREAL dsy = (DREAL)((double)y * cam_d[12]);
+        DREAL3 dro, drd;
+        if (parallel) {
+            dro = d3(dpos.x + dsx * dright.x + dsy * dup.x, dpos.y + dsx * dright.y + dsy * dup.y,
+                     dpos.z + dsx * dright.z + dsy * dup.z);
+            drd = d3((DREAL)(dfwd.x), (DREAL)(dfwd.y), (DREAL)(dfwd.z));
+        } else {
+            dro = d3((DREAL)(dpos.x), (DREAL)(dpos.y), (DREAL)(dpos.z));
+            drd = dnormalize(d3(dfwd.x + dsx * dright.x + dsy * dup.x, dfwd.y + dsx * dright.y + dsy * dup.y,
+                                dfwd.z + dsx * dright.z + dsy * dup.z));
+        }
+        DREAL3 c = d3(CONVERT_DREAL(cx), CONVERT_DREAL(cy), CONVERT_DREAL(cz));
+        DREAL r = CONVERT_DREAL(cr);
+        DREAL3 f = d3(dro.x - c.x, dro.y - c.y, dro.z - c.z);
+        DREAL b = -ddot(f, drd);
+        DREAL3 l = d3(f.x + b * drd.x, f.y + b * drd.y, f.z + b * drd.z);
+        DREAL disc = fmax(r * r - ddot(l, l), 0.0);
+        DREAL q = b + dcopysign(sqrt(disc), b);
+        DREAL t0 = (ddot(f, f) - r * r) / q, t1 = q;
+        DREAL tn = fmin(t0, t1), tf = fmax(t0, t1);
+        DREAL t = select(tf, tn, tn > 0.0);
+        DREAL3 p = d3(dro.x + t * drd.x, dro.y + t * drd.y, dro.z + t * drd.z);
+        DREAL3 dn = dnormalize(d3(p.x - c.x, p.y - c.y, p.z - c.z));
+        ps = r3(CONVERT_REAL(p.x), CONVERT_REAL(p.y), CONVERT_REAL(p.z));
+        ns = r3(CONVERT_REAL(dn.x), CONVERT_REAL(dn.y), CONVERT_REAL(dn.z));
+#else
+        ps = pos;
+        ns = vnormalize(r3(pos.x - cx, pos.y - cy, pos.z - cz));
+#endif
+        pos = r3_where(is_s, ps, pos);
+        ng = r3_where(is_s, ns, ng);
+        mat = select(mat, sm, is_s);
+    }
+#endif
+#if HAS_PLANES
+    RINT is_p = kind == 2;
+    if (any(is_p)) {
+        RINT pi = select((RINT)(0), index, is_p);
+        global const float* pf = (global const float*)planes;
+        RINT p12 = 12 * pi + 4;                   /* the plane's normal: its second float4 */
+        REAL nx = GATHER(pf, p12, 0), ny = GATHER(pf, p12, 1), nz = GATHER(pf, p12, 2);
+        IDX pm = GATHER_I(plane_mat, pi);
+        ng = r3_where(is_p, r3(nx, ny, nz), ng);
+        mat = select(mat, pm, is_p);
+    }
+#endif
+    /* two-sided, as face_camera: turned toward the camera */
+    REAL3 n = r3_where(vdot(ng, rd) > 0.0f, r3_neg(ng), ng);
+    pos = r3_where(hit, pos, r3_splat(0.0f));
+    n = r3_where(hit, n, r3_splat(0.0f));
+
+    /* shading and display: shade_wide_kernel on these values */
+    IDX id = mat;
+    RINT cov = id >= 0;
+    int j = row * groups_x + g;            /* W-pixel group in the padded image */
+    float3 bg = vload3(2, frame);
+    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
+    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
+    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+    UCHARW msk = mask_u8(cov);
+    VSTOREW_U8(msk & (UCHARW)(1), j, mask_out);
+    if (!any(cov)) {
+        store_aos_u8(bx, by, bz, rgb8_out, j);
+        return;
+    }
+#if defined(FRAME_RAYS_ONLY) && FRAME_RAYS_ONLY
+    /* the benchmark's split of the frame: visibility alone (normals as colours) */
+    store_aos_u8(convert_uchar_sat_rte(n.x * 127.0f + 128.0f), convert_uchar_sat_rte(n.y * 127.0f + 128.0f),
+                 convert_uchar_sat_rte(n.z * 127.0f + 128.0f), rgb8_out, j);
+    return;
+#endif
+    MaterialParams m = load_material(materials, id);
+    int nl = n_lights;
+    global const int* list = tile_lights;
+    if (CULL_LIGHTS) {
+        int width_pad = groups_x * PBRVIZ_WIDTH;
+        int tile = (row / TILE) * ((width_pad + TILE - 1) / TILE) + col0 / TILE;
+        nl = tile_lcount[tile];
+        list = tile_lights + tile * max_lights;
+    }
+    REAL3 c = shade_point(pos, n, r3_from(vload3(0, frame)), m, r3_from(vload3(1, frame)), lights, nl, list,
+                          (global const uchar*)0);
+    c = r3_where(cov, c, r3_splat(0.0f));
+    REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
+    store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
+                 select(bz, quantize8(d.z), msk), rgb8_out, j);
+}

@@ -1,0 +1,179 @@
+"""The fused frame kernel (kernels/frame.cl) with persistent, zero-copy buffers.
+
+:class:`FrameKernel` keeps, between frames: the output arrays per image size
+(host memory the device writes in place: ``USE_HOST_PTR`` buffers are
+zero-copy on a CPU device, so a frame neither allocates nor page-faults),
+the small per-scene tables as device buffers keyed by their bytes, the
+per-tile sphere lists keyed by geometry, camera and size, and the kernel
+objects keyed by their defines (a dict hit per frame, no source hashing).
+Launches use a fixed local size over a padded global size, so a new image
+size never recompiles the kernel and never drops to local size 1.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import numpy as np
+
+from .device import get_context, get_queue
+from .program import build_program, get_kernel, inline_builtins
+from .raycast import SPHERE_TILE_MIN, _has_fp64, sphere_tiles
+from .shade import TILE, light_kinds, wide_width
+
+__all__ = ["FrameKernel", "fused_unsupported", "LOCAL_SIZE"]
+
+#: work-items per work-group (groups of W pixels x rows); every launch pads its
+#: global size to a multiple, so PoCL compiles one work-group function per kernel
+LOCAL_SIZE = (8, 4)
+
+
+def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
+    """Why the fused kernel cannot draw this frame byte-identically (None: it can)."""
+    if not inline_builtins():
+        return "the fused kernel's bit-identity needs the inlined built-ins (PoCL CPU devices)"
+    if geo.mesh is not None:
+        return "meshes take the G-buffer path"
+    if scene.shadows:
+        return "shadows take the G-buffer path"
+    if n_windowed_lights >= 8:
+        return "per-tile light culling takes the G-buffer path"
+    return None
+
+
+class FrameKernel:
+    """Fused ray cast + shade + display on the OpenCL device, buffers kept between frames.
+
+    Examples
+    --------
+    >>> fk = FrameKernel()                                           # doctest: +SKIP
+    >>> rgb, mask = fk.render(geo, camera, 1024, 1024, table=..., ...)  # doctest: +SKIP
+    """
+
+    def __init__(self, *, max_cached: int = 64):
+        self._outputs: dict = {}
+        self._small: OrderedDict = OrderedDict()
+        self._tiles: OrderedDict = OrderedDict()
+        self._max = max_cached
+        self.frames = 0
+
+    # ---- caches ---------------------------------------------------------------
+    def _buf(self, a, dtype):
+        """A read-only device buffer holding ``a``, shared by every frame with the same bytes."""
+        import pyopencl as cl
+
+        a = np.ascontiguousarray(a, dtype).reshape(-1)
+        if a.size == 0:
+            a = np.zeros(4, dtype)  # OpenCL buffers cannot be empty; the kernel never reads it
+        key = (a.dtype.str, a.tobytes())
+        b = self._small.get(key)
+        if b is None:
+            b = cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
+            self._small[key] = b
+            while len(self._small) > 8 * self._max:
+                self._small.popitem(last=False)
+        else:
+            self._small.move_to_end(key)
+        return b
+
+    def outputs(self, width_pad: int, height: int):
+        """(rgb (H, width_pad, 3) uint8, mask (H, width_pad) uint8, their device buffers), kept per size."""
+        import pyopencl as cl
+
+        key = (id(get_context()), width_pad, height)
+        got = self._outputs.get(key)
+        if got is None:
+            rgb = np.zeros((height, width_pad, 3), np.uint8)
+            mask = np.zeros((height, width_pad), np.uint8)
+            f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
+            got = (rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask))
+            self._outputs[key] = got
+            if len(self._outputs) > 8:  # an interactive session sees a few sizes
+                self._outputs.pop(next(iter(self._outputs)))
+        return got
+
+    def _sphere_tiles(self, spheres, camera, width, height):
+        cam = (tuple(np.asarray(camera.position, float).ravel()), tuple(np.asarray(camera.focal_point, float).ravel()),
+               tuple(np.asarray(camera.view_up, float).ravel()), float(camera.view_angle),
+               bool(camera.parallel_projection), float(camera.parallel_scale))
+        key = (np.ascontiguousarray(spheres).tobytes(), cam, width, height)
+        got = self._tiles.get(key)
+        if got is None:
+            got = sphere_tiles(spheres, camera, width, height)
+            self._tiles[key] = got
+            while len(self._tiles) > self._max:
+                self._tiles.popitem(last=False)
+        return got
+
+    # ---- a frame --------------------------------------------------------------
+    def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
+               copy: bool = True, extra_defines: dict | None = None):
+        """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
+
+        ``extra_defines``: e.g. ``{"FRAME_RAYS_ONLY": "1"}`` (the benchmark's
+        visibility-only variant: normals as colours, no shading).
+
+        ``copy=False`` returns views of the persistent output arrays, valid
+        until the next frame of the same size (what an interactive loop wants).
+        """
+        import pyopencl as cl
+        from pyopencl import cltypes
+
+        ctx, q = get_context(), get_queue()
+        vw = wide_width()
+        groups_x = -(-width // vw)
+        lx, ly = LOCAL_SIZE
+        gx, gy = -(-groups_x // lx) * lx, -(-height // ly) * ly
+        lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
+        fp64 = _has_fp64()
+        tiles = (self._sphere_tiles(geo.spheres, camera, width, height)
+                 if len(geo.spheres) >= SPHERE_TILE_MIN else None)
+        defines = dict(model.cl_defines())
+        defines.update(display_defines)
+        defines.pop("SHADOWS", None)
+        defines.update({k: str(v) for k, v in geo.features.items()})
+        defines.update(PBRVIZ_WIDTH=str(vw), PBRVIZ_FP64="1" if fp64 else "0", N_LIGHTS=str(len(lights)),
+                       LIGHT_KINDS=str(light_kinds(lights)), SPHERE_TILES="1" if tiles is not None else "0")
+        defines.update(extra_defines or {})
+        kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
+
+        fwd, right, up = camera.basis()
+        parallel = bool(camera.parallel_projection)
+        scale = float(camera.parallel_scale) if parallel else math.tan(math.radians(camera.view_angle) / 2.0)
+        cam_d = np.concatenate([np.asarray(camera.position, np.float64).reshape(3), fwd, right, up,
+                                [scale, width / height]])
+
+        def f4(v):
+            v = np.asarray(v, np.float64).reshape(3)
+            return cltypes.make_float4(float(v[0]), float(v[1]), float(v[2]), 0.0)
+
+        if tiles is not None:
+            t_list, t_count, t_max, t_x = tiles
+        else:
+            t_list, t_count, t_max, t_x = np.zeros(1, np.int32), np.zeros(1, np.int32), 1, 1
+        rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height)
+        i32 = np.int32
+        kern(q, (gx, gy), (lx, ly),
+             f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
+             i32(width), i32(height), i32(groups_x),
+             i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),
+             i32(len(geo.planes)), self._buf(geo.planes, np.float32), self._buf(geo.plane_material, np.int32),
+             self._buf(cam_d, np.float64 if fp64 else np.float32),
+             self._buf(t_list, np.int32), self._buf(t_count, np.int32), i32(t_max), i32(t_x),
+             self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
+             self._buf(table, np.float32),
+             self._buf(np.zeros(1, np.int32), np.int32), self._buf(np.zeros(1, np.int32), np.int32), i32(1),
+             b_rgb, b_mask)
+        # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
+        for b, a in ((b_rgb, rgb), (b_mask, mask)):
+            view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
+            if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
+                a[...] = view  # a device with its own memory: copy back
+            view.base.release(q)
+        q.finish()
+        self.frames += 1
+        img, cov = rgb[:, :width], mask[:, :width]
+        if copy or groups_x * vw != width:
+            return np.ascontiguousarray(img) if not copy else img.copy(), cov.astype(bool)
+        return img, cov.view(bool)
