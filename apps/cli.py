@@ -55,7 +55,10 @@ def _cmd_render(args):
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".npy", ".exr"):
         raise UsageError(f"-o {out}: the extension must be .png, .npy or .exr")
-    res = pbrviz.render(args.scene, model=args.model, backend=args.backend, size=args.size)
+    from .tables_cmd import multiscatter_model
+
+    model = multiscatter_model(args.model, args.multiscatter, args.scene)
+    res = pbrviz.render(args.scene, model=model, backend=args.backend, size=args.size)
     _save_result(res, out)
 
 
@@ -74,8 +77,16 @@ def _cmd_compare(args):
     models = [m.strip() for m in args.models.split(",") if m.strip()]
     if len(models) < 2:
         raise UsageError(f"--models needs at least two comma-separated models, got {args.models!r}")
+    from .tables_cmd import multiscatter_model
+
     for m in models:
         pbrviz.model(m)  # validate every name before any work
+    if args.multiscatter != "none":  # the microfacet ones (their labels say so); Phong has no lobe to compensate
+        if all(pbrviz.model(m).kind != "microfacet" for m in models):
+            raise UsageError(f"--multiscatter {args.multiscatter}: none of --models {args.models} is a "
+                             "microfacet model (Phong models have nothing to compensate)")
+        models = [multiscatter_model(m, args.multiscatter) if pbrviz.model(m).kind == "microfacet" else m
+                  for m in models]
     img, results = _compare_image(args.scene, models, args.backend, args.size)
     from PIL import Image
 
@@ -114,7 +125,7 @@ def _cmd_demo(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import bench_cmd, crosscheck_cmd, explore_cmd, figures_cmd, stress_cmd
+    from . import bench_cmd, crosscheck_cmd, explore_cmd, figures_cmd, stress_cmd, tables_cmd
     ap = argparse.ArgumentParser(
         prog="pbrviz",
         description="See, check and measure physically based shading: BRDF lobes, "
@@ -145,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: pbrviz render spheres --model learnopengl --size 1024x1024 -o out/spheres.png")
     scene_args(p)
     p.add_argument("--model", default=None, help="BRDF model preset (see 'pbrviz models'; default: the scene's)")
+    tables_cmd.add_multiscatter_arg(p)
     p.add_argument("-o", "--output", default="out/render.png", help="output file (.png, .npy or .exr)")
     p.set_defaults(func=_cmd_render)
 
@@ -153,6 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog="example: pbrviz compare phong-vs-pbr --models phong,learnopengl -o out/compare.png")
     scene_args(p)
     p.add_argument("--models", default="phong,learnopengl", help="comma-separated model presets")
+    tables_cmd.add_multiscatter_arg(p)
     p.add_argument("-o", "--output", default="out/compare.png", help="output PNG")
     p.set_defaults(func=_cmd_compare)
 
@@ -168,6 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     explore_cmd.add_parser(sub)
     bench_cmd.add_parser(sub)
     figures_cmd.add_parser(sub)
+    tables_cmd.add_parser(sub)
     return ap
 
 

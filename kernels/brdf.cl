@@ -48,6 +48,7 @@
 #define DIFFUSE_NONE 0
 #define DIFFUSE_LAMBERT 1
 #define DIFFUSE_SEED 2
+#define DIFFUSE_LAYERED 3
 
 #define HORIZON_ZERO 0
 #define HORIZON_SEED 1
@@ -57,8 +58,24 @@
 #define DENOM_EXACT 0
 #define DENOM_SEED 1
 
+/* energy compensation (pbrviz.brdf.multiscatter); BRDFModel.cl_defines gives
+ * MODEL_MS and MODEL_MS_TABLE only to models that read the albedo tables */
+#define MS_NONE 0
+#define MS_KULLA_CONTY 1
+#define MS_SCALE 2
+#ifndef MODEL_MS
+#define MODEL_MS MS_NONE
+#endif
+#ifndef MODEL_MS_TABLE
+#define MODEL_MS_TABLE 0
+#endif
+#if ((MODEL_MS != MS_NONE) || (MODEL_DIFFUSE == DIFFUSE_LAYERED)) && (MODEL_MS_TABLE == 0)
+#error "energy compensation needs an albedo table: -D MODEL_MS_TABLE (BRDFModel.cl_defines)"
+#endif
+#include "multiscatter.cl"
+
 /* flat material table layout, MAT_STRIDE floats per material (pbrviz.models.MAT_*) */
-#define MAT_STRIDE 24
+#define MAT_STRIDE 36
 #define MAT_ALBEDO 0
 #define MAT_METALLIC 3
 #define MAT_ALPHA_D 4
@@ -73,10 +90,19 @@
 #define MAT_SHININESS 21
 #define MAT_AMBIENT 22
 #define MAT_AO 23
+#define MAT_MS_R 24
+#define MAT_MS_KC 25
+#define MAT_MS_F0 28
+#define MAT_LD_F0 31
+#define MAT_LD_F90 32
+#define MAT_LD_FMS 33
+#define MAT_LD_NORM 34
 
 typedef struct {
     REAL3 albedo, f0, f90, eta, k;
     REAL metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
+    REAL3 ms_kc, ms_f0;                       /* energy compensation (0 without it) */
+    REAL ms_r, ld_f0, ld_f90, ld_fms, ld_norm;
 } MaterialParams;
 
 #if PBRVIZ_WIDTH == 1
@@ -98,6 +124,13 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, int id)
     m.shininess = p[MAT_SHININESS];
     m.ambient = p[MAT_AMBIENT];
     m.ao = p[MAT_AO];
+    m.ms_kc = vload3(0, p + MAT_MS_KC);
+    m.ms_f0 = vload3(0, p + MAT_MS_F0);
+    m.ms_r = p[MAT_MS_R];
+    m.ld_f0 = p[MAT_LD_F0];
+    m.ld_f90 = p[MAT_LD_F90];
+    m.ld_fms = p[MAT_LD_FMS];
+    m.ld_norm = p[MAT_LD_NORM];
     return m;
 }
 #else
@@ -136,6 +169,9 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
         m.metallic = LD1(MAT_METALLIC); m.alpha_d = LD1(MAT_ALPHA_D); m.alpha_g = LD1(MAT_ALPHA_G);
         m.ior = LD1(MAT_IOR); m.kd = LD1(MAT_KD); m.ks = LD1(MAT_KS);
         m.shininess = LD1(MAT_SHININESS); m.ambient = LD1(MAT_AMBIENT); m.ao = LD1(MAT_AO);
+        m.ms_kc = LD3(MAT_MS_KC); m.ms_f0 = LD3(MAT_MS_F0); m.ms_r = LD1(MAT_MS_R);
+        m.ld_f0 = LD1(MAT_LD_F0); m.ld_f90 = LD1(MAT_LD_F90); m.ld_fms = LD1(MAT_LD_FMS);
+        m.ld_norm = LD1(MAT_LD_NORM);
 #undef LD1
 #undef LD3
         return m;
@@ -147,6 +183,9 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
     m.metallic = GA1(MAT_METALLIC); m.alpha_d = GA1(MAT_ALPHA_D); m.alpha_g = GA1(MAT_ALPHA_G);
     m.ior = GA1(MAT_IOR); m.kd = GA1(MAT_KD); m.ks = GA1(MAT_KS);
     m.shininess = GA1(MAT_SHININESS); m.ambient = GA1(MAT_AMBIENT); m.ao = GA1(MAT_AO);
+    m.ms_kc = GA3(MAT_MS_KC); m.ms_f0 = GA3(MAT_MS_F0); m.ms_r = GA1(MAT_MS_R);
+    m.ld_f0 = GA1(MAT_LD_F0); m.ld_f90 = GA1(MAT_LD_F90); m.ld_fms = GA1(MAT_LD_FMS);
+    m.ld_norm = GA1(MAT_LD_NORM);
 #undef GA1
 #undef GA3
     return m;
@@ -192,6 +231,22 @@ static PBRVIZ_FN REAL model_G_vis(REAL NoL, REAL NoV, MaterialParams m, REAL* Vi
     *Vis_out = Vis;
     return G;
 }
+
+#if MODEL_DIFFUSE == DIFFUSE_LAYERED
+/* the dielectric specular albedo under which the layered diffuse sits:
+ * F0' (E - B) + f90' B plus the compiled compensation (multiscatter.py's
+ * layered_spec_albedo) */
+static PBRVIZ_FN REAL ms_layered_spec(REAL cE, REAL B, MaterialParams m)
+{
+    REAL Es = m.ld_f0 * ((1.0f - cE) - B) + m.ld_f90 * B;
+#if MODEL_MS == MS_KULLA_CONTY
+    Es = Es + m.ld_fms * cE;
+#elif MODEL_MS == MS_SCALE
+    Es = Es * (1.0f + m.ld_f0 * (cE / fmax(1.0f - cE, PBRVIZ_MS_E_MIN)));
+#endif
+    return Es;
+}
+#endif
 
 /* f_r(wi, wo) of the compiled model, and its D, G and F for eval_terms.
  * G is reported as the masking-shadowing factor (V * 4 NoL NoV for the
@@ -266,8 +321,30 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
     REAL3 F = model_fresnel(VoH, m);
 
     REAL3 fr = r3_scale(F, D * Vis);
+#if MODEL_MS_TABLE != 0
+    /* energy compensation: 1 - E of the tabulated single-scattering albedo at
+     * both cosines (the table holds 1 - E: exact where E is close to 1) */
+    REAL cEo = ms_bilinear(MS_1ME, NoV, m.ms_r), cEi = ms_bilinear(MS_1ME, NoL, m.ms_r);
+#endif
+#if MODEL_MS == MS_KULLA_CONTY
+    fr = r3_add(fr, r3_scale(m.ms_kc, cEo * cEi));                    /* Kulla & Conty 2017 */
+#elif MODEL_MS == MS_SCALE
+    /* Fdez-Aguera 2019 / Filament: 1 + F0 (1/E - 1), 1/E - 1 = (1 - E)/E */
+    fr = r3_mul(fr, r3_add(r3_splat(1.0f), r3_scale(m.ms_f0, cEo / fmax(1.0f - cEo, PBRVIZ_MS_E_MIN))));
+#elif MODEL_MS != MS_NONE
+#error "MODEL_MS must be MS_NONE, MS_KULLA_CONTY or MS_SCALE"
+#endif
     if (MODEL_DIFFUSE == DIFFUSE_LAMBERT) fr = r3_add(fr, r3_scale(f_lambert(m.albedo), 1.0f - m.metallic));
     else if (MODEL_DIFFUSE == DIFFUSE_SEED) fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
+#if MODEL_DIFFUSE == DIFFUSE_LAYERED
+    {
+        REAL Bo = ms_bilinear(MS_B, NoV, m.ms_r), Bi = ms_bilinear(MS_B, NoL, m.ms_r);
+        /* 1 - Es >= 0: VTK's clamps give E > 1 (and B > E) at mu -> 0 */
+        REAL w = (1.0f - m.metallic) * fmax(1.0f - ms_layered_spec(cEo, Bo, m), 0.0f)
+                                     * fmax(1.0f - ms_layered_spec(cEi, Bi, m), 0.0f);
+        fr = r3_add(fr, r3_scale(m.albedo, w * m.ld_norm));            /* Kulla & Conty 2017 layering */
+    }
+#endif
 
     *D_out = where(live, D, 0.0f); *G_out = where(live, G, 0.0f); *F_out = r3_where(live, F, zero3);
     return r3_where(live, fr, zero3);

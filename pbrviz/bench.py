@@ -189,6 +189,38 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
     return n_eval
 
 
+def _energy_paths(report: BenchReport, quick: bool, repeat: int):
+    """Energy compensation (issue 14): the 4-light sphere grid frame shaded by the
+    specialised wide kernel with each compensation, against "none" (same run)."""
+    import pbrviz
+    from .cl.shade import shade_wide_cl
+    from .render.visibility import gbuffer
+    from .scene import load_scene
+
+    w, h = (480, 270) if quick else (1920, 1080)
+    scene = load_scene("spheres")
+    gb = gbuffer(scene, backend="opencl", width=w, height=h)
+    gb.position = np.asarray(gb.position, np.float32)
+    gb.normal = np.asarray(gb.normal, np.float32)
+    base = pbrviz.model("learnopengl")
+    variants = {"none": base, "kulla-conty": base.replace(multiscatter="kulla-conty"),
+                "scale": base.replace(multiscatter="scale"), "layered diffuse": base.replace(diffuse="layered"),
+                "kulla-conty + layered": base.replace(multiscatter="kulla-conty", diffuse="layered")}
+    times = {}
+    for label, m in variants.items():
+        table, lights, frame, dd = _shade_inputs(scene, gb, m)
+        fn = lambda: shade_wide_cl(gb, table, lights, frame, m, dd)  # noqa: E731
+        fn()  # build
+        times[label] = time_call(fn, repeat=repeat, warmup=0)
+    for label, t in times.items():
+        report.add(f"energy: learnopengl, multiscatter/diffuse {label}", "energy", t, None,
+                   f"{w}x{h} spheres, 4 point lights, wide specialised; {t / times['none']:.3f} x none")
+    report.ratios["kulla_conty_vs_none"] = times["kulla-conty"] / times["none"]
+    report.ratios["scale_vs_none"] = times["scale"] / times["none"]
+    report.ratios["layered_vs_none"] = times["layered diffuse"] / times["none"]
+    report.ratios["kulla_conty_layered_vs_none"] = times["kulla-conty + layered"] / times["none"]
+
+
 def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     """256 windowed point lights over the sphere grid: per-tile culling against none."""
     import pbrviz
@@ -387,6 +419,7 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
     steps = [("peak", lambda: _peak_flops(report, quick)),
              ("shading", lambda: _shading_paths(report, quick, rep)),
              ("culling", lambda: _culling_paths(report, quick, rep)),
+             ("energy compensation", lambda: _energy_paths(report, quick, rep)),
              ("frames", lambda: _frame_paths(report, quick, rep)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),
              ("lobe resolution", lambda: _lobe_paths(report, quick)),

@@ -68,6 +68,17 @@ BVH_TFAR_SCALE_F32 = 1.0 + 2.0 * (3 * 2.0 ** -24 / (1.0 - 3 * 2.0 ** -24))
 #: The same guard for the float64 reference traversal (pbrviz.render.bvh).
 BVH_TFAR_SCALE_F64 = 1.0 + 2.0 * (3 * 2.0 ** -53 / (1.0 - 3 * 2.0 ** -53))
 
+#: Energy compensation (pbrviz.brdf.multiscatter): the scale compensation
+#: divides by the tabulated albedo E(mu_o); below this E (grazing views of the
+#: seed's strongly shadowing Schlick-GGX, E < 1e-4 for mu < ~0.005) the factor
+#: 1/E is held, so the lobe (~0 there) times it stays finite.
+MS_E_MIN = 1.0e-4
+
+#: Kulla-Conty and the layered diffuse divide by 1 - E_avg (1 - Es_avg), which
+#: goes to 0 for a perfect mirror; their numerators vanish faster (1 - E)^2,
+#: so the host clamps the denominator here (float64, material row).
+MS_ONE_MINUS_AVG_MIN = 1.0e-6
+
 PI = math.pi
 INV_PI = 1.0 / math.pi
 
@@ -83,6 +94,6 @@ def cl_defines() -> dict[str, str]:
     names = [
         "ALPHA_MIN", "FILAMENT_MIN_ROUGHNESS", "FILAMENT_MIN_NOV", "SEED_SPEC_EPS",
         "SEED_D_DENOM_MIN", "VTK_DOT_MIN", "VTK_D_DENOM_MIN", "COS_DIV_MIN", "LEN2_MIN",
-        "POINT_LIGHT_MIN_DIST2",
+        "POINT_LIGHT_MIN_DIST2", "MS_E_MIN",
     ]
     return {f"PBRVIZ_{n}": f"{globals()[n]:.8e}f" for n in names}

@@ -197,11 +197,12 @@ _CHOICES = {
     "D": ("ggx", "ggx-textbook", "ggx-seed", "beckmann", "ggx-vtk"),
     "G": ("smith-separable", "smith-correlated", "smith-correlated-fast", "schlick-ggx", "vtk", "none"),
     "F": ("schlick", "dielectric", "conductor", "exact", "one"),
-    "diffuse": ("none", "lambert", "seed"),
+    "diffuse": ("none", "lambert", "seed", "layered"),
     "horizon": ("zero", "seed", "vtk", "filament"),
     "denominator": ("exact", "seed"),
     "alpha_g": ("alpha", "roughness", "k-direct", "k-ibl"),
     "f90": ("one", "occlusion", "occlusion-edge-tint"),
+    "multiscatter": ("none", "kulla-conty", "scale"),
 }
 
 # the names kernels/brdf.cl gives the same choices
@@ -212,9 +213,10 @@ _CL_CODES = {
     "G": ("G_SMITH_SEPARABLE", "G_SMITH_CORRELATED", "G_SMITH_CORRELATED_FAST", "G_SCHLICK_GGX",
           "G_VTK", "G_NONE"),
     "F": ("F_SCHLICK", "F_DIELECTRIC", "F_CONDUCTOR", "F_EXACT_MIX", "F_ONE"),
-    "diffuse": ("DIFFUSE_NONE", "DIFFUSE_LAMBERT", "DIFFUSE_SEED"),
+    "diffuse": ("DIFFUSE_NONE", "DIFFUSE_LAMBERT", "DIFFUSE_SEED", "DIFFUSE_LAYERED"),
     "horizon": ("HORIZON_ZERO", "HORIZON_SEED", "HORIZON_VTK", "HORIZON_FILAMENT"),
     "denominator": ("DENOM_EXACT", "DENOM_SEED"),
+    "multiscatter": ("MS_NONE", "MS_KULLA_CONTY", "MS_SCALE"),
 }
 _CL_MACRO = {"kind": "MODEL_KIND", "D": "MODEL_D", "G": "MODEL_G", "F": "MODEL_F",
              "diffuse": "MODEL_DIFFUSE", "horizon": "MODEL_HORIZON", "denominator": "MODEL_DENOM"}
@@ -233,12 +235,21 @@ class BRDFModel:
     D : ggx | ggx-textbook | ggx-seed | beckmann | ggx-vtk (VTK's float32 operation order)
     G : smith-separable | smith-correlated | smith-correlated-fast | schlick-ggx | vtk | none
     F : schlick | dielectric | conductor | exact (dielectric/conductor mixed by metallic) | one
-    diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic))
+    diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic)) |
+        layered (Lambert weighted by (1 - Es(mu_o))(1 - Es(mu_i)) / (1 - Es_avg), Es the
+        specular albedo: energy-conserving, Kulla & Conty 2017; :mod:`pbrviz.brdf.multiscatter`)
     horizon : how cosines at or below 0 are answered (zero | seed | vtk | filament)
     denominator : exact 4 NoL NoV, or the seed's 4 NoL NoV + 0.0001
     alpha_g : what G receives: alpha, roughness (VTK), k-direct or k-ibl (Schlick-GGX)
     f90 : Schlick's grazing reflectance: one, occlusion (clamp(16.5 sum F0)), occlusion-edge-tint (VTK)
     min_roughness : perceptual roughness floor of the model (Filament 0.045)
+    multiscatter : multiple-scattering energy compensation of the specular lobe:
+        none (single scattering) | kulla-conty (added lobe, Kulla & Conty 2017) |
+        scale (specular x (1 + F0 (1/E(mu_o) - 1)), Fdez-Aguera 2019 / Filament).
+        Microfacet models with a shipped albedo table only
+        (:data:`pbrviz.brdf.multiscatter.VARIANTS`); Phong models refuse it.
+
+    The allowed values of every choice: :meth:`options`.
     """
 
     name: str
@@ -252,6 +263,7 @@ class BRDFModel:
     alpha_g: str = "alpha"
     f90: str = "one"
     min_roughness: float = 0.0
+    multiscatter: str = "none"
     reciprocal: bool = True
     energy_conserving: bool = True
     description: str = ""
@@ -263,6 +275,26 @@ class BRDFModel:
                 raise ValueError(f"BRDFModel {key}={v!r} is not one of: {', '.join(allowed)}")
         if not 0.0 <= self.min_roughness <= 1.0:
             raise ValueError(f"BRDFModel min_roughness must be in [0, 1], got {self.min_roughness}")
+        if self.uses_albedo_table:
+            from .brdf.multiscatter import variant_of
+
+            variant_of(self)  # ValueError for Phong models and lobes without a table
+
+    @staticmethod
+    def options() -> dict[str, tuple[str, ...]]:
+        """Every choice field and its allowed values (for UIs and CLIs).
+
+        Examples
+        --------
+        >>> BRDFModel.options()["multiscatter"]
+        ('none', 'kulla-conty', 'scale')
+        """
+        return dict(_CHOICES)
+
+    @property
+    def uses_albedo_table(self) -> bool:
+        """True when the model reads the albedo tables (a compensation or the layered diffuse)."""
+        return self.multiscatter != "none" or self.diffuse == "layered"
 
     def replace(self, **changes) -> "BRDFModel":
         """A copy with some choices changed; the name gets a ``+`` suffix unless given."""
@@ -272,7 +304,13 @@ class BRDFModel:
 
     def cl_defines(self) -> dict[str, str]:
         """The model's choices as the ``-D`` defines kernels/brdf.cl expects."""
-        return {_CL_MACRO[k]: _CL_CODES[k][_CHOICES[k].index(getattr(self, k))] for k in _CL_MACRO}
+        d = {_CL_MACRO[k]: _CL_CODES[k][_CHOICES[k].index(getattr(self, k))] for k in _CL_MACRO}
+        if self.uses_albedo_table:  # absent: MS_NONE and no table (kernels/brdf.cl)
+            from .brdf.multiscatter import TABLE_CODES, variant_of
+
+            d["MODEL_MS"] = _CL_CODES["multiscatter"][_CHOICES["multiscatter"].index(self.multiscatter)]
+            d["MODEL_MS_TABLE"] = str(TABLE_CODES[variant_of(self)])
+        return d
 
 
 _PRESETS = {
@@ -397,6 +435,10 @@ def material_params(model_, material: Material) -> np.ndarray:
     p[MAT["shininess"]] = material.shininess
     p[MAT["ambient"]] = material.ambient_strength
     p[MAT["ao"]] = material.ao
+    if m.uses_albedo_table:
+        from .brdf.multiscatter import ms_row
+
+        ms_row(m, material, p)
     return p
 
 

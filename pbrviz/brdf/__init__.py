@@ -13,6 +13,7 @@ from .geometry import (G1_schlick_ggx, G1_smith_ggx, G_schlick_ggx, G_smith_corr
                        G_smith_separable, Lambda_ggx, V_smith_correlated,
                        V_smith_correlated_fast, V_smith_separable, V_vtk, k_schlick_direct,
                        k_schlick_ibl)
+from .multiscatter import ms_bilinear
 from .ndf import D_beckmann, D_ggx, D_ggx_seed, D_ggx_textbook, D_ggx_vtk
 from .phong import blinn_phong_norm, blinn_phong_specular, phong_norm, phong_specular
 
@@ -24,5 +25,6 @@ __all__ = [
     "F_schlick", "F_dielectric", "F_conductor",
     "f_lambert", "kD_seed",
     "phong_specular", "blinn_phong_specular", "phong_norm", "blinn_phong_norm",
+    "ms_bilinear",
     "eval_model",
 ]

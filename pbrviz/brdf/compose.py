@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import (COS_DIV_MIN, FILAMENT_MIN_NOV, INV_PI, LEN2_MIN, SEED_SPEC_EPS,
+from ..constants import (COS_DIV_MIN, FILAMENT_MIN_NOV, INV_PI, LEN2_MIN, MS_E_MIN, SEED_SPEC_EPS,
                          VTK_DOT_MIN)
 from . import diffuse, fresnel, geometry, ndf, phong
 from ._util import col, f64
@@ -18,10 +18,13 @@ __all__ = ["eval_model"]
 _TINY = np.finfo(np.float32).tiny
 
 # material table layout: the same numbers as kernels/brdf.cl MAT_*
-MAT_STRIDE = 24
+MAT_STRIDE = 36
 MAT = dict(albedo=slice(0, 3), metallic=3, alpha_d=4, alpha_g=5, f0=slice(6, 9),
            f90=slice(9, 12), eta=slice(12, 15), k=slice(15, 18), ior=18, kd=19, ks=20,
-           shininess=21, ambient=22, ao=23)
+           shininess=21, ambient=22, ao=23,
+           # energy compensation (pbrviz.brdf.multiscatter.ms_row; zero without it)
+           ms_r=24, ms_kc=slice(25, 28), ms_f0=slice(28, 31), ld_f0=31, ld_f90=32, ld_fms=33,
+           ld_norm=34)  # 35: padding
 
 
 def _dot(a, b):
@@ -164,9 +167,32 @@ def eval_model(wi, wo, n, params, model):
     F = model_fresnel(model, VoH, p)
 
     f = col(D * Vis) * F
+    if model.uses_albedo_table:  # energy compensation (pbrviz.brdf.multiscatter)
+        from . import multiscatter as ms_
+
+        variant = ms_.variant_of(model)
+        cE, tB = ms_.one_minus_E(variant), ms_.albedo_table(variant).B
+        r = p[..., MAT["ms_r"]]
+        cEo, cEi = ms_.ms_bilinear(cE, NoV, r), ms_.ms_bilinear(cE, NoL, r)   # 1 - E(mu)
+    ms = model.multiscatter
+    if ms == "kulla-conty":
+        f = f + p[..., MAT["ms_kc"]] * col(cEo * cEi)
+    elif ms == "scale":
+        f = f * (1.0 + p[..., MAT["ms_f0"]] * col(cEo / np.maximum(1.0 - cEo, MS_E_MIN)))
+    elif ms != "none":
+        raise ValueError(f"unknown multiscatter {ms!r}")
     dn = model.diffuse
     if dn == "lambert":
         f = f + col(1.0 - metallic) * diffuse.f_lambert(albedo)
     elif dn == "seed":
         f = f + diffuse.kD_seed(F, metallic) * diffuse.f_lambert(albedo)
+    elif dn == "layered":
+        Bo, Bi = ms_.ms_bilinear(tB, NoV, r), ms_.ms_bilinear(tB, NoL, r)
+        f0, f90, fms = p[..., MAT["ld_f0"]], p[..., MAT["ld_f90"]], p[..., MAT["ld_fms"]]
+        Es_o = ms_.layered_spec_albedo(model, cEo, Bo, f0, f90, fms)
+        Es_i = ms_.layered_spec_albedo(model, cEi, Bi, f0, f90, fms)
+        w = (1.0 - metallic) * np.maximum(1.0 - Es_o, 0.0) * np.maximum(1.0 - Es_i, 0.0)  # VTK: E > 1 at mu -> 0
+        f = f + albedo * col(w * p[..., MAT["ld_norm"]])
+    elif dn != "none":
+        raise ValueError(f"unknown diffuse {dn!r}")
     return done(f, D, G, F)

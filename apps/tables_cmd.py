@@ -1,0 +1,79 @@
+"""``pbrviz tables``: regenerate or check the energy-compensation albedo tables
+(a thin layer over :mod:`pbrviz.brdf.multiscatter`)."""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["add_parser", "multiscatter_model"]
+
+
+def multiscatter_model(name, multiscatter, scene=None):
+    """``name`` (or the scene's model when None) with ``multiscatter`` applied;
+    ValueError (one line) where it does not apply (Phong models, no table)."""
+    import pbrviz
+
+    if multiscatter in (None, "none"):
+        return name
+    if name is None:
+        name = pbrviz.load_scene(scene).model if scene is not None else None
+    return pbrviz.model(name).replace(multiscatter=multiscatter)
+
+
+def add_multiscatter_arg(p):
+    """``--multiscatter`` for every command that takes ``--model``/``--models``."""
+    import pbrviz
+
+    p.add_argument("--multiscatter", default="none", choices=pbrviz.BRDFModel.options()["multiscatter"],
+                   help="multiple-scattering energy compensation of the microfacet models: none (default), "
+                        "kulla-conty (added lobe) or scale (specular x (1 + F0 (1/E - 1)))")
+
+
+def _cmd_tables(args):
+    from pbrviz.brdf import multiscatter as ms
+
+    if args.check:
+        worst, err = ms.check_tables(n_points=args.points)
+        print(f"recomputed {args.points} entries per variant: max |recomputed - shipped| = {worst:.2e} "
+              f"(quadrature error estimate <= {err:.2e})")
+        if worst > 1e-9:
+            raise ValueError(f"the shipped tables differ from a recomputation by {worst:.2e} (> 1e-9): "
+                             "regenerate them with 'pbrviz tables'")
+        return
+    if args.header:
+        print(f"wrote {ms.write_header()}")
+        return
+    names = None
+    if args.variants:
+        names = [v.strip() for v in args.variants.split(",") if v.strip()]
+    t0 = time.perf_counter()
+
+    def progress(i, n, name):
+        if i % 32 == 0 or i == n:
+            print(f"  {name}: {i}/{n} roughness columns, {time.perf_counter() - t0:.0f} s", flush=True)
+
+    for p in ms.write_tables(variants=names, progress=progress):
+        print(f"wrote {p}")
+
+
+def add_parser(subparsers):
+    """Register ``pbrviz tables`` on an argparse subparsers object."""
+    from pbrviz.brdf import multiscatter as ms
+
+    p = subparsers.add_parser(
+        "tables", help="regenerate or check the energy-compensation albedo tables",
+        description="Compute the directional albedo tables E(mu, r) (F = 1) and B(mu, r) (F = (1 - v.h)^5) "
+                    f"of every specular variant ({', '.join(ms.VARIANTS)}) in float64 with "
+                    "directional_albedo's Gauss-Legendre rule, and write data/ms_albedo.npz and "
+                    "kernels/ms_tables.h (the same numbers as float32 constants). About 2 minutes per variant.",
+        epilog="example: pbrviz tables --check")
+    p.add_argument("--check", action="store_true",
+                   help="recompute a few random entries per variant and compare with the shipped ones "
+                        "(quick; writes nothing; exit 2 when they differ)")
+    p.add_argument("--points", type=int, default=4, help="entries per variant for --check (default 4)")
+    p.add_argument("--header", action="store_true",
+                   help="only rewrite kernels/ms_tables.h from data/ms_albedo.npz (no quadrature)")
+    p.add_argument("--variants", default=None, metavar="A,B",
+                   help="recompute only these variants (the others are kept)")
+    p.set_defaults(func=_cmd_tables)
+    return p
