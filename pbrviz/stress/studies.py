@@ -216,6 +216,27 @@ def _guards():
                                         max_rel_change=v, where=at,
                                         at_limit="d < 1e-4 is treated as d = 1e-4: a light on the surface gives "
                                                  "irradiance I * 1e8 (finite); with I > 3.4e30 that overflows float32")
+    # MS_E_MIN: the scale compensation's (1 - E)/max(E, 1e-4) vs (1 - E)/E over every shipped table entry
+    from ..brdf import multiscatter as ms_
+
+    worst, at = 0.0, {}
+    for variant in ms_.VARIANTS:
+        t = ms_.albedo_table(variant)
+        cE = ms_.clamped_one_minus(t.E)
+        E = 1.0 - cE
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ch = np.where(E > 0, np.abs(ms_.scale_factor(cE) / (cE / E) - 1.0), 0.0)
+        ch = np.where(np.isfinite(ch), ch, 0.0)
+        i, j = np.unravel_index(int(np.argmax(ch)), ch.shape)
+        if ch[i, j] >= worst:
+            worst, at = float(ch[i, j]), dict(variant=variant, mu=float(t.mu[i]), roughness=float(t.r[j]))
+    n_low = sum(int(np.sum(1.0 - ms_.clamped_one_minus(ms_.albedo_table(v).E) < constants.MS_E_MIN))
+                for v in ms_.VARIANTS)
+    out["MS_E_MIN"] = dict(value=constants.MS_E_MIN,
+                           compares="scale compensation (1 - E)/max(E, 1e-4) vs (1 - E)/E on the albedo tables",
+                           max_rel_change=worst, where=at,
+                           at_limit=f"binds at {n_low} table entries (E < 1e-4: learnopengl at mu -> 0), "
+                                    "where the lobe itself is ~0")
     for name in constants.cl_defines():  # a guard added later without a comparison here: say so
         name = name.removeprefix("PBRVIZ_")
         if name not in out:
