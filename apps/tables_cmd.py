@@ -40,6 +40,15 @@ def _cmd_tables(args):
             raise ValueError(f"the shipped tables differ from a recomputation by {worst:.2e} (> 1e-9): "
                              "regenerate them with 'pbrviz tables'")
         return
+    if args.furnace:
+        for backend in ("numpy", "opencl"):
+            wf = ms.white_furnace(backend=backend)
+            print(f"white furnace, {backend}: max |E(mu) - 1| for r, mu in [0.05, 1] "
+                  "(directional_albedo, method gauss, F = 1, no diffuse)")
+            for name, rec in wf.items():
+                print(f"  {name:12s} " + "  ".join(f"{mode} {v:.1e} (r {r:g}, mu {mu:g})"
+                                                    for mode, (v, r, mu) in rec.items()))
+        return
     if args.header:
         print(f"wrote {ms.write_header()}")
         return
@@ -71,6 +80,9 @@ def add_parser(subparsers):
                    help="recompute a few random entries per variant and compare with the shipped ones "
                         "(quick; writes nothing; exit 2 when they differ)")
     p.add_argument("--points", type=int, default=4, help="entries per variant for --check (default 4)")
+    p.add_argument("--furnace", action="store_true",
+                   help="measure the white furnace max |E - 1| of every microfacet preset with each compensation, "
+                        "on both backends (about a minute; writes nothing)")
     p.add_argument("--header", action="store_true",
                    help="only rewrite kernels/ms_tables.h from data/ms_albedo.npz (no quadrature)")
     p.add_argument("--variants", default=None, metavar="A,B",

@@ -189,7 +189,7 @@ def ms_bilinear(t, mu, r):
     --------
     >>> import numpy as np
     >>> t = np.arange(N_MU * N_R, dtype=float).reshape(N_MU, N_R)
-    >>> float(ms_bilinear(t, 1.0, 1.0)) == t[-1, -1]
+    >>> bool(ms_bilinear(t, 1.0, 1.0) == t[-1, -1])
     True
     """
     t = np.asarray(t, dtype=np.float64)
@@ -486,6 +486,47 @@ def check_tables(*, n_points=6, seed=0):
             worst = max(worst, abs(E[0, 0] - t.E[i, j]), abs(B[0, 0] - t.B[i, j]))
             err = max(err, float(e[0, 0]))
     return worst, err
+
+
+#: the white-furnace grid of the issue: r and mu in [0.05, 1]
+FURNACE_R = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+FURNACE_MU = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+
+
+def white_furnace(*, presets=None, modes=("none", "kulla-conty", "scale"), backend="numpy",
+                  rs=FURNACE_R, mus=FURNACE_MU, samples=2 * 48 * 48):
+    """max |E(mu) - 1| over the grid for each microfacet preset and compensation.
+
+    E by :func:`pbrviz.directional_albedo` (``method="gauss"``, error ~1e-7)
+    with F = 1 and no diffuse (the white furnace). Returns
+    ``{preset: {mode: (max |E - 1|, r, mu)}}``; for ``"none"`` it is the
+    single-scattering loss.
+
+    Examples
+    --------
+    >>> wf = white_furnace(presets=["exact"], modes=["kulla-conty"], rs=[1.0], mus=[1.0])
+    >>> wf["exact"]["kulla-conty"][0] < 2e-3
+    True
+    """
+    from ..evaluate import directional_albedo
+    from ..models import MODELS, Material, model as get_model
+
+    names = [n for n in (presets or MODELS) if get_model(n).kind == "microfacet"]
+    out = {}
+    for name in names:
+        out[name] = {}
+        for mode in modes:
+            m = get_model(name).replace(F="one", diffuse="none", multiscatter=mode)
+            worst = (0.0, None, None)
+            for r in rs:
+                res = directional_albedo(m, Material(base_color=1.0, metallic=1.0, roughness=r), list(mus),
+                                         samples=samples, method="gauss", backend=backend)
+                d = np.abs(res.E[:, 0] - 1.0)
+                k = int(np.argmax(d))
+                if d[k] >= worst[0]:
+                    worst = (float(d[k]), float(r), float(mus[k]))
+            out[name][mode] = worst
+    return out
 
 
 def main(argv=None) -> int:

@@ -27,6 +27,14 @@ def _rot_small(w, ang, rng):
     return np.cos(ang)[:, None] * w + np.sin(ang)[:, None] * t
 
 
+#: energy-compensated models swept beside the presets (issue 14): their albedo-table
+#: lookups at the table's edges (r -> 0, r = 1, mu -> 0 and below the horizon)
+COMPENSATED_MODELS = tuple(get_model(n).replace(**kw) for n, kw in (
+    ("exact", dict(multiscatter="kulla-conty")), ("learnopengl", dict(multiscatter="scale")),
+    ("vtk", dict(multiscatter="kulla-conty", diffuse="layered")),
+    ("filament", dict(multiscatter="scale", diffuse="layered"))))
+
+
 def _model_regimes(rng, per, n_mat, quick):
     """(regime, valid, domain, [(Material, wi, wo, domain_mask)])"""
     def mats(rs, metal=None, **kw):

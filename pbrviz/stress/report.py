@@ -10,12 +10,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 import numpy as np
-from ..models import MODELS
+from ..models import MODELS, model as get_model
 
 from .conditioning import BACKENDS, C_OPS, FLAG_FACTOR, _eval_term, _stats
 from .terms import TERM_FUNCTIONS
 from .studies import _approximations, _d_near_peak, _energy, _guards
-from .composite import _eval_model_item, _model_regimes, composite_tolerance
+from .composite import COMPENSATED_MODELS, _eval_model_item, _model_regimes, composite_tolerance
 
 
 # --------------------------------------------------------------------------- the report
@@ -184,6 +184,10 @@ class StressReport:
                 parts.append(f"{b} {e['max_E']:.4f} at r={e['at']['roughness']:g}, mu={e['at']['mu']:g}"
                              + ("  GAIN" if e["gain"] else ""))
             L.append(f"  {name:12s} " + ";  ".join(parts))
+            for mode, by in rec.get("compensated", {}).items():
+                L.append(f"  {'':12s} {mode}: max |E - 1| " + ", ".join(
+                    f"{b} {e['max_dev']:.1e} (r={e['at']['roughness']:g}, mu={e['at']['mu']:g})"
+                    for b, e in by.items()))
         L.append("")
         L.append("guards: guarded vs unguarded (float64), max relative change and where")
         for name, g in self.guards.items():
@@ -257,14 +261,17 @@ def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None 
                 rows.append(_stats(outs[b], ref, expl, case.valid, case.domain, case.nat, b, spec.name, case.regime))
     mrng = np.random.default_rng([seed, 1000])
     regimes = _model_regimes(mrng, per, n_mat, quick)
-    for j, mname in enumerate(MODELS):
-        report(0.45 + 0.35 * j / len(MODELS), f"f_r[{mname}]")
+    swept = MODELS + COMPENSATED_MODELS
+    for j, m_ in enumerate(swept):
+        mname = m_ if isinstance(m_, str) else m_.name
+        m_ = get_model(m_)
+        report(0.45 + 0.35 * j / len(swept), f"f_r[{mname}]")
         for regime, valid, dom_ok, items in regimes:
             acc = {b: [] for b in BACKENDS}
             refs, expls, doms, nats, tols = [], [], [], [], []
             for mat, wi, wo, dmask in items:
-                tols.append(np.full(wi.shape[0], composite_tolerance(mname, mat)))
-                outs, ref, expl = _eval_model_item(mname, mat, wi, wo)
+                tols.append(np.full(wi.shape[0], composite_tolerance(m_, mat)))
+                outs, ref, expl = _eval_model_item(m_, mat, wi, wo)
                 for b in BACKENDS:
                     acc[b].append(outs[b])
                 refs.append(ref)
