@@ -373,8 +373,9 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
         with np.errstate(invalid="ignore", divide="ignore"):
             V = -P / np.linalg.norm(P, axis=-1, keepdims=True)
         ibl = vtk_ibl.vtk_ibl_radiance(s2, N @ Rv, np.nan_to_num(V) @ Rv, mid)
-        img, img_c, img_f = (_vtk_bytes(x + ibl, im, cov) for x, im in
-                             ((lin, img), (lin_c, img_c), (lin_f, img_f)))
+        back = vtk_ibl.vtk_background(s2, w, h)   # VTK's skybox, or the background colour
+        img, img_c, img_f = (_vtk_bytes(x + ibl, np.where(cov[..., None], im, back), cov)
+                             for x, im in ((lin, img), (lin_c, img_c), (lin_f, img_f)))
         env_desc = repr(env) if not isinstance(env, np.ndarray) else f"array {env.shape}"
         ibl_info = {**vtk_ibl.VTK_IBL, "anisotropy": vtk_ibl.ENV_ANISOTROPY}
     t2 = time.perf_counter()

@@ -195,7 +195,8 @@ def test_crosscheck_builtin_environments(name):
     ibl = pytest.importorskip("pbrviz.ibl")
     from pbrviz.crosscheck import crosscheck
 
-    rep = crosscheck(_env_scene(ibl.Environment(map=name, resolution=32, background=False)),
+    bg = name == "sky"        # drawn behind the scene (VTK: a vtkSkybox; pbrviz: vtk_background)
+    rep = crosscheck(_env_scene(ibl.Environment(map=name, resolution=32, background=bg)),
                      size=(72, 72))
     assert rep.interior_pixels > 1500
     assert rep.environment is not None and rep.ibl["prefilter_levels"] == 5
@@ -205,6 +206,9 @@ def test_crosscheck_builtin_environments(name):
         assert rep.identical_fraction >= 0.999
     else:
         assert rep.identical_fraction >= 0.9
+    if bg:  # the image's top rows are background: VTK's skybox, orientation and gamma included
+        d = np.abs(rep.vtk_image[:6].astype(int) - rep.pbrviz_image[:6].astype(int)).max(-1)
+        assert rep.vtk_image[:6].std() > 2 and np.mean(d <= 1) >= 0.99
 
 
 def test_bright_patch_lands_where_pbrviz_says():

@@ -97,7 +97,8 @@ __all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample
            "vtk_sh_irradiance", "equirect_mips", "equirect_sample_lod", "cube_face_dirs",
            "vtk_prefilter", "cube_sample_lod", "VTKIBLTables", "vtk_ibl_tables", "shade_vtk_ibl",
            "prefilter_samples", "vtk_ibl_radiance", "environment_parts", "vtk_environment_texture",
-           "apply_environment", "remove_environment", "vtk_gpu_tables", "ENV_ANISOTROPY"]
+           "apply_environment", "remove_environment", "vtk_gpu_tables", "ENV_ANISOTROPY",
+           "vtk_background"]
 
 #: VTK 9.7's IBL parameters (defaults of vtkPBRLUTTexture, vtkPBRPrefilterTexture,
 #: vtkOpenGLPolyDataMapper), as this module reproduces them.
@@ -727,6 +728,31 @@ def vtk_ibl_radiance(scene, N, V, material_id, *, tables: VTKIBLTables | None = 
     return out
 
 
+def vtk_background(scene, width: int, height: int) -> np.ndarray:
+    """The environment as VTK's skybox draws it behind the scene: (H, W, 3) uint8, row 0 top.
+
+    vtkOpenGLSkybox's spherical projection: the pixel's view ray d, looked up
+    at M d in the map's level 0 (``textureLod(..., 0.0)``, bilinear, repeat)
+    with u = atan(z, x)/2pi + 1/2, v = atan(y, |xz|)/pi + 1/2, then its gamma
+    correction pow(x, 1/2.2). Pixels of a scene without a background get the
+    scene's background colour.
+    """
+    from .shade_np import encode_gamma, quantize8
+
+    env = getattr(scene, "environment", None)
+    W, H = int(width), int(height)
+    if env is None or not environment_parts(env)[2]:
+        bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
+        return np.broadcast_to(quantize8(bg), (H, W, 3)).copy()
+    L, frame, _ = environment_parts(env)
+    _, d = scene.camera.rays(W, H)
+    d = _unit(d @ vtk_environment_matrix(frame).T)
+    s = np.arctan2(d[..., 2], d[..., 0]) / (2.0 * np.pi) + 0.5
+    t = np.arctan2(d[..., 1], np.hypot(d[..., 0], d[..., 2])) / np.pi + 0.5
+    c = _bilinear_repeat(equirect_mips(L)[0], s, t)
+    return quantize8(encode_gamma(c, 1.0 / 2.2))
+
+
 # ----------------------------------------------------------------------------- the VTK side
 
 def environment_parts(env):
@@ -771,7 +797,12 @@ def apply_environment(plotter, env, *, anisotropy: float | None = None) -> None:
     """Light ``plotter``'s renderer with ``env`` through VTK's IBL (``set_environment_texture``).
 
     The rotation / up axis go in as the environment rotation matrix
-    (:func:`vtk_environment_matrix`), the background flag as ``show_background``.
+    (:func:`vtk_environment_matrix`). With ``env.background`` the map is drawn
+    behind the scene as a ``vtkSkybox`` with spherical projection (the same
+    equirectangular mapping and rotation matrix as the lighting) and gamma
+    correction on, so the background is encoded like VTK's PBR output;
+    PyVista's ``show_background`` only sets a background texture, which VTK
+    draws only with TexturedBackground on, and then as a flat image.
     """
     L, frame, bg = environment_parts(env)
     M = vtk_environment_matrix(frame)
@@ -781,15 +812,22 @@ def apply_environment(plotter, env, *, anisotropy: float | None = None) -> None:
         # matrix, uploaded to GLSL transposed: handing it M^T makes the lookup M d
         # (checked with a map holding one bright patch, rotated by 90 degrees).
         kw["rotation"] = M.T
-    plotter.set_environment_texture(vtk_environment_texture(L, anisotropy=anisotropy), is_srgb=False,
-                                    show_background=bg, **kw)
+    tex = vtk_environment_texture(L, anisotropy=anisotropy)
+    plotter.set_environment_texture(tex, is_srgb=False, show_background=False, **kw)
+    if bg:
+        sky = tex.to_skybox(projection="sphere")
+        sky.GammaCorrectOn()
+        plotter.renderer.AddActor(sky)
+        plotter.renderer._pbrviz_skybox = sky
 
 
 def remove_environment(plotter) -> None:
     """Switch IBL and the environment background off again (before value passes)."""
-    plotter.renderer.UseImageBasedLightingOff()
-    plotter.renderer.SetBackgroundTexture(None)
-    plotter.renderer.TexturedBackgroundOff()
+    ren = plotter.renderer
+    ren.UseImageBasedLightingOff()
+    sky = getattr(ren, "_pbrviz_skybox", None)
+    if sky is not None:
+        ren.RemoveActor(sky)
 
 
 def vtk_gpu_tables(env, *, anisotropy: float | None = None) -> dict:
