@@ -79,6 +79,24 @@ Orientation
     ``vtkRenderer::SetEnvironmentRotationMatrix`` (envMatrix = view-to-world
     times that matrix): :func:`vtk_environment_matrix`.
 
+Where each number is (VTK tag v9.7.0, ``Rendering/OpenGL2/`` unless said)
+    LUT size/samples ``vtkPBRLUTTexture.h:64-65``, RG16 ``vtkPBRLUTTexture.cxx:56``,
+    k = r²/2 ``:117``; prefilter levels/samples/half ``vtkPBRPrefilterTexture.h:114-118``,
+    RGB16F ``vtkPBRPrefilterTexture.cxx:99``, saTexel ``:121``, mip level ``:187``,
+    0.1591/0.3183 ``:229``, face directions ``:235``, roughness k/5 ``:327``, sample
+    count ``:333``; SH ``Filters/General/vtkSphericalHarmonics.cxx:72,100,147``, chosen
+    in ``vtkOpenGLRenderer.cxx:350-384``; shader ``vtkOpenGLPolyDataMapper.cxx``:
+    max level ``:985``, textureLod ``:1073``, multiple scattering ``:1500-1510``, SH
+    uniforms ``:3052-3060``, envMatrix ``:3211-3216``, seamless cube maps ``:3587``;
+    vtkTexture's anisotropy 4 ``Rendering/Core/vtkTexture.cxx:30``.
+
+Measured agreement (VTK 9.7.2, Mesa llvmpipe; README "VTK's image-based lighting")
+    On VTK's own surface, interior pixels of four spheres (r = 0.05 .. 1), 128² image,
+    128-row built-in maps: uniform 100 % byte-identical; studio 98.2 %, sky 96.9 %
+    identical, 100 % within 1 level (ΔE2000 mean 0.011 / 0.013). With vtkTexture's
+    default anisotropy 4 instead of :data:`ENV_ANISOTROPY` = 1: 92-93 % within 2 levels,
+    up to 52 levels off near the sun (see :data:`ENV_ANISOTROPY`).
+
 What the reproduction cannot do exactly: the GPU's own rounding (float32
 shading, pow, the half-float and unorm16 stores, llvmpipe's texture-filter
 arithmetic) and its seamless-cube corner rule (here: the missing texel of a
@@ -98,7 +116,7 @@ __all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample
            "vtk_prefilter", "cube_sample_lod", "VTKIBLTables", "vtk_ibl_tables", "shade_vtk_ibl",
            "prefilter_samples", "vtk_ibl_radiance", "environment_parts", "vtk_environment_texture",
            "apply_environment", "remove_environment", "vtk_gpu_tables", "ENV_ANISOTROPY",
-           "vtk_background"]
+           "vtk_background", "vtk_background_linear", "vtk_environment_pass"]
 
 #: VTK 9.7's IBL parameters (defaults of vtkPBRLUTTexture, vtkPBRPrefilterTexture,
 #: vtkOpenGLPolyDataMapper), as this module reproduces them.
@@ -728,29 +746,56 @@ def vtk_ibl_radiance(scene, N, V, material_id, *, tables: VTKIBLTables | None = 
     return out
 
 
-def vtk_background(scene, width: int, height: int) -> np.ndarray:
-    """The environment as VTK's skybox draws it behind the scene: (H, W, 3) uint8, row 0 top.
+def vtk_background_linear(scene, width: int, height: int) -> np.ndarray | None:
+    """The environment as VTK's skybox looks it up behind the scene, linear (H, W, 3); None without.
 
     vtkOpenGLSkybox's spherical projection: the pixel's view ray d, looked up
     at M d in the map's level 0 (``textureLod(..., 0.0)``, bilinear, repeat)
-    with u = atan(z, x)/2pi + 1/2, v = atan(y, |xz|)/pi + 1/2, then its gamma
-    correction pow(x, 1/2.2). Pixels of a scene without a background get the
-    scene's background colour.
+    with u = atan(z, x)/2pi + 1/2, v = atan(y, |xz|)/pi + 1/2.
     """
-    from .shade_np import encode_gamma, quantize8
-
     env = getattr(scene, "environment", None)
-    W, H = int(width), int(height)
     if env is None or not environment_parts(env)[2]:
-        bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
-        return np.broadcast_to(quantize8(bg), (H, W, 3)).copy()
+        return None
     L, frame, _ = environment_parts(env)
-    _, d = scene.camera.rays(W, H)
+    _, d = scene.camera.rays(int(width), int(height))
     d = _unit(d @ vtk_environment_matrix(frame).T)
     s = np.arctan2(d[..., 2], d[..., 0]) / (2.0 * np.pi) + 0.5
     t = np.arctan2(d[..., 1], np.hypot(d[..., 0], d[..., 2])) / np.pi + 0.5
-    c = _bilinear_repeat(equirect_mips(L)[0], s, t)
+    return _bilinear_repeat(equirect_mips(L)[0], s, t)
+
+
+def vtk_background(scene, width: int, height: int) -> np.ndarray:
+    """The background VTK draws: (H, W, 3) uint8, row 0 top.
+
+    With a background environment, :func:`vtk_background_linear` through the
+    skybox's gamma correction pow(x, 1/2.2); otherwise the scene's background colour.
+    """
+    from .shade_np import encode_gamma, quantize8
+
+    c = vtk_background_linear(scene, width, height)
+    if c is None:
+        bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
+        return np.broadcast_to(quantize8(bg), (int(height), int(width), 3)).copy()
     return quantize8(encode_gamma(c, 1.0 / 2.2))
+
+
+def vtk_environment_pass(gb, scene):
+    """The ``vtk`` IBL variant on a world-space G-buffer: (linear (H, W, 3), background or None).
+
+    For a render path choosing VTK's IBL (``ibl="vtk"``): V = normalize(camera
+    position - P), :func:`vtk_ibl_radiance` on covered pixels, and the
+    skybox's linear background (:func:`vtk_background_linear`) where nothing is hit.
+    """
+    cov = np.asarray(gb.material_id) >= 0
+    P = np.asarray(gb.position, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        V = np.asarray(gb.camera_position, dtype=np.float64) - P
+        V = np.nan_to_num(V / np.linalg.norm(V, axis=-1, keepdims=True))
+    lin = vtk_ibl_radiance(scene, np.nan_to_num(np.asarray(gb.normal, np.float64)), V,
+                           np.where(cov, gb.material_id, -1))
+    H, W = cov.shape
+    bg = vtk_background_linear(scene, W, H)
+    return lin, bg
 
 
 # ----------------------------------------------------------------------------- the VTK side
