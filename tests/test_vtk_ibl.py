@@ -249,7 +249,8 @@ def test_vtk_default_anisotropy_is_what_breaks_agreement():
     """With vtkTexture's default MaximumAnisotropicFiltering of 4, llvmpipe filters the
     prefilter's textureLod lookups anisotropically from the full-screen pass's derivatives
     (GLSL defines them as zero there), which this reproduction does not (and need not) model.
-    Measured at 72², studio map: ~75-90 % within 2 levels instead of >= 99 %."""
+    Measured at 72², 32-row studio map: 87.7 % within 2 levels (max 48 levels off) instead of
+    100 %; at 128² with 128-row maps 93.4 % (studio) and 92.3 % (sky)."""
     ibl = pytest.importorskip("pbrviz.ibl")
     from pbrviz.crosscheck import crosscheck
 
@@ -262,4 +263,4 @@ def test_vtk_default_anisotropy_is_what_breaks_agreement():
         vi.ENV_ANISOTROPY = old
     good = crosscheck(scene, size=(72, 72))
     assert good.within_2_fraction >= 0.99
-    assert worse.within_2_fraction < good.within_2_fraction
+    assert worse.within_2_fraction < 0.95 and worse.max_byte_diff > 10
