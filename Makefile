@@ -10,13 +10,13 @@ export POCL_CACHE_DIR ?= $(CURDIR)/.cache/pocl
 # VTK renders offscreen through EGL (llvmpipe); no display is needed.
 export PYVISTA_OFF_SCREEN := true
 
-.PHONY: demo test test-all venv clean xvfb
+.PHONY: demo test test-all venv clean xvfb chromium
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test]"
+	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test,web]"
 	touch $(STAMP)
 
 # the real-window GUI test needs Xvfb; install it only when missing
@@ -26,13 +26,20 @@ xvfb:
 	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb >/dev/null) \
 	  || echo "warning: could not install xvfb; the real-window test will be skipped"; }
 
+# the web explorer's browser test needs Debian's chromium and its chromedriver; only when missing
+chromium:
+	@{ command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; } || { \
+	  echo "installing chromium and chromium-driver (for the web explorer's browser test)"; \
+	  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null) \
+	  || echo "warning: could not install chromium; the browser test will be skipped"; }
+
 demo: $(STAMP)
 	$(VENV)/bin/pbrviz demo --out out
 
-test: $(STAMP) xvfb
+test: $(STAMP) xvfb chromium
 	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
 
-test-all: $(STAMP) xvfb
+test-all: $(STAMP) xvfb chromium
 	$(PY) -m pytest -q -p no:cacheprovider
 
 clean:

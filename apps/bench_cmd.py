@@ -30,9 +30,27 @@ def _cmd_bench(args):
         report.add("explorer: control change -> VTK pane caught up (512^2)", "latency",
                    lat["vtk_ms"] / 1e3, None, "its own render_vtk, then the window render")
         report.ratios["explorer_latency_ms"] = lat["fast_ms"]
+        _web_latency(report, lat["fast_ms"])
     print(report.table())
     for p in write_outputs(report, Path(args.out), Path(args.json) if args.json else None):
         print(f"wrote {p}")
+
+
+def _web_latency(report, desktop_ms):
+    """The web explorer in headless Chromium: a roughness change to the lobe, pbrviz and Phong
+    panes shown anew, on the page's clock, with the lobe streamed (remote) or drawn by vtk.js."""
+    try:
+        from .explorer.browser import measure_web_latency
+
+        for view in ("remote", "local"):
+            w = measure_web_latency(size=512, n=10, lobe_view=view)
+            report.add(f"explorer (web, lobe {view}): control change -> panes shown (512^2)",
+                       "latency", w["web_ms"] / 1e3, None,
+                       f"page clock, median of {w['n']} (max {w['web_max_ms']:.0f} ms, "
+                       f"{w['timeouts']} timed out); desktop {desktop_ms:.0f} ms")
+            report.ratios[f"explorer_web_{view}_ms"] = w["web_ms"]
+    except (ImportError, RuntimeError) as e:  # no trame / selenium / chromium here: say so
+        print(f"explorer (web): not measured: {e}")
 
 
 def add_parser(subparsers):

@@ -15,6 +15,18 @@ def _cmd_explore(args):
     settings = parse_settings(args.set)  # every key and value checked before any window opens
     if args.pane_size < 64 or args.pane_size > 4096:
         raise ValueError(f"--pane-size must be in [64, 4096] pixels, got {args.pane_size}")
+    if args.web:
+        from .explorer.web import LOBE_VIEWS, serve
+
+        if not 0 <= args.port <= 65535:
+            raise ValueError(f"--port must be in [0, 65535] (0: any free port), got {args.port}")
+        if args.idle_timeout < 0:
+            raise ValueError(f"--idle-timeout must be >= 0 seconds, got {args.idle_timeout}")
+        if args.lobe_view not in LOBE_VIEWS:
+            raise ValueError(f"--lobe-view must be one of {', '.join(LOBE_VIEWS)}, got {args.lobe_view!r}")
+        serve(settings, host=args.host, port=args.port, pane_size=args.pane_size,
+              lobe_view=args.lobe_view, idle_timeout=args.idle_timeout)
+        return
     if args.screenshot:
         out = Path(args.screenshot)
         if out.suffix.lower() != ".png":
@@ -39,18 +51,31 @@ def add_parser(sub):
 
     keys = "; ".join(f"{k}: {v}" for k, v in KEYS.items())
     p = sub.add_parser(
-        "explore", help="the interactive lobe explorer (PyVista window)",
+        "explore", help="the interactive lobe explorer (PyVista window, or a web page with --web)",
         description="Open the lobe explorer: the selected BRDF term as a 3D lobe, a sphere "
                     "shaded by pbrviz's OpenCL renderer, the same through VTK's PBR mode, and "
                     "the seed's Phong for contrast, linked by sliders and buttons. With "
                     "--screenshot it renders one frame offscreen and exits.",
         epilog=f"settings (--set KEY=VALUE, repeatable): {keys}. "
-               "example: pbrviz explore --screenshot out/explore.png --set roughness=0.3 --set term=D")
+               "examples: pbrviz explore --screenshot out/explore.png --set roughness=0.3 --set term=D; "
+               "pbrviz explore --web --port 8080 (then open the printed URL)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="start with this setting (repeatable), e.g. --set roughness=0.3")
     p.add_argument("--screenshot", metavar="PNG", default=None,
                    help="render one frame offscreen, write it to PNG and exit")
     p.add_argument("--pane-size", type=int, default=512, metavar="PX",
                    help="pixels per side of each of the four panes (default 512)")
+    p.add_argument("--web", action="store_true",
+                   help="serve the explorer as a web page (trame) instead of opening a window; "
+                        "prints the URL")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="with --web: the address to bind (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=0,
+                   help="with --web: the port (default 0: any free port, printed)")
+    p.add_argument("--idle-timeout", type=int, default=0, metavar="S",
+                   help="with --web: stop after S seconds without a connected browser (default 0: never)")
+    p.add_argument("--lobe-view", default="remote", choices=("remote", "local"),
+                   help="with --web: the lobe rendered on the server and sent as images (remote, "
+                        "default) or drawn in the browser by vtk.js (local)")
     p.set_defaults(func=_cmd_explore)
     return p

@@ -5,6 +5,9 @@
                and the controller that knows what each change recomputes
 ``panes``      what each pane shows, computed by the library (lobes, render, VTK)
 ``desktop``    the PyVista window (``pbrviz explore``)
+``web``        the same as a trame page (``pbrviz explore --web``; :func:`explorer`
+               in a notebook)
+``browser``    driving that page from headless Chromium (tests, ``pbrviz bench``)
 =============  ==================================================================
 
 The views (the desktop window here; a web page can be another) display what
@@ -16,10 +19,11 @@ from __future__ import annotations
 from .desktop import PANEL_PX, Explorer, measure_latency, screenshot
 from .state import (FAST_PANES, PANES, Controller, ExplorerState, parse_setting, parse_settings,
                     parse_value, settings)
+from .web import explorer, serve  # trame is imported only when a page is built
 
 __all__ = ["Explorer", "ExplorerState", "Controller", "settings", "parse_value", "parse_setting",
-           "parse_settings", "screenshot", "measure_latency", "PANES", "FAST_PANES", "PANEL_PX",
-           "KEYS"]
+           "parse_settings", "screenshot", "measure_latency", "explorer", "serve", "PANES",
+           "FAST_PANES", "PANEL_PX", "KEYS"]
 
 
 def __getattr__(name):

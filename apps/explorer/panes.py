@@ -134,13 +134,18 @@ def _shaded(ctl, name) -> ImagePane:
 
 
 def _vtk(ctl) -> ImagePane:
+    return vtk_pane(ctl.scene(), ctl.pane)
+
+
+def vtk_pane(scene, size: int) -> ImagePane:
+    """The VTK pane for ``scene`` at ``size``²: a function of its arguments only, so a view
+    may compute it away from its event loop (the web page does, in a worker thread)."""
     from pbrviz.render.vtk_backend import render_vtk
 
-    scene = ctl.scene()
     t0 = time.perf_counter()
     # the scene is VTK-expressible as built; strict=False only swaps a non-VTK model for
     # `vtk` (VTK renders nothing else), which the caption says
-    res = render_vtk(scene, size=(ctl.pane, ctl.pane), model="vtk", strict=False,
+    res = render_vtk(scene, size=(size, size), model="vtk", strict=False,
                      surface=False, sphere_resolution=VTK_SPHERE_RESOLUTION)
     dt = time.perf_counter() - t0
     return ImagePane(res.image, "VTK PBR (VTK's own renderer)", "", {"vtk_render": dt})

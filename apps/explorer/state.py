@@ -476,14 +476,22 @@ class Controller:
                 t0 = time.perf_counter()
                 res = P.compute(name, self)
                 self.timings[name] = time.perf_counter() - t0
-                self.results[name] = res
-                self.frames[name] += 1
-                self.dirty.discard(name)
+                self.apply(name, res, diff=False)
                 done.add(name)
-                self._emit(name, res)
         if "vtk" in done or ("pbr" in done and "vtk" not in self.dirty):  # both up to date
             self._emit("diff", self.diff())
         return done
+
+    def apply(self, name, res, *, fresh: bool = True, diff: bool = True):
+        """Take a pane's result computed elsewhere (``fresh``: for the current state; a stale
+        one is shown but the pane stays out of date) and tell the views."""
+        self.results[name] = res
+        self.frames[name] += 1
+        if fresh:
+            self.dirty.discard(name)
+        self._emit(name, res)
+        if diff and name == "vtk" and fresh:
+            self._emit("diff", self.diff())
 
     def settled(self) -> bool:
         """True when the controls have paused for :attr:`vtk_lag` seconds."""

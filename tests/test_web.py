@@ -1,0 +1,152 @@
+"""The web explorer (apps/explorer/web.py) in a real headless browser, and the example notebook.
+
+The server runs as ``pbrviz explore --web`` in a child process on 127.0.0.1
+and a free port; the page is opened in Debian's Chromium through the system
+chromedriver (Selenium; ``make test`` installs both when missing). Only
+loopback traffic: the browser maps every other host name to nothing.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("trame")
+pytest.importorskip("trame_vtk")
+pytest.importorskip("selenium")
+
+from pbrviz_apps.explorer import browser as B  # noqa: E402
+from pbrviz_apps.explorer.state import parse_value  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _need_chromium():
+    missing = [p for p in (B.CHROMIUM, B.CHROMEDRIVER) if not shutil.which(p)]
+    if missing:
+        pytest.skip(f"{', '.join(missing)} not installed (make test installs chromium and "
+                    f"chromium-driver)")
+
+
+def _refusal(key, value) -> str:
+    with pytest.raises(ValueError) as e:
+        parse_value(key, value)
+    return str(e.value)
+
+
+def _wait(fn, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = fn()
+        if v:
+            return v
+        time.sleep(0.1)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def _processes_with(text) -> list[str]:
+    out = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if text in line and "ps -eo" not in line]
+
+
+def _changed_fraction(a, b) -> float:
+    if a.shape != b.shape:
+        return 1.0
+    return float(np.mean(np.any(a != b, axis=-1)))
+
+
+def test_web_explorer_in_headless_chromium(tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    _need_chromium()
+    profile = tmp_path / "chrome-profile"
+    with B.WebServer(pane_size=192, idle_timeout=4) as srv:
+        assert srv.url.startswith("http://127.0.0.1:")
+        assert "bound to 127.0.0.1: this machine only" in srv.output[-1]
+        drv = B.chrome(profile)
+        try:
+            drv.get(srv.url)
+            B.wait_for_panes(drv)
+            lobe0 = B.element_pixels(drv, "#lobe-view img")
+            pbr0 = B.element_pixels(drv, "#img-pbr")
+            srcs0 = drv.execute_script(
+                "return [document.querySelector('#lobe-view img').src, "
+                "document.querySelector('#img-pbr').src]")
+
+            # move the roughness control as a user does: click its track at 85 %
+            track = drv.find_element(By.CSS_SELECTOR, "#ctl-roughness .v-slider-track")
+            w = track.size["width"]
+            ActionChains(drv).move_to_element_with_offset(track, int(0.35 * w), 0).click().perform()
+            _wait(lambda: drv.execute_script(
+                "const a = [document.querySelector('#lobe-view img'), "
+                "document.querySelector('#img-pbr')];"
+                "return a.every((e, k) => e.src !== arguments[0][k] && e.complete)", srcs0),
+                60, "the lobe and pbrviz panes to change")
+            r = drv.execute_script("return window.trame.state.get('roughness')")
+            assert 0.75 < float(r) < 0.95, r
+            time.sleep(0.5)   # the streamed lobe frame: let the last one arrive
+            lobe1 = B.element_pixels(drv, "#lobe-view img")
+            pbr1 = B.element_pixels(drv, "#img-pbr")
+            assert _changed_fraction(lobe0, lobe1) > 0.01
+            assert _changed_fraction(pbr0, pbr1) > 0.05
+            assert f"r={float(r):.2f}" in drv.find_element(By.ID, "pane-lobe").text
+
+            # bad requests straight through the web socket: refused as --set refuses them,
+            # shown in the page, the control snaps back, the server goes on
+            for bad in ("abc", 5, "0.5; drop"):
+                drv.execute_script("window.trame.state.set('roughness', arguments[0])", bad)
+                expect = _refusal("roughness", bad)
+                _wait(lambda: drv.execute_script(
+                    "const e = document.getElementById('error'); return e && e.textContent"
+                ) == expect, 30, f"the refusal of {bad!r} in the page")
+                _wait(lambda: drv.execute_script("return window.trame.state.get('roughness')")
+                      == r, 30, "the roughness control to snap back")
+            ms = B.timed_change(drv, "roughness", 0.5)
+            assert ms >= 0, "a valid change after the refusals did not redraw the panes"
+            _wait(lambda: not drv.execute_script("return document.getElementById('error')"),
+                  30, "the refusal to be cleared")
+            print(f"web latency (page clock, 192² panes): {ms:.0f} ms")
+
+            drv.save_screenshot(str(tmp_path / "web_explorer.png"))
+            errors = B.browser_errors(drv)
+            assert errors == [], errors
+        finally:
+            drv.quit()
+        # the browser has gone: the server stops by itself after its idle timeout
+        rc = srv.wait_exit(90)
+        assert rc is not None, "the server did not stop by itself"
+    assert (tmp_path / "web_explorer.png").stat().st_size > 10_000
+    # nothing left behind: no browser on this profile, no server on this port
+    _wait(lambda: not _processes_with(str(profile)), 30, "the browser processes to end")
+    assert not _processes_with(f"--port {srv.port}")
+
+
+def test_web_server_refuses_bad_cli_options(capsys):
+    from pbrviz_apps.cli import main
+
+    assert main(["explore", "--web", "--port", "70000"]) == 2
+    assert "--port must be in [0, 65535]" in capsys.readouterr().err
+    assert main(["explore", "--web", "--set", "roughness=abc"]) == 2
+    assert _refusal("roughness", "abc") in capsys.readouterr().err
+
+
+def test_example_notebook_runs_headless():
+    """docs/explorer.ipynb, executed by nbclient in a fresh kernel: the explorer inline."""
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    nb = nbformat.read(ROOT / "docs" / "explorer.ipynb", as_version=4)
+    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+                                     resources={"metadata": {"path": str(ROOT / "docs")}})
+    client.execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    html = [o["data"]["text/html"] for o in outputs if "data" in o and "text/html" in o["data"]]
+    assert any("<iframe" in h and "http://127.0.0.1:" in h for h in html), outputs
+    text = "".join(o.get("text", "") for o in outputs)
+    assert "lobe points" in text and "stopped" in text, text
