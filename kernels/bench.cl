@@ -42,3 +42,11 @@ __kernel void pow5_mul(global const float* x, global float* out)
     int i = get_global_id(0);
     out[i] = pow5(x[i]);
 }
+
+/* stream: dst = src * s over n float16 (64 B per work-item read, 64 written):
+ * the memory bandwidth the roofline of `pbrviz bench` is drawn against. */
+__kernel void stream_scale(global const float* src, global float* dst, float s)
+{
+    int i = get_global_id(0);
+    vstore16(vload16(i, src) * s, i, dst);   /* host arrays: 16-byte aligned, not 64 */
+}

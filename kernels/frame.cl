@@ -346,8 +346,8 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     }
 #if defined(FRAME_RAYS_ONLY) && FRAME_RAYS_ONLY
     /* the benchmark's split of the frame: visibility alone (normals as colours) */
-    store_aos_u8(convert_uchar_sat_rte(n.x * 127.0f + 128.0f), convert_uchar_sat_rte(n.y * 127.0f + 128.0f),
-                 convert_uchar_sat_rte(n.z * 127.0f + 128.0f), rgb8_out, j);
+    store_aos_u8(quantize8(n.x * 0.5f + 0.5f), quantize8(n.y * 0.5f + 0.5f), quantize8(n.z * 0.5f + 0.5f),
+                 rgb8_out, j);
     return;
 #endif
     MaterialParams m = load_material(materials, id);

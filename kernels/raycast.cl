@@ -318,6 +318,45 @@ static double3 sphere_hit_f64(double3 ro, double3 rd, double3 c, double r, doubl
 }
 #endif
 
+#if PBRVIZ_FP64 && HAS_MESH
+/* The same sharpness argument for meshes: the float32 (t, u, v) of the hit
+ * triangle moves its interpolated normal by ~1e-6, enough to move a shiny
+ * Phong highlight by ~6e-4. The triangle float32 traversal found is
+ * intersected again in double (intersect_triangle's watertight test, as the
+ * NumPy reference does it); its (t, u, v) replace the float ones unless the
+ * double test has no solution (det = 0 or t outside (0, inf)). */
+static double3 d_permute(double3 a, int kz, int flip)
+{
+    double3 r = kz == 0 ? a.yzx : (kz == 1 ? a.zxy : a);
+    return flip ? r.yxz : r;
+}
+
+static int triangle_hit_f64(double3 ro, double3 rd, double3 v0, double3 v1, double3 v2,
+                            double* t_out, double* u_out, double* v_out)
+{
+#pragma OPENCL FP_CONTRACT OFF
+    double3 ad = fabs(rd);
+    int kz = (ad.x >= ad.y && ad.x >= ad.z) ? 0 : (ad.y >= ad.z ? 1 : 2);
+    double3 d = d_permute(rd, kz, 0);
+    int flip = d.z < 0.0;
+    d = d_permute(rd, kz, flip);
+    double sx = d.x / d.z, sy = d.y / d.z, sz = 1.0 / d.z;
+    double3 A = d_permute(v0 - ro, kz, flip), B = d_permute(v1 - ro, kz, flip), C = d_permute(v2 - ro, kz, flip);
+    double ax = A.x - sx * A.z, ay = A.y - sy * A.z;
+    double bx = B.x - sx * B.z, by = B.y - sy * B.z;
+    double cx = C.x - sx * C.z, cy = C.y - sy * C.z;
+    double U = cx * by - cy * bx, V = ax * cy - ay * cx, W = bx * ay - by * ax;
+    double det = U + V + W;
+    if (det == 0.0) return 0;
+    double T = U * (sz * A.z) + V * (sz * B.z) + W * (sz * C.z);
+    double inv = 1.0 / det;
+    double t = T * inv;
+    if (!(t > 0.0 && t < INFINITY)) return 0;
+    *t_out = t; *u_out = V * inv; *v_out = W * inv;
+    return 1;
+}
+#endif
+
 /* ---- entry point -------------------------------------------------------- */
 
 /* Buffers a configuration does not use are 1-element dummies.
@@ -417,8 +456,28 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
             float3 v0 = tris[3 * index].xyz;
             float3 c = cross(tris[3 * index + 1].xyz - v0, tris[3 * index + 2].xyz - v0);
             float l2 = dot(c, c);
+#if PBRVIZ_FP64
+            {
+                double td, ud, vd;
+                double3 dro = ray_org_f64(cam_d, parallel, x, y), drd = ray_dir_f64(cam_d, parallel, x, y);
+                if (triangle_hit_f64(dro, drd, convert_double3(v0), convert_double3(tris[3 * index + 1].xyz),
+                                     convert_double3(tris[3 * index + 2].xyz), &td, &ud, &vd)) {
+                    pos = convert_float3(dro + td * drd);
+                    double3 dn = (1.0 - ud - vd) * convert_double3(vload3(3 * index, tri_normals))
+                               + ud * convert_double3(vload3(3 * index + 1, tri_normals))
+                               + vd * convert_double3(vload3(3 * index + 2, tri_normals));
+                    double dl2 = dot(dn, dn);
+                    /* as interpolate_normal: the zero vector when the vertex normals cancel */
+                    n = dl2 > (double)PBRVIZ_LEN2_MIN ? convert_float3(dn / sqrt(dl2)) : (float3)(0.0f);
+                }
+                else
+                    n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
+                                           vload3(3 * index + 2, tri_normals), hu, hv);
+            }
+#else
             n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
                                    vload3(3 * index + 2, tri_normals), hu, hv);
+#endif
             /* a (near-)degenerate triangle has no geometric normal: use the shading one,
              * and the geometric one when the vertex normals cancel */
             ng = l2 > PBRVIZ_LEN2_MIN ? c * rsqrt(l2) : n;

@@ -28,3 +28,53 @@ __kernel void tile_bounds(global const float* position, global const int* materi
     vstore3(mn, t, lo);
     vstore3(mx, t, hi);
 }
+
+/* Per tile: its box (as tile_bounds) and the list of lights whose radius
+ * window reaches it, made on the device (the per-tile light loops of
+ * shade_wide.cl then run over tile_count[t] lights). Tiles are numbered over
+ * tiles_x_out columns (the shading kernel's grid over padded rows; extra
+ * columns get count 0). A light is left out only where its window is 0 on
+ * the whole box: the box is widened by 8 float32 ulps of its coordinates and
+ * the test keeps lights up to (1 + 2^-12) radius, more than the float
+ * rounding of the box and of the distance, so a light the shading would see
+ * is never dropped (pbrviz.tiles.tile_light_lists is the float64 host form;
+ * the device lists hold every light the host lists hold, in ascending order). */
+__kernel void tile_light_lists(global const float* position, global const int* material,
+                               int width, int height, int tiles_x, int tiles_y, int tiles_x_out,
+                               global const float* lights, int n_lights, int max_per_tile,
+                               global int* lists, global int* counts)
+{
+    int t = get_global_id(0);
+    if (t >= tiles_x_out * tiles_y) return;
+    int tx = t % tiles_x_out, ty = t / tiles_x_out;
+    if (tx >= tiles_x) { counts[t] = 0; return; }
+    int x0 = tx * TILE, y0 = ty * TILE;
+    float3 mn = (float3)(INFINITY), mx = (float3)(-INFINITY);
+    for (int y = y0; y < min(y0 + TILE, height); ++y) {
+        for (int x = x0; x < min(x0 + TILE, width); ++x) {
+            int p = y * width + x;
+            if (material[p] >= 0) {
+                float3 v = vload3(p, position);
+                mn = fmin(mn, v);
+                mx = fmax(mx, v);
+            }
+        }
+    }
+    if (!(mn.x <= mx.x)) { counts[t] = 0; return; }      /* no covered pixel */
+    float3 pad = 8.0f * FLT_EPSILON * fmax(fabs(mn), fabs(mx));
+    mn -= pad;
+    mx += pad;
+    int n = 0;
+    for (int l = 0; l < n_lights; ++l) {
+        global const float* lt = lights + l * 16;
+        float r = lt[10];
+        int keep = ((int)lt[0] == 1) || !(r > 0.0f);
+        if (!keep) {
+            float3 c = vload3(0, lt + 1);
+            float3 d = clamp(c, mn, mx) - c;
+            keep = dot(d, d) < r * r * (1.0f + 0x1p-12f);
+        }
+        if (keep && n < max_per_tile) lists[t * max_per_tile + n++] = l;
+    }
+    counts[t] = n;
+}

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["run_bench", "BenchReport", "PathResult", "time_call"]
+__all__ = ["run_bench", "BenchReport", "PathResult", "time_call", "time_interleaved", "plot_roofline",
+           "roofline_points"]
 
 
 @dataclass
@@ -247,15 +248,27 @@ def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     diff = float(np.abs(a - b).max())
     report.add(f"{n_l} windowed lights: no culling", "culling", t_off, None, f"{w}x{h}")
     report.add(f"{n_l} windowed lights: per-tile culling", "culling", t_on, None,
-               f"mean {counts[counts > 0].mean():.1f}, max {mx} lights per 16x16 tile; max |diff| {diff:.1e}")
+               f"device tile lists; mean {counts[counts > 0].mean():.1f}, max {mx} lights per 16x16 tile; "
+               f"max |diff| {diff:.1e}, 8-bit identical {bool(np.array_equal(ia, ib))}")
     report.ratios["culled_vs_unculled"] = t_off / t_on
+    # pixel-light evaluations per second on this scene: every (covered pixel, light)
+    # pair the frame accounts for, culled or not (the culled pairs are exact zeros)
+    n_cov = int(gb.mask.sum())
+    report.ratios["pixel_lights_per_second_256_culled"] = n_cov * n_l / t_on
+    report.ratios["pixel_lights_per_second_256_unculled"] = n_cov * n_l / t_off
+    report.meta["culling_lists"] = "device (kernels/tiles.cl tile_light_lists)"
     report.meta["culling_max_abs_diff"] = diff
     report.meta["culling_bytes_identical"] = bool(np.array_equal(ia, ib))
 
 
 def _frame_paths(report: BenchReport, quick: bool, repeat: int):
-    """Whole frames of `spheres`: pbrviz OpenCL, pbrviz NumPy, VTK's PBR render."""
+    """Whole frames of `spheres`: the fused pass, the G-buffer path, NumPy, VTK's PBR render.
+
+    Paths are timed interleaved (one frame of each in turn, medians), so a
+    busy machine slows them alike.
+    """
     import pbrviz
+    from .render.api import Renderer
     from .render.vtk_backend import render_vtk, vtk_expressible
     from .scene import load_scene
 
@@ -263,19 +276,281 @@ def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     scene = load_scene("spheres")
     vscene, _ = vtk_expressible(scene)
     m = "vtk"
-    t_cl = time_call(lambda: pbrviz.render(vscene, model=m, size=size), repeat=repeat)
+    keep = Renderer()
+    paths = {"fused": lambda: pbrviz.render(vscene, model=m, size=size),
+             "renderer": lambda: keep.render(vscene, model=m, size=size, copy=False),
+             "gbuffer": lambda: pbrviz.render(vscene, model=m, size=size, path="gbuffer")}
+    times = time_interleaved(paths, repeat=max(repeat, 7 if quick else 15))
     ref = pbrviz.render(vscene, model=m, size=size, backend="numpy")
     t_np = time_call(lambda: pbrviz.render(vscene, model=m, size=size, backend="numpy"), repeat=1, warmup=0)
-    cl_res = pbrviz.render(vscene, model=m, size=size)
-    cov = ref.mask & cl_res.mask
-    report.add(f"frame spheres {size}^2: pbrviz opencl", "frame", t_cl,
-               _rel_err(cl_res.linear[cov], ref.linear[cov]), "ray cast + shade + encode")
+    gb_res = pbrviz.render(vscene, model=m, size=size, path="gbuffer")
+    fu_res = pbrviz.render(vscene, model=m, size=size)
+    cov = ref.mask & gb_res.mask
+    err = _rel_err(gb_res.linear[cov], ref.linear[cov])
+    same = bool(np.array_equal(fu_res.image, gb_res.image) and np.array_equal(fu_res.mask, gb_res.mask))
+    px8 = int(np.abs(gb_res.image.astype(int) - ref.image).max())
+    report.add(f"frame spheres {size}^2: pbrviz opencl, render() (fused pass)", "frame", times["fused"], err,
+               f"{fu_res.path}; bytes identical to the G-buffer path: {same}; max 8-bit diff vs float64 {px8}")
+    report.add(f"frame spheres {size}^2: pbrviz opencl, Renderer (kept buffers, no copy)", "frame", times["renderer"], err,
+               "what an interactive loop pays")
+    report.add(f"frame spheres {size}^2: pbrviz opencl, G-buffer path", "frame", times["gbuffer"], err,
+               "ray cast -> G-buffer -> shade + encode")
     report.add(f"frame spheres {size}^2: pbrviz numpy", "frame", t_np, 0.0)
     t_vtk = time_call(lambda: render_vtk(vscene, size=(size, size), surface=False), repeat=max(2, repeat // 2))
     report.add(f"frame spheres {size}^2: VTK PBR (offscreen, llvmpipe)", "frame", t_vtk, None,
                "plotter build + render + read back")
-    report.ratios["opencl_vs_vtk_frame"] = t_vtk / t_cl
-    report.ratios["opencl_vs_numpy_frame"] = t_np / t_cl
+    report.ratios["opencl_vs_vtk_frame"] = t_vtk / times["fused"]
+    report.ratios["gbuffer_path_vs_vtk_frame"] = t_vtk / times["gbuffer"]
+    report.ratios["fused_vs_gbuffer_frame"] = times["gbuffer"] / times["fused"]
+    report.ratios["opencl_vs_numpy_frame"] = t_np / times["fused"]
+    report.meta["frame_fused_bytes_identical"] = same
+    report.meta["frame_size"] = size
+
+
+def _frame_parts(report: BenchReport, quick: bool, repeat: int):
+    """Where a warm spheres frame's time goes: device time per kernel (OpenCL
+    profiling events) and the host's share (wall time of the same calls minus
+    their device time), for the fused and the G-buffer path."""
+    import pbrviz
+    from .cl.frame import FrameKernel
+    from .cl.microbench import kernel_times
+    from .render.api import Renderer
+    from .render.shading import display_defines, frame_constants, light_table
+    from .render.visibility import scene_geometry
+    from .scene import load_scene
+
+    size = 256 if quick else 1024
+    scene = load_scene("spheres")
+    m = pbrviz.model(scene.model)
+    r = Renderer()
+    rep = max(repeat, 5)
+    parts: dict = {}
+    k_f = kernel_times(lambda: r.render(scene, size=size, copy=False), repeat=rep)
+    t_f = k_f.pop("wall")
+    # the fused kernel with its shading compiled out: visibility alone
+    fk, geo = FrameKernel(), scene_geometry(scene)
+    kw = dict(table=r._material_table(scene, m), lights=light_table(scene),
+              frame=frame_constants(scene, scene.camera.position), model=m, display_defines=display_defines(scene),
+              copy=False)
+    k_v = kernel_times(lambda: fk.render(geo, scene.camera, size, size, extra_defines={"FRAME_RAYS_ONLY": "1"},
+                                         **kw), repeat=rep)
+    k_v.pop("wall")
+    kf, kv = k_f.get("frame_kernel", 0.0), k_v.get("frame_kernel", 0.0)
+    parts["fused"] = {"visibility (in the fused kernel)": kv, "shading + display (in the fused kernel)": max(kf - kv, 0.0),
+                      "host (Python, tables, launch)": max(t_f - kf, 0.0)}
+    k_g = kernel_times(lambda: pbrviz.render(scene, size=size, path="gbuffer"), repeat=rep)
+    t_g = k_g.pop("wall")
+    dev = sum(k_g.values())
+    parts["gbuffer"] = {**{f"kernel {k}": v for k, v in k_g.items()}, "host (copies, tables, launch)": max(t_g - dev, 0.0)}
+    report.meta["frame_parts"] = {"size": size, "seconds": parts,
+                                  "kernels": {"fused": k_f, "fused_rays_only": k_v, "gbuffer": k_g},
+                                  "totals": {"fused": t_f, "gbuffer": t_g}}
+    for k, v in parts["fused"].items():
+        report.add(f"frame part (fused): {k}", "parts", v, None, f"spheres {size}^2")
+    for k, v in parts["gbuffer"].items():
+        report.add(f"frame part (G-buffer): {k}", "parts", v, None, f"spheres {size}^2")
+    return parts
+
+
+def _memory_paths(report: BenchReport, quick: bool):
+    """RSS and page faults over many warm frames (a Renderer, as the explorer keeps one;
+    and pbrviz.render, which copies each frame out)."""
+    import resource
+
+    import pbrviz
+    from .render.api import Renderer
+    from .scene import load_scene
+
+    n = 100 if quick else 1000
+    size = 128 if quick else 256
+    scene = load_scene("spheres")
+
+    def rss_mib():
+        try:
+            with open("/proc/self/statm") as fh:
+                return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+        except OSError:
+            return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+    out = {}
+    r = Renderer()
+    for name, fn in (("Renderer(copy=False)", lambda: r.render(scene, size=size, copy=False)),
+                     ("pbrviz.render", lambda: pbrviz.render(scene, size=size))):
+        for _ in range(10):
+            fn()
+        rss0, f0 = rss_mib(), resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        t0 = time.perf_counter()
+        rss_mid = None
+        for i in range(n):
+            fn()
+            if i == n // 2:
+                rss_mid = rss_mib()
+        dt = time.perf_counter() - t0
+        rss1, f1 = rss_mib(), resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        out[name] = {"frames": n, "size": size, "rss_mib": [rss0, rss_mid, rss1], "faults_per_frame": (f1 - f0) / n}
+        report.add(f"{n} frames {size}^2: {name}", "memory", dt / n, None,
+                   f"RSS {rss0:.1f} -> {rss_mid:.1f} -> {rss1:.1f} MiB, {(f1 - f0) / n:.1f} page faults/frame")
+    report.meta["memory"] = out
+    report.ratios["rss_growth_mib_per_1000_frames"] = (
+        (out["Renderer(copy=False)"]["rss_mib"][2] - out["Renderer(copy=False)"]["rss_mib"][0]) * 1000 / n)
+
+
+def _binary_paths(report: BenchReport):
+    """Call instructions left in the compiled kernels, with and without kernels/inline.h."""
+    from .cl.binaries import binary_call_counts
+
+    got = {}
+    for inline in (False, True):
+        got["inline" if inline else "builtin"] = binary_call_counts(inline=inline)
+    report.meta["binary_calls"] = got
+    if got["builtin"] is None or got["inline"] is None:
+        report.meta["binary_calls_note"] = "the device keeps no binaries to read (or objdump is missing)"
+        return
+    for k in sorted(set(got["builtin"]) | set(got["inline"])):
+        a = got["builtin"].get(k, {}).get("calls")
+        b = got["inline"].get(k, {}).get("calls")
+        left = ", ".join(f"{n} x {c}" for c, n in list(got["inline"].get(k, {}).get("callees", {}).items())[:4])
+        report.add(f"calls in binary: {k}", "binaries", 0.0, None,
+                   f"{a if a is not None else '- (needs inline.h)'} with PoCL's built-ins -> "
+                   f"{b if b is not None else '-'} with kernels/inline.h" + (f" (left: {left})" if left else ""))
+
+
+def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2) -> dict:
+    """Median seconds of each callable in ``paths``, one call of each in turn per round."""
+    for _ in range(warmup):
+        for fn in paths.values():
+            fn()
+    ts: dict = {k: [] for k in paths}
+    for _ in range(repeat):
+        for k, fn in paths.items():
+            t0 = time.perf_counter()
+            fn()
+            ts[k].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in ts.items()}
+
+
+def _bandwidth(report: BenchReport, quick: bool):
+    """Memory bandwidth: a float16 scale-copy over buffers far larger than the caches."""
+    from .cl.microbench import stream_runner
+
+    n_bytes = (16 if quick else 128) << 20
+    t = time_call(stream_runner(n_bytes=n_bytes), repeat=5)
+    bw = 2 * n_bytes / t
+    report.add("memory bandwidth: float16 scale-copy", "peak", t, None,
+               f"{bw / 1e9:.1f} GB/s ({n_bytes >> 20} MiB read + written)")
+    report.ratios["memory_bandwidth"] = bw
+    return bw
+
+
+#: Hand counts (floating-point operations per pixel) behind the roofline's
+#: x axis and achieved flop/s, from kernels/frame.cl, raycast.cl, shade.cl
+#: (sqrt and divide count 1): a perspective ray with its normalisation; one
+#: ray/sphere test; the float64 refinement of a sphere hit (two normalisations,
+#: the root, the point); display (tone map, encode, quantise, 3 channels).
+RAY_FLOPS, SPHERE_TEST_FLOPS, FP64_REFINE_FLOPS, DISPLAY_FLOPS = 20, 25, 90, 45
+
+
+def roofline_points(report: BenchReport) -> list[dict]:
+    """Per kernel of the warm spheres frame: device seconds, flops, bytes moved, achieved rates.
+
+    Flops are the hand counts above times the frame's own pixel counts
+    (covered pixels, sphere tests from its tile lists, lights); bytes are what
+    each kernel must read and write in DRAM (G-buffer 32 B/pixel, 8-bit RGB +
+    coverage 4 B/pixel, ...), ignoring the small tables.
+    """
+    fp = report.meta.get("frame_parts")
+    st = report.meta.get("frame_stats")
+    if not fp or not st:
+        return []
+    px, cov, sph, tests, nl = st["pixels"], st["covered"], st["sphere_hits"], st["sphere_tests"], st["lights"]
+    vis = RAY_FLOPS * px + SPHERE_TEST_FLOPS * tests + FP64_REFINE_FLOPS * sph
+    shade = (FLOPS_PER_PIXEL_LIGHT * nl + DISPLAY_FLOPS) * st["shaded"]
+    model = {"frame_kernel": (vis + shade, 4 * px),
+             "raycast": (vis, 32 * px),
+             "shade_wide_kernel": (shade, (28 + 15) * st["shaded"]),
+             "fill_background_kernel": (0.0, 15 * (px - st["shaded"]))}
+    out = []
+    for path, ks in (("fused", fp["kernels"]["fused"]), ("gbuffer", fp["kernels"]["gbuffer"])):
+        for k, t in ks.items():
+            if k not in model or t <= 0:
+                continue
+            fl, by = model[k]
+            out.append({"kernel": k, "path": path, "seconds": t, "flops": fl, "bytes": by,
+                        "flop_per_s": fl / t, "bytes_per_s": by / t})
+    return out
+
+
+def _frame_stats(report: BenchReport, quick: bool):
+    """Pixel counts of the spheres frame the roofline's flop model needs."""
+    from .render.visibility import gbuffer, scene_geometry
+    from .scene import load_scene
+    from .tiles import sphere_tiles
+
+    size = 256 if quick else 1024
+    scene = load_scene("spheres")
+    gb = gbuffer(scene, width=size, height=size)
+    geo = scene_geometry(scene)
+    lists, counts, _, tw = sphere_tiles(geo.spheres, scene.camera, size, size)
+    th = len(counts) // tw
+    c2 = counts.reshape(th, tw)
+    per_px = np.repeat(np.repeat(c2, 16, axis=0), 16, axis=1)[:size, :size]
+    vw = 16
+    ids = gb.material_id.reshape(size, -1, vw) if size % vw == 0 else gb.material_id[:, : size // vw * vw].reshape(size, -1, vw)
+    shaded = int((ids >= 0).any(axis=2).sum()) * vw
+    report.meta["frame_stats"] = {"pixels": size * size, "covered": int(gb.mask.sum()),
+                                  "sphere_hits": int(gb.mask.sum()), "sphere_tests": int(per_px.sum()),
+                                  "lights": len(scene.lights), "shaded": shaded}
+
+
+def plot_roofline(report: BenchReport):
+    """Roofline (achieved flop/s against flop/byte, peak and bandwidth of the same run)
+    and the frame's parts as stacked bars (matplotlib Figure)."""
+    from matplotlib.figure import Figure
+
+    pts = roofline_points(report)
+    peak = report.ratios.get("peak_flops")
+    bw = report.ratios.get("memory_bandwidth")
+    fig = Figure(figsize=(13, 5.2), dpi=100, layout="constrained")
+    ax = fig.add_subplot(1, 2, 1)
+    if peak and bw:
+        x = np.logspace(-2, 4, 200)
+        ax.plot(x, np.minimum(peak, bw * x) / 1e9, color="0.3", lw=1.5,
+                label=f"roofline: {peak / 1e9:.0f} GFLOP/s, {bw / 1e9:.1f} GB/s (this run)")
+    for i, p in enumerate(pts):
+        if p["flops"] <= 0:
+            continue
+        ai = p["flops"] / p["bytes"]
+        ax.scatter(ai, p["flop_per_s"] / 1e9, s=60, zorder=3, color="C3" if p["path"] == "fused" else "C0",
+                   marker="o" if p["path"] == "fused" else "s")
+        ax.annotate(f"{p['kernel']} ({p['path']})\n{p['seconds'] * 1e3:.1f} ms, {p['bytes_per_s'] / 1e9:.1f} GB/s",
+                    (ai, p["flop_per_s"] / 1e9), fontsize=8, xytext=(6, -4 - 10 * (i % 2)), textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("arithmetic intensity [flop / DRAM byte] (hand-counted flops)")
+    ax.set_ylabel("achieved GFLOP/s")
+    ax.set_title("kernels of a warm spheres frame against this machine's roofline", fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax2 = fig.add_subplot(1, 2, 2)
+    fp = report.meta.get("frame_parts", {}).get("seconds", {})
+    names = [k for k in ("fused", "gbuffer") if k in fp]
+    for xi, name in enumerate(names):
+        bottom = 0.0
+        for j, (part, t) in enumerate(fp[name].items()):
+            ax2.bar(xi, t * 1e3, bottom=bottom, color=f"C{j + (0 if name == 'fused' else 3)}", width=0.6,
+                    label=f"{name}: {part}")
+            if t * 1e3 > 0.5:
+                ax2.text(xi, bottom + t * 1e3 / 2, f"{t * 1e3:.1f}", ha="center", va="center", fontsize=8)
+            bottom += t * 1e3
+        ax2.text(xi, bottom, f"{bottom:.1f} ms", ha="center", va="bottom", fontsize=9)
+    ax2.set_xticks(range(len(names)), ["fused pass" if n == "fused" else "G-buffer path" for n in names])
+    ax2.set_ylabel("ms per frame (device time per kernel; host = wall - device)")
+    size = report.meta.get("frame_parts", {}).get("size", "")
+    ax2.set_title(f"where a warm spheres {size}x{size} frame's time goes", fontsize=10)
+    ax2.legend(fontsize=7, loc="upper left")
+    ax2.grid(True, axis="y", alpha=0.3)
+    fig.suptitle(f"pbrviz bench — roofline and frame parts ({report.meta.get('device', '')})", fontsize=11)
+    return fig
 
 
 def _scaling(report: BenchReport, quick: bool):
@@ -417,15 +692,19 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
     report.meta = {"device": dev.name, "platform": dev.platform.name, "python": platform.python_version(),
                    "machine": platform.machine(), "cores": os.cpu_count(), "quick": quick}
     steps = [("peak", lambda: _peak_flops(report, quick)),
+             ("bandwidth", lambda: _bandwidth(report, quick)),
              ("shading", lambda: _shading_paths(report, quick, rep)),
              ("culling", lambda: _culling_paths(report, quick, rep)),
              ("energy compensation", lambda: _energy_paths(report, quick, rep)),
              ("frames", lambda: _frame_paths(report, quick, rep)),
+             ("frame parts", lambda: (_frame_parts(report, quick, rep), _frame_stats(report, quick))),
+             ("memory", lambda: _memory_paths(report, quick)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),
              ("lobe resolution", lambda: _lobe_paths(report, quick)),
              ("albedo", lambda: _albedo_paths(report, quick))]
     if not quick:
-        steps += [("scaling", lambda: _scaling(report, quick)),
+        steps += [("binaries", lambda: _binary_paths(report)),
+                  ("scaling", lambda: _scaling(report, quick)),
                   ("first frame", lambda: _first_frame(report))]
     for i, (name, fn) in enumerate(steps):
         if progress:
@@ -438,6 +717,7 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
     if flops and ple:
         report.ratios["peak_fraction"] = ple * FLOPS_PER_PIXEL_LIGHT / flops
         report.meta["flops_per_pixel_light"] = FLOPS_PER_PIXEL_LIGHT
+    report.meta["roofline"] = roofline_points(report)
     for k in ("opencl_vs_numpy_shading", "opencl_vs_vtk_frame", "specialized_vs_generic",
               "culled_vs_unculled", "pixel_lights_per_second", "peak_flops", "peak_fraction",
               "first_frame_seconds"):
@@ -505,6 +785,10 @@ def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | N
         p = out_dir / "bench_time_vs_error.png"
         plot_report(report).savefig(p)
         written.append(p)
+        if report.meta.get("frame_parts"):
+            p = out_dir / "bench_roofline.png"
+            plot_roofline(report).savefig(p)
+            written.append(p)
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
         json_path.write_text(json.dumps(report.to_json(), indent=2))

@@ -49,6 +49,18 @@ def test_frames_and_approximations(report):
     assert 0.01 < approx["Fresnel: F_schlick"] < 0.5
 
 
+def test_fused_frame_parts_memory_and_roofline(report):
+    # the fused pass draws the G-buffer path's bytes; the parts and the roofline are filled in
+    assert report.meta["frame_fused_bytes_identical"]
+    parts = report.meta["frame_parts"]["seconds"]
+    assert set(parts) == {"fused", "gbuffer"} and all(v >= 0 for p in parts.values() for v in p.values())
+    pts = {(p["kernel"], p["path"]) for p in report.meta["roofline"]}
+    assert ("frame_kernel", "fused") in pts and ("raycast", "gbuffer") in pts
+    assert report.ratios["memory_bandwidth"] > 0
+    mem = report.meta["memory"]["Renderer(copy=False)"]
+    assert mem["frames"] >= 100 and len(mem["rss_mib"]) == 3
+
+
 def test_json_has_the_required_keys(report):
     js = report.to_json()
     for p in js["paths"]:

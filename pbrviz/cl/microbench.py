@@ -12,7 +12,7 @@ import numpy as np
 from .device import get_context, get_queue
 from .program import build_program, get_kernel
 
-__all__ = ["peak_fma_runner", "pow5_runner"]
+__all__ = ["peak_fma_runner", "pow5_runner", "stream_runner", "kernel_times"]
 
 
 def peak_fma_runner(*, iters: int, n: int, width: int):
@@ -67,3 +67,86 @@ def pow5_runner(x: np.ndarray, kernel: str):
         return out
 
     return run, fetch
+
+
+def stream_runner(*, n_bytes: int):
+    """``run()`` reading ``n_bytes`` and writing as many (kernels/bench.cl ``stream_scale``).
+
+    Examples
+    --------
+    >>> run = stream_runner(n_bytes=1 << 20)     # doctest: +SKIP
+    >>> run()                                     # doctest: +SKIP
+    """
+    import pyopencl as cl
+
+    n = max(n_bytes // 64, 1)
+    prg = build_program("bench.cl")
+    ctx, q = get_context(), get_queue()
+    src = np.ones(16 * n, np.float32)
+    dst = np.zeros(16 * n, np.float32)
+    f = cl.mem_flags.USE_HOST_PTR
+    b_in = cl.Buffer(ctx, cl.mem_flags.READ_ONLY | f, hostbuf=src)
+    b_out = cl.Buffer(ctx, cl.mem_flags.WRITE_ONLY | f, hostbuf=dst)
+    k = get_kernel(prg, "stream_scale")
+
+    def run():
+        k(q, (n,), (64,) if n % 64 == 0 else None, b_in, b_out, np.float32(0.5))
+        q.finish()
+
+    run.keep = (src, dst)  # the buffers use these arrays in place
+    return run
+
+
+def kernel_times(fn, *, repeat: int = 5) -> dict[str, float]:
+    """Median device seconds per kernel launched by ``fn()``, from OpenCL profiling events.
+
+    While it runs, the process queue is swapped for a profiling one and every
+    ``Kernel`` launch is recorded; ``fn`` is called ``repeat`` times after one
+    warm-up. Returns {kernel name: median seconds per call of ``fn``} (a kernel
+    launched twice in one call counts twice) and ``"wall"``: the median wall
+    seconds of the same calls.
+
+    Examples
+    --------
+    >>> kernel_times(lambda: pbrviz.render("spheres"))   # doctest: +SKIP
+    {'frame_kernel': 0.0101}
+    """
+    import statistics
+
+    import pyopencl as cl
+
+    from . import device
+
+    get_context()
+    old_q = device._state["queue"]
+    q = cl.CommandQueue(old_q.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
+    events: list = []
+    orig = cl.Kernel.__call__
+
+    def call(self, queue, *a, **kw):
+        ev = orig(self, queue, *a, **kw)
+        events.append((self.function_name, ev))
+        return ev
+
+    device._state["queue"] = q
+    cl.Kernel.__call__ = call
+    per: dict[str, list] = {}
+    try:
+        fn()
+        import time
+
+        for i in range(repeat):
+            events.clear()
+            t0 = time.perf_counter()
+            fn()
+            q.finish()
+            per.setdefault("wall", []).append(time.perf_counter() - t0)
+            tot: dict[str, float] = {}
+            for name, ev in events:
+                tot[name] = tot.get(name, 0.0) + 1e-9 * (ev.profile.end - ev.profile.start)
+            for name, t in tot.items():
+                per.setdefault(name, []).append(t)
+    finally:
+        cl.Kernel.__call__ = orig
+        device._state["queue"] = old_q
+    return {k: statistics.median(v) for k, v in per.items()}

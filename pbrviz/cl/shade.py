@@ -93,6 +93,47 @@ def tile_bounds_cl(position, material, tile: int = TILE):
     return lo.astype(np.float64), hi.astype(np.float64), ~np.isfinite(lo[:, 0])
 
 
+def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None = None, tile: int = TILE):
+    """Per-tile light lists made on the device (kernels/tiles.cl ``tile_light_lists``).
+
+    The same lists as :func:`pbrviz.tiles.tile_light_lists` (every light a
+    host list holds; a light right at a window's edge may be kept where the
+    float64 host test drops it: its contribution there is 0 either way), over
+    ``tiles_x_out`` tile columns (the shading kernel's grid over padded rows;
+    default: the image's). Returns (lists (n_tiles, n_lights) int32, counts
+    (n_tiles,) int32, n_lights): tile t's lights are lists[t, :counts[t]].
+    """
+    import pyopencl as cl
+
+    H, W = material.shape
+    th, tw = -(-H // tile), -(-W // tile)
+    two = tw if tiles_x_out is None else int(tiles_x_out)
+    lights = np.ascontiguousarray(lights, np.float32).reshape(-1)
+    n_l = max(lights.size // 16, 1)
+    n_t = th * two
+    ctx, q = get_context(), get_queue()
+    prg = build_program("tiles.cl", {"TILE": str(tile)})
+    mf = cl.mem_flags
+    pos = np.ascontiguousarray(position, np.float32).reshape(-1)
+    mat = np.ascontiguousarray(material, np.int32).reshape(-1)
+    lists = np.empty((n_t, n_l), np.int32)
+    counts = np.empty(n_t, np.int32)
+    use = mf.USE_HOST_PTR
+    bufs = [cl.Buffer(ctx, mf.READ_ONLY | use, hostbuf=a) for a in (pos, mat, lights if lights.size else
+                                                                    np.zeros(16, np.float32))]
+    b_l, b_c = (cl.Buffer(ctx, mf.WRITE_ONLY | use, hostbuf=a) for a in (lists, counts))
+    get_kernel(prg, "tile_light_lists")(q, (n_t,), None, bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
+                                        np.int32(th), np.int32(two), bufs[2], np.int32(lights.size // 16),
+                                        np.int32(n_l), b_l, b_c)
+    for b, a in ((b_l, lists), (b_c, counts)):
+        view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
+        if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
+            a[...] = view
+        view.base.release(q)
+    q.finish()
+    return lists, counts, n_l
+
+
 def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specialize: bool = True,
                   cull: bool = False, options=(), out=None):
     """Shade a G-buffer with the wide kernel (kernels/shade_wide.cl), 8 or 16 pixels per work-item.
@@ -135,17 +176,8 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     if cull:
         defines["CULL_LIGHTS"] = "1"
         mat2 = np.asarray(gb.material_id).reshape(H, W)
-        lists, counts, mx = tile_light_lists(None, mat2 >= 0, lights,
-                                             bounds=tile_bounds_cl(gb.position, mat2))
-        # the kernel's tile grid is over the padded width
-        tw_pad, tw = -(-W8 // TILE), -(-W // TILE)
-        if tw_pad != tw:
-            th = -(-H // TILE)
-            l2 = np.zeros((th, tw_pad, mx), np.int32)
-            c2 = np.zeros((th, tw_pad), np.int32)
-            l2[:, :tw] = lists.reshape(th, tw, mx)
-            c2[:, :tw] = counts.reshape(th, tw)
-            lists, counts = l2.reshape(-1, mx), c2.reshape(-1)
+        # made on the device, over the kernel's tile grid (padded width)
+        lists, counts, mx = tile_light_lists_cl(gb.position, mat2, lights, tiles_x_out=-(-W8 // TILE))
     else:
         lists, counts, mx = np.zeros(1, np.int32), np.zeros(1, np.int32), 1
     prg = build_program("shade_wide.cl", defines, tuple(options))

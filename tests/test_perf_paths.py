@@ -1,0 +1,74 @@
+"""Device-side light lists and the float64 refinement of mesh hits.
+
+Expected values: the host's float64 light lists (pbrviz.tiles.tile_light_lists)
+and unculled shading for the lists; the float64 NumPy renderer for mesh hits,
+with the render bound of the built-in scenes (|err| <= max(1e-4 |ref|, 1e-6)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pyopencl")
+
+import pbrviz  # noqa: E402
+from pbrviz.scene import load_scene  # noqa: E402
+from pbrviz.scene.types import Camera, Mesh, PointLight, Scene  # noqa: E402
+
+
+def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
+    from pbrviz.bench import _shade_inputs
+    from pbrviz.cl.shade import shade_wide_cl, tile_light_lists_cl
+    from pbrviz.render.visibility import gbuffer
+    from pbrviz.tiles import tile_light_lists
+
+    scene = load_scene("spheres")
+    rng = np.random.default_rng(7)
+    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
+                    for x, y in rng.uniform(-8.5, 8.5, (48, 2))]
+    gb = gbuffer(scene, width=150, height=96)          # 150: rows padded to the wide kernel's groups
+    m = pbrviz.model("learnopengl")
+    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    hl, hc, _ = tile_light_lists(gb.position, gb.mask, lights)
+    dl, dc, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)
+    for t in range(len(hc)):
+        got = list(dl[t, :dc[t]])
+        assert got == sorted(got) and set(hl[t, :hc[t]]) <= set(got), t
+    assert dc.sum() <= hc.sum() + 0.01 * hc.sum() + 8     # culls as much as the host, edge cases aside
+    a, ia = shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False)
+    b, ib = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
+    assert np.array_equal(ia, ib) and np.array_equal(a, b)
+
+
+def _shiny_meshes():
+    trimesh = pytest.importorskip("trimesh")
+    from pbrviz.models import Material
+
+    def mesh(tm, off):
+        return Mesh(vertices=np.asarray(tm.vertices) + off, faces=np.asarray(tm.faces),
+                    normals=np.asarray(tm.vertex_normals), material="shiny")
+
+    objs = [mesh(trimesh.creation.icosphere(subdivisions=3), (-2.2, 0, 0)),
+            mesh(trimesh.creation.box(extents=(1.4, 1.4, 1.4)), (0, 0, 0)),
+            mesh(trimesh.creation.torus(major_radius=0.8, minor_radius=0.3), (2.2, 0, 0))]
+    return Scene(camera=Camera(position=(0.5, -6, 3), focal_point=(0, 0, 0)), objects=objs,
+                 lights=[PointLight((3, -4, 6), (1, 1, 1), 60.0), PointLight((-4, -3, 2), (1, 1, 1), 30.0)],
+                 materials={"shiny": Material(name="shiny", base_color=(0.7, 0.3, 0.2), roughness=0.05,
+                                              shininess=256.0)},
+                 width=128, height=96, model="phong")
+
+
+def test_mesh_hits_refined_in_fp64_meet_the_render_bound():
+    from pbrviz.cl.raycast import _has_fp64
+
+    if not _has_fp64():
+        pytest.skip("the device has no fp64: mesh hits stay float32")
+    scene = _shiny_meshes()
+    # before the refinement 0.07 % of these pixels were outside the bound (max 5e-4 relative)
+    a = pbrviz.render(scene)
+    b = pbrviz.render(scene, backend="numpy")
+    cov = a.mask & b.mask
+    assert cov.mean() > 0.2
+    err = np.abs(a.linear[cov].astype(np.float64) - b.linear[cov])
+    assert np.all(err <= np.maximum(1e-4 * np.abs(b.linear[cov]), 1e-6))
