@@ -33,7 +33,13 @@ except ValueError:
 
 
 def count_calls(so_path) -> tuple[int, dict[str, int]]:
-    """Call instructions in a shared object: (total, {callee: count}), by ``objdump -d``."""
+    """Call instructions in a shared object: (total, {callee: count}), by ``objdump -d``.
+
+    Examples
+    --------
+    >>> count_calls("shade_wide_kernel.so")                          # doctest: +SKIP
+    (28, {'_Z8_cl_exp2Dv16_f': 9, '_Z8_cl_log2Dv16_f': 9, ...})
+    """
     out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(so_path)], capture_output=True, text=True,
                          check=True).stdout
     callees: dict[str, int] = {}
@@ -59,6 +65,11 @@ def binary_call_counts(*, inline: bool, timeout: float = 600.0) -> dict | None:
     dict or None
         ``{kernel: {"calls": n, "callees": {name: count}}}``; None when the
         device leaves no binaries to read or ``objdump`` is missing.
+
+    Examples
+    --------
+    >>> binary_call_counts(inline=True)["raycast"]["calls"]        # doctest: +SKIP
+    0
     """
     if shutil.which("objdump") is None:
         return None

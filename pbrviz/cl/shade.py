@@ -102,6 +102,12 @@ def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None =
     ``tiles_x_out`` tile columns (the shading kernel's grid over padded rows;
     default: the image's). Returns (lists (n_tiles, n_lights) int32, counts
     (n_tiles,) int32, n_lights): tile t's lights are lists[t, :counts[t]].
+
+    Examples
+    --------
+    >>> lists, counts, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)   # doctest: +SKIP
+    >>> lists[0, :counts[0]]                                                         # doctest: +SKIP
+    array([ 3, 17, 40], dtype=int32)
     """
     import pyopencl as cl
 
