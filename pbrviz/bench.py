@@ -522,8 +522,9 @@ def plot_roofline(report: BenchReport):
         ai = p["flops"] / p["bytes"]
         ax.scatter(ai, p["flop_per_s"] / 1e9, s=60, zorder=3, color="C3" if p["path"] == "fused" else "C0",
                    marker="o" if p["path"] == "fused" else "s")
-        ax.annotate(f"{p['kernel']} ({p['path']})\n{p['seconds'] * 1e3:.1f} ms, {p['bytes_per_s'] / 1e9:.1f} GB/s",
-                    (ai, p["flop_per_s"] / 1e9), fontsize=8, xytext=(6, -4 - 10 * (i % 2)), textcoords="offset points")
+        ax.annotate(f"{p['kernel']} ({p['path']})\n{p['seconds'] * 1e3:.1f} ms, {p['bytes_per_s'] / 1e9:.2f} GB/s",
+                    (ai, p["flop_per_s"] / 1e9), fontsize=8, xytext=(8, 10 if i % 2 else -26),
+                    textcoords="offset points", arrowprops=dict(arrowstyle="-", color="0.6", lw=0.5))
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("arithmetic intensity [flop / DRAM byte] (hand-counted flops)")

@@ -37,6 +37,8 @@ def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
         return "meshes take the G-buffer path"
     if scene.shadows:
         return "shadows take the G-buffer path"
+    if getattr(scene, "environment", None) is not None:
+        return "environment lighting takes the G-buffer path"
     if n_windowed_lights >= 8:
         return "per-tile light culling takes the G-buffer path"
     return None

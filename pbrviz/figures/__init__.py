@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Callable
 
 from .common import Figure
-from .bench import fig_bench
+from .bench import fig_bench, fig_roofline
 from .crosscheck import fig_crosscheck
 from .energy import fig_energy
 from .lobes import fig_lobes
@@ -56,6 +56,7 @@ FIGURES: dict[str, Callable[..., Figure]] = {
     "crosscheck": fig_crosscheck,
     "stability": fig_stability,
     "bench": fig_bench,
+    "roofline": fig_roofline,
 }
 
 
