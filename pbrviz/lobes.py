@@ -51,6 +51,7 @@ import numpy as np
 from . import lobe_np
 from .evaluate import BACKENDS
 from .models import Material, material_params, model as get_model
+from ._pyvista import pyvista
 
 __all__ = ["TERMS", "SCALES", "incident_direction", "mirror_direction", "lobe_axes",
            "lobe_directions", "lobe_values", "lobe", "lobes", "grid_values", "lobe_slice",
@@ -300,7 +301,7 @@ def lobe(model, material: Material, term: str, wi, *, resolution=(90, 180), refi
     ...             incident_direction(30.0))                       # doctest: +SKIP
     >>> mesh.point_data["value"][0]                  # D at the normal  # doctest: +SKIP
     """
-    import pyvista as pv
+    pv = pyvista()
 
     _check(term, scale, backend)
     m = get_model(model)
@@ -349,7 +350,7 @@ def lobes(models, material: Material, terms, wi, **kwargs):
     >>> mb.keys()                                                          # doctest: +SKIP
     ['learnopengl:f_r', 'exact:f_r']
     """
-    import pyvista as pv
+    pv = pyvista()
 
     models = [models] if isinstance(models, str) or not hasattr(models, "__iter__") else list(models)
     terms = [terms] if isinstance(terms, str) else list(terms)
@@ -414,7 +415,7 @@ def font_file() -> str | None:
 
 def incident_arrow(wi, *, length: float = 1.25):
     """An arrow from ``length * wi`` to the origin: the light arriving."""
-    import pyvista as pv
+    pv = pyvista()
 
     w = _check_wi(wi)
     return pv.Arrow(start=w * length, direction=-w, scale=length, tip_length=0.14,
@@ -427,7 +428,7 @@ def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
     It starts outside the unit hemisphere so that it points at a narrow specular
     lobe (drawn to radius 1) without hiding it.
     """
-    import pyvista as pv
+    pv = pyvista()
 
     m = mirror_direction(_check_wi(wi))
     return pv.Arrow(start=m * start, direction=m, scale=length - start, tip_length=0.4,
@@ -436,7 +437,7 @@ def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
 
 def surface_disc(radius: float = 1.3, *, resolution: int = 96):
     """The surface: a disc in the z = 0 plane around the origin."""
-    import pyvista as pv
+    pv = pyvista()
 
     return pv.Disc(center=(0.0, 0.0, 0.0), inner=0.0, outer=radius, normal=(0.0, 0.0, 1.0),
                    r_res=1, c_res=resolution)
@@ -449,7 +450,7 @@ def hemisphere_grid(radius: float = 1.0, *, theta_step: float = 15.0, phi_step: 
     Note: these are the BRDF angles (theta polar from z, phi azimuth), not
     ``pyvista.Sphere``'s (there ``theta`` is the azimuth and ``phi`` the polar angle).
     """
-    import pyvista as pv
+    pv = pyvista()
 
     lines, pts = [], []
 
@@ -539,7 +540,7 @@ def plot_lobe(model, material: Material, term: str, wi, *, plotter=None, off_scr
     ...               off_screen=True)                                   # doctest: +SKIP
     >>> p.screenshot("lobe.png")                                         # doctest: +SKIP
     """
-    import pyvista as pv
+    pv = pyvista()
 
     mesh = lobe(model, material, term, wi, **kwargs)
     p = plotter or pv.Plotter(off_screen=off_screen)

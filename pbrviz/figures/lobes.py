@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 
 from .common import Figure, _save_mpl, _save_rgb
+from .._pyvista import pyvista
 
 
 def fig_lobes(out: Path, *, size: int = 384) -> Figure:
     """The lobe gallery: D, G1, F and f_r across roughness as 3D polar plots, and models overlaid in 2D."""
-    import pyvista as pv
+    pv = pyvista()
 
     import pbrviz
     from pbrviz.lobes import add_context, incident_direction, lobe

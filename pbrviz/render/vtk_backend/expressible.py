@@ -9,6 +9,7 @@ from ...models import model as get_model
 from ...scene.types import DirectionalLight, Display, Plane, Scene, SpotLight
 
 from .model import is_vtk_model
+from ..._pyvista import pyvista
 
 
 # ---------------------------------------------------------------------------- what VTK can express
@@ -134,7 +135,7 @@ def quantize_colors(scene: Scene) -> tuple[Scene, list[str]]:
 
 def _q8(c) -> tuple:
     """PyVista's 8-bit colour rounding of an RGB triple in [0, 1] (``pv.Color(c).float_rgb``)."""
-    import pyvista as pv
+    pv = pyvista()
 
     a = np.clip(np.broadcast_to(np.asarray(c, dtype=np.float64), (3,)), 0.0, 1.0)
     return tuple(float(v) for v in pv.Color(tuple(a.tolist())).float_rgb)

@@ -11,6 +11,8 @@ from ...scene.types import Scene
 from .model import VTKUnsupported, vtk_version
 from .translate import _apply_camera, _headless_default, _polydata, _vtk_light
 from .expressible import quantize_colors, vtk_expressible
+from ..._pyvista import pyvista, vtk_to_numpy
+from ..._pyvista import vtk as vtk_module
 
 
 # ---------------------------------------------------------------------------- rendering
@@ -53,9 +55,7 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
     ``normalVC``) and one of the triangle index (a cell array).
     """
     _headless_default()
-    import pyvista as pv
-    import vtk
-    from vtkmodules.util.numpy_support import vtk_to_numpy
+    pv, vtk = pyvista(), vtk_module()
 
     t0 = time.perf_counter()
     pl = pv.Plotter(off_screen=True, lighting="none", window_size=(int(width), int(height)))

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from ...models import BRDFModel, model as get_model
+from ..._pyvista import vtk_version as _vtk_version
 
 
 class VTKUnsupported(ValueError):
@@ -12,9 +13,7 @@ class VTKUnsupported(ValueError):
 
 def vtk_version() -> str:
     """``vtk.vtkVersion.GetVTKVersion()`` of the VTK in use."""
-    from vtkmodules.vtkCommonCore import vtkVersion
-
-    return vtkVersion.GetVTKVersion()
+    return _vtk_version()
 
 
 def vtk_bytes_model() -> BRDFModel:

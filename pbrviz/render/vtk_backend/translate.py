@@ -7,6 +7,7 @@ import numpy as np
 from ...scene.types import Camera, DirectionalLight, Mesh, Plane, PointLight, Sphere, SpotLight
 
 from .model import VTKUnsupported
+from ..._pyvista import pyvista
 
 
 # ---------------------------------------------------------------------------- geometry
@@ -24,7 +25,7 @@ def _plane_axes(normal):
 
 def _polydata(ob, sphere_resolution: int):
     """A triangulated pv.PolyData with point normals for one scene object."""
-    import pyvista as pv
+    pv = pyvista()
 
     if isinstance(ob, Sphere):
         poly = pv.Sphere(radius=float(ob.radius), center=tuple(float(x) for x in ob.center),
@@ -58,7 +59,7 @@ def _polydata(ob, sphere_resolution: int):
     return poly, pts, np.asarray(tris, dtype=np.int64), nrm
 
 def _vtk_light(lt):
-    import pyvista as pv
+    pv = pyvista()
 
     color = tuple(float(c) for c in np.broadcast_to(np.asarray(lt.color, float), (3,)))
     if isinstance(lt, DirectionalLight):
