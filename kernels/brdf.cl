@@ -3,8 +3,8 @@
  * A model is data (pbrviz.models.BRDFModel); the host compiles this file with
  * its choices as -D defines (MODEL_KIND, MODEL_D, MODEL_G, MODEL_F,
  * MODEL_DIFFUSE, MODEL_HORIZON, MODEL_DENOM), so a kernel contains only the
- * terms its model uses. The choices are plain `if`s on constants: the
- * compiler folds them away.
+ * terms its model uses. Each choice is made once, here, as a preprocessor
+ * chain that ends in #error (lobe.cl and the shading kernels call eval_model).
  *
  * Conventions: wi toward the light, wo toward the viewer, both pointing away
  * from the surface, n the shading normal (z in the shading frame); f_r is
@@ -57,6 +57,16 @@
 
 #define DENOM_EXACT 0
 #define DENOM_SEED 1
+
+/* Every choice below is a preprocessor chain ending in #error: a model code
+ * without an implementation fails the build instead of falling back. */
+#if !defined(MODEL_KIND) || !defined(MODEL_D) || !defined(MODEL_G) || !defined(MODEL_F) || \
+    !defined(MODEL_DIFFUSE) || !defined(MODEL_HORIZON) || !defined(MODEL_DENOM)
+#error "brdf.cl needs the model's -D MODEL_* defines (pbrviz.models.BRDFModel.cl_defines)"
+#endif
+#if (MODEL_DENOM != DENOM_EXACT) && (MODEL_DENOM != DENOM_SEED)
+#error "MODEL_DENOM must be DENOM_EXACT or DENOM_SEED"
+#endif
 
 /* energy compensation (pbrviz.brdf.multiscatter); BRDFModel.cl_defines gives
  * MODEL_MS and MODEL_MS_TABLE only to models that read the albedo tables */
@@ -195,12 +205,19 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
 /* The compiled model's Fresnel term at cos = v.h (also used by lobe.cl). */
 static PBRVIZ_FN REAL3 model_fresnel(REAL VoH, MaterialParams m)
 {
-    if (MODEL_F == F_SCHLICK) return F_schlick(VoH, m.f0, m.f90);
-    if (MODEL_F == F_DIELECTRIC) return r3_splat(F_dielectric(VoH, m.ior));
-    if (MODEL_F == F_CONDUCTOR) return F_conductor(VoH, m.eta, m.k);
-    if (MODEL_F == F_EXACT_MIX)
-        return r3_mix(r3_splat(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
-    return r3_splat(1.0f);                    /* F_ONE: the white furnace */
+#if MODEL_F == F_SCHLICK
+    return F_schlick(VoH, m.f0, m.f90);
+#elif MODEL_F == F_DIELECTRIC
+    return r3_splat(F_dielectric(VoH, m.ior));
+#elif MODEL_F == F_CONDUCTOR
+    return F_conductor(VoH, m.eta, m.k);
+#elif MODEL_F == F_EXACT_MIX
+    return r3_mix(r3_splat(F_dielectric(VoH, m.ior)), F_conductor(VoH, m.eta, m.k), m.metallic);
+#elif MODEL_F == F_ONE
+    return r3_splat(1.0f);                    /* the white furnace */
+#else
+#error "MODEL_F must be F_SCHLICK, F_DIELECTRIC, F_CONDUCTOR, F_EXACT_MIX or F_ONE"
+#endif
 }
 
 /* The compiled model's masking-shadowing G and the visibility Vis it uses in
@@ -209,24 +226,31 @@ static PBRVIZ_FN REAL3 model_fresnel(REAL VoH, MaterialParams m)
 static PBRVIZ_FN REAL model_G_vis(REAL NoL, REAL NoV, MaterialParams m, REAL* Vis_out)
 {
     REAL G, Vis;
-    if (MODEL_G == G_SCHLICK_GGX) {
-        G = G_schlick_ggx(NoL, NoV, m.alpha_g);
-        Vis = (MODEL_DENOM == DENOM_SEED) ? G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
-                                          : G / fmax(4.0f * NoV * NoL, FLT_MIN);
-    } else if (MODEL_G == G_NONE) {
-        G = 1.0f;
-        Vis = (MODEL_DENOM == DENOM_SEED) ? 1.0f / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
-                                          : 1.0f / fmax(4.0f * NoV * NoL, FLT_MIN);
-    } else if ((MODEL_G == G_SMITH_SEPARABLE) & (MODEL_DENOM == DENOM_SEED)) {
-        G = G_smith_separable(NoL, NoV, m.alpha_g);
-        Vis = G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS);
-    } else {
-        if (MODEL_G == G_SMITH_SEPARABLE) Vis = V_smith_separable(NoL, NoV, m.alpha_g);
-        else if (MODEL_G == G_SMITH_CORRELATED) Vis = V_smith_correlated(NoL, NoV, m.alpha_g);
-        else if (MODEL_G == G_SMITH_CORRELATED_FAST) Vis = V_smith_correlated_fast(NoL, NoV, m.alpha_g);
-        else Vis = V_vtk(NoL, NoV, m.alpha_g);
-        G = Vis * 4.0f * NoL * NoV;
-    }
+#if MODEL_G == G_SCHLICK_GGX
+    G = G_schlick_ggx(NoL, NoV, m.alpha_g);
+    Vis = (MODEL_DENOM == DENOM_SEED) ? G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
+                                      : G / fmax(4.0f * NoV * NoL, FLT_MIN);
+#elif MODEL_G == G_NONE
+    G = 1.0f;
+    Vis = (MODEL_DENOM == DENOM_SEED) ? 1.0f / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS)
+                                      : 1.0f / fmax(4.0f * NoV * NoL, FLT_MIN);
+#elif (MODEL_G == G_SMITH_SEPARABLE) && (MODEL_DENOM == DENOM_SEED)
+    G = G_smith_separable(NoL, NoV, m.alpha_g);
+    Vis = G / (4.0f * NoV * NoL + PBRVIZ_SEED_SPEC_EPS);
+#else
+#if MODEL_G == G_SMITH_SEPARABLE
+    Vis = V_smith_separable(NoL, NoV, m.alpha_g);
+#elif MODEL_G == G_SMITH_CORRELATED
+    Vis = V_smith_correlated(NoL, NoV, m.alpha_g);
+#elif MODEL_G == G_SMITH_CORRELATED_FAST
+    Vis = V_smith_correlated_fast(NoL, NoV, m.alpha_g);
+#elif MODEL_G == G_VTK
+    Vis = V_vtk(NoL, NoV, m.alpha_g);
+#else
+#error "MODEL_G must be G_SMITH_SEPARABLE, G_SMITH_CORRELATED, G_SMITH_CORRELATED_FAST, G_SCHLICK_GGX, G_VTK or G_NONE"
+#endif
+    G = Vis * 4.0f * NoL * NoV;
+#endif
 
     *Vis_out = Vis;
     return G;
@@ -259,18 +283,20 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
     REAL NoL = r3_dot(n, wi);
     REAL NoV = r3_dot(n, wo);
     RINT live = (RINT)(-1);                                    /* all pixels */
-    if (MODEL_HORIZON == HORIZON_ZERO) {
-        live = (NoL > 0.0f) & (NoV > 0.0f);                    /* reflection only: nothing below the horizon (also catches NaN) */
-    } else if (MODEL_HORIZON == HORIZON_SEED) {
-        NoL = fmax(NoL, 0.0f); NoV = fmax(NoV, 0.0f);          /* the seed's max(dot, 0) */
-    } else if (MODEL_HORIZON == HORIZON_VTK) {
-        NoL = clamp(NoL, PBRVIZ_VTK_DOT_MIN, 1.0f);            /* VTK clamps, never zeroes */
-        NoV = clamp(NoV, PBRVIZ_VTK_DOT_MIN, 1.0f);
-    } else { /* HORIZON_FILAMENT */
-        live = NoL > 0.0f;                                     /* Filament skips lights below the horizon */
-        NoL = fmin(NoL, 1.0f);
-        NoV = clamp(NoV, PBRVIZ_FILAMENT_MIN_NOV, 1.0f);       /* Filament's clampNoV */
-    }
+#if MODEL_HORIZON == HORIZON_ZERO
+    live = (NoL > 0.0f) & (NoV > 0.0f);                        /* reflection only: nothing below the horizon (also catches NaN) */
+#elif MODEL_HORIZON == HORIZON_SEED
+    NoL = fmax(NoL, 0.0f); NoV = fmax(NoV, 0.0f);              /* the seed's max(dot, 0) */
+#elif MODEL_HORIZON == HORIZON_VTK
+    NoL = clamp(NoL, PBRVIZ_VTK_DOT_MIN, 1.0f);                /* VTK clamps, never zeroes */
+    NoV = clamp(NoV, PBRVIZ_VTK_DOT_MIN, 1.0f);
+#elif MODEL_HORIZON == HORIZON_FILAMENT
+    live = NoL > 0.0f;                                         /* Filament skips lights below the horizon */
+    NoL = fmin(NoL, 1.0f);
+    NoV = clamp(NoV, PBRVIZ_FILAMENT_MIN_NOV, 1.0f);           /* Filament's clampNoV */
+#else
+#error "MODEL_HORIZON must be HORIZON_ZERO, HORIZON_SEED, HORIZON_VTK or HORIZON_FILAMENT"
+#endif
 
     /* half vector; wi = -wo leaves it undefined: the specular lobe is 0 there */
     REAL3 hs = r3_add(wi, wo);
@@ -283,14 +309,17 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
     REAL VoH = r3_dot(wo, h);
     REAL3 zero3 = r3_splat(0.0f);
 
-    if (MODEL_KIND != KIND_MICROFACET) {
+#if MODEL_KIND != KIND_MICROFACET
+    {
         REAL lobe;
-        if ((MODEL_KIND == KIND_PHONG) | (MODEL_KIND == KIND_PHONG_NORMALIZED)) {
-            REAL RoV = 2.0f * r3_dot(n, wi) * r3_dot(n, wo) - r3_dot(wi, wo); /* reflect(-wi, n) . wo */
-            lobe = phong_specular(RoV, m.shininess);
-        } else {
-            lobe = where(has_h, blinn_phong_specular(NoH, m.shininess), 0.0f);
-        }
+#if (MODEL_KIND == KIND_PHONG) || (MODEL_KIND == KIND_PHONG_NORMALIZED)
+        REAL RoV = 2.0f * r3_dot(n, wi) * r3_dot(n, wo) - r3_dot(wi, wo); /* reflect(-wi, n) . wo */
+        lobe = phong_specular(RoV, m.shininess);
+#elif (MODEL_KIND == KIND_BLINN_PHONG) || (MODEL_KIND == KIND_BLINN_PHONG_NORMALIZED)
+        lobe = where(has_h, blinn_phong_specular(NoH, m.shininess), 0.0f);
+#else
+#error "MODEL_KIND must be KIND_MICROFACET, KIND_PHONG, KIND_BLINN_PHONG, KIND_PHONG_NORMALIZED or KIND_BLINN_PHONG_NORMALIZED"
+#endif
         REAL3 f;
         if ((MODEL_KIND == KIND_PHONG) | (MODEL_KIND == KIND_BLINN_PHONG)) {
             /* the seed's (kd NoL + ks lobe) * color, divided by NoL to be an f_r */
@@ -303,16 +332,24 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
         *D_out = where(live, lobe, 0.0f); *G_out = where(live, (REAL)(1.0f), 0.0f); *F_out = zero3;
         return r3_where(live, f, zero3);
     }
+#else
 
     if (MODEL_HORIZON == HORIZON_SEED) { NoH = fmax(NoH, 0.0f); VoH = clamp(VoH, 0.0f, 1.0f); }
     if (MODEL_HORIZON == HORIZON_VTK) { NoH = clamp(NoH, PBRVIZ_VTK_DOT_MIN, 1.0f); VoH = clamp(VoH, PBRVIZ_VTK_DOT_MIN, 1.0f); }
 
-    REAL D;
-    if (MODEL_D == D_GGX) D = D_ggx(NoH, sin2_h, m.alpha_d);
-    else if (MODEL_D == D_GGX_TEXTBOOK) D = D_ggx_textbook(NoH, m.alpha_d);
-    else if (MODEL_D == D_GGX_SEED) D = D_ggx_seed(NoH, m.alpha_d);
-    else if (MODEL_D == D_GGX_VTK) D = D_ggx_vtk(NoH, m.alpha_d);
-    else D = D_beckmann(NoH, sin2_h, m.alpha_d);
+#if MODEL_D == D_GGX
+    REAL D = D_ggx(NoH, sin2_h, m.alpha_d);
+#elif MODEL_D == D_GGX_TEXTBOOK
+    REAL D = D_ggx_textbook(NoH, m.alpha_d);
+#elif MODEL_D == D_GGX_SEED
+    REAL D = D_ggx_seed(NoH, m.alpha_d);
+#elif MODEL_D == D_GGX_VTK
+    REAL D = D_ggx_vtk(NoH, m.alpha_d);
+#elif MODEL_D == D_BECKMANN
+    REAL D = D_beckmann(NoH, sin2_h, m.alpha_d);
+#else
+#error "MODEL_D must be D_GGX, D_GGX_TEXTBOOK, D_GGX_SEED, D_GGX_VTK or D_BECKMANN"
+#endif
     D = where(has_h, D, 0.0f);
 
     REAL Vis;
@@ -334,9 +371,11 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
 #elif MODEL_MS != MS_NONE
 #error "MODEL_MS must be MS_NONE, MS_KULLA_CONTY or MS_SCALE"
 #endif
-    if (MODEL_DIFFUSE == DIFFUSE_LAMBERT) fr = r3_add(fr, r3_scale(f_lambert(m.albedo), 1.0f - m.metallic));
-    else if (MODEL_DIFFUSE == DIFFUSE_SEED) fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
-#if MODEL_DIFFUSE == DIFFUSE_LAYERED
+#if MODEL_DIFFUSE == DIFFUSE_LAMBERT
+    fr = r3_add(fr, r3_scale(f_lambert(m.albedo), 1.0f - m.metallic));
+#elif MODEL_DIFFUSE == DIFFUSE_SEED
+    fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
+#elif MODEL_DIFFUSE == DIFFUSE_LAYERED
     {
         REAL Bo = ms_bilinear(MS_B, NoV, m.ms_r), Bi = ms_bilinear(MS_B, NoL, m.ms_r);
         /* 1 - Es >= 0: VTK's clamps give E > 1 (and B > E) at mu -> 0 */
@@ -344,10 +383,13 @@ PBRVIZ_FN REAL3 eval_model(REAL3 wi, REAL3 wo, REAL3 n, MaterialParams m,
                                      * fmax(1.0f - ms_layered_spec(cEi, Bi, m), 0.0f);
         fr = r3_add(fr, r3_scale(m.albedo, w * m.ld_norm));            /* Kulla & Conty 2017 layering */
     }
+#elif MODEL_DIFFUSE != DIFFUSE_NONE
+#error "MODEL_DIFFUSE must be DIFFUSE_NONE, DIFFUSE_LAMBERT, DIFFUSE_SEED or DIFFUSE_LAYERED"
 #endif
 
     *D_out = where(live, D, 0.0f); *G_out = where(live, G, 0.0f); *F_out = r3_where(live, F, zero3);
     return r3_where(live, fr, zero3);
+#endif
 }
 
 #endif

@@ -32,19 +32,10 @@ def _mat(roughness, metallic=0.5):
     return pbrviz.Material(base_color=(0.9, 0.6, 0.2), metallic=metallic, roughness=roughness)
 
 
-def _eval_terms_value(model, mat, term, wi, d):
-    """What eval_terms says the lobe's radius must be along each direction d."""
-    if term == "D":
-        return pbrviz.eval_terms(model, mat, d, d).D            # the pair whose half vector is d
-    if term == "G1":
-        return pbrviz.eval_terms(model, mat, np.broadcast_to(N, d.shape), d).G
-    t = pbrviz.eval_terms(model, mat, np.broadcast_to(wi, d.shape), d)
-    return {"G": t.G, "F": t.F.mean(axis=1), "f_r": t.f_r.mean(axis=1)}[term]
-
-
 @pytest.mark.parametrize("term", TERMS)
 @pytest.mark.parametrize("model", MODELS)
-def test_radius_matches_eval_terms(model, term):
+def test_mesh_radius_is_the_lobe_value(model, term):
+    """The mesh point along each direction d is d * lobe_values(d): the mesh draws the numbers."""
     rng = np.random.default_rng(7)
     for r, theta in ((0.3, 45.0), (0.08, 70.0)):
         mat, wi = _mat(r), incident_direction(theta, 25.0)
@@ -52,9 +43,153 @@ def test_radius_matches_eval_terms(model, term):
         idx = rng.choice(mesh.n_points, size=300, replace=False)
         d = mesh.point_data["direction"][idx]
         radius = np.linalg.norm(mesh.points[idx], axis=1)
-        ref = _eval_terms_value(model, mat, term, wi, d)
+        ref = lobe_values(model, mat, term, wi, d)
         np.testing.assert_allclose(radius, ref, rtol=1e-12, atol=1e-300)
         assert np.allclose(mesh.points[idx], d * ref[:, None], rtol=1e-12, atol=1e-15)
+
+
+# ---------------------------------------------------------------- independent values
+# Each lobe term written out here from /work/shared/reference/pbr-formulas.md (and
+# vtk-pbr-model.md for VTK's visibility), not through pbrviz: tan, Lambda and the
+# seed's k are spelled as in the references, so a wrong dispatch in pbrviz (a D, G
+# or F other than the model's) cannot agree with them.
+
+def _angles(d):
+    c = np.clip(d[:, 2], -1.0, 1.0)
+    return c, np.sqrt(np.maximum(1.0 - c * c, 0.0)) / c      # cos, tan
+
+
+def _ggx(c, t, a):            # alpha^2 / (pi cos^4 (alpha^2 + tan^2)^2)
+    return a * a / (np.pi * c ** 4 * (a * a + t * t) ** 2)
+
+
+def _beckmann(c, t, a):       # exp(-tan^2 / alpha^2) / (pi alpha^2 cos^4)
+    return np.exp(-(t * t) / (a * a)) / (np.pi * a * a * c ** 4)
+
+
+def _lam(t, a):               # Smith Lambda for GGX
+    return (np.sqrt(1.0 + a * a * t * t) - 1.0) / 2.0
+
+
+def _expected(model, term, r, wi, d):
+    """The lobe value from the reference formulas, for the cases listed in CASES."""
+    a = r * r
+    c, t = _angles(d)
+    ci, ti = _angles(wi[None, :])
+    if term == "D":
+        if model in ("exact", "vtk-bytes"):
+            return _ggx(c, t, a)
+        if model == "beckmann":
+            return _beckmann(c, t, a)
+        if model == "blinn-phong":          # D holds the specular lobe NoH^shininess, here h = d
+            return c ** 32.0
+    if term == "G1":
+        if model == "exact":                # 2 / (1 + sqrt(1 + alpha^2 tan^2))
+            return 2.0 / (1.0 + np.sqrt(1.0 + a * a * t * t))
+        if model == "learnopengl":          # x / (x (1 - k) + k), k = (r + 1)^2 / 8
+            k = (r + 1.0) ** 2 / 8.0
+            return c / (c * (1.0 - k) + k)
+        if model == "vtk":                  # 4 NoL NoV V with VTK's a2 = r^2 (alpha = r), NoL = 1
+            a2 = r * r
+            return 2.0 * c / (np.sqrt(c * c * (1.0 - a2) + a2) + c)
+    if term == "G":
+        if model == "filament":             # height-correlated 1 / (1 + Lambda(wi) + Lambda(wo))
+            return 1.0 / (1.0 + _lam(ti, a) + _lam(t, a))
+        if model == "exact":
+            return 2.0 / (1.0 + np.sqrt(1.0 + a * a * ti * ti)) * 2.0 / (1.0 + np.sqrt(1.0 + a * a * t * t))
+    h = wi[None, :] + d
+    h /= np.linalg.norm(h, axis=1, keepdims=True)
+    voh, noh = np.sum(d * h, axis=1), h[:, 2]
+    albedo, metal = np.array([0.9, 0.6, 0.2]), 0.5
+    f0 = 0.04 + (albedo - 0.04) * metal     # mix(0.04, albedo, metallic)
+    F = f0[None, :] + (1.0 - f0[None, :]) * (1.0 - voh[:, None]) ** 5
+    if term == "F" and model == "learnopengl":
+        return F.mean(axis=1)
+    if term == "f_r" and model == "learnopengl":
+        k = (r + 1.0) ** 2 / 8.0
+        g1 = lambda x: x / (x * (1.0 - k) + k)  # noqa: E731
+        tn = np.sqrt(1.0 - noh * noh) / noh
+        spec = _ggx(noh, tn, a)[:, None] * (g1(ci) * g1(c))[:, None] * F / (4.0 * c * ci + 1e-4)[:, None]
+        return (spec + (1.0 - F) * (1.0 - metal) * albedo[None, :] / np.pi).mean(axis=1)
+    raise AssertionError(f"no reference for {model} {term}")
+
+
+CASES = [("exact", "D"), ("vtk-bytes", "D"), ("beckmann", "D"), ("blinn-phong", "D"),
+         ("exact", "G1"), ("learnopengl", "G1"), ("vtk", "G1"), ("filament", "G"), ("exact", "G"),
+         ("learnopengl", "F"), ("learnopengl", "f_r")]
+
+
+def _case_model(name):
+    from pbrviz.render.vtk_backend import vtk_bytes_model
+
+    if name == "vtk-bytes":
+        return vtk_bytes_model()
+    if name == "beckmann":
+        return pbrviz.model("exact").replace(D="beckmann")
+    return name
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl"])
+@pytest.mark.parametrize("model,term", CASES)
+def test_lobe_values_match_reference_formulas(model, term, backend):
+    """Each term against its closed form (not against pbrviz's own composition)."""
+    rng = np.random.default_rng(3)
+    ct = rng.uniform(np.cos(np.radians(80.0)), 1.0, 64)        # directions above 10 degrees
+    ph = rng.uniform(0.0, 2 * np.pi, 64)
+    st = np.sqrt(1.0 - ct * ct)
+    d = np.stack([st * np.cos(ph), st * np.sin(ph), ct], axis=1)
+    wi = incident_direction(35.0, 20.0)
+    if backend == "opencl":          # the kernel sees float32 inputs: give the reference the same
+        d = d.astype(np.float32).astype(np.float64)
+        wi = wi.astype(np.float32).astype(np.float64)
+    r = 0.3
+    got = lobe_values(_case_model(model), _mat(r), term, wi, d, backend=backend)
+    ref = _expected(model, term, r, wi, d)
+    rtol = 1e-10 if backend == "numpy" else 2e-5
+    np.testing.assert_allclose(got, ref, rtol=rtol, atol=1e-300 if backend == "numpy" else 1e-7)
+
+
+def test_ggx_vtk_lobe_is_ggx_not_beckmann():
+    """The bug issue 11 recorded: vtk-bytes' D lobe at theta_h = 0.3 rad, r = 0.3 drew a
+    Beckmann lobe on OpenCL (3.5e-4) and raised KeyError on NumPy; GGX gives 0.28735."""
+    from pbrviz.render.vtk_backend import vtk_bytes_model
+
+    h = np.array([[np.sin(0.3), 0.0, np.cos(0.3)]])
+    a2 = 0.3 ** 4
+    ggx = a2 / (np.pi * ((a2 - 1.0) * np.cos(0.3) ** 2 + 1.0) ** 2)     # 0.2873477...
+    for backend in ("numpy", "opencl"):
+        v = lobe_values(vtk_bytes_model(), pbrviz.Material(roughness=0.3), "D", [0.0, 0.0, 1.0], h,
+                        backend=backend)
+        assert v[0] == pytest.approx(ggx, rel=2e-6), backend
+
+
+def _all_models():
+    from pbrviz.render.vtk_backend import vtk_bytes_model
+
+    return list(pbrviz.MODELS) + [vtk_bytes_model()]
+
+
+@pytest.mark.parametrize("term", TERMS)
+@pytest.mark.parametrize("model", _all_models(), ids=lambda m: getattr(m, "name", m))
+def test_every_model_every_term_opencl_matches_numpy(model, term):
+    """Every preset (and vtk-bytes) x every term: the float32 kernel (lobe.cl, terms from
+    eval_model) against the float64 twin (lobe_np, terms from compose.eval_model), on the
+    same float32-rounded inputs, within 1e-5 of the lobe's peak. D forms written in the
+    textbook order (ggx-vtk, ggx-textbook, ggx-seed: pbrviz.stress.KNOWN_UNSTABLE) cancel
+    near the peak, where their condition number in cos theta_h is ~4 / alpha^2 (the
+    conditioning section of pbrviz.stress): they get 16 u / alpha^2 (u = 2^-24), 1.2e-4 here."""
+    r = 0.3
+    mat = _mat(r)
+    textbook = getattr(pbrviz.model(model), "D", "") in ("ggx-vtk", "ggx-textbook", "ggx-seed")
+    tol = 16 * 2.0 ** -24 / r ** 4 if textbook and term in ("D", "f_r") else 1e-5
+    wi = incident_direction(50.0, 30.0).astype(np.float32).astype(np.float64)
+    d = lobe(model, mat, term, wi, resolution=(12, 24)).point_data["direction"]
+    d = d.astype(np.float32).astype(np.float64)
+    cl = lobe_values(model, mat, term, wi, d, backend="opencl")
+    ref = lobe_values(model, mat, term, wi, d)
+    assert cl.dtype == np.float32 and np.isfinite(cl).all()
+    top = max(float(np.abs(ref).max()), 1e-30)
+    assert float(np.abs(cl - ref).max()) / top <= tol
 
 
 def _hemisphere_integral(mesh, name="linear"):

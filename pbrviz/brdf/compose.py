@@ -31,6 +31,11 @@ def _dot(a, b):
     return np.sum(a * b, axis=-1)
 
 
+def _unknown(choice, value):
+    """Every dispatch over a model choice ends here (brdf.cl: #error)."""
+    return ValueError(f"model {choice}={value!r} has no implementation in pbrviz.brdf.compose")
+
+
 def model_fresnel(model, VoH, p):
     """The model's Fresnel term at cos = v.h, (..., 3) (brdf.cl's static model_fresnel)."""
     Fn = model.F
@@ -44,7 +49,9 @@ def model_fresnel(model, VoH, p):
         fd = col(fresnel.F_dielectric(VoH, p[..., MAT["ior"]]))
         fc = fresnel.F_conductor(VoH, p[..., MAT["eta"]], p[..., MAT["k"]])
         return fd + (fc - fd) * col(p[..., MAT["metallic"]])  # OpenCL mix(a, b, t) = a + (b - a) t
-    return np.ones(np.shape(VoH) + (3,), p.dtype)  # "one": the white furnace
+    if Fn == "one":  # the white furnace
+        return np.ones(np.shape(VoH) + (3,), p.dtype)
+    raise _unknown("F", Fn)
 
 
 def model_G_vis(model, NoL, NoV, p):
@@ -52,6 +59,8 @@ def model_G_vis(model, NoL, NoV, p):
     shape = np.broadcast_shapes(np.shape(NoL), np.shape(NoV))
     ag = p[..., MAT["alpha_g"]]
     Gn, seed_denom = model.G, model.denominator == "seed"
+    if model.denominator not in ("exact", "seed"):
+        raise _unknown("denominator", model.denominator)
     with np.errstate(invalid="ignore", divide="ignore"):
         if Gn in ("schlick-ggx", "none") or (Gn == "smith-separable" and seed_denom):
             if Gn == "schlick-ggx":
@@ -63,10 +72,16 @@ def model_G_vis(model, NoL, NoV, p):
             Vis = (G / (4.0 * NoV * NoL + SEED_SPEC_EPS) if seed_denom
                    else G / np.maximum(4.0 * NoV * NoL, _TINY))
         else:
-            Vis = {"smith-separable": geometry.V_smith_separable,
-                   "smith-correlated": geometry.V_smith_correlated,
-                   "smith-correlated-fast": geometry.V_smith_correlated_fast,
-                   "vtk": geometry.V_vtk}[Gn](NoL, NoV, ag)
+            if Gn == "smith-separable":
+                Vis = geometry.V_smith_separable(NoL, NoV, ag)
+            elif Gn == "smith-correlated":
+                Vis = geometry.V_smith_correlated(NoL, NoV, ag)
+            elif Gn == "smith-correlated-fast":
+                Vis = geometry.V_smith_correlated_fast(NoL, NoV, ag)
+            elif Gn == "vtk":
+                Vis = geometry.V_vtk(NoL, NoV, ag)
+            else:
+                raise _unknown("G", Gn)
             G = Vis * 4.0 * NoL * NoV
 
     return G, Vis
@@ -107,10 +122,12 @@ def eval_model(wi, wo, n, params, model):
         NoL, NoV = np.maximum(NoL, 0.0), np.maximum(NoV, 0.0)
     elif hz == "vtk":
         NoL, NoV = np.clip(NoL, VTK_DOT_MIN, 1.0), np.clip(NoV, VTK_DOT_MIN, 1.0)
-    else:  # filament
+    elif hz == "filament":
         live = NoL > 0.0
         NoL = np.minimum(NoL, 1.0)
         NoV = np.clip(NoV, FILAMENT_MIN_NOV, 1.0)
+    else:
+        raise _unknown("horizon", hz)
 
     hs = wi + wo
     len2 = _dot(hs, hs)
@@ -133,8 +150,10 @@ def eval_model(wi, wo, n, params, model):
         if kind in ("phong", "phong-normalized"):
             RoV = 2.0 * _dot(n, wi) * _dot(n, wo) - _dot(wi, wo)  # reflect(-wi, n) . wo
             lobe = phong.phong_specular(RoV, shin)
-        else:
+        elif kind in ("blinn-phong", "blinn-phong-normalized"):
             lobe = np.where(has_h, phong.blinn_phong_specular(NoH, shin), 0.0)
+        else:
+            raise _unknown("kind", kind)
         ones = np.ones(shape, p.dtype)
         if kind in ("phong", "blinn-phong"):
             f = albedo * col(kd + ks * lobe / np.maximum(NoL, COS_DIV_MIN))
@@ -158,8 +177,10 @@ def eval_model(wi, wo, n, params, model):
         D = ndf.D_ggx_seed(NoH, ad)
     elif Dn == "ggx-vtk":
         D = ndf.D_ggx_vtk(NoH, ad)
-    else:
+    elif Dn == "beckmann":
         D = ndf.D_beckmann(NoH, sin2_h, ad)
+    else:
+        raise _unknown("D", Dn)
     D = np.where(has_h, D, 0.0)
 
     G, Vis = model_G_vis(model, NoL, NoV, p)
@@ -180,7 +201,7 @@ def eval_model(wi, wo, n, params, model):
     elif ms == "scale":
         f = f * (1.0 + p[..., MAT["ms_f0"]] * col(cEo / np.maximum(1.0 - cEo, MS_E_MIN)))
     elif ms != "none":
-        raise ValueError(f"unknown multiscatter {ms!r}")
+        raise _unknown("multiscatter", ms)
     dn = model.diffuse
     if dn == "lambert":
         f = f + col(1.0 - metallic) * diffuse.f_lambert(albedo)
@@ -194,5 +215,5 @@ def eval_model(wi, wo, n, params, model):
         w = (1.0 - metallic) * np.maximum(1.0 - Es_o, 0.0) * np.maximum(1.0 - Es_i, 0.0)  # VTK: E > 1 at mu -> 0
         f = f + albedo * col(w * p[..., MAT["ld_norm"]])
     elif dn != "none":
-        raise ValueError(f"unknown diffuse {dn!r}")
+        raise _unknown("diffuse", dn)
     return done(f, D, G, F)
