@@ -1,7 +1,7 @@
 """PyVista and VTK, imported on first use: the one module of pbrviz that imports them.
 
 The rendering / plotting layer (:mod:`pbrviz.render.vtk_backend`,
-:mod:`pbrviz.lobes`, :mod:`pbrviz.figures`) gets them from here
+:mod:`pbrviz.lobes`, :mod:`pbrviz.lobe_plot`, :mod:`pbrviz.figures`) gets them from here
 (``pv = pyvista()``) inside the functions that draw, so importing pbrviz stays
 cheap and the heavy imports sit in one place; ``tests/test_layering.py`` checks
 both who imports PyVista / VTK and who imports this module.

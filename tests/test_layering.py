@@ -1,0 +1,141 @@
+"""The layering rules of DESIGN.md, read off the import statements of every module.
+
+Every ``import`` / ``from ... import`` in every module of ``pbrviz/`` and
+``apps/`` is collected with :mod:`ast` -- module level and inside function
+bodies alike (pbrviz imports its heavy dependencies lazily, so most of them are
+in function bodies) -- and checked against who may import what:
+
+* ``pyopencl``: only the OpenCL runtime, ``pbrviz/cl/``;
+* ``pyvista`` / ``vtk`` / ``vtkmodules``: only ``pbrviz/_pyvista.py`` (the one
+  lazy import of them) and the apps; ``pbrviz._pyvista`` itself only by the
+  rendering / plotting layer (``render/vtk_backend/``, ``lobes.py``, ``lobe_plot.py``, ``figures/``);
+* ``matplotlib``: only the plotting modules;
+* ``PIL`` (Pillow): only the modules that write or compose PNG files;
+* the OpenCL runtime does not import the render pipeline (no cl <-> render cycle);
+* a module longer than ~500 lines says why in its opening docstring
+  (a line starting with ``Length:``).
+
+A new module that needs one of these adds itself to the table below, where a
+reviewer sees it.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: heavy dependency -> path prefixes (relative to the repository) allowed to import it
+ALLOWED = {
+    "pyopencl": ("pbrviz/cl/",),
+    "pyvista": ("pbrviz/_pyvista.py", "apps/"),
+    "vtk": ("pbrviz/_pyvista.py", "apps/"),
+    "vtkmodules": ("pbrviz/_pyvista.py", "apps/"),
+    "pbrviz._pyvista": ("pbrviz/render/vtk_backend/", "pbrviz/lobes.py", "pbrviz/lobe_plot.py",
+                        "pbrviz/figures/"),
+    "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench.py",
+                   "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
+    "PIL": ("pbrviz/figures/common.py", "pbrviz/render/api.py", "pbrviz/render/montage.py", "apps/"),
+}
+#: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
+MAX_LINES = 500
+LONG_PENDING = {
+    "apps/explorer.py": "being rebuilt on the library by the explorer work (issues 11 and 16)",
+}
+
+
+def _modules():
+    for top in ("pbrviz", "apps"):
+        yield from sorted((REPO / top).rglob("*.py"))
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(REPO).with_suffix("")
+    parts = list(rel.parts)
+    parts[0] = {"apps": "pbrviz_apps"}.get(parts[0], parts[0])
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def imports_of(path: Path) -> set[str]:
+    """Absolute names of every module imported anywhere in ``path`` (relative imports resolved)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    pkg = _module_name(path).split(".")
+    if path.name != "__init__.py":
+        pkg = pkg[:-1]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg[:len(pkg) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+                if node.module is None:     # from . import x: x may be a module
+                    out.update(f"{mod}.{a.name}" for a in node.names)
+            else:
+                mod = node.module
+            out.add(mod)
+    return out
+
+
+def _matches(name: str, dep: str) -> bool:
+    return name == dep or name.startswith(dep + ".")
+
+
+def test_imports_of_reads_function_bodies(tmp_path):
+    """The collector sees lazy imports and resolves relative ones (else the rules prove nothing)."""
+    pkg = REPO / "pbrviz" / "cl" / "device.py"
+    assert "pyopencl" in imports_of(pkg)                       # imported inside get_context()
+    assert "pbrviz.cl.device" in imports_of(REPO / "pbrviz" / "cl" / "launch.py")
+    assert "pbrviz.constants" in imports_of(REPO / "pbrviz" / "cl" / "raycast.py")
+
+
+@pytest.mark.parametrize("dep", sorted(ALLOWED))
+def test_who_imports_heavy_dependencies(dep):
+    bad = []
+    for path in _modules():
+        rel = path.relative_to(REPO).as_posix()
+        if any(_matches(n, dep) for n in imports_of(path)) and not rel.startswith(ALLOWED[dep]):
+            bad.append(rel)
+    assert not bad, f"{dep} is imported by {bad}; allowed only in {ALLOWED[dep]} (tests/test_layering.py)"
+
+
+def test_cl_does_not_import_the_render_pipeline():
+    for path in sorted((REPO / "pbrviz" / "cl").rglob("*.py")):
+        bad = sorted(n for n in imports_of(path) if _matches(n, "pbrviz.render"))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}: pbrviz.cl sits below pbrviz.render"
+
+
+def test_library_does_not_import_the_apps():
+    for path in sorted((REPO / "pbrviz").rglob("*.py")):
+        bad = sorted(n for n in imports_of(path) if _matches(n, "pbrviz_apps") or _matches(n, "apps"))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}: the library must not depend on the apps"
+
+
+def test_the_apps_have_one_import_name():
+    """The apps package is ``pbrviz_apps`` (as installed); ``apps`` only works from a checkout."""
+    for path in sorted((REPO / "tests").glob("*.py")) + list(_modules()):
+        bad = sorted(n for n in imports_of(path) if _matches(n, "apps"))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}: import the apps as pbrviz_apps"
+
+
+def test_long_modules_say_why():
+    too_long = []
+    for path in _modules():
+        rel = path.relative_to(REPO).as_posix()
+        text = path.read_text()
+        n = text.count("\n")
+        if n <= MAX_LINES:
+            assert rel not in LONG_PENDING, f"{rel} is short now: remove it from LONG_PENDING"
+            continue
+        doc = ast.get_docstring(ast.parse(text)) or ""
+        if rel in LONG_PENDING or any(line.startswith("Length:") for line in doc.splitlines()):
+            continue
+        too_long.append(f"{rel} ({n} lines)")
+    assert not too_long, (f"modules over {MAX_LINES} lines without a 'Length:' reason in their "
+                          f"docstring: {too_long}")
