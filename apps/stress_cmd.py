@@ -29,13 +29,9 @@ def _cmd_stress(args):
     for p in paths:
         print(f"wrote {p}")
     if json_path is not None:
-        tmp = json_path.with_name(f".{json_path.name}.tmp")
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            rep.save_json(tmp)
-            tmp.replace(json_path)
-        finally:
-            tmp.unlink(missing_ok=True)
+        from pbrviz.atomic import write_atomic
+
+        write_atomic(json_path, rep.save_json)
         print(f"wrote {json_path}")
 
 

@@ -71,3 +71,15 @@ def test_cli_bad_name_is_one_clear_line(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "nosuchfigure" in r.stderr and "--list" in r.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_writers_leave_nothing_behind_on_failure(tmp_path):
+    """The figure writers go through pbrviz.atomic.write_atomic: a write that fails
+    leaves neither the file nor a partial file (the hand-written copies left the temporary)."""
+    import numpy as np
+
+    from pbrviz.figures.common import _save_rgb
+
+    with pytest.raises(Exception):
+        _save_rgb(np.zeros((4, 4, 5), np.uint8), tmp_path / "bad", "caption", {}, "bad")  # 5 channels
+    assert list(tmp_path.iterdir()) == []

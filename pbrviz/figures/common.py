@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 import numpy as np
 
+from ..atomic import write_atomic
+
 
 @dataclass
 class Figure:
@@ -40,7 +42,6 @@ def _save_mpl(fig, path: Path, caption: str, params: dict, name: str, formats=("
     out = []
     for ext in formats:
         p = path.with_suffix("." + ext)
-        tmp = p.with_name(f".{p.name}.partial.{ext}")
         if ext == "png":
             meta = _png_meta(name, caption, params)
         elif ext == "pdf":
@@ -49,8 +50,7 @@ def _save_mpl(fig, path: Path, caption: str, params: dict, name: str, formats=("
         else:
             meta = {"Title": name, "Description": caption, "Date": None, "Creator": "pbrviz"}
         with matplotlib.rc_context({"svg.hashsalt": "pbrviz", "pdf.compression": 6}):
-            fig.savefig(tmp, format=ext, metadata=meta)
-        tmp.replace(p)
+            write_atomic(p, lambda tmp: fig.savefig(tmp, format=ext, metadata=meta))
         out.append(p)
     return out
 
@@ -61,11 +61,8 @@ def _save_rgb(img: np.ndarray, path: Path, caption: str, params: dict, name: str
     info = PngImagePlugin.PngInfo()
     for k, v in _png_meta(name, caption, params).items():
         info.add_text(k, v)
-    p = path.with_suffix(".png")
-    tmp = p.with_name(f".{p.name}.partial.png")
-    Image.fromarray(np.ascontiguousarray(img)).save(tmp, format="PNG", pnginfo=info)
-    tmp.replace(p)
-    return p
+    return write_atomic(path.with_suffix(".png"), lambda tmp: Image.fromarray(
+        np.ascontiguousarray(img)).save(tmp, format="PNG", pnginfo=info))
 
 def _add_png_text(path: Path, caption: str, params: dict, name: str):
     """Rewrite a PNG with the caption and parameters in its text chunks."""

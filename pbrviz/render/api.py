@@ -89,9 +89,9 @@ class RenderResult:
         ext = path.suffix.lower()
         if ext not in (".png", ".npy", ".exr"):
             raise ValueError(f"cannot save {path.name}: the extension must be .png, .npy or .exr")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.partial{ext}")
-        try:
+        from ..atomic import write_atomic
+
+        def write(tmp):
             if ext == ".png":
                 from PIL import Image, PngImagePlugin
 
@@ -107,10 +107,8 @@ class RenderResult:
                 from .exr import write_exr
 
                 write_exr(tmp, self.linear)
-            tmp.replace(path)
-        finally:
-            tmp.unlink(missing_ok=True)
-        return path
+
+        return write_atomic(path, write)
 
 
 def parse_size(size):

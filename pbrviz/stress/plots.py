@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 import numpy as np
 from .. import constants
+from ..atomic import write_atomic
 from ..brdf import fresnel, geometry, ndf
 
 from .studies import _rel_change
@@ -169,11 +170,7 @@ def write_heatmaps(out_dir, *, dpi: int = 110) -> list:
     written = []
 
     def save(fig, name):
-        p = out / name
-        tmp = p.with_name(f".{p.name}.tmp.png")
-        fig.savefig(tmp, dpi=dpi)
-        tmp.replace(p)
-        written.append(p)
+        written.append(write_atomic(out / name, lambda tmp: fig.savefig(tmp, dpi=dpi)))
 
     fig = Figure(figsize=(13, 5), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
