@@ -108,6 +108,10 @@
 #define MAT_LD_FMS 33
 #define MAT_LD_NORM 34
 
+/* alpha_d is D's alpha (= r^2, clamped). alpha_g is the argument G receives,
+ * which the model's alpha_g option picks (pbrviz.models.material_params): alpha
+ * for the Smith forms, r itself for VTK's visibility (VTK's a2 = r^2, sic), or
+ * Schlick's k for Schlick-GGX ((r + 1)^2 / 8 direct, alpha / 2 IBL). */
 typedef struct {
     REAL3 albedo, f0, f90, eta, k;
     REAL metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
@@ -115,32 +119,28 @@ typedef struct {
     REAL ms_r, ld_f0, ld_f90, ld_fms, ld_norm;
 } MaterialParams;
 
+/* The fields of a material row, read with ONE(offset) / THREE(offset): the one
+ * list of them, for the scalar load, the shared-row load and the gather. */
+#define MATERIAL_FIELDS(m, ONE, THREE) \
+    m.albedo = THREE(MAT_ALBEDO); m.f0 = THREE(MAT_F0); m.f90 = THREE(MAT_F90); \
+    m.eta = THREE(MAT_ETA); m.k = THREE(MAT_K); \
+    m.metallic = ONE(MAT_METALLIC); m.alpha_d = ONE(MAT_ALPHA_D); m.alpha_g = ONE(MAT_ALPHA_G); \
+    m.ior = ONE(MAT_IOR); m.kd = ONE(MAT_KD); m.ks = ONE(MAT_KS); \
+    m.shininess = ONE(MAT_SHININESS); m.ambient = ONE(MAT_AMBIENT); m.ao = ONE(MAT_AO); \
+    m.ms_kc = THREE(MAT_MS_KC); m.ms_f0 = THREE(MAT_MS_F0); m.ms_r = ONE(MAT_MS_R); \
+    m.ld_f0 = ONE(MAT_LD_F0); m.ld_f90 = ONE(MAT_LD_F90); m.ld_fms = ONE(MAT_LD_FMS); \
+    m.ld_norm = ONE(MAT_LD_NORM)
+
 #if PBRVIZ_WIDTH == 1
 static PBRVIZ_FN MaterialParams load_material(global const float* table, int id)
 {
     global const float* p = table + id * MAT_STRIDE;
     MaterialParams m;
-    m.albedo = vload3(0, p + MAT_ALBEDO);
-    m.f0 = vload3(0, p + MAT_F0);
-    m.f90 = vload3(0, p + MAT_F90);
-    m.eta = vload3(0, p + MAT_ETA);
-    m.k = vload3(0, p + MAT_K);
-    m.metallic = p[MAT_METALLIC];
-    m.alpha_d = p[MAT_ALPHA_D];
-    m.alpha_g = p[MAT_ALPHA_G];
-    m.ior = p[MAT_IOR];
-    m.kd = p[MAT_KD];
-    m.ks = p[MAT_KS];
-    m.shininess = p[MAT_SHININESS];
-    m.ambient = p[MAT_AMBIENT];
-    m.ao = p[MAT_AO];
-    m.ms_kc = vload3(0, p + MAT_MS_KC);
-    m.ms_f0 = vload3(0, p + MAT_MS_F0);
-    m.ms_r = p[MAT_MS_R];
-    m.ld_f0 = p[MAT_LD_F0];
-    m.ld_f90 = p[MAT_LD_F90];
-    m.ld_fms = p[MAT_LD_FMS];
-    m.ld_norm = p[MAT_LD_NORM];
+#define SC1(k) (p[k])
+#define SC3(k) vload3(0, p + (k))
+    MATERIAL_FIELDS(m, SC1, SC3);
+#undef SC1
+#undef SC3
     return m;
 }
 #else
@@ -174,28 +174,14 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
         global const float* p = table + row.s0;
 #define LD1(k) ((REAL)(p[k]))
 #define LD3(k) r3(LD1(k), LD1((k) + 1), LD1((k) + 2))
-        m.albedo = LD3(MAT_ALBEDO); m.f0 = LD3(MAT_F0); m.f90 = LD3(MAT_F90);
-        m.eta = LD3(MAT_ETA); m.k = LD3(MAT_K);
-        m.metallic = LD1(MAT_METALLIC); m.alpha_d = LD1(MAT_ALPHA_D); m.alpha_g = LD1(MAT_ALPHA_G);
-        m.ior = LD1(MAT_IOR); m.kd = LD1(MAT_KD); m.ks = LD1(MAT_KS);
-        m.shininess = LD1(MAT_SHININESS); m.ambient = LD1(MAT_AMBIENT); m.ao = LD1(MAT_AO);
-        m.ms_kc = LD3(MAT_MS_KC); m.ms_f0 = LD3(MAT_MS_F0); m.ms_r = LD1(MAT_MS_R);
-        m.ld_f0 = LD1(MAT_LD_F0); m.ld_f90 = LD1(MAT_LD_F90); m.ld_fms = LD1(MAT_LD_FMS);
-        m.ld_norm = LD1(MAT_LD_NORM);
+        MATERIAL_FIELDS(m, LD1, LD3);
 #undef LD1
 #undef LD3
         return m;
     }
 #define GA1(k) GATHER(table, row, k)
 #define GA3(k) r3(GA1(k), GA1((k) + 1), GA1((k) + 2))
-    m.albedo = GA3(MAT_ALBEDO); m.f0 = GA3(MAT_F0); m.f90 = GA3(MAT_F90);
-    m.eta = GA3(MAT_ETA); m.k = GA3(MAT_K);
-    m.metallic = GA1(MAT_METALLIC); m.alpha_d = GA1(MAT_ALPHA_D); m.alpha_g = GA1(MAT_ALPHA_G);
-    m.ior = GA1(MAT_IOR); m.kd = GA1(MAT_KD); m.ks = GA1(MAT_KS);
-    m.shininess = GA1(MAT_SHININESS); m.ambient = GA1(MAT_AMBIENT); m.ao = GA1(MAT_AO);
-    m.ms_kc = GA3(MAT_MS_KC); m.ms_f0 = GA3(MAT_MS_F0); m.ms_r = GA1(MAT_MS_R);
-    m.ld_f0 = GA1(MAT_LD_F0); m.ld_f90 = GA1(MAT_LD_F90); m.ld_fms = GA1(MAT_LD_FMS);
-    m.ld_norm = GA1(MAT_LD_NORM);
+    MATERIAL_FIELDS(m, GA1, GA3);
 #undef GA1
 #undef GA3
     return m;

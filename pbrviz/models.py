@@ -240,7 +240,9 @@ class BRDFModel:
         specular albedo: energy-conserving, Kulla & Conty 2017; :mod:`pbrviz.brdf.multiscatter`)
     horizon : how cosines at or below 0 are answered (zero | seed | vtk | filament)
     denominator : exact 4 NoL NoV, or the seed's 4 NoL NoV + 0.0001
-    alpha_g : what G receives: alpha, roughness (VTK), k-direct or k-ibl (Schlick-GGX)
+    alpha_g : what G receives in the material row's ``alpha_g`` slot (despite the name,
+        not always an alpha): alpha (Smith forms), roughness r (VTK's visibility), or
+        Schlick's k, k-direct = (r + 1)^2 / 8 or k-ibl = alpha / 2 (Schlick-GGX)
     f90 : Schlick's grazing reflectance: one, occlusion (clamp(16.5 sum F0)), occlusion-edge-tint (VTK)
     min_roughness : perceptual roughness floor of the model (Filament 0.045)
     multiscatter : multiple-scattering energy compensation of the specular lobe:

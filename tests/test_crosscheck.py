@@ -254,7 +254,7 @@ def test_d_ggx_vtk_is_the_textbook_ggx():
 
 
 def _cli(argv, capsys):
-    from apps.cli import main
+    from pbrviz_apps.cli import main
 
     rc = main(argv)
     out = capsys.readouterr()

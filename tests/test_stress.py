@@ -170,7 +170,7 @@ def test_heatmaps_are_written(tmp_path):
 
 
 def test_cli_stress_is_registered():
-    from apps.cli import build_parser
+    from pbrviz_apps.cli import build_parser
 
     args = build_parser().parse_args(["stress", "--quick", "--seed", "3", "--out", "x", "--json", "y.json"])
     assert args.quick and args.seed == 3 and args.out == "x" and args.json == "y.json"

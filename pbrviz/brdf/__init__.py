@@ -1,7 +1,8 @@
-"""NumPy float64 reference twins of every function in ``kernels/`` (DESIGN rule 1).
+"""NumPy float64 reference twins of the BRDF functions in ``kernels/`` (DESIGN rule 1).
 
-Each function here has an OpenCL function of the same name taking the same
-arguments; ``tests/test_twins.py`` checks both directions and compares them.
+The twins of the other kernel files live beside their users (``pbrviz.render.*_np``,
+``pbrviz.lobe_np``; the list is :data:`pbrviz.kernel_source.TWIN_MODULES`). Each
+function here has an OpenCL function of the same name taking the same arguments; ``tests/test_twins.py`` checks both directions and compares them.
 Conventions: z-up shading frame, cosines against the shading normal, alpha =
 roughness^2 (:func:`pbrviz.models.roughness_to_alpha`), f_r without the cosine.
 """

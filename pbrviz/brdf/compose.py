@@ -17,7 +17,9 @@ __all__ = ["eval_model"]
 
 _TINY = np.finfo(np.float32).tiny
 
-# material table layout: the same numbers as kernels/brdf.cl MAT_*
+# material table layout: the same numbers as kernels/brdf.cl MAT_*. alpha_d is D's
+# alpha; alpha_g is whatever G takes, per the model's alpha_g option: alpha, r (VTK)
+# or Schlick's k (pbrviz.models.material_params).
 MAT_STRIDE = 36
 MAT = dict(albedo=slice(0, 3), metallic=3, alpha_d=4, alpha_g=5, f0=slice(6, 9),
            f90=slice(9, 12), eta=slice(12, 15), k=slice(15, 18), ior=18, kd=19, ks=20,

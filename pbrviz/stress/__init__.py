@@ -58,7 +58,7 @@ Examples
 >>> print(rep.table())                                         # doctest: +SKIP
 """
 
-from .conditioning import BACKENDS, C_OPS, FACTOR_EXPLAINED, FLAG_FACTOR, TINY_REF, U32
+from .conditioning import BACKENDS, C_OPS, FLAG_FACTOR, TINY_REF, U32
 from .regimes import COS_DOMAIN_MIN, COS_GRAZING, Case, R_DOMAIN_MIN, R_SWEEP
 from .terms import KNOWN_UNSTABLE, TERM_FUNCTIONS, TermSpec
 from .composite import composite_tolerance
@@ -69,4 +69,4 @@ from .plots import write_heatmaps
 __all__ = ["run_stress", "StressReport", "write_heatmaps", "U32", "C_OPS", "FLAG_FACTOR",
            "TERM_FUNCTIONS", "BACKENDS", "KNOWN_UNSTABLE", "MICROFACET_PRESETS", "TermSpec", "Case",
            "composite_tolerance", "R_SWEEP", "COS_GRAZING", "R_DOMAIN_MIN", "COS_DOMAIN_MIN",
-           "TINY_REF", "FACTOR_EXPLAINED"]
+           "TINY_REF"]

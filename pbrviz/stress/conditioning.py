@@ -19,7 +19,6 @@ U32 = 2.0 ** -24
 C_OPS = 8.0
 #: observed / explained above this: the formulation is flagged unstable
 FLAG_FACTOR = 10.0
-FACTOR_EXPLAINED = FLAG_FACTOR
 #: references at or below this are compared by absolute error
 TINY_REF = 1e-30
 #: the two float32 evaluations compared with the float64 reference
@@ -112,7 +111,7 @@ def _stats(out, ref, expl, valid, domain, nat, backend, fname, regime, tol=1e-5)
                            else np.asarray(tol, float), shape)
     with np.errstate(all="ignore"):
         expl_rel = expl / np.abs(ref)
-        acc = rel / np.maximum(tolb, FACTOR_EXPLAINED * expl_rel)
+        acc = rel / np.maximum(tolb, FLAG_FACTOR * expl_rel)
     sel = Dm & big
     acc_ratio = float(np.max(np.where(np.isnan(acc[sel]), np.inf, acc[sel]))) if np.any(sel) else 0.0
     with np.errstate(all="ignore"):
