@@ -1,33 +1,51 @@
-"""The one text progress bar of the command line (stderr, no dependency)."""
+"""The command line's progress bar: tqdm, fed by the library's progress callbacks.
+
+The library reports progress through plain callbacks (``progress(fraction,
+label)`` from :func:`pbrviz.stress.run_stress`, ``progress(done, total,
+label)`` from :func:`pbrviz.bench.run_bench` and the figure loop); :class:`Bar`
+is one tqdm bar on stderr that takes either form.
+"""
 
 from __future__ import annotations
 
 import sys
-import time
+
+from tqdm import tqdm
 
 __all__ = ["Bar"]
 
+_STEPS = 1000  # the bar's resolution: fractions are shown to 0.1 %
+
 
 class Bar:
-    """``bar(fraction, label)`` redraws one line on stderr; ``bar.step(i, n, label)``
-    takes a count instead; ``bar.close()`` ends the line."""
+    """``bar(fraction, label)`` moves the bar to ``fraction``; ``bar.step(i, n, label)``
+    takes a count instead; ``bar.close()`` ends the line.
 
-    def __init__(self, stream=sys.stderr, width: int = 30):
-        self.stream, self.width, self.t0, self.last = stream, width, time.perf_counter(), ""
+    Examples
+    --------
+    >>> import io
+    >>> bar = Bar(stream=io.StringIO())
+    >>> bar(0.5, "half way"); bar.step(3, 4, "three of four"); bar.close()
+    >>> bar.fraction
+    0.75
+    """
+
+    def __init__(self, stream=sys.stderr):
+        self._stream, self._bar = stream, None    # nothing is written before the first report
+        self.fraction = 0.0
 
     def __call__(self, fraction, label=""):
-        f = min(max(float(fraction), 0.0), 1.0)
-        n = int(round(f * self.width))
-        line = (f"\r[{'#' * n}{'.' * (self.width - n)}] {f:4.0%} {time.perf_counter() - self.t0:5.0f} s  "
-                f"{label[:40]:40s}")
-        if line != self.last:
-            self.stream.write(line)
-            self.stream.flush()
-            self.last = line
+        self.fraction = min(max(float(fraction), 0.0), 1.0)
+        if self._bar is None:
+            self._bar = tqdm(total=_STEPS, file=self._stream, leave=True, dynamic_ncols=True,
+                             bar_format="{l_bar}{bar}| {elapsed}")
+        self._bar.n = int(round(self.fraction * _STEPS))
+        self._bar.set_description_str(str(label)[:40], refresh=False)
+        self._bar.refresh()
 
     def step(self, done: int, total: int, label: str = ""):
         self(done / max(total, 1), label)
 
     def close(self):
-        self.stream.write("\n")
-        self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()

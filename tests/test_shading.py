@@ -135,12 +135,27 @@ def test_light_table_rejects_zero_direction():
 
 
 def test_exr_round_trip(tmp_path):
+    """pbrviz's EXR writer read by the official OpenEXR bindings (the ``openexr`` package,
+    a runtime dependency for .exr environments; here an outside reader), and a file written by them read by pbrviz's reader: same float32
+    values, channels, data window and no compression."""
+    import OpenEXR
     from pbrviz.render.exr import read_exr, write_exr
 
     img = np.random.default_rng(1).uniform(0, 10, (7, 5, 3)).astype(np.float32)
+    img[0, 0] = (0.0, 1e-30, 3e38)                      # zero, a subnormal-adjacent tiny, near max
     write_exr(tmp_path / "a.exr", img)
-    assert (read_exr(tmp_path / "a.exr") == img).all()
     assert (tmp_path / "a.exr").read_bytes()[:4] == bytes([0x76, 0x2F, 0x31, 0x01])
+    with OpenEXR.File(str(tmp_path / "a.exr"), separate_channels=True) as f:
+        ch, hdr = f.channels(), f.header()
+        assert sorted(ch) == ["B", "G", "R"]
+        assert hdr["compression"] == OpenEXR.NO_COMPRESSION
+        assert [list(v) for v in hdr["dataWindow"]] == [[0, 0], [4, 6]]      # (x0, y0), (x1, y1)
+        got = np.stack([ch[c].pixels for c in "RGB"], axis=-1)
+    assert got.dtype == np.float32 and np.array_equal(got, img)
+
+    header = {"compression": OpenEXR.NO_COMPRESSION, "type": OpenEXR.scanlineimage}
+    OpenEXR.File(header, {"RGB": img}).write(str(tmp_path / "b.exr"))
+    assert np.array_equal(read_exr(tmp_path / "b.exr"), img)
 
 
 @pytest.mark.parametrize("name", ["knot", "studio", "spheres"])
