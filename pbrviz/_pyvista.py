@@ -9,7 +9,7 @@ both who imports PyVista / VTK and who imports this module.
 
 from __future__ import annotations
 
-__all__ = ["pyvista", "vtk", "vtk_to_numpy", "vtk_version"]
+__all__ = ["pyvista", "vtk", "vtk_common_core", "vtk_to_numpy", "vtk_version"]
 
 
 def pyvista():
@@ -26,6 +26,13 @@ def vtk():
     return vtk_module
 
 
+def vtk_common_core():
+    """``vtkmodules.vtkCommonCore`` (VTK's core types and constants such as ``VTK_FLOAT``)."""
+    import vtkmodules.vtkCommonCore as core
+
+    return core
+
+
 def vtk_to_numpy(array):
     """``vtkmodules.util.numpy_support.vtk_to_numpy``: a NumPy view of a VTK data array."""
     from vtkmodules.util.numpy_support import vtk_to_numpy as convert
@@ -35,6 +42,4 @@ def vtk_to_numpy(array):
 
 def vtk_version() -> str:
     """``vtkVersion.GetVTKVersion()`` of the VTK in use, e.g. ``'9.3.1'``."""
-    from vtkmodules.vtkCommonCore import vtkVersion
-
-    return vtkVersion.GetVTKVersion()
+    return vtk_common_core().vtkVersion.GetVTKVersion()

@@ -34,8 +34,8 @@ ALLOWED = {
     "pyvista": ("pbrviz/_pyvista.py", "apps/"),
     "vtk": ("pbrviz/_pyvista.py", "apps/"),
     "vtkmodules": ("pbrviz/_pyvista.py", "apps/"),
-    "pbrviz._pyvista": ("pbrviz/render/vtk_backend/", "pbrviz/lobes.py", "pbrviz/lobe_plot.py",
-                        "pbrviz/figures/"),
+    "pbrviz._pyvista": ("pbrviz/render/vtk_backend/", "pbrviz/render/vtk_ibl.py", "pbrviz/lobes.py",
+                        "pbrviz/lobe_plot.py", "pbrviz/figures/"),
     "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
     "PIL": ("pbrviz/figures/common.py", "pbrviz/render/api.py", "pbrviz/render/montage.py", "apps/"),
@@ -43,7 +43,9 @@ ALLOWED = {
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
 LONG_PENDING = {
-    "apps/explorer.py": "being rebuilt on the library by the explorer work (issues 11 and 16)",
+    "apps/explorer/desktop.py": "the explorer's window, being rebuilt by the explorer work (issue 16)",
+    "pbrviz/render/vtk_ibl.py": "VTK's IBL reproduction, landed at 01:14; its split or reason is pending "
+                                "(issue 15)",
 }
 
 
@@ -137,5 +139,7 @@ def test_long_modules_say_why():
         if rel in LONG_PENDING or any(line.startswith("Length:") for line in doc.splitlines()):
             continue
         too_long.append(f"{rel} ({n} lines)")
+    missing = [rel for rel in LONG_PENDING if not (REPO / rel).exists()]
+    assert not missing, f"LONG_PENDING names files that are gone: {missing}"
     assert not too_long, (f"modules over {MAX_LINES} lines without a 'Length:' reason in their "
                           f"docstring: {too_long}")

@@ -110,6 +110,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._pyvista import pyvista, vtk_common_core
+
 __all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample_ggx",
            "vtk_lut_rows", "vtk_lut_lookup", "vtk_brdf_lut", "vtk_sh9", "vtk_sh_uniforms",
            "vtk_sh_irradiance", "equirect_mips", "equirect_sample_lod", "cube_face_dirs",
@@ -825,7 +827,7 @@ def vtk_environment_texture(L, *, anisotropy: float | None = None):
     (VTK's default), and ``MaximumAnisotropicFiltering`` = ``anisotropy``
     (default: :data:`ENV_ANISOTROPY`, read at call time; vtkTexture's own default is 4).
     """
-    import pyvista as pv
+    pv = pyvista()
 
     if anisotropy is None:
         anisotropy = ENV_ANISOTROPY
@@ -893,8 +895,8 @@ def vtk_gpu_tables(env, *, anisotropy: float | None = None) -> dict:
     from .vtk_backend.translate import _headless_default
 
     _headless_default()
-    import pyvista as pv
-    from vtkmodules.vtkCommonCore import VTK_FLOAT
+    pv = pyvista()
+    VTK_FLOAT = vtk_common_core().VTK_FLOAT
 
     L, _, _ = environment_parts(env)
     pl = pv.Plotter(off_screen=True, lighting="none", window_size=(32, 32))
