@@ -43,7 +43,8 @@ ALLOWED = {
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
 LONG_PENDING = {
-    "apps/explorer/desktop.py": "the explorer's window, being rebuilt by the explorer work (issue 16)",
+    "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work (issue 16)",
+    "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
     "pbrviz/render/vtk_ibl.py": "VTK's IBL reproduction, landed at 01:14; its split or reason is pending "
                                 "(issue 15)",
 }
