@@ -32,6 +32,8 @@ def add_multiscatter_arg(p):
 def _cmd_tables(args):
     from pbrviz.brdf import multiscatter as ms
 
+    if args.points < 1:
+        raise ValueError(f"--points must be at least 1, got {args.points}")
     if args.check:
         worst, err = ms.check_tables(n_points=args.points)
         print(f"recomputed {args.points} entries per variant: max |recomputed - shipped| = {worst:.2e} "

@@ -315,5 +315,7 @@ def test_cli_multiscatter_and_tables(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["render", "spheres", "--multiscatter", "sometimes", "-o", str(bad)])
     assert e.value.code == 2 and "invalid choice" in capsys.readouterr().err
+    assert main(["tables", "--check", "--points", "0"]) == 2
+    assert "--points must be at least 1" in capsys.readouterr().err
     assert main(["tables", "--check", "--points", "1"]) == 0
     assert "max |recomputed - shipped|" in capsys.readouterr().out
