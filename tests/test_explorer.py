@@ -336,6 +336,24 @@ def test_roughness_sweep_launches_the_lobe_kernel_at_one_local_size(monkeypatch)
     assert calls and all(loc == (L,) and g[0] % L == 0 for g, loc in calls), calls  # ... the launch did not
 
 
+def test_multiscatter_is_a_control_and_phong_models_ignore_it_visibly(app):
+    """The model option that engineer energy added to BRDFModel appears by itself (no
+    explorer code names it): a validated setting redrawing the lobe and pbrviz panes."""
+    if "multiscatter" not in ex.settings():
+        pytest.skip("this library has no BRDFModel.multiscatter")
+    before = _snapshot(app)
+    assert app.set("multiscatter", "kulla-conty")
+    assert _changed(before, app) == {"lobe", "pbr"}
+    assert app.state.brdf_model().multiscatter == "kulla-conty"
+    assert np.any(app.images["pbr"] != before["pbr"])      # gold at r = 0.3 gains energy
+    assert "multiscatter=kulla-conty" in app.readouts["pbr_title"]
+    with pytest.raises(ValueError, match="setting multiscatter: must be one of: 'none'"):
+        app.set("multiscatter", "on")
+    app.set("model", "phong")                                # Phong refuses the option:
+    assert app.state.brdf_model().multiscatter == "none"     # not applied, and said so
+    assert "multiscatter n/a for phong" in app.readouts["pbr_info"]
+
+
 # --------------------------------------------------------------------------- a real window
 
 @pytest.fixture(scope="module")

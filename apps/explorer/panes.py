@@ -126,8 +126,12 @@ def _shaded(ctl, name) -> ImagePane:
     _, rgb8 = shade(gb, scene, m, backend=ctl.backend)
     dt = time.perf_counter() - t0
     if name == "pbr":
-        return ImagePane(rgb8, f"pbrviz OpenCL · {m.name}",
-                         f"shading {1e3 * dt:.0f} ms, {ctl.pane}×{ctl.pane}", {"pbr_shade": dt})
+        opts = [f"{k}={getattr(m, k)}" for k in s.options if k not in s.ignored_options()
+                and getattr(m, k) != "none"]
+        skipped = [f"{k} n/a for {s.model}" for k in s.ignored_options()]
+        return ImagePane(rgb8, f"pbrviz OpenCL · {s.model}" + "".join(f" · {o}" for o in opts),
+                         f"shading {1e3 * dt:.0f} ms, {ctl.pane}×{ctl.pane}"
+                         + "".join(f"; {x}" for x in skipped), {"pbr_shade": dt})
     mat = scene.materials["sphere"]
     return ImagePane(rgb8, "Phong (OpenCL) · the seed's model, no 1/π",
                      f"shininess n = 2/α² − 2 = {mat.shininess:.4g}", {"phong_shade": dt})

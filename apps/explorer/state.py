@@ -246,7 +246,7 @@ def parse_setting(text, table=None) -> tuple[str, object]:
     >>> parse_setting("rough=0.3")
     Traceback (most recent call last):
     ...
-    ValueError: unknown setting 'rough'; the settings are: model, material, base_color, roughness, metallic, theta, phi, term, log_scale, cosine
+    ValueError: unknown setting 'rough'; the settings are: model, material, base_color, roughness, metallic, theta, phi, term, log_scale, cosine, multiscatter
     """
     table = table or settings()
     if "=" not in str(text):
@@ -304,11 +304,32 @@ class ExplorerState:
         return float(self.preset().metallic if self.metallic is None else self.metallic)
 
     def brdf_model(self, *, with_options: bool = True):
-        """The BRDF model of the lobe and pbrviz panes: the preset with the options set."""
+        """The BRDF model of the lobe and pbrviz panes: the preset with the options set.
+
+        Options the model refuses (multiple scattering on a Phong model) are left out;
+        :meth:`ignored_options` names them, and the pbrviz pane's caption says so.
+        """
         from pbrviz import model
 
         m = model(self.model)
-        return m.replace(**self.options) if with_options and self.options else m
+        if not with_options or not self.options:
+            return m
+        try:
+            return m.replace(**self.options)
+        except ValueError:
+            ok = {}
+            for k, v in self.options.items():
+                try:
+                    m.replace(**{**ok, k: v})
+                    ok[k] = v
+                except ValueError:
+                    pass
+            return m.replace(**ok) if ok else m
+
+    def ignored_options(self) -> list[str]:
+        """The options set that the current model refuses (shown, not applied)."""
+        m = self.brdf_model()
+        return [k for k, v in self.options.items() if getattr(m, k, None) != v]
 
     def wi(self) -> np.ndarray:
         from pbrviz.lobes import incident_direction
