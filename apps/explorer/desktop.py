@@ -19,6 +19,9 @@ module only displays: the three sphere panes are images shown pixel for pixel
 radio button, checkbox, ``--set``, :meth:`Explorer.set`) goes through the
 controller; the VTK pane catches up when the controls pause (a timer in a
 real window, :meth:`Explorer.flush_vtk` otherwise).
+
+Length: one window class; its length is the VTK widget layout (sliders, radio
+buttons, checkboxes placed in pixels) and the latency measurement beside it.
 """
 
 from __future__ import annotations

@@ -20,6 +20,10 @@ Model options (the fields of :class:`pbrviz.BRDFModel` listed in
 :data:`MODEL_OPTIONS` that exist in the installed library, e.g. the
 multiple-scattering choice) become choice settings by themselves: their
 allowed values come from the library's own table of model choices.
+
+Length: one layer on purpose — the settings table, their parsing, the state and
+the controller are read together when a control is added; most of the lines are
+docstrings.
 """
 
 from __future__ import annotations
