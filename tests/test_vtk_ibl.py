@@ -264,3 +264,25 @@ def test_vtk_default_anisotropy_is_what_breaks_agreement():
     good = crosscheck(scene, size=(72, 72))
     assert good.within_2_fraction >= 0.99
     assert worse.within_2_fraction < 0.95 and worse.max_byte_diff > 10
+
+
+def test_environment_pass_on_world_gbuffer_matches_vtk():
+    """vtk_environment_pass (the entry point for a render path, world coordinates, V from the
+    camera position) on the world-space G-buffer render_vtk reads back from VTK: VTK's image
+    again (>= 99 % of interior pixels within 2 levels), and the skybox behind."""
+    ibl = pytest.importorskip("pbrviz.ibl")
+    from pbrviz.crosscheck import interior_mask
+    from pbrviz.render.shade_np import encode_gamma, quantize8
+    from pbrviz.render.vtk_backend import quantize_colors, render_vtk
+
+    scene = _env_scene(ibl.Environment(map="studio", resolution=32, rotation=25.0,
+                                       background=True), size=64)
+    res = render_vtk(scene, size=(64, 64))
+    lin, bg = vi.vtk_environment_pass(res.gbuffer, quantize_colors(scene)[0])
+    mine = quantize8(encode_gamma(np.where(res.mask[..., None], lin, bg), 1 / 2.2))
+    d = np.abs(mine.astype(int) - res.image.astype(int)).max(-1)
+    ids = np.where(res.mask, res.gbuffer.material_id, -1)
+    inner = interior_mask(ids, 2)
+    assert inner.sum() > 800
+    assert np.mean(d[inner] <= 2) >= 0.99
+    assert np.mean(d[~res.mask] <= 1) >= 0.99
