@@ -47,8 +47,6 @@ LONG_PENDING = {
     "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
     "pbrviz/bench.py": "grew past 500 lines with the explorer-latency paths (issue 13); split or reason pending",
     "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
-    "pbrviz/render/vtk_ibl.py": "VTK's IBL reproduction, landed at 01:14; its split or reason is pending "
-                                "(issue 15)",
 }
 
 

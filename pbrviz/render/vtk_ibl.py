@@ -97,6 +97,10 @@ Measured agreement (VTK 9.7.2, Mesa llvmpipe; README "VTK's image-based lighting
     default anisotropy 4 instead of :data:`ENV_ANISOTROPY` = 1: 92-93 % within 2 levels,
     up to 52 levels off near the sun (see :data:`ENV_ANISOTROPY`).
 
+Length: one module on purpose: it is one chain (VTK's table, SH, prefilter, cube
+sampling, shader, and the VTK side that feeds and reads back the same texture), and
+each function mirrors one VTK source file above, so the numbers are checked in one place.
+
 What the reproduction cannot do exactly: the GPU's own rounding (float32
 shading, pow, the half-float and unorm16 stores, llvmpipe's texture-filter
 arithmetic) and its seamless-cube corner rule (here: the missing texel of a
