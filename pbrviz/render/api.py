@@ -49,6 +49,7 @@ class RenderResult:
         self.metadata = {} if metadata is None else metadata
         self.path = path
         self._complete = complete
+        self.stderr = None  # per-pixel standard error (the IBL Monte Carlo reference)
 
     def _fill(self):
         if self._complete is not None:
@@ -173,7 +174,8 @@ class Renderer:
         return t
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
-               copy: bool = True) -> RenderResult:
+               copy: bool = True, ibl=None, ibl_samples: int = 64, ibl_batches: int = 8,
+               ibl_seed: int = 0, irradiance: str = "map") -> RenderResult:
         """Render ``scene``; arguments as :func:`render`.
 
         ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
@@ -191,6 +193,14 @@ class Renderer:
         m = get_model(model if model is not None else scene.model)
         wh = parse_size(size) or (scene.width, scene.height)
         t0 = time.perf_counter()
+        if scene.environment is not None or ibl not in (None, "off"):
+            # the environment is its own pass over the G-buffer (pbrviz.ibl.shading)
+            from ..ibl.shading import render_environment
+
+            if path == "fused":
+                raise ValueError("the fused path has no environment lighting: use path='gbuffer'")
+            return render_environment(self, scene, m, backend, wh, t0, ibl=ibl, samples=ibl_samples,
+                                      batches=ibl_batches, seed=ibl_seed, irradiance=irradiance)
         if backend == "opencl" and path != "gbuffer":
             why, geo = self._fused_check(scene)
             if why is None:
@@ -262,7 +272,9 @@ def shared_renderer() -> Renderer:
     return r
 
 
-def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto") -> RenderResult:
+def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto", ibl=None,
+           ibl_samples: int = 64, ibl_batches: int = 8, ibl_seed: int = 0,
+           irradiance: str = "map") -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
     Parameters
@@ -283,6 +295,13 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         (everything: meshes, shadows, culling, linear output). ``auto``: fused
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
+    ibl : {"split-sum", "split-sum-ms", "reference", "off"}, optional
+        How the scene's environment lights it (:mod:`pbrviz.ibl.shading`, always
+        the G-buffer path); default ``split-sum`` when the scene has one
+        (``reference`` for Phong-type models). ``ibl_samples`` MIS sample pairs
+        per batch, ``ibl_batches`` batches and ``ibl_seed`` drive ``reference``
+        (its per-pixel standard error is ``RenderResult.stderr``); ``irradiance``
+        is ``map`` (convolution) or ``sh`` (9 spherical harmonics) for the split sum.
 
     Examples
     --------
@@ -290,4 +309,6 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     >>> res = pbrviz.render("spheres", size=(128, 128))      # doctest: +SKIP
     >>> res.save("out/spheres.png")                          # doctest: +SKIP
     """
-    return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path)
+    return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
+                                    ibl_samples=ibl_samples, ibl_batches=ibl_batches,
+                                    ibl_seed=ibl_seed, irradiance=irradiance)

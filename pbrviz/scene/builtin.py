@@ -12,6 +12,10 @@
                    water and diamond under spot lights.
 ``studio``         ``data/scenes/studio.toml``: the knot and two spheres, every
                    light type.
+``spheres-studio`` The sphere grid lit only by the built-in ``studio`` environment.
+``spheres-sky``    The sphere grid under the ``sky`` environment (a 1° sun).
+``furnace``        White furnace: five white metal spheres, roughness 0.1 .. 1, in a
+                   uniform environment of radiance 1 (they vanish where energy is kept).
 =================  =============================================================
 
 Examples
@@ -164,6 +168,37 @@ def _knot() -> Scene:
     }, source="builtin:knot", base_dir=data_dir())
 
 
+def _environment_grid(env_map: str, **env) -> Scene:
+    """The seed's sphere grid lit only by an environment (no point lights, no ambient)."""
+    from ..ibl.envmap import Environment
+
+    s = spheres_scene()
+    s.lights = []
+    s.ambient = (0.0, 0.0, 0.0)
+    s.environment = Environment(map=env_map, resolution=256, **env)
+    s.name = f"spheres-{env_map}"
+    return s
+
+
+def _furnace() -> Scene:
+    """White furnace: five white metal spheres (F0 = 1, no diffuse), roughness 0.1 .. 1,
+    inside a uniform environment of radiance 1 drawn as the background. A sphere
+    vanishes where its model conserves energy (E(mu) = 1) and darkens where not."""
+    from ..ibl.envmap import Environment
+
+    mats, objs = {}, []
+    for i, r in enumerate((0.1, 0.3, 0.5, 0.7, 1.0)):
+        name = f"white_r{r:g}"
+        mats[name] = Material(base_color=1.0, metallic=1.0, roughness=r, name=name)
+        objs.append(Sphere(center=((i - 2) * 2.2, 0.0, 0.0), radius=1.0, material=name))
+    return Scene(camera=Camera(position=(0.0, 0.0, 10.0), focal_point=(0.0, 0.0, 0.0),
+                               view_up=(0.0, 1.0, 0.0), view_angle=30.0),
+                 width=640, height=200, lights=[], objects=objs, materials=mats,
+                 ambient=(0.0, 0.0, 0.0), display=Display(tonemap="none", encoding="gamma", gamma=2.2),
+                 background=(1.0, 1.0, 1.0), model="learnopengl", name="furnace",
+                 environment=Environment(map="uniform", resolution=8))
+
+
 def _from_toml(stem: str):
     def factory() -> Scene:
         from .load import load_toml
@@ -182,6 +217,9 @@ BUILTIN_SCENES = {
     "metals": _from_toml("metals"),
     "dielectrics": _from_toml("dielectrics"),
     "studio": _from_toml("studio"),
+    "spheres-studio": lambda: _environment_grid("studio"),
+    "spheres-sky": lambda: _environment_grid("sky", sun_radius=1.0, sun_irradiance=6.0),
+    "furnace": _furnace,
 }
 
 
@@ -198,7 +236,7 @@ def builtin_scene(name) -> Scene:
     >>> builtin_scene("teapot")
     Traceback (most recent call last):
     ...
-    pbrviz.scene.errors.SceneError: unknown built-in scene 'teapot'; the built-in scenes are: spheres, phong-vs-pbr, knot, metals, dielectrics, studio
+    pbrviz.scene.errors.SceneError: unknown built-in scene 'teapot'; the built-in scenes are: spheres, phong-vs-pbr, knot, metals, dielectrics, studio, spheres-studio, spheres-sky, furnace
     """
     try:
         factory = BUILTIN_SCENES[str(name)]

@@ -1,0 +1,449 @@
+/* ibl.cl -- image-based lighting: sampling, the Monte Carlo reference, the split sum
+ * and its precomputation (twins: pbrviz/ibl/ibl_np.py).
+ *
+ * Per pixel (PBRVIZ_WIDTH 1) only. Directions are world space unless named
+ * *_local (the shading frame of onb(): z = n). The environment mapping is
+ * envmap.cl's; f_r is brdf.cl's eval_model (so every model works here).
+ *
+ * Sources: Heitz 2018 "Sampling the GGX Distribution of Visible Normals"
+ * (JCGT 7(4)); Karis 2013 "Real Shading in Unreal Engine 4" (split sum,
+ * prefiltering); GPU Gems 3 ch. 20 (filtered importance sampling: mip level
+ * from the sample's solid angle); Ramamoorthi & Hanrahan 2001 (SH-9
+ * irradiance); Fdez-Aguera 2019 (multiple scattering for the split sum);
+ * Duff et al. 2017 "Building an Orthonormal Basis, Revisited" (onb).
+ */
+#ifndef PBRVIZ_IBL_CL
+#define PBRVIZ_IBL_CL
+#include "brdf.cl"
+#include "envmap.cl"
+
+/* ---------------------------------------------------------------- random numbers */
+
+/* PCG-RXS-M-XS 32-bit hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"). */
+uint pcg_hash(uint x)
+{
+    uint state = x * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+/* A uniform number in [0, 1) from (seed, pixel, dimension): 24 bits, exact in float. */
+float rand_u01(uint seed, uint pixel, uint dim)
+{
+    uint h = pcg_hash(seed ^ pcg_hash(pixel ^ pcg_hash(dim + 2654435769u)));
+    return (float)(h >> 8) * (1.0f / 16777216.0f);
+}
+
+/* Van der Corput radical inverse in base 2 (24 bits). */
+float radical_inverse2(uint i)
+{
+    i = (i << 16) | (i >> 16);
+    i = ((i & 0x00ff00ffu) << 8) | ((i & 0xff00ff00u) >> 8);
+    i = ((i & 0x0f0f0f0fu) << 4) | ((i & 0xf0f0f0f0u) >> 4);
+    i = ((i & 0x33333333u) << 2) | ((i & 0xccccccccu) >> 2);
+    i = ((i & 0x55555555u) << 1) | ((i & 0xaaaaaaaau) >> 1);
+    return (float)(i >> 8) * (1.0f / 16777216.0f);
+}
+
+/* ---------------------------------------------------------------- frames, sampling */
+
+/* Duff et al. 2017: t, b with (t, b, n) right-handed orthonormal. */
+static void onb(float3 n, float3* t, float3* b)
+{
+    float s = copysign(1.0f, n.z);
+    float a = -1.0f / (s + n.z);
+    float c = n.x * n.y * a;
+    *t = (float3)(1.0f + s * n.x * n.x * a, s * c, -s * n.x);
+    *b = (float3)(c, s + n.y * n.y * a, -n.y);
+}
+
+/* Heitz 2018: a GGX visible normal for wo_local (z up, wo_local.z > 0), isotropic alpha. */
+float3 sample_ggx_vndf(float3 wo_local, float alpha, float u1, float u2)
+{
+    float3 vh = normalize((float3)(alpha * wo_local.x, alpha * wo_local.y, wo_local.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    float3 t1 = lensq > 0.0f ? (float3)(-vh.y, vh.x, 0.0f) * rsqrt(lensq) : (float3)(1.0f, 0.0f, 0.0f);
+    float3 t2 = cross(vh, t1);
+    float r = sqrt(u1);
+    float phi = 2.0f * PBRVIZ_PI * u2;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5f * (1.0f + vh.z);
+    p2 = (1.0f - s) * sqrt(fmax(1.0f - p1 * p1, 0.0f)) + s * p2;
+    float3 nh = p1 * t1 + p2 * t2 + sqrt(fmax(1.0f - p1 * p1 - p2 * p2, 0.0f)) * vh;
+    return normalize((float3)(alpha * nh.x, alpha * nh.y, fmax(nh.z, 0.0f)));
+}
+
+/* Solid-angle pdf of l reflected about a VNDF-sampled h: G1(v) D(h) / (4 NoV) (VoH > 0). */
+float pdf_ggx_vndf(float NoV, float NoH, float sin2_h, float alpha)
+{
+    return G1_smith_ggx(NoV, alpha) * D_ggx(NoH, sin2_h, alpha) / (4.0f * NoV);
+}
+
+/* The BRDF strategy's lobe choice and width for material m (the reference's only tuning). */
+static float sampling_alpha(MaterialParams m)
+{
+    if (MODEL_KIND != KIND_MICROFACET)  /* a GGX about as wide as the Phong lobe */
+        return sqrt(2.0f / (m.shininess + 2.0f));
+    return m.alpha_d;
+}
+
+static float sampling_p_spec(MaterialParams m)
+{
+    if (MODEL_KIND != KIND_MICROFACET) return 0.5f;
+    if (MODEL_DIFFUSE == DIFFUSE_NONE) return 1.0f;
+    return 1.0f - 0.5f * (1.0f - m.metallic);
+}
+
+/* Solid-angle pdf of the BRDF strategy (specular VNDF with probability p_spec, else cosine). */
+float brdf_strategy_pdf(float3 N, float3 V, float3 l, float alpha, float p_spec)
+{
+    float NoL = dot(N, l), NoV = dot(N, V);
+    if (!(NoL > 0.0f) || !(NoV > 0.0f)) return 0.0f;
+    float3 hs = l + V;
+    float3 h = normalize(hs);
+    float NoH = dot(N, h), VoH = dot(V, h);
+    float3 nxh = cross(N, h);
+    float spec = (VoH > 0.0f && NoH > 0.0f) ? pdf_ggx_vndf(NoV, NoH, dot(nxh, nxh), alpha) : 0.0f;
+    return p_spec * spec + (1.0f - p_spec) * NoL * PBRVIZ_INV_PI;
+}
+
+/* ---------------------------------------------------------------- environment sampling */
+
+/* cdf_marg: H + 1 row CDF (0 .. 1) of luminance x sin(theta); cdf_cond: per row W + 1 column CDF. */
+static int cdf_find(global const float* cdf, int n, float u)
+{
+    int lo = 0, hi = n - 1;               /* first i in [0, n) with cdf[i + 1] > u */
+    while (lo < hi) {
+        int mid = (lo + hi) >> 1;
+        if (cdf[mid + 1] <= u) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+}
+
+/* A direction drawn from the map's luminance x sin(theta), and its solid-angle pdf. */
+float3 env_sample(global const float* cdf_marg, global const float* cdf_cond, int width, int height,
+                  global const float* frame, float u1, float u2, float* pdf_out)
+{
+    int row = cdf_find(cdf_marg, height, u1);
+    float pr = cdf_marg[row + 1] - cdf_marg[row];
+    global const float* cc = cdf_cond + row * (width + 1);
+    int col = cdf_find(cc, width, u2);
+    float pc = cc[col + 1] - cc[col];
+    float fv = clamp((u1 - cdf_marg[row]) / pr, 0.0f, 1.0f);
+    float fu = clamp((u2 - cc[col]) / pc, 0.0f, 1.0f);
+    float v = ((float)row + fv) / (float)height;
+    float u = ((float)col + fu) / (float)width;
+    float st = fmax(sin(PBRVIZ_PI * v), 1.0e-7f);  /* a pole: the pdf is large, not infinite */
+    *pdf_out = pr * pc * (float)(width * height) / (2.0f * PBRVIZ_PI * PBRVIZ_PI * st);
+    return env_uv_to_dir(u, v, frame);
+}
+
+/* The solid-angle pdf with which env_sample draws direction l. */
+float env_pdf(global const float* cdf_marg, global const float* cdf_cond, int width, int height,
+              global const float* frame, float3 l)
+{
+    float2 uv = env_dir_to_uv(l, frame);
+    int row = min((int)(uv.y * (float)height), height - 1);
+    int col = min((int)(uv.x * (float)width), width - 1);
+    float pr = cdf_marg[row + 1] - cdf_marg[row];
+    global const float* cc = cdf_cond + row * (width + 1);
+    float pc = cc[col + 1] - cc[col];
+    float st = fmax(sin(PBRVIZ_PI * uv.y), 1.0e-7f);
+    return pr * pc * (float)(width * height) / (2.0f * PBRVIZ_PI * PBRVIZ_PI * st);
+}
+
+/* ---------------------------------------------------------------- the Monte Carlo reference */
+
+static float3 mis_term(float3 N, float3 V, MaterialParams m, float3 l, float pdf_other, float pdf_self_known,
+                       int self_is_env, global const float* env, int width, int height,
+                       global const float* frame, global const float* cdf_marg,
+                       global const float* cdf_cond, int env_sampling, float alpha, float p_spec)
+{
+    float NoL = dot(N, l);
+    if (!(NoL > 0.0f)) return (float3)(0.0f);
+    float pb = self_is_env ? brdf_strategy_pdf(N, V, l, alpha, p_spec) : pdf_self_known;
+    float pe = self_is_env ? pdf_self_known
+             : (env_sampling ? env_pdf(cdf_marg, cdf_cond, width, height, frame, l) : 0.0f);
+    float denom = pb + pe;
+    if (!(denom > 0.0f) || !isfinite(denom)) return (float3)(0.0f);
+    float D, G; float3 F;
+    float3 f = eval_model(l, V, N, m, &D, &G, &F);
+    float3 Le = env_lookup(env, width, height, frame, l);
+    return f * Le * (NoL / denom);
+}
+
+/* One sample of each strategy (BRDF: u1, u2 place it, u3 picks the lobe; environment:
+ * u4, u5), combined by the balance heuristic: sum of f L cos / (p_brdf + p_env). */
+float3 ibl_reference_estimate(float3 N, float3 V, MaterialParams m, global const float* env,
+                              int width, int height, global const float* frame,
+                              global const float* cdf_marg, global const float* cdf_cond,
+                              int env_sampling, float u1, float u2, float u3, float u4, float u5)
+{
+    float NoV = dot(N, V);
+    if (!(NoV > 0.0f)) return (float3)(0.0f);
+    float alpha = sampling_alpha(m);
+    float p_spec = sampling_p_spec(m);
+    float3 t, b;
+    onb(N, &t, &b);
+    float3 wo = (float3)(dot(V, t), dot(V, b), NoV);
+    float3 ll;
+    if (u3 < p_spec) {
+        float3 h = sample_ggx_vndf(wo, alpha, u1, u2);
+        ll = 2.0f * dot(wo, h) * h - wo;
+    } else {
+        float r = sqrt(u1), phi = 2.0f * PBRVIZ_PI * u2;
+        ll = (float3)(r * cos(phi), r * sin(phi), sqrt(fmax(1.0f - u1, 0.0f)));
+    }
+    float3 l1 = normalize(ll.x * t + ll.y * b + ll.z * N);
+    float3 out = mis_term(N, V, m, l1, 0.0f, brdf_strategy_pdf(N, V, l1, alpha, p_spec), 0,
+                          env, width, height, frame, cdf_marg, cdf_cond, env_sampling, alpha, p_spec);
+    if (env_sampling) {
+        float pe;
+        float3 l2 = env_sample(cdf_marg, cdf_cond, width, height, frame, u4, u5, &pe);
+        out += mis_term(N, V, m, l2, 0.0f, pe, 1, env, width, height, frame, cdf_marg, cdf_cond,
+                        env_sampling, alpha, p_spec);
+    }
+    return out;
+}
+
+/* ---------------------------------------------------------------- precomputation */
+
+/* GGX-prefiltered radiance toward R (n = v = R, Karis 2013), n_samples Hammersley
+ * points, each read at the mip level of its solid angle (GPU Gems 3, 20.4);
+ * mips = the map and its 2x2 box reductions, mip_info = (offset, width, height) each. */
+float3 prefilter_texel(global const float* mips, global const int* mip_info, int n_mips,
+                       global const float* frame, float3 R, float alpha, int n_samples)
+{
+    float3 t, b;
+    onb(R, &t, &b);
+    float3 sum = (float3)(0.0f);
+    float wsum = 0.0f;
+    float a2 = alpha * alpha;
+    /* solid angle of one texel of the finest map (its mean: 4 pi / (W H)) */
+    float omega_p = 4.0f * PBRVIZ_PI / (float)(mip_info[1] * mip_info[2]);
+    for (int i = 0; i < n_samples; ++i) {
+        float u1 = ((float)i + 0.5f) / (float)n_samples;
+        float u2 = radical_inverse2((uint)i);
+        float c2 = (1.0f - u1) / (1.0f + (a2 - 1.0f) * u1);   /* cos^2 theta_h of D cos sampling */
+        float ch = sqrt(c2), sh = sqrt(fmax(1.0f - c2, 0.0f));
+        float phi = 2.0f * PBRVIZ_PI * u2;
+        float3 h = sh * cos(phi) * t + sh * sin(phi) * b + ch * R;
+        float VoH = dot(R, h);
+        float3 l = 2.0f * VoH * h - R;
+        float NoL = dot(R, l);
+        if (!(NoL > 0.0f)) continue;
+        float D = D_ggx(ch, sh * sh, alpha);
+        float omega_s = 4.0f / (fmax(D, 1.0e-30f) * (float)n_samples);  /* 1 / (n pdf), pdf = D / 4 */
+        float lod = clamp(0.5f * log2(omega_s / omega_p) + 1.0f, 0.0f, (float)(n_mips - 1));
+        int k0 = (int)floor(lod);
+        int k1 = min(k0 + 1, n_mips - 1);
+        float fk = lod - (float)k0;
+        float3 c0 = env_lookup(mips + 3 * mip_info[3 * k0], mip_info[3 * k0 + 1], mip_info[3 * k0 + 2], frame, l);
+        float3 c1 = env_lookup(mips + 3 * mip_info[3 * k1], mip_info[3 * k1 + 1], mip_info[3 * k1 + 2], frame, l);
+        sum += (c0 + (c1 - c0) * fk) * NoL;
+        wsum += NoL;
+    }
+    return sum / fmax(wsum, 1.0e-30f);
+}
+
+/* Irradiance E(n) = sum over texels of L max(0, n.l) dOmega (a direct convolution). */
+float3 irradiance_texel(global const float* env, int width, int height, global const float* frame,
+                        float3 n)
+{
+    float3 sum = (float3)(0.0f);
+    float dphi = 2.0f * PBRVIZ_PI / (float)width;
+    for (int row = 0; row < height; ++row) {
+        float v = ((float)row + 0.5f) / (float)height;
+        float domega = dphi * (cos(PBRVIZ_PI * (float)row / (float)height)
+                               - cos(PBRVIZ_PI * (float)(row + 1) / (float)height));
+        float3 acc = (float3)(0.0f);
+        for (int col = 0; col < width; ++col) {
+            float3 l = env_uv_to_dir(((float)col + 0.5f) / (float)width, v, frame);
+            acc += vload3(row * width + col, env) * fmax(dot(n, l), 0.0f);
+        }
+        sum += acc * domega;
+    }
+    return sum;
+}
+
+/* Irradiance from 9 SH coefficients (sh: 9 RGB triples, l = 0..2 in the order
+ * Y00, Y1-1, Y10, Y11, Y2-2, Y2-1, Y20, Y21, Y22 over the map's local axes),
+ * each band convolved with the clamped cosine (pi, 2pi/3, pi/4). */
+float3 sh9_irradiance(float3 n, global const float* sh, global const float* frame)
+{
+    float3 d = env_to_local(n, frame);
+    float x = d.x, y = d.y, z = d.z;
+    float A0 = PBRVIZ_PI, A1 = 2.0f * PBRVIZ_PI / 3.0f, A2 = PBRVIZ_PI / 4.0f;
+    float Y[9] = {0.282094792f, 0.488602512f * y, 0.488602512f * z, 0.488602512f * x,
+                  1.092548431f * x * y, 1.092548431f * y * z, 0.315391565f * (3.0f * z * z - 1.0f),
+                  1.092548431f * x * z, 0.546274215f * (x * x - y * y)};
+    float A[9] = {A0, A1, A1, A1, A2, A2, A2, A2, A2};
+    float3 e = (float3)(0.0f);
+    for (int k = 0; k < 9; ++k) e += vload3(k, sh) * (A[k] * Y[k]);
+    return fmax(e, (float3)(0.0f));
+}
+
+/* ---------------------------------------------------------------- the split sum */
+
+/* Bilinear (A, B) of the cell-centred table [mu][roughness][2], clamped at the edges. */
+float2 brdf_table_lookup(global const float* table, int size, float mu, float roughness)
+{
+    float x = clamp(mu * (float)size - 0.5f, 0.0f, (float)(size - 1));
+    float y = clamp(roughness * (float)size - 0.5f, 0.0f, (float)(size - 1));
+    int i0 = min((int)x, size - 2), j0 = min((int)y, size - 2);
+    float fx = x - (float)i0, fy = y - (float)j0;
+    float2 a = vload2(i0 * size + j0, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0, table) * fx;
+    float2 c = vload2(i0 * size + j0 + 1, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0 + 1, table) * fx;
+    return a * (1.0f - fy) + c * fy;
+}
+
+/* Prefiltered radiance toward R at roughness r: levels k = 0 .. n-1 hold r_k = k / (n - 1),
+ * read at the two nearest levels and mixed (level_info = (offset, width, height) each). */
+float3 prefiltered_lookup(global const float* levels, global const int* level_info, int n_levels,
+                          global const float* frame, float3 R, float roughness)
+{
+    float lod = clamp(roughness, 0.0f, 1.0f) * (float)(n_levels - 1);
+    int k0 = min((int)lod, n_levels - 1);
+    int k1 = min(k0 + 1, n_levels - 1);
+    float fk = lod - (float)k0;
+    float3 c0 = env_lookup(levels + 3 * level_info[3 * k0], level_info[3 * k0 + 1], level_info[3 * k0 + 2], frame, R);
+    float3 c1 = env_lookup(levels + 3 * level_info[3 * k1], level_info[3 * k1 + 1], level_info[3 * k1 + 2], frame, R);
+    return c0 + (c1 - c0) * fk;
+}
+
+/* Split-sum radiance toward V: prefiltered(R, r) (F0 A + f90 B) + kD albedo / pi E(n).
+ * irr_mode 0: E from the irradiance map irr (irr_width x irr_height); 1: from the SH-9 sh.
+ * ms 1: Fdez-Aguera 2019 multiple scattering (Ess = A + B, Favg = F0 + (1 - F0) / 21). */
+float3 ibl_split_sum(float3 N, float3 V, MaterialParams m, global const float* levels,
+                     global const int* level_info, int n_levels, global const float* table,
+                     int table_size, global const float* irr, int irr_width, int irr_height,
+                     global const float* sh, global const float* frame, int irr_mode, int ms)
+{
+    float NoV = clamp(dot(N, V), 1.0e-4f, 1.0f);  /* a silhouette pixel reads the table's edge */
+    float r = sqrt(m.alpha_d);
+    float3 R = 2.0f * dot(N, V) * N - V;
+    float2 ab = brdf_table_lookup(table, table_size, NoV, r);
+    float3 f0 = m.f0, f90 = m.f90;
+    if (MODEL_F != F_SCHLICK) { f0 = model_fresnel(1.0f, m); f90 = (float3)(1.0f); }
+    float3 fss = f0 * ab.x + f90 * ab.y;
+    float3 spec_w = fss;
+    float3 diff_w;
+    if (ms) {
+        float ess = ab.x + ab.y;
+        float3 favg = f0 + (1.0f - f0) / 21.0f;
+        float3 fms = fss * favg / (1.0f - (1.0f - ess) * favg);
+        spec_w = fss + fms * (1.0f - ess);
+        diff_w = (1.0f - spec_w) * (1.0f - m.metallic);
+    } else if (MODEL_DIFFUSE == DIFFUSE_SEED) {
+        /* LearnOpenGL's fresnelSchlickRoughness(NoV, F0, r) for kD */
+        float3 fr = f0 + (fmax((float3)(1.0f - r), f0) - f0) * pow5(1.0f - NoV);
+        diff_w = (1.0f - fr) * (1.0f - m.metallic);
+    } else {
+        diff_w = (float3)(1.0f - m.metallic);
+    }
+    if (MODEL_DIFFUSE == DIFFUSE_NONE) diff_w = (float3)(0.0f);
+    float3 spec = prefiltered_lookup(levels, level_info, n_levels, frame, R, r) * spec_w;
+    float3 E = irr_mode ? sh9_irradiance(N, sh, frame) : env_lookup(irr, irr_width, irr_height, frame, N);
+    return spec + diff_w * m.albedo * PBRVIZ_INV_PI * E;
+}
+
+/* ---------------------------------------------------------------- launch wrappers */
+
+/* one output texel of a prefiltered level (the map's own frame) */
+__kernel void prefilter_kernel(global const float* mips, global const int* mip_info, int n_mips,
+                               global const float* frame, int out_w, int out_h, float alpha,
+                               int n_samples, global float* out)
+{
+    int i = get_global_id(0);
+    if (i >= out_w * out_h) return;
+    int row = i / out_w, col = i - row * out_w;
+    float3 R = env_uv_to_dir(((float)col + 0.5f) / (float)out_w, ((float)row + 0.5f) / (float)out_h, frame);
+    vstore3(prefilter_texel(mips, mip_info, n_mips, frame, R, alpha, n_samples), i, out);
+}
+
+__kernel void irradiance_kernel(global const float* env, int width, int height,
+                                global const float* frame, int out_w, int out_h, global float* out)
+{
+    int i = get_global_id(0);
+    if (i >= out_w * out_h) return;
+    int row = i / out_w, col = i - row * out_w;
+    float3 n = env_uv_to_dir(((float)col + 0.5f) / (float)out_w, ((float)row + 0.5f) / (float)out_h, frame);
+    vstore3(irradiance_texel(env, width, height, frame, n), i, out);
+}
+
+/* n_samples stratified MIS sample pairs per covered pixel: (u1, u2) and (u4, u5) are
+ * Hammersley points (i / n, radical inverse of i), u3 the golden-ratio sequence,
+ * each dimension moved by its own per-pixel random shift (Cranley-Patterson) from
+ * seed. Writes the mean; independent seeds give independent batches. */
+__kernel void reference_kernel(global const float* pos, global const float* nrm,
+                               global const int* mat_id, int n_pix, global const float* cam,
+                               global const float* materials, global const float* env,
+                               int width, int height, global const float* frame,
+                               global const float* cdf_marg, global const float* cdf_cond,
+                               int env_sampling, uint seed, int n_samples, global float* out)
+{
+    int i = get_global_id(0);
+    if (i >= n_pix) return;
+    int id = mat_id[i];
+    if (id < 0) { vstore3((float3)(0.0f), i, out); return; }
+    MaterialParams m = load_material(materials, id);
+    float3 P = vload3(i, pos), N = vload3(i, nrm);
+    float3 V = normalize(vload3(0, cam) - P);
+    uint px = (uint)i;
+    float s0 = rand_u01(seed, px, 0u), s1 = rand_u01(seed, px, 1u), s2 = rand_u01(seed, px, 2u);
+    float s3 = rand_u01(seed, px, 3u), s4 = rand_u01(seed, px, 4u);
+    float3 acc = (float3)(0.0f);
+    for (int k = 0; k < n_samples; ++k) {
+        float a = ((float)k + 0.5f) / (float)n_samples;
+        float b = radical_inverse2((uint)k);
+        float g = (float)k * 0.6180339887498949f;
+        float u1 = a + s0; u1 -= floor(u1);
+        float u2 = b + s1; u2 -= floor(u2);
+        float u3 = g + s2; u3 -= floor(u3);
+        float u4 = a + s3; u4 -= floor(u4);
+        float u5 = b + s4; u5 -= floor(u5);
+        acc += ibl_reference_estimate(N, V, m, env, width, height, frame, cdf_marg, cdf_cond,
+                                      env_sampling, u1, u2, u3, u4, u5);
+    }
+    vstore3(acc / (float)n_samples, i, out);
+}
+
+__kernel void split_sum_kernel(global const float* pos, global const float* nrm,
+                               global const int* mat_id, int n_pix, global const float* cam,
+                               global const float* materials, global const float* levels,
+                               global const int* level_info, int n_levels,
+                               global const float* table, int table_size, global const float* irr,
+                               int irr_width, int irr_height, global const float* sh,
+                               global const float* frame, int irr_mode, int ms, global float* out)
+{
+    int i = get_global_id(0);
+    if (i >= n_pix) return;
+    int id = mat_id[i];
+    if (id < 0) { vstore3((float3)(0.0f), i, out); return; }
+    MaterialParams m = load_material(materials, id);
+    float3 P = vload3(i, pos), N = vload3(i, nrm);
+    float3 V = normalize(vload3(0, cam) - P);
+    vstore3(ibl_split_sum(N, V, m, levels, level_info, n_levels, table, table_size, irr, irr_width,
+                          irr_height, sh, frame, irr_mode, ms), i, out);
+}
+
+/* The environment seen through each background pixel: cam[] = position, forward,
+ * right, up (3 each), tan(half view angle), aspect, parallel (0/1). */
+__kernel void background_kernel(global const int* mat_id, int width, int height,
+                                global const float* cam, global const float* env, int env_w,
+                                int env_h, global const float* frame, global float* out)
+{
+    int i = get_global_id(0);
+    if (i >= width * height) return;
+    if (mat_id[i] >= 0) { vstore3((float3)(0.0f), i, out); return; }
+    int row = i / width, col = i - row * width;
+    float x = ((float)col + 0.5f) / (float)width * 2.0f - 1.0f;
+    float y = 1.0f - ((float)row + 0.5f) / (float)height * 2.0f;
+    float3 fwd = vload3(1, cam), right = vload3(2, cam), up = vload3(3, cam);
+    float t = cam[12], aspect = cam[13];
+    float3 d = (cam[14] > 0.5f) ? fwd : normalize(fwd + (x * t * aspect) * right + (y * t) * up);
+    vstore3(env_lookup(env, env_w, env_h, frame, d), i, out);
+}
+
+#endif

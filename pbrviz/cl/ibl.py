@@ -1,0 +1,124 @@
+"""Launches of the IBL kernels (kernels/ibl.cl): prefiltering, irradiance, the
+Monte Carlo reference, the split sum and the environment background."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .device import get_context, get_queue
+from .program import build_program, get_kernel
+
+__all__ = ["prefilter_level_cl", "irradiance_map_cl", "reference_cl", "split_sum_cl",
+           "background_cl", "ibl_program"]
+
+#: any microfacet model compiles the precomputation kernels; they do not call eval_model
+_PRECOMPUTE_MODEL = "exact"
+
+
+def ibl_program(model):
+    from ..models import model as get_model
+
+    return build_program("ibl.cl", get_model(model).cl_defines())
+
+
+def _ro(a, dtype=np.float32):
+    import pyopencl as cl
+
+    a = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
+    if a.size == 0:
+        a = np.zeros(1, dtype)
+    return cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
+
+
+def _out(n3):
+    import pyopencl as cl
+
+    host = np.empty((max(n3, 1), 3), np.float32)
+    return host, cl.Buffer(get_context(), cl.mem_flags.WRITE_ONLY, host.nbytes)
+
+
+def _read(host, buf, n):
+    import pyopencl as cl
+
+    cl.enqueue_copy(get_queue(), host, buf)
+    return host[:n]
+
+
+def _identity_frame():
+    from ..ibl.envmap import env_frame
+
+    return env_frame().astype(np.float32)
+
+
+def prefilter_level_cl(mips_packed, mip_info, rows, alpha, samples):
+    """One prefiltered level (rows, 2 rows, 3) float32 in the map's own frame."""
+    prg = ibl_program(_PRECOMPUTE_MODEL)
+    W, H = 2 * int(rows), int(rows)
+    host, ob = _out(W * H)
+    info = np.asarray(mip_info, np.int32)
+    get_kernel(prg, "prefilter_kernel")(
+        get_queue(), (W * H,), None, _ro(mips_packed), _ro(info, np.int32), np.int32(len(info)),
+        _ro(_identity_frame()), np.int32(W), np.int32(H), np.float32(alpha), np.int32(samples), ob)
+    return _read(host, ob, W * H).reshape(H, W, 3).copy()
+
+
+def irradiance_map_cl(src, rows):
+    """The convolution irradiance map (rows, 2 rows, 3) of ``src`` (h, 2h, 3), own frame."""
+    prg = ibl_program(_PRECOMPUTE_MODEL)
+    W, H = 2 * int(rows), int(rows)
+    host, ob = _out(W * H)
+    get_kernel(prg, "irradiance_kernel")(
+        get_queue(), (W * H,), None, _ro(src), np.int32(src.shape[1]), np.int32(src.shape[0]),
+        _ro(_identity_frame()), np.int32(W), np.int32(H), ob)
+    return _read(host, ob, W * H).reshape(H, W, 3).copy()
+
+
+def _gbuf(gb):
+    pos = np.ascontiguousarray(gb.position, np.float32).reshape(-1, 3)
+    nrm = np.ascontiguousarray(gb.normal, np.float32).reshape(-1, 3)
+    ids = np.ascontiguousarray(gb.material_id, np.int32).reshape(-1)
+    return pos, nrm, ids
+
+
+def reference_cl(gb, table, model, data, *, seed: int, samples: int):
+    """One batch of the Monte Carlo reference: mean of ``samples`` MIS pairs per pixel, (N, 3)."""
+    prg = ibl_program(model)
+    pos, nrm, ids = _gbuf(gb)
+    n = ids.size
+    host, ob = _out(n)
+    H, W = data.env.shape[:2]
+    get_kernel(prg, "reference_kernel")(
+        get_queue(), (max(n, 1),), None, _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        _ro(gb.camera_position), _ro(table), _ro(data.env), np.int32(W), np.int32(H),
+        _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond), np.int32(data.env_sampling),
+        np.uint32(seed & 0xFFFFFFFF), np.int32(samples), ob)
+    return _read(host, ob, n)
+
+
+def split_sum_cl(gb, table, model, data, brdf_table, *, irradiance: str = "map", ms: bool = False):
+    """Split-sum radiance (N, 3) of every covered pixel (0 elsewhere)."""
+    prg = ibl_program(model)
+    pos, nrm, ids = _gbuf(gb)
+    n = ids.size
+    host, ob = _out(n)
+    ih, iw = data.irradiance.shape[:2]
+    get_kernel(prg, "split_sum_kernel")(
+        get_queue(), (max(n, 1),), None, _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        _ro(gb.camera_position), _ro(table), _ro(data.levels), _ro(data.level_info, np.int32),
+        np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
+        _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
+        np.int32(1 if irradiance == "sh" else 0), np.int32(1 if ms else 0), ob)
+    return _read(host, ob, n)
+
+
+def background_cl(mat_id, cam_row, data):
+    """Environment radiance (H*W, 3) through every background pixel (0 on covered ones)."""
+    prg = ibl_program(_PRECOMPUTE_MODEL)
+    ids = np.ascontiguousarray(mat_id, np.int32)
+    Hh, Ww = ids.shape
+    host, ob = _out(Hh * Ww)
+    H, W = data.env.shape[:2]
+    get_kernel(prg, "background_kernel")(
+        get_queue(), (Hh * Ww,), None, _ro(ids, np.int32), np.int32(Ww), np.int32(Hh), _ro(cam_row),
+        _ro(data.env), np.int32(W), np.int32(H), _ro(data.frame), ob)
+    return _read(host, ob, Hh * Ww)

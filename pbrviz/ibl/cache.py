@@ -1,0 +1,95 @@
+"""Precomputed IBL data on disk, keyed by a hash of everything it depends on.
+
+Files live in ``$PBRVIZ_CACHE_DIR/ibl`` (default ``~/.cache/pbrviz/ibl``) as
+``<kind>-<sha256[:24]>.npz``; the key covers the inputs' bytes (the
+environment map itself, not its file name) and a format version, so a
+changed map, model or sample count never reads a stale entry. Writes are
+atomic (a crashed run leaves no half file).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_atomic
+
+__all__ = ["cache_path", "cached", "content_key", "CACHE_VERSION"]
+
+#: bump when the meaning of a cached array changes
+CACHE_VERSION = 1
+
+#: in-process copies (path -> arrays), so a second frame does not read the disk
+_memory: dict = {}
+
+
+def _dir() -> Path:
+    d = Path(os.environ.get("PBRVIZ_CACHE_DIR", Path.home() / ".cache" / "pbrviz")) / "ibl"
+    return d
+
+
+def content_key(kind: str, params: dict, arrays=()) -> str:
+    """SHA-256 over the kind, JSON of ``params`` and the raw bytes of ``arrays``."""
+    h = hashlib.sha256()
+    h.update(f"{kind}:{CACHE_VERSION}:".encode())
+    h.update(json.dumps(params, sort_keys=True, default=str).encode())
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:24]
+
+
+def cache_path(kind: str, key: str) -> Path:
+    return _dir() / f"{kind}-{key}.npz"
+
+
+def cached(kind: str, params: dict, arrays, compute, *, use_cache: bool = True,
+           memory: bool = True) -> dict:
+    """``compute()`` (a dict of arrays) or its stored copy for the same key.
+
+    Parameters
+    ----------
+    kind : str
+        What is stored (``"brdf-table"``, ``"prefilter"``, ...), part of the file name.
+    params : dict
+        JSON-able inputs (model choices, sizes, sample counts).
+    arrays : sequence of ndarray
+        Array inputs whose bytes are hashed (the environment map).
+    compute : callable returning dict[str, ndarray]
+    use_cache : bool
+        False: compute, do not read or write the disk (benchmarks).
+    memory : bool
+        Keep an in-process copy as well.
+    """
+    if not use_cache:
+        return compute()
+    key = content_key(kind, params, arrays)
+    path = cache_path(kind, key)
+    if memory and str(path) in _memory:
+        return _memory[str(path)]
+    out = None
+    if path.is_file():
+        try:
+            with np.load(path) as z:
+                out = {k: z[k] for k in z.files}
+        except (OSError, ValueError):  # a damaged file is recomputed and replaced
+            out = None
+    if out is None:
+        out = compute()
+        try:
+            write_atomic(path, lambda tmp: np.savez(tmp, **out))
+        except OSError:  # a read-only cache folder only costs the next run time
+            pass
+    if memory:
+        _memory[str(path)] = out
+    return out
+
+
+def clear_memory():
+    """Forget the in-process copies (the disk stays)."""
+    _memory.clear()

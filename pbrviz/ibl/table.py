@@ -1,0 +1,216 @@
+"""The split-sum BRDF table: scale A and bias B over (mu = n.v, roughness), in float64.
+
+Karis 2013 ("Real Shading in Unreal Engine 4"), LearnOpenGL "Specular IBL":
+with Schlick's F = F0 + (1 - F0)(1 - v.h)^5,
+
+    ∫ f_spec (n.l) dl = F0 A(mu, r) + B(mu, r),
+    A = ∫ (1 - (1 - v.h)^5) D G / (4 mu n.l) (n.l) dl,
+    B = ∫ (1 - v.h)^5 D G / (4 mu n.l) (n.l) dl,
+
+D the GGX distribution with alpha = r^2 and G the model's own masking-
+shadowing (:func:`table_model`: LearnOpenGL's IBL Schlick-GGX k = r^2 / 2
+instead of its direct-light (r + 1)^2 / 8; Filament's height-correlated
+Smith; VTK's and the others' as they are). At F0 = 1, A + B = E(mu), the
+directional albedo of that G with F = 1.
+
+Quadrature (deterministic, float64): over the half vector h, dl = 4 (v.h) dh,
+so A + B = ∫ D G (v.h) / mu dh. The region n.l > 0 is
+cos(phi_h) > -(mu / sin theta_v) cot(2 theta_h): every phi_h below
+theta_h = pi/4 - theta_v/2, none above pi/4 + theta_v/2, [0, phi*] between.
+theta_h runs over Gauss-Legendre panels graded by alpha (D's width) from 0
+and from the first break; the square-root ends of phi* are substituted
+away. 24 x 24 nodes per panel give A and B to ~1e-8 (tests/test_ibl_table.py
+checks them against a separate quadrature over l through pbrviz's eval_model).
+
+The table is sampled at cell centres mu_i = (i + 0.5) / N, r_j = (j + 0.5) / N
+(LearnOpenGL's layout) and read bilinearly, clamped at the edges.
+
+Examples
+--------
+>>> A, B = brdf_table_entry(0.5, 0.5, "learnopengl")
+>>> round(float(A), 5), round(float(B), 6)
+(0.72853, 0.018546)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..brdf import compose
+from ..constants import ALPHA_MIN
+from ..models import BRDFModel, Material, material_params, model as get_model
+from .cache import cached
+
+__all__ = ["table_model", "brdf_table_entry", "brdf_table", "table_lookup", "TABLE_SIZE"]
+
+#: default table size N x N (mu by roughness)
+TABLE_SIZE = 64
+_NODES = 24
+
+
+def table_model(model) -> BRDFModel:
+    """The model whose G the table integrates: the seed's IBL k = r^2/2 for Schlick-GGX
+    with the direct-light k, the exact 4 NoL NoV denominator, F and diffuse as given.
+
+    Raises ValueError for Phong-type models (no microfacet split sum) and a D
+    that is not GGX (the table's quadrature warps by GGX's D).
+
+    Examples
+    --------
+    >>> table_model("learnopengl").alpha_g
+    'k-ibl'
+    """
+    m = get_model(model)
+    if m.kind != "microfacet":
+        raise ValueError(f"the split sum needs a microfacet model; {m.name!r} is {m.kind} "
+                         "(use the Monte Carlo reference for it)")
+    if not m.D.startswith("ggx"):
+        raise ValueError(f"the split-sum table integrates GGX; model {m.name!r} has D={m.D!r}")
+    changes = {}
+    if m.alpha_g == "k-direct":
+        changes["alpha_g"] = "k-ibl"  # LearnOpenGL's IBL: k = r^2 / 2
+    if m.denominator != "exact":
+        changes["denominator"] = "exact"  # the table's G_Vis = G (v.h) / (n.h n.v)
+    if changes:
+        m = m.replace(**changes, name=m.name + "+ibl-table")
+    return m
+
+
+def _gl(n):
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w  # on [0, 1]
+
+
+def _row(m: BRDFModel, roughness: float) -> np.ndarray:
+    return material_params(m, Material(roughness=float(roughness)))
+
+
+def brdf_table_entry(mu, roughness, model, *, nodes: int = _NODES):
+    """(A, B) at one (mu, roughness) by the quadrature of the module docstring, float64.
+
+    Examples
+    --------
+    >>> A, B = brdf_table_entry(0.9, 0.25, "learnopengl")
+    >>> round(float(A), 5), float(f"{B:.4g}")
+    (0.98716, 5.933e-05)
+    """
+    m = table_model(model)
+    p = _row(m, roughness)
+    return _entry(float(mu), p, m, nodes)
+
+
+def _entry(mu, p, m, nodes):
+    mu = min(max(mu, 1e-6), 1.0)
+    alpha = max(p[compose.MAT["alpha_d"]], ALPHA_MIN)
+    sv = np.sqrt(max(1.0 - mu * mu, 0.0))
+    tv = np.arccos(mu)
+    a2 = alpha * alpha
+    t, w = _gl(nodes)
+
+    def integrand(ch, sh, phimax):
+        """(A, B) densities per unit of the outer variable's D-weighted measure."""
+        phi = phimax[:, None] * t[None, :]
+        wphi = phimax[:, None] * w[None, :]
+        hx = sh[:, None] * np.cos(phi)
+        hz = ch[:, None] * np.ones_like(phi)
+        VoH = sv * hx + mu * hz
+        NoL = 2.0 * VoH * hz - mu
+        ok = NoL > 0.0
+        NoLc = np.where(ok, NoL, 1.0)
+        G, _ = compose.model_G_vis(m, NoLc, np.full_like(NoLc, mu), p)
+        g = np.where(ok, G * VoH / mu, 0.0) * wphi / np.pi     # both signs of phi, / 2pi
+        fc = (1.0 - np.clip(VoH, 0.0, 1.0)) ** 5
+        return np.sum(g * (1.0 - fc), axis=1), np.sum(g * fc, axis=1)
+
+    # theta_h on Gauss-Legendre panels graded by alpha (D's width): every phi below
+    # theta1, [0, phi*] between theta1 and theta2 (sqrt ends there: substituted away)
+    th1 = max(np.pi / 4 - tv / 2, 0.0)
+    th2 = min(np.pi / 4 + tv / 2, np.pi / 2)
+    total_a = total_b = 0.0
+
+    def graded(lo, hi):
+        return [lo] + [lo + alpha * 2.0 ** k for k in range(-2, 12) if lo + alpha * 2.0 ** k < hi] + [hi]
+
+    panels = []
+    if th1 > 0:
+        e = graded(0.0, th1)
+        panels += [(a, b, False, False) for a, b in zip(e[:-1], e[1:])]
+    if sv > 0 and th2 > th1:
+        e = graded(th1, th2)
+        n = len(e) - 1
+        panels += [(a, b, k == 0, k == n - 1) for k, (a, b) in enumerate(zip(e[:-1], e[1:]))]
+    for lo, hi, sq_lo, sq_hi in panels:
+        if sq_lo and sq_hi:      # sqrt ends at both: lo + (hi - lo)(1 - cos(pi t)) / 2
+            th = lo + (hi - lo) * 0.5 * (1.0 - np.cos(np.pi * t))
+            wt = w * (hi - lo) * 0.5 * np.pi * np.sin(np.pi * t)
+        elif sq_lo:              # sqrt end at lo: lo + (hi - lo) t^2
+            th = lo + (hi - lo) * t * t
+            wt = w * (hi - lo) * 2.0 * t
+        elif sq_hi:              # sqrt end at hi
+            th = hi - (hi - lo) * (1.0 - t) ** 2
+            wt = w * (hi - lo) * 2.0 * (1.0 - t)
+        else:
+            th = lo + (hi - lo) * t
+            wt = w * (hi - lo)
+        ch, sh = np.cos(th), np.sin(th)
+        if sq_lo or sq_hi or lo >= th1:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cstar = -(mu / sv) * (ch * ch - sh * sh) / (2.0 * sh * ch)
+            phimax = np.arccos(np.clip(np.nan_to_num(cstar, nan=1.0, posinf=1.0, neginf=-1.0),
+                                       -1.0, 1.0))
+        else:
+            phimax = np.full_like(th, np.pi)
+        c2 = ch * ch
+        D = a2 / (np.pi * (c2 * (a2 - 1.0) + 1.0) ** 2)
+        ia, ib = integrand(ch, sh, phimax)
+        jac = 2.0 * np.pi * D * sh  # dOmega_h = sin dtheta dphi (integrand divides by 2pi)
+        total_a += float(np.sum(wt * jac * ia))
+        total_b += float(np.sum(wt * jac * ib))
+    return total_a, total_b
+
+
+def brdf_table(model, *, size: int = TABLE_SIZE, use_cache: bool = True) -> np.ndarray:
+    """The (size, size, 2) float64 table [mu index, roughness index, (A, B)], cached on disk.
+
+    Computed in float64 and cached by a hash of the model's choices and size;
+    renders use it rounded to float32.
+
+    Examples
+    --------
+    >>> T = brdf_table("learnopengl", size=8)
+    >>> T.shape, bool(np.all((T >= 0) & (T <= 1)))
+    ((8, 8, 2), True)
+    """
+    m = table_model(model)
+    size = int(size)
+    if not 2 <= size <= 1024:
+        raise ValueError(f"table size must be in [2, 1024], got {size}")
+    centres = (np.arange(size) + 0.5) / size
+
+    def compute():
+        T = np.zeros((size, size, 2))
+        for j, r in enumerate(centres):
+            p = _row(m, r)
+            for i, mu in enumerate(centres):
+                T[i, j] = _entry(mu, p, m, _NODES)
+        return {"table": T}
+
+    key = {k: getattr(m, k) for k in ("kind", "D", "G", "F", "alpha_g", "denominator",
+                                       "min_roughness")}
+    key.update(size=size, nodes=_NODES)
+    return cached("brdf-table", key, (), compute, use_cache=use_cache)["table"]
+
+
+def table_lookup(table, mu, roughness):
+    """Bilinear (A, B) (..., 2) of a cell-centred table at (mu, roughness), clamped at the edges."""
+    T = np.asarray(table, dtype=np.float64)
+    n_mu, n_r = T.shape[:2]
+    x = np.clip(np.asarray(mu, dtype=np.float64) * n_mu - 0.5, 0.0, n_mu - 1)
+    y = np.clip(np.asarray(roughness, dtype=np.float64) * n_r - 0.5, 0.0, n_r - 1)
+    i0 = np.minimum(np.floor(x).astype(int), n_mu - 2) if n_mu > 1 else np.zeros_like(x, int)
+    j0 = np.minimum(np.floor(y).astype(int), n_r - 2) if n_r > 1 else np.zeros_like(y, int)
+    fx = (x - i0)[..., None]
+    fy = (y - j0)[..., None]
+    a = T[i0, j0] * (1 - fx) + T[i0 + 1, j0] * fx
+    b = T[i0, j0 + 1] * (1 - fx) + T[i0 + 1, j0 + 1] * fx
+    return a * (1 - fy) + b * fy
