@@ -55,19 +55,21 @@ def _cmd_render(args):
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".npy", ".exr"):
         raise UsageError(f"-o {out}: the extension must be .png, .npy or .exr")
+    from .ibl_args import ibl_kwargs, scene_with_environment
     from .tables_cmd import multiscatter_model
 
     model = multiscatter_model(args.model, args.multiscatter, args.scene)
-    res = pbrviz.render(args.scene, model=model, backend=args.backend, size=args.size)
+    res = pbrviz.render(scene_with_environment(args.scene, args), model=model, backend=args.backend,
+                        size=args.size, **ibl_kwargs(args))
     _save_result(res, out)
 
 
-def _compare_image(scene, models, backend, size):
+def _compare_image(scene, models, backend, size, **ibl):
     import pbrviz
     from pbrviz.render.montage import side_by_side
 
     sc = pbrviz.load_scene(scene)
-    results = [pbrviz.render(sc, model=m, backend=backend, size=size) for m in models]
+    results = [pbrviz.render(sc, model=m, backend=backend, size=size, **ibl) for m in models]
     return side_by_side([r.image for r in results], [r.model for r in results]), results
 
 
@@ -87,7 +89,10 @@ def _cmd_compare(args):
                              "microfacet model (Phong models have nothing to compensate)")
         models = [multiscatter_model(m, args.multiscatter) if pbrviz.model(m).kind == "microfacet" else m
                   for m in models]
-    img, results = _compare_image(args.scene, models, args.backend, args.size)
+    from .ibl_args import ibl_kwargs, scene_with_environment
+
+    img, results = _compare_image(scene_with_environment(args.scene, args), models, args.backend,
+                                  args.size, **ibl_kwargs(args))
     from PIL import Image
 
     out = Path(args.output)
@@ -149,6 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--backend", default="opencl", choices=("opencl", "numpy"),
                        help="opencl: float32 kernels (fast, default); numpy: float64 reference")
         p.add_argument("--size", default=None, metavar="WxH", help="image size, e.g. 1024x1024 (default: the scene's)")
+        from .ibl_args import add_ibl_args
+
+        add_ibl_args(p)
 
     p = sub.add_parser("render", help="render a scene to an image",
                        description="Ray-cast, shade and encode a scene. PNG is 8-bit as displayed; "

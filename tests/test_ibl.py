@@ -372,3 +372,20 @@ def test_render_with_environment_scene_and_errors():
         pbrviz.render(builtin_scene("furnace"), size=8, ibl="mirror")
     with pytest.raises(ValueError, match="no environment"):
         pbrviz.render(builtin_scene("phong-vs-pbr"), size=8, ibl="reference")
+
+
+def test_cli_environment_options(tmp_path, capsys):
+    from pbrviz_apps.cli import main
+
+    out = tmp_path / "e.png"
+    assert main(["render", "furnace", "--size", "24x8", "--ibl", "split-sum-ms", "-o", str(out)]) == 0
+    assert out.is_file()
+    assert main(["render", "phong-vs-pbr", "--size", "16x16", "--environment", "sky",
+                 "--ibl", "reference", "--ibl-samples", "4", "-o", str(tmp_path / "r.png")]) == 0
+    for argv, msg in [(["--environment", "nope.hdr"], "environment file not found"),
+                      (["--environment", "bogus"], "Environment map must be one of"),
+                      (["--ibl", "reference"], "has no environment")]:
+        assert main(["render", "phong-vs-pbr", "--size", "8x8", *argv, "-o", str(tmp_path / "x.png")]) == 2
+        err = capsys.readouterr().err
+        assert msg in err and "Traceback" not in err
+    assert not (tmp_path / "x.png").exists()
