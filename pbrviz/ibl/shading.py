@@ -216,7 +216,6 @@ def composite(direct_linear, env_pass: EnvironmentPass, gb, scene):
     from ..render.shading import frame_constants
 
     lin = np.asarray(direct_linear, np.float64) + env_pass.linear
-    cov = gb.mask if gb.mask is not None else gb.material_id >= 0
     cov = gb.material_id >= 0
     frame = frame_constants(scene, gb.camera_position)
     disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)

@@ -62,7 +62,8 @@ def frame_constants(scene: Scene, camera_position) -> np.ndarray:
 
 def display_defines(scene: Scene) -> dict[str, str]:
     d = scene.display
-    return {"SHADOWS": "1" if scene.shadows else "0",
+    # no lights: nothing casts a shadow (and the 8-wide kernel, which has none, can run)
+    return {"SHADOWS": "1" if scene.shadows and scene.lights else "0",
             "TONEMAP": {"none": "TONEMAP_NONE", "reinhard": "TONEMAP_REINHARD",
                         "aces": "TONEMAP_ACES"}[d.tonemap],
             "ENCODING": {"srgb": "ENCODING_SRGB", "gamma": "ENCODING_GAMMA"}[d.encoding]}

@@ -1,0 +1,146 @@
+"""How far each IBL path is from the Monte Carlo ground truth, measured.
+
+:func:`compare_paths` renders one scene with the reference (long run) and
+every approximation on the same G-buffer and reports ΔE2000 of the displayed
+images (colour-science, :func:`pbrviz.crosscheck.delta_e_2000`) and the
+relative error of linear radiance over the covered pixels.
+:func:`split_sum_error_grid` measures the split sum against the reference
+over roughness x view angle on a synthetic G-buffer (normals spread over the
+sphere), which is the split sum's own approximation error (n = v = r and the
+factorisation) plus its table / prefilter discretisation.
+
+Examples
+--------
+>>> from pbrviz.ibl.report import compare_paths
+>>> rep = compare_paths("spheres-studio", size=32, samples=16, batches=4)   # doctest: +SKIP
+>>> sorted(rep.stats)                                                       # doctest: +SKIP
+['split-sum', 'split-sum-ms', 'split-sum-sh']
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["PathReport", "compare_paths", "split_sum_error_grid", "error_stats"]
+
+
+@dataclass
+class PathReport:
+    scene: str
+    model: str
+    size: tuple
+    images: dict                 # name -> rgb8 (H, W, 3)
+    linear: dict                 # name -> linear (H, W, 3)
+    delta_e: dict                # name -> ΔE2000 map vs the reference (H, W)
+    stats: dict                  # name -> {"dE_p50", "dE_p99", "dE_max", "rel_mean", ...}
+    reference_stderr: np.ndarray | None = None
+    timings: dict = field(default_factory=dict)
+    mask: np.ndarray | None = None
+
+
+def error_stats(dE, lin, ref, mask) -> dict:
+    m = mask
+    d = dE[m]
+    rel = np.abs(lin[m] - ref[m]).sum(-1) / np.maximum(ref[m].sum(-1), 1e-6)
+    return {"dE_p50": float(np.percentile(d, 50)), "dE_p99": float(np.percentile(d, 99)),
+            "dE_max": float(d.max()), "dE_mean": float(d.mean()),
+            "rel_mean": float(rel.mean()), "rel_p99": float(np.percentile(rel, 99)),
+            "pixels": int(m.sum())}
+
+
+def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, batches=8, seed=0,
+                  backend="opencl", paths=("split-sum", "split-sum-ms", "split-sum-sh"),
+                  direct_light: bool = False) -> PathReport:
+    """The reference and each approximation on one G-buffer, with ΔE2000 maps against it.
+
+    ``paths``: ``split-sum``, ``split-sum-ms`` (compensated), ``split-sum-sh``
+    (SH-9 irradiance). Only the environment lights the scene unless
+    ``direct_light``.
+    """
+    import dataclasses
+
+    import pbrviz
+    from ..crosscheck import delta_e_2000
+    from ..render.api import parse_size
+    from ..render.shading import shade
+    from ..render.visibility import gbuffer
+    from .shading import composite, environment_pass
+
+    sc = pbrviz.load_scene(scene)
+    if not direct_light:
+        sc = dataclasses.replace(sc, lights=[])
+    m = pbrviz.model(model if model is not None else sc.model)
+    w, h = parse_size(size)
+    gb = gbuffer(sc, backend=backend, width=w, height=h)
+    direct, _ = shade(gb, sc, m, backend=backend)
+    images, linear, timings = {}, {}, {}
+    t0 = time.perf_counter()
+    ref = environment_pass(gb, sc, m, mode="reference", backend=backend, samples=samples,
+                           batches=batches, seed=seed)
+    timings["reference"] = time.perf_counter() - t0
+    linear["reference"], images["reference"] = composite(direct, ref, gb, sc)
+    data = None
+    for p in paths:
+        mode = {"split-sum": "split-sum", "split-sum-ms": "split-sum-ms", "split-sum-sh": "split-sum"}[p]
+        t0 = time.perf_counter()
+        ep = environment_pass(gb, sc, m, mode=mode, backend=backend, data=data,
+                              irradiance="sh" if p == "split-sum-sh" else "map")
+        timings[p] = time.perf_counter() - t0
+        data = ep.data
+        linear[p], images[p] = composite(direct, ep, gb, sc)
+    mask = gb.material_id >= 0
+    dE, stats = {}, {}
+    for p in paths:
+        dE[p] = delta_e_2000(images[p], images["reference"])
+        stats[p] = error_stats(dE[p], linear[p], linear["reference"], mask)
+    return PathReport(sc.name, m.name, (w, h), images, linear, dE, stats, ref.stderr, timings, mask)
+
+
+def split_sum_error_grid(env, *, model="learnopengl", roughness=(0.05, 0.25, 0.5, 0.75, 1.0),
+                         mus=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), normals: int = 64, samples=256,
+                         batches=8, metallic=1.0, backend="opencl", seed=0, mode="split-sum"):
+    """Mean relative error |split sum - reference| / reference over ``normals`` normals
+    spread over the sphere, per (roughness, mu): arrays (len(r), len(mu)), plus the
+    reference's mean relative standard error."""
+    import pbrviz
+    from ..models import Material
+    from ..render.gbuffer import GBuffer
+    from ..scene import Scene
+    from .shading import environment_pass
+
+    m = pbrviz.model(model)
+    k = np.arange(normals) + 0.5
+    z = 1 - 2 * k / normals
+    phi = k * np.pi * (3 - np.sqrt(5))             # a Fibonacci sphere of normals
+    N = np.stack([np.sqrt(1 - z * z) * np.cos(phi), z, np.sqrt(1 - z * z) * np.sin(phi)], -1)
+    t = np.cross(N, [0.3, 0.1, 0.95])
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    err = np.zeros((len(roughness), len(mus)))
+    se = np.zeros_like(err)
+    mats = {f"r{i}": Material(base_color=(0.95, 0.64, 0.54) if metallic else (0.6, 0.2, 0.1),
+                              metallic=metallic, roughness=r) for i, r in enumerate(roughness)}
+    sc = Scene(lights=[], objects=[], materials=mats, ambient=(0, 0, 0), model=m.name, environment=env)
+    cols = []
+    for mu in mus:
+        V = mu * N + np.sqrt(max(1 - mu * mu, 0)) * t
+        cols.append(V)
+    Vall = np.concatenate(cols)                     # (len(mu) * normals, 3)
+    Nall = np.tile(N, (len(mus), 1))
+    for i in range(len(roughness)):
+        M = len(Vall)
+        P = -Vall * 5.0
+        gb = GBuffer(position=P.reshape(1, M, 3), normal=Nall.reshape(1, M, 3),
+                     material_id=np.full((1, M), i, np.int32), mask=np.ones((1, M), bool),
+                     depth=np.full((1, M), 5.0), camera_position=np.zeros(3))
+        ref = environment_pass(gb, sc, m, mode="reference", backend=backend, samples=samples,
+                               batches=batches, seed=seed)
+        ss = environment_pass(gb, sc, m, mode=mode, backend=backend)
+        r_lin = ref.linear.reshape(len(mus), normals, 3).sum(-1)
+        s_lin = ss.linear.reshape(len(mus), normals, 3).sum(-1)
+        r_se = ref.stderr.reshape(len(mus), normals, 3).sum(-1)
+        err[i] = np.mean(np.abs(s_lin - r_lin) / np.maximum(r_lin, 1e-6), axis=1)
+        se[i] = np.mean(r_se / np.maximum(r_lin, 1e-6), axis=1)
+    return err, se
