@@ -135,14 +135,14 @@ def glb_path(tmp_path_factory):
 
 def test_builtin_names():
     assert list(BUILTIN_SCENES) == ["spheres", "phong-vs-pbr", "knot", "metals", "dielectrics",
-                                    "studio"]
+                                    "studio", "spheres-studio", "spheres-sky", "furnace"]
 
 
 @pytest.mark.parametrize("name", list(BUILTIN_SCENES))
 def test_builtin_scenes_load_and_round_trip(name):
     scene = load_scene(name)
     assert scene.name == name
-    assert scene.objects and scene.lights
+    assert scene.objects and (scene.lights or scene.environment is not None)  # lit by something
     for obj in scene.objects:
         assert obj.material in scene.materials
     d = scene_to_dict(scene, base_dir=data_dir())
