@@ -683,6 +683,13 @@ def _first_frame(report: BenchReport):
 
 # ------------------------------------------------------------------------ driver
 
+def _ibl_paths(report: BenchReport, quick: bool, repeat: int):
+    """Image-based lighting: precomputation, cache, split-sum frame, the reference's Pareto curve."""
+    from .ibl.bench import ibl_paths
+
+    ibl_paths(report, quick, repeat)
+
+
 def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) -> BenchReport:
     """Run every benchmark path and return the report (no files written)."""
     report = BenchReport()
@@ -702,7 +709,8 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
              ("memory", lambda: _memory_paths(report, quick)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),
              ("lobe resolution", lambda: _lobe_paths(report, quick)),
-             ("albedo", lambda: _albedo_paths(report, quick))]
+             ("albedo", lambda: _albedo_paths(report, quick)),
+             ("image-based lighting", lambda: _ibl_paths(report, quick, rep))]
     if not quick:
         steps += [("binaries", lambda: _binary_paths(report)),
                   ("scaling", lambda: _scaling(report, quick)),
@@ -721,7 +729,8 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
     report.meta["roofline"] = roofline_points(report)
     for k in ("opencl_vs_numpy_shading", "opencl_vs_vtk_frame", "specialized_vs_generic",
               "culled_vs_unculled", "pixel_lights_per_second", "peak_flops", "peak_fraction",
-              "first_frame_seconds"):
+              "first_frame_seconds", "ibl_cache_speedup", "ibl_split_sum_vs_point_lights",
+              "ibl_reference_samples_for_dE99_below_1", "ibl_reference_seconds_for_dE99_below_1"):
         report.ratios.setdefault(k, None)
     return report
 

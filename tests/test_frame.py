@@ -29,7 +29,8 @@ needs_fused = pytest.mark.skipif("not _fused_available()", reason="fused path ne
 
 
 @needs_fused
-@pytest.mark.parametrize("scene_name", list(BUILTIN_SCENES))
+# scenes lit by an environment are drawn by the G-buffer path (pbrviz.ibl): not fused
+@pytest.mark.parametrize("scene_name", [n for n in BUILTIN_SCENES if load_scene(n).environment is None])
 def test_fused_bytes_equal_gbuffer_path_every_model(scene_name):
     scene = load_scene(scene_name)
     for m in MODELS:

@@ -365,6 +365,7 @@ def test_render_with_environment_scene_and_errors():
 
     res = pbrviz.render(builtin_scene("furnace"), size=(48, 16), backend="numpy", ibl="split-sum-ms")
     assert res.image.shape == (16, 48, 3) and np.all(res.image >= 254)  # the furnace vanishes
+    assert res.path == "gbuffer"   # the environment is a pass over the G-buffer
     res = pbrviz.render(builtin_scene("furnace"), size=(48, 16), backend="opencl", ibl="reference",
                         ibl_samples=8, ibl_batches=2)
     assert res.stderr is not None and np.all(np.isfinite(res.linear))

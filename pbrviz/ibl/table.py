@@ -19,7 +19,7 @@ cos(phi_h) > -(mu / sin theta_v) cot(2 theta_h): every phi_h below
 theta_h = pi/4 - theta_v/2, none above pi/4 + theta_v/2, [0, phi*] between.
 theta_h runs over Gauss-Legendre panels graded by alpha (D's width) from 0
 and from the first break; the square-root ends of phi* are substituted
-away. 24 x 24 nodes per panel give A and B to ~1e-8 (tests/test_ibl_table.py
+away. 16 x 16 nodes per panel give A and B to ~1e-8 (tests/test_ibl.py
 checks them against a separate quadrature over l through pbrviz's eval_model).
 
 The table is sampled at cell centres mu_i = (i + 0.5) / N, r_j = (j + 0.5) / N
@@ -45,7 +45,7 @@ __all__ = ["table_model", "brdf_table_entry", "brdf_table", "table_lookup", "TAB
 
 #: default table size N x N (mu by roughness)
 TABLE_SIZE = 64
-_NODES = 24
+_NODES = 16
 
 
 def table_model(model) -> BRDFModel:
@@ -99,34 +99,18 @@ def brdf_table_entry(mu, roughness, model, *, nodes: int = _NODES):
     return _entry(float(mu), p, m, nodes)
 
 
-def _entry(mu, p, m, nodes):
+def _theta_nodes(mu, alpha, t, w):
+    """theta_h nodes of one mu: (cos, sin, phi*, weight x D sin theta 2pi) over every panel.
+
+    theta_h runs over Gauss-Legendre panels graded by alpha (D's width): every phi
+    below theta1, [0, phi*] between theta1 and theta2 (sqrt ends there: substituted away).
+    """
     mu = min(max(mu, 1e-6), 1.0)
-    alpha = max(p[compose.MAT["alpha_d"]], ALPHA_MIN)
     sv = np.sqrt(max(1.0 - mu * mu, 0.0))
     tv = np.arccos(mu)
     a2 = alpha * alpha
-    t, w = _gl(nodes)
-
-    def integrand(ch, sh, phimax):
-        """(A, B) densities per unit of the outer variable's D-weighted measure."""
-        phi = phimax[:, None] * t[None, :]
-        wphi = phimax[:, None] * w[None, :]
-        hx = sh[:, None] * np.cos(phi)
-        hz = ch[:, None] * np.ones_like(phi)
-        VoH = sv * hx + mu * hz
-        NoL = 2.0 * VoH * hz - mu
-        ok = NoL > 0.0
-        NoLc = np.where(ok, NoL, 1.0)
-        G, _ = compose.model_G_vis(m, NoLc, np.full_like(NoLc, mu), p)
-        g = np.where(ok, G * VoH / mu, 0.0) * wphi / np.pi     # both signs of phi, / 2pi
-        fc = (1.0 - np.clip(VoH, 0.0, 1.0)) ** 5
-        return np.sum(g * (1.0 - fc), axis=1), np.sum(g * fc, axis=1)
-
-    # theta_h on Gauss-Legendre panels graded by alpha (D's width): every phi below
-    # theta1, [0, phi*] between theta1 and theta2 (sqrt ends there: substituted away)
     th1 = max(np.pi / 4 - tv / 2, 0.0)
     th2 = min(np.pi / 4 + tv / 2, np.pi / 2)
-    total_a = total_b = 0.0
 
     def graded(lo, hi):
         return [lo] + [lo + alpha * 2.0 ** k for k in range(-2, 12) if lo + alpha * 2.0 ** k < hi] + [hi]
@@ -134,12 +118,13 @@ def _entry(mu, p, m, nodes):
     panels = []
     if th1 > 0:
         e = graded(0.0, th1)
-        panels += [(a, b, False, False) for a, b in zip(e[:-1], e[1:])]
+        panels += [(a, b, False, False, False) for a, b in zip(e[:-1], e[1:])]
     if sv > 0 and th2 > th1:
         e = graded(th1, th2)
         n = len(e) - 1
-        panels += [(a, b, k == 0, k == n - 1) for k, (a, b) in enumerate(zip(e[:-1], e[1:]))]
-    for lo, hi, sq_lo, sq_hi in panels:
+        panels += [(a, b, k == 0, k == n - 1, True) for k, (a, b) in enumerate(zip(e[:-1], e[1:]))]
+    out = []
+    for lo, hi, sq_lo, sq_hi, partial in panels:
         if sq_lo and sq_hi:      # sqrt ends at both: lo + (hi - lo)(1 - cos(pi t)) / 2
             th = lo + (hi - lo) * 0.5 * (1.0 - np.cos(np.pi * t))
             wt = w * (hi - lo) * 0.5 * np.pi * np.sin(np.pi * t)
@@ -153,7 +138,7 @@ def _entry(mu, p, m, nodes):
             th = lo + (hi - lo) * t
             wt = w * (hi - lo)
         ch, sh = np.cos(th), np.sin(th)
-        if sq_lo or sq_hi or lo >= th1:
+        if partial:
             with np.errstate(divide="ignore", invalid="ignore"):
                 cstar = -(mu / sv) * (ch * ch - sh * sh) / (2.0 * sh * ch)
             phimax = np.arccos(np.clip(np.nan_to_num(cstar, nan=1.0, posinf=1.0, neginf=-1.0),
@@ -162,11 +147,43 @@ def _entry(mu, p, m, nodes):
             phimax = np.full_like(th, np.pi)
         c2 = ch * ch
         D = a2 / (np.pi * (c2 * (a2 - 1.0) + 1.0) ** 2)
-        ia, ib = integrand(ch, sh, phimax)
-        jac = 2.0 * np.pi * D * sh  # dOmega_h = sin dtheta dphi (integrand divides by 2pi)
-        total_a += float(np.sum(wt * jac * ia))
-        total_b += float(np.sum(wt * jac * ib))
-    return total_a, total_b
+        out.append(np.stack([ch, sh, phimax, wt * 2.0 * np.pi * D * sh]))  # dOmega_h = sin dtheta dphi
+    return np.concatenate(out, axis=1) if out else np.zeros((4, 0))
+
+
+def _column(mus, p, m, nodes):
+    """(A, B) for every mu at one roughness (material row p): all nodes in one evaluation."""
+    alpha = max(p[compose.MAT["alpha_d"]], ALPHA_MIN)
+    t, w = _gl(nodes)
+    parts, owner = [], []
+    for i, mu in enumerate(mus):
+        nd = _theta_nodes(float(mu), alpha, t, w)
+        parts.append(nd)
+        owner.append(np.full(nd.shape[1], i))
+    ch, sh, phimax, wj = np.concatenate(parts, axis=1)
+    owner = np.concatenate(owner)
+    mu = np.clip(np.asarray(mus, np.float64), 1e-6, 1.0)[owner][:, None]
+    sv = np.sqrt(np.maximum(1.0 - mu * mu, 0.0))
+    phi = phimax[:, None] * t[None, :]
+    wphi = phimax[:, None] * w[None, :]
+    hx = sh[:, None] * np.cos(phi)
+    hz = ch[:, None]
+    VoH = sv * hx + mu * hz
+    NoL = 2.0 * VoH * hz - mu
+    ok = NoL > 0.0
+    NoLc = np.where(ok, NoL, 1.0)
+    G, _ = compose.model_G_vis(m, NoLc, np.broadcast_to(mu, NoLc.shape), p)
+    g = np.where(ok, G * VoH / mu, 0.0) * wphi / np.pi     # both signs of phi, / 2pi
+    fc = (1.0 - np.clip(VoH, 0.0, 1.0)) ** 5
+    ia = np.sum(g * (1.0 - fc), axis=1) * wj
+    ib = np.sum(g * fc, axis=1) * wj
+    n = len(mus)
+    return np.bincount(owner, ia, minlength=n), np.bincount(owner, ib, minlength=n)
+
+
+def _entry(mu, p, m, nodes):
+    A, B = _column([mu], p, m, nodes)
+    return float(A[0]), float(B[0])
 
 
 def brdf_table(model, *, size: int = TABLE_SIZE, use_cache: bool = True) -> np.ndarray:
@@ -190,9 +207,8 @@ def brdf_table(model, *, size: int = TABLE_SIZE, use_cache: bool = True) -> np.n
     def compute():
         T = np.zeros((size, size, 2))
         for j, r in enumerate(centres):
-            p = _row(m, r)
-            for i, mu in enumerate(centres):
-                T[i, j] = _entry(mu, p, m, _NODES)
+            A, B = _column(centres, _row(m, r), m, _NODES)
+            T[:, j, 0], T[:, j, 1] = A, B
         return {"table": T}
 
     key = {k: getattr(m, k) for k in ("kind", "D", "G", "F", "alpha_g", "denominator",

@@ -175,6 +175,12 @@ class StressReport:
             for name, rows in dp.items():
                 L.append(f"  {name:16s} " + "  ".join(f"r={r['roughness']:g}: {r['opencl']:.1e}/{r['numpy32']:.1e}"
                                                       for r in rows))
+        ie = self.approximations.get("ibl_edges")
+        if ie:
+            from ..ibl.stress import summary_lines
+
+            L.append("")
+            L += summary_lines(ie)
         L.append("")
         L.append("energy: max directional albedo E(mu) with F = 1, no diffuse (white furnace)")
         for name, rec in self.energy.items():
@@ -294,6 +300,9 @@ def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None 
     guards = _guards()
     approx = _approximations()
     approx["D_ggx_near_peak_float32"] = _d_near_peak()
+    from ..ibl.stress import ibl_edges  # the split-sum table and prefilter at their edges
+
+    approx["ibl_edges"] = ibl_edges(quick=quick)
     report(1.0, "done")
     from ..cl.device import get_context
 
