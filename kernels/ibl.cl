@@ -299,14 +299,17 @@ float2 brdf_table_lookup(global const float* table, int size, float mu, float ro
 }
 
 /* Prefiltered radiance toward R at roughness r: levels k = 0 .. n-1 hold r_k = k / (n - 1),
- * read at the two nearest levels and mixed (level_info = (offset, width, height) each). */
+ * read at the two nearest levels and mixed by alpha = r^2 (the lobe's width), not by r
+ * (level_info = (offset, width, height) each). */
 float3 prefiltered_lookup(global const float* levels, global const int* level_info, int n_levels,
                           global const float* frame, float3 R, float roughness)
 {
-    float lod = clamp(roughness, 0.0f, 1.0f) * (float)(n_levels - 1);
+    float rr = clamp(roughness, 0.0f, 1.0f);
+    float lod = rr * (float)(n_levels - 1);
     int k0 = min((int)lod, n_levels - 1);
     int k1 = min(k0 + 1, n_levels - 1);
-    float fk = lod - (float)k0;
+    float r0 = (float)k0 / (float)(n_levels - 1), r1 = (float)k1 / (float)(n_levels - 1);
+    float fk = (k1 > k0) ? (rr * rr - r0 * r0) / (r1 * r1 - r0 * r0) : 0.0f;
     float3 c0 = env_lookup(levels + 3 * level_info[3 * k0], level_info[3 * k0 + 1], level_info[3 * k0 + 2], frame, R);
     float3 c1 = env_lookup(levels + 3 * level_info[3 * k1], level_info[3 * k1 + 1], level_info[3 * k1 + 2], frame, R);
     return c0 + (c1 - c0) * fk;

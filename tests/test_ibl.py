@@ -390,3 +390,21 @@ def test_cli_environment_options(tmp_path, capsys):
         err = capsys.readouterr().err
         assert msg in err and "Traceback" not in err
     assert not (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("variant", ["exact", "filament", "vtk"])
+def test_table_a_plus_b_is_the_energy_issue_albedo_table(variant):
+    """A + B at F0 = 1 against the E(mu) tables shipped for energy compensation
+    (data/ms_albedo.npz, directional_albedo's Gauss-Legendre rule): two separate
+    quadratures of the same integral for the same G (learnopengl's differ: its
+    table uses the IBL k = r^2 / 2, the albedo table the direct-light k)."""
+    from pbrviz.brdf.multiscatter import albedo_table
+
+    t = albedo_table(variant)
+    for i in (4, 20, 40, len(t.mu) - 1):
+        for j in (3, 16, 40, len(t.r) - 1):
+            if t.mu[i] <= 0 or t.r[j] < 0.05:
+                continue
+            A, B = brdf_table_entry(t.mu[i], t.r[j], variant)
+            assert abs(A + B - t.E[i, j]) <= max(1e-5, 2 * t.error[i, j]), (variant, t.mu[i], t.r[j], A + B,
+                                                                          t.E[i, j], t.error[i, j])

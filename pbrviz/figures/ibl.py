@@ -169,13 +169,14 @@ def fig_ibl_furnace(out: Path, *, size: int = 384) -> Figure:
         r = pbrviz.render(sc, size=(w, h), ibl=mode, ibl_samples=max(samples, 1))
         imgs.append(r.image)
         labels.append(mode if mode != "reference" else "reference (single scattering)")
-        row = r.linear[h // 2, :, 0]
-        vals[mode] = float(np.min(row[r.mask[h // 2]])) if r.mask[h // 2].any() else 1.0
+        vals[mode] = float(np.mean(r.linear[..., 0][r.mask])) if r.mask.any() else 1.0
     img = side_by_side(imgs, labels)
     caption = ("White furnace: five white metal spheres (F0 = 1, roughness 0.1, 0.3, 0.5, 0.7, 1) in a "
                "uniform environment of radiance 1 (learnopengl). Single scattering loses energy at high "
                "roughness and grazing angles, so the spheres show; the multiple-scattering compensation "
-               "(Fdez-Agüera 2019) makes them vanish. Darkest value on the middle row: "
+               "(Fdez-Agüera 2019) makes them vanish. The reference integrates learnopengl's own BRDF "
+               "(direct-light k and the seed's + 0.0001 denominator, hence its dark rims). Mean radiance "
+               "over the spheres: "
                + ", ".join(f"{k} {v:.3f}" for k, v in vals.items()))
     params = {"size": [w, h], "darkest": vals}
     p = _save_rgb(img, out / "ibl-furnace", caption, params, "ibl-furnace")

@@ -333,12 +333,16 @@ def brdf_table_lookup(table, size, mu, roughness):
 
 
 def prefiltered_lookup(levels, level_info, n_levels, frame, R, roughness):
-    """Prefiltered radiance (..., 3) toward R at roughness r, between the two nearest levels."""
+    """Prefiltered radiance (..., 3) toward R at roughness r: the two nearest levels
+    (r_k = k / (n - 1)) mixed by alpha = r^2, the lobe's width."""
     n = int(n_levels)
-    lod = np.clip(_f(roughness), 0.0, 1.0) * (n - 1)
+    rr = np.clip(_f(roughness), 0.0, 1.0)
+    lod = rr * (n - 1)
     k0 = np.minimum(lod.astype(int), n - 1)
     k1 = np.minimum(k0 + 1, n - 1)
-    fk = (lod - k0)[..., None]
+    r0, r1 = k0 / (n - 1), k1 / (n - 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fk = np.where(k1 > k0, (rr * rr - r0 * r0) / (r1 * r1 - r0 * r0), 0.0)[..., None]
     out = np.zeros(np.shape(R))
     for k in range(n):
         s0, s1 = k0 == k, k1 == k

@@ -39,7 +39,7 @@ __all__ = ["IBLData", "prepare", "env_cdf", "mip_chain", "pack_levels", "sh9_pro
            "N_LEVELS", "PREFILTER_BASE", "PREFILTER_SAMPLES", "IRRADIANCE_ROWS",
            "IRRADIANCE_SOURCE"]
 
-N_LEVELS = 6
+N_LEVELS = 8
 PREFILTER_BASE = 256
 PREFILTER_SAMPLES = 512
 IRRADIANCE_ROWS = 32
@@ -187,7 +187,7 @@ def prepare(env: Environment, model=None, *, backend: str = "opencl", split_sum:
     >>> d = prepare(Environment(map="sky", resolution=16), backend="numpy", prefilter_samples=16,
     ...             use_cache=False)
     >>> d.n_levels, d.level(0).shape, d.sh.shape
-    (6, (16, 32, 3), (9, 3))
+    (8, (16, 32, 3), (9, 3))
     """
     if backend not in ("opencl", "numpy"):
         raise ValueError(f"backend must be 'opencl' or 'numpy', got {backend!r}")

@@ -9,6 +9,12 @@ over roughness x view angle on a synthetic G-buffer (normals spread over the
 sphere), which is the split sum's own approximation error (n = v = r and the
 factorisation) plus its table / prefilter discretisation.
 
+The reference integrates the BRDF the split sum approximates: the model with
+the table's G (:func:`pbrviz.ibl.table.table_model`). For ``learnopengl`` that
+is its IBL Schlick-GGX k = r^2 / 2; its direct-light k = (r + 1)^2 / 8 is a
+different, much darker BRDF at grazing angles (0.34 instead of 0.66 for a
+white metal of roughness 0.5 at mu = 0.1 in a uniform environment).
+
 Examples
 --------
 >>> from pbrviz.ibl.report import compare_paths
@@ -51,6 +57,14 @@ def error_stats(dE, lin, ref, mask) -> dict:
             "pixels": int(m.sum())}
 
 
+def _reference_model(m):
+    """The BRDF the split sum approximates: the model with the table's G (LearnOpenGL's IBL
+    k = r^2 / 2, the exact denominator; pbrviz.ibl.table.table_model); Phong types as they are."""
+    from .table import table_model
+
+    return table_model(m) if m.kind == "microfacet" else m
+
+
 def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, batches=8, seed=0,
                   backend="opencl", paths=("split-sum", "split-sum-ms", "split-sum-sh"),
                   direct_light: bool = False) -> PathReport:
@@ -73,12 +87,13 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     if not direct_light:
         sc = dataclasses.replace(sc, lights=[])
     m = pbrviz.model(model if model is not None else sc.model)
+    mr = _reference_model(m)
     w, h = parse_size(size)
     gb = gbuffer(sc, backend=backend, width=w, height=h)
     direct, _ = shade(gb, sc, m, backend=backend)
     images, linear, timings = {}, {}, {}
     t0 = time.perf_counter()
-    ref = environment_pass(gb, sc, m, mode="reference", backend=backend, samples=samples,
+    ref = environment_pass(gb, sc, mr, mode="reference", backend=backend, samples=samples,
                            batches=batches, seed=seed)
     timings["reference"] = time.perf_counter() - t0
     linear["reference"], images["reference"] = composite(direct, ref, gb, sc)
@@ -135,8 +150,8 @@ def split_sum_error_grid(env, *, model="learnopengl", roughness=(0.05, 0.25, 0.5
         gb = GBuffer(position=P.reshape(1, M, 3), normal=Nall.reshape(1, M, 3),
                      material_id=np.full((1, M), i, np.int32), mask=np.ones((1, M), bool),
                      depth=np.full((1, M), 5.0), camera_position=np.zeros(3))
-        ref = environment_pass(gb, sc, m, mode="reference", backend=backend, samples=samples,
-                               batches=batches, seed=seed)
+        ref = environment_pass(gb, sc, _reference_model(m), mode="reference", backend=backend,
+                               samples=samples, batches=batches, seed=seed)
         ss = environment_pass(gb, sc, m, mode=mode, backend=backend)
         r_lin = ref.linear.reshape(len(mus), normals, 3).sum(-1)
         s_lin = ss.linear.reshape(len(mus), normals, 3).sum(-1)
