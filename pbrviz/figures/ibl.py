@@ -144,11 +144,11 @@ def fig_ibl_error(out: Path, *, size: int = 384) -> Figure:
         ax.set_title(label, fontsize=10)
         ax.set_yscale("log")
         ax.legend(fontsize=7)
-    caption = ("Split-sum error against view angle and roughness for a copper-coloured metal, mean over "
+    caption = ("Split-sum error against view angle and roughness for a copper-coloured metal (filament), mean over "
                f"{normals} normals spread over the sphere, against the Monte Carlo reference "
                f"({samples} x 8 samples): the split sum assumes n = v = r in the prefilter, which fails "
-               "at grazing views and high roughness; its energy loss at high roughness is "
-               "single scattering (the compensated split sum is brighter than the single-scattering reference).")
+               "at grazing views and high roughness. The compensated split sum is compared with the Kulla-Conty "
+               "compensated BRDF (multiscatter = kulla-conty).")
     params = {"roughness": list(rough), "mu": list(mus), "samples": samples, "normals": normals,
               "error_percent": {k: np.round(100 * v, 3).tolist() for k, v in res.items()}}
     files = _save_mpl(fig, out / "ibl-error", caption, params, "ibl-error")

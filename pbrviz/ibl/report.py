@@ -114,12 +114,13 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     return PathReport(sc.name, m.name, (w, h), images, linear, dE, stats, ref.stderr, timings, mask)
 
 
-def split_sum_error_grid(env, *, model="learnopengl", roughness=(0.05, 0.25, 0.5, 0.75, 1.0),
+def split_sum_error_grid(env, *, model="filament", roughness=(0.05, 0.25, 0.5, 0.75, 1.0),
                          mus=(0.1, 0.3, 0.5, 0.7, 0.9, 1.0), normals: int = 64, samples=256,
                          batches=8, metallic=1.0, backend="opencl", seed=0, mode="split-sum"):
     """Mean relative error |split sum - reference| / reference over ``normals`` normals
     spread over the sphere, per (roughness, mu): arrays (len(r), len(mu)), plus the
-    reference's mean relative standard error."""
+    reference's mean relative standard error. ``split-sum-ms`` is compared with the
+    Kulla-Conty compensated BRDF (pbrviz's ``multiscatter``) where the model has a table."""
     import pbrviz
     from ..models import Material
     from ..render.gbuffer import GBuffer
@@ -150,7 +151,14 @@ def split_sum_error_grid(env, *, model="learnopengl", roughness=(0.05, 0.25, 0.5
         gb = GBuffer(position=P.reshape(1, M, 3), normal=Nall.reshape(1, M, 3),
                      material_id=np.full((1, M), i, np.int32), mask=np.ones((1, M), bool),
                      depth=np.full((1, M), 5.0), camera_position=np.zeros(3))
-        ref = environment_pass(gb, sc, _reference_model(m), mode="reference", backend=backend,
+        mr = _reference_model(m)
+        if mode == "split-sum-ms":  # compare with the energy-compensated BRDF where it has a table
+            try:
+                mr = mr.replace(multiscatter="kulla-conty")
+                pbrviz.models.material_params(mr, mats["r0"])
+            except ValueError:
+                mr = _reference_model(m)
+        ref = environment_pass(gb, sc, mr, mode="reference", backend=backend,
                                samples=samples, batches=batches, seed=seed)
         ss = environment_pass(gb, sc, m, mode=mode, backend=backend)
         r_lin = ref.linear.reshape(len(mus), normals, 3).sum(-1)
