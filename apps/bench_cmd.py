@@ -4,12 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pbrviz.atomic import check_output_dir, check_output_path
+
 from .progress import Bar
 
 
 def _cmd_bench(args):
     from pbrviz.bench import run_bench, write_outputs
 
+    if args.json:  # every output checked before the runs start
+        check_output_path(args.json, exts=(".json",), option="--json")
+    check_output_dir(args.out, option="--out")
     bar = Bar()
     report = run_bench(quick=args.quick, progress=bar.step)
     bar.close()

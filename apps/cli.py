@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pbrviz.atomic import write_atomic
+from pbrviz.atomic import check_output_dir, check_output_path, output_set, write_atomic
 
 __all__ = ["main", "UsageError"]
 
@@ -21,8 +21,12 @@ class UsageError(Exception):
 
 def _cmd_devices(args):
     from pbrviz.cl import device_report
+    from pbrviz.cl.device import device_problem
 
-    print(device_report())
+    print(device_report())  # never raises: lists what exists, says why none is usable
+    problem = device_problem()
+    if problem:
+        raise UsageError(problem)
 
 
 def _cmd_models(args):
@@ -52,9 +56,7 @@ def _save_result(res, out: Path):
 def _cmd_render(args):
     import pbrviz
 
-    out = Path(args.output)
-    if out.suffix.lower() not in (".png", ".npy", ".exr"):
-        raise UsageError(f"-o {out}: the extension must be .png, .npy or .exr")
+    out = check_output_path(args.output, exts=(".png", ".npy", ".exr"))
     from .ibl_args import ibl_kwargs, scene_with_environment
     from .tables_cmd import multiscatter_model
 
@@ -89,15 +91,13 @@ def _cmd_compare(args):
                              "microfacet model (Phong models have nothing to compensate)")
         models = [multiscatter_model(m, args.multiscatter) if pbrviz.model(m).kind == "microfacet" else m
                   for m in models]
+    out = check_output_path(args.output, exts=(".png",))
     from .ibl_args import ibl_kwargs, scene_with_environment
 
     img, results = _compare_image(scene_with_environment(args.scene, args), models, args.backend,
                                   args.size, **ibl_kwargs(args))
     from PIL import Image
 
-    out = Path(args.output)
-    if out.suffix.lower() != ".png":
-        raise UsageError(f"-o {out}: compare writes a .png")
     write_atomic(out, lambda t: Image.fromarray(img).save(t, format="PNG"))
     times = ", ".join(f"{r.model} {r.timings['total'] * 1e3:.0f} ms" for r in results)
     print(f"wrote {out}  ({times})")
@@ -107,11 +107,13 @@ def _cmd_demo(args):
     import pbrviz
     from pbrviz.figures import make_figure
     from pbrviz.plots import plot_lobe_slices
+    from pbrviz.render.api import parse_size
     from PIL import Image
 
-    out = Path(args.out)
+    out = check_output_dir(args.out)
+    size = parse_size(args.size)
     written = []
-    res = pbrviz.render("spheres", model="learnopengl", size=args.size)
+    res = pbrviz.render("spheres", model="learnopengl", size=size)
     written.append(res.save(out / "spheres_learnopengl.png"))
     img, _ = _compare_image("phong-vs-pbr", ["phong", "blinn-phong", "learnopengl", "exact"],
                             "opencl", None)
@@ -193,17 +195,32 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _one_line(e: BaseException) -> str:
+    """The message of an error, in one line (an OSError's str, not its errno)."""
+    if isinstance(e, OSError):
+        return str(e)  # "[Errno 13] Permission denied: 'x'" names the file and the reason
+    msg = e.args[0] if e.args and isinstance(e.args[0], str) else str(e)
+    return " ".join(msg.split())
+
+
 def main(argv=None) -> int:
+    from pbrviz.cl.device import NoDeviceError
+
     ap = build_parser()
     args = ap.parse_args(argv)
     if not getattr(args, "func", None):
         ap.print_help()
         return 2
     try:
-        args.func(args)
-    except (UsageError, ValueError, FileNotFoundError) as e:
-        msg = e.args[0] if e.args else str(e)
-        print(f"pbrviz {args.command}: error: {msg}", file=sys.stderr)
+        # every file a command writes through write_atomic appears together at the end, or none
+        with output_set():
+            args.func(args)
+    except NoDeviceError as e:
+        hint = "" if args.command == "devices" else "; or use --backend numpy (no OpenCL needed)"
+        print(f"pbrviz {args.command}: error: {_one_line(e)}{hint}", file=sys.stderr)
+        return 2
+    except (UsageError, ValueError, OSError) as e:
+        print(f"pbrviz {args.command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
     return 0
 

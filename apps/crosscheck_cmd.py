@@ -8,7 +8,7 @@ message (``apps/cli.py`` prints it and exits 2), before anything is written.
 
 from __future__ import annotations
 
-from pathlib import Path
+from pbrviz.atomic import check_output_path
 
 __all__ = ["add_parser", "run"]
 
@@ -40,12 +40,16 @@ def run(args):
     size = parse_size(args.size) if args.size else None
     if not 0 <= args.erode <= 64:
         raise ValueError(f"--erode must be between 0 and 64 pixels, got {args.erode}")
-    if args.json and Path(args.json).suffix.lower() != ".json":
-        raise ValueError(f"--json {args.json}: the file name must end in .json")
-    if args.output and Path(args.output).suffix.lower() != ".png":
-        raise ValueError(f"-o {args.output}: the heatmap file name must end in .png")
+    if args.json:
+        check_output_path(args.json, exts=(".json",), option="--json")
+    if args.output:
+        check_output_path(args.output, exts=(".png",), option="-o")
     scene = load_scene(args.scene)
     report = crosscheck(scene, size=size, erode=args.erode)
+    if report.interior_pixels == 0:
+        # every figure would be a mean over nothing
+        raise ValueError(f"no interior pixels to compare (size {report.size[0]}x{report.size[1]}, "
+                         f"--erode {args.erode}); use a larger --size or a smaller --erode")
     print(report.summary())
     if args.json:
         report.to_json(args.json)

@@ -4,9 +4,43 @@ from __future__ import annotations
 
 import os
 import sys
-from pathlib import Path
+from pbrviz.atomic import check_output_path
 
-__all__ = ["add_parser"]
+__all__ = ["add_parser", "display_problem"]
+
+
+def display_problem() -> str | None:
+    """Why no window can be opened here (one line with a hint), or None when it can.
+
+    On Linux the X display named by ``DISPLAY`` is opened and closed again
+    through libX11 (what VTK's window would do), so a ``DISPLAY`` that names no
+    running server is caught before any window is made. Wayland alone
+    (``WAYLAND_DISPLAY`` without ``DISPLAY``) and other systems are trusted.
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    hint = ("use --screenshot PNG for one frame offscreen, or run it under Xvfb: "
+            "xvfb-run pbrviz explore")
+    display = os.environ.get("DISPLAY")
+    if not display:
+        if os.environ.get("WAYLAND_DISPLAY"):
+            return None
+        return f"no display to open the explorer window on (DISPLAY is not set); {hint}"
+    import ctypes
+    import ctypes.util
+
+    lib = ctypes.util.find_library("X11")
+    if lib is None:
+        return None  # cannot check without libX11: let VTK try
+    x11 = ctypes.CDLL(lib)
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    handle = x11.XOpenDisplay(display.encode())
+    if not handle:
+        return f"cannot open the X display DISPLAY={display!r} (no X server answers there); {hint}"
+    x11.XCloseDisplay(handle)
+    return None
 
 
 def _cmd_explore(args):
@@ -28,18 +62,14 @@ def _cmd_explore(args):
               lobe_view=args.lobe_view, idle_timeout=args.idle_timeout)
         return
     if args.screenshot:
-        out = Path(args.screenshot)
-        if out.suffix.lower() != ".png":
-            raise ValueError(f"--screenshot {out}: the file name must end in .png")
+        out = check_output_path(args.screenshot, exts=(".png",), option="--screenshot")
         screenshot(out, settings, pane_size=args.pane_size)
         shown = ", ".join(f"{k}={v}" for k, v in settings.items()) or "defaults"
         print(f"wrote {out}  ({shown})")
         return
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
-                                                 os.environ.get("WAYLAND_DISPLAY")):
-        raise ValueError("no display to open the explorer window on (DISPLAY is not set); "
-                         "use --screenshot PNG for one frame, or run it under Xvfb: "
-                         "xvfb-run pbrviz explore")
+    problem = display_problem()
+    if problem:
+        raise ValueError(problem)
     app = Explorer(ExplorerState(), pane_size=args.pane_size, off_screen=False)
     app.set_many(settings)
     app.show()

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+
+from pbrviz.atomic import check_output_dir
 
 from .progress import Bar
 
@@ -19,10 +20,12 @@ def _cmd_figures(args):
     if unknown:
         raise ValueError(f"unknown figure {unknown[0]!r}; the figures are: {', '.join(FIGURES)} "
                          "(see pbrviz figures --list)")
-    size = int(args.size)
-    if not 16 <= size <= 4096:
-        raise ValueError(f"--size must be between 16 and 4096 pixels, got {size}")
-    out = Path(args.out)
+    size = args.size.strip()
+    if not size.isdigit() or not 16 <= int(size) <= 4096:
+        raise ValueError(f"--size must be a whole number of pixels between 16 and 4096, "
+                         f"got {args.size!r}")
+    size = int(size)
+    out = check_output_dir(args.out, option="--out")
     bar = Bar()
     written = []
     for i, name in enumerate(names):

@@ -6,6 +6,8 @@ from pathlib import Path
 
 __all__ = ["add_parser"]
 
+from pbrviz.atomic import check_output_dir, check_output_path
+
 from .progress import Bar
 
 
@@ -15,8 +17,9 @@ def _cmd_stress(args):
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     json_path = Path(args.json) if args.json else None
-    if json_path is not None and json_path.suffix.lower() != ".json":
-        raise ValueError(f"--json {json_path}: the file name must end in .json")
+    if json_path is not None:  # every output checked before the sweep starts
+        check_output_path(json_path, exts=(".json",), option="--json")
+    check_output_dir(args.out, option="--out")
     bar = Bar()
     try:
         rep = run_stress(quick=args.quick, seed=args.seed, progress=bar)

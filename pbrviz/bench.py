@@ -14,7 +14,6 @@ Examples
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import statistics
@@ -25,6 +24,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import strict_json, write_atomic
 
 __all__ = ["run_bench", "BenchReport", "PathResult", "time_call", "time_interleaved", "plot_roofline",
            "roofline_points"]
@@ -791,16 +792,14 @@ def plot_report(report: BenchReport):
 def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | None):
     written = []
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         p = out_dir / "bench_time_vs_error.png"
-        plot_report(report).savefig(p)
+        write_atomic(p, lambda t: plot_report(report).savefig(t, format="png"))
         written.append(p)
         if report.meta.get("frame_parts"):
             p = out_dir / "bench_roofline.png"
-            plot_roofline(report).savefig(p)
+            write_atomic(p, lambda t: plot_roofline(report).savefig(t, format="png"))
             written.append(p)
     if json_path is not None:
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(json.dumps(report.to_json(), indent=2))
+        write_atomic(json_path, lambda t: t.write_text(strict_json(report.to_json(), indent=2)))
         written.append(json_path)
     return written

@@ -64,7 +64,6 @@ weight, f90 and horizon handling), as the issue asks.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -74,7 +73,7 @@ import numpy as np
 
 from .models import model as get_model
 from .scene.types import DirectionalLight, PointLight, Scene, SpotLight
-from .atomic import write_atomic
+from .atomic import strict_json, write_atomic
 
 __all__ = ["crosscheck", "CrosscheckReport", "interior_mask", "delta_e_2000", "REPORT_KEYS",
            "consistent_model"]
@@ -143,8 +142,9 @@ class CrosscheckReport:
         return d
 
     def to_json(self, path=None, *, indent: int = 2) -> str:
-        """The report as JSON text; also written to ``path`` (whole or not at all) when given."""
-        text = json.dumps(self.to_dict(), indent=indent, sort_keys=False) + "\n"
+        """The report as strict JSON text (a figure over no pixels is ``null``); also written to
+        ``path`` (whole or not at all) when given."""
+        text = strict_json(self.to_dict(), indent=indent, sort_keys=False) + "\n"
         if path is not None:
             write_atomic(Path(path), lambda p: p.write_text(text))
         return text

@@ -1,6 +1,10 @@
 """Choosing the OpenCL device: ``PYOPENCL_CTX`` if set, else PoCL's CPU device.
 
-Never prompts (``interactive=False``), never runs at import time.
+Never prompts (``interactive=False``), never runs at import time. Every way
+of not finding a device (pyopencl missing, no ICD/platform at all, a
+``PYOPENCL_CTX`` that matches nothing, a context that cannot be made) raises
+one :class:`NoDeviceError` whose message says what was looked for, what
+exists and what to do; :func:`device_report` never raises.
 """
 
 from __future__ import annotations
@@ -10,6 +14,9 @@ import threading
 
 _lock = threading.Lock()
 _state: dict = {}
+
+__all__ = ["NoDeviceError", "get_context", "get_queue", "list_devices", "device_report",
+           "device_problem"]
 
 
 class NoDeviceError(RuntimeError):
@@ -25,26 +32,80 @@ def _cl():
     return cl
 
 
+def _platforms(cl):
+    """The platforms, or [] when the ICD loader finds none (PLATFORM_NOT_FOUND_KHR)."""
+    try:
+        return cl.get_platforms()
+    except cl.Error:
+        return []
+
+
+def _devices(cl, p, **kw):
+    try:
+        return p.get_devices(**kw)
+    except cl.Error:  # a platform with no device of that type
+        return []
+
+
+def _where_icd() -> str:
+    v = os.environ.get("OCL_ICD_VENDORS")
+    return f" (OCL_ICD_VENDORS={v!r})" if v else ""
+
+
+def _known(cl) -> str:
+    rows = [f"{pi}:{di} {p.name} / {d.name}" for pi, p in enumerate(_platforms(cl))
+            for di, d in enumerate(_devices(cl, p))]
+    return "; ".join(rows) if rows else "none"
+
+
+def _from_env(cl, value: str):
+    """The device PYOPENCL_CTX names: 'P', 'P:D' (indices) or a platform name substring."""
+    platforms = _platforms(cl)
+    if not platforms:
+        raise NoDeviceError(f"PYOPENCL_CTX={value!r}, but no OpenCL platform is installed"
+                            f"{_where_icd()}")
+    parts = value.split(":")
+    try:
+        if len(parts) > 2 or not parts[0]:
+            raise ValueError
+        if parts[0].isdigit():
+            p = platforms[int(parts[0])]
+        else:
+            p = next(p for p in platforms if parts[0].lower() in p.name.lower())
+        devs = _devices(cl, p)
+        d = devs[int(parts[1]) if len(parts) == 2 and parts[1] else 0]
+    except (ValueError, IndexError, StopIteration):
+        raise NoDeviceError(f"PYOPENCL_CTX={value!r} matches no OpenCL device; the devices are: "
+                            f"{_known(cl)} (set PYOPENCL_CTX='P:D' to one of them, or unset it)"
+                            ) from None
+    return cl.Context([d]), f"PYOPENCL_CTX={value}"
+
+
 def _choose(cl):
     if os.environ.get("PYOPENCL_CTX"):
-        ctx = cl.create_some_context(interactive=False)
-        return ctx, f"PYOPENCL_CTX={os.environ['PYOPENCL_CTX']}"
-    platforms = cl.get_platforms()
+        return _from_env(cl, os.environ["PYOPENCL_CTX"])
+    platforms = _platforms(cl)
     for p in platforms:  # PoCL's CPU device first: the default this project is built on
         if "portable computing language" in p.name.lower() or "pocl" in p.name.lower():
-            devs = p.get_devices(device_type=cl.device_type.CPU) or p.get_devices()
+            devs = _devices(cl, p, device_type=cl.device_type.CPU) or _devices(cl, p)
             if devs:
                 return cl.Context([devs[0]]), "PoCL CPU device (default)"
     for p in platforms:
-        devs = p.get_devices()
+        devs = _devices(cl, p)
         if devs:
             return cl.Context([devs[0]]), "first device found (no PoCL platform)"
-    raise NoDeviceError("no OpenCL device found; install pocl-binary-distribution for a CPU "
-                        "device, or set PYOPENCL_CTX to choose one")
+    raise NoDeviceError(f"no OpenCL device found{_where_icd()}; install "
+                        "pocl-binary-distribution for a CPU device, or set PYOPENCL_CTX to "
+                        "choose one")
 
 
 def get_context():
     """The process-wide OpenCL context (made on first call).
+
+    Raises
+    ------
+    NoDeviceError
+        One line: what was looked for, what exists, what to do.
 
     Examples
     --------
@@ -57,9 +118,10 @@ def get_context():
             cl = _cl()
             try:
                 ctx, why = _choose(cl)
+                queue = cl.CommandQueue(ctx)
             except cl.Error as e:
-                raise NoDeviceError(f"could not create an OpenCL context: {e}") from e
-            _state.update(ctx=ctx, why=why, queue=cl.CommandQueue(ctx))
+                raise NoDeviceError(f"could not create an OpenCL context: {e}") from None
+            _state.update(ctx=ctx, why=why, queue=queue)
         return _state["ctx"]
 
 
@@ -70,11 +132,12 @@ def get_queue():
 
 
 def list_devices() -> list[dict]:
-    """Every platform and device with its main properties (no context is made)."""
+    """Every platform and device with its main properties (no context is made); [] when
+    no platform is installed."""
     cl = _cl()
     out = []
-    for pi, p in enumerate(cl.get_platforms()):
-        for di, d in enumerate(p.get_devices()):
+    for pi, p in enumerate(_platforms(cl)):
+        for di, d in enumerate(_devices(cl, p)):
             out.append(dict(platform_index=pi, device_index=di, platform=p.name,
                             platform_version=p.version, device=d.name,
                             type=cl.device_type.to_string(d.type),
@@ -84,17 +147,39 @@ def list_devices() -> list[dict]:
     return out
 
 
+def device_problem() -> str | None:
+    """Why no device can be used (the :class:`NoDeviceError` message), or None when one can."""
+    try:
+        get_context()
+    except NoDeviceError as e:
+        return str(e)
+    return None
+
+
 def device_report() -> str:
-    """A human-readable listing for ``pbrviz devices``, marking the device in use."""
-    devs = list_devices()
-    ctx = get_context()
-    used = ctx.devices[0]
+    """A human-readable listing for ``pbrviz devices``, marking the device in use.
+
+    Never raises: when no device can be used, the last line says why
+    (see :func:`device_problem`).
+    """
+    try:
+        devs = list_devices()
+    except NoDeviceError as e:
+        return f"no OpenCL: {e}"
+    problem = device_problem()
+    used = None if problem else _state["ctx"].devices[0]
     lines = []
+    if not devs:
+        lines.append(f"no OpenCL platform found{_where_icd()}")
     for d in devs:
-        mark = "*" if (d["device"] == used.name and d["platform"] == used.platform.name) else " "
+        mark = "*" if (used is not None and d["device"] == used.name
+                       and d["platform"] == used.platform.name) else " "
         lines.append(f"{mark} [{d['platform_index']}:{d['device_index']}] {d['platform']} "
                      f"({d['platform_version']}) / {d['device']} - {d['type']}, "
                      f"{d['compute_units']} compute units, {d['global_mem_mib']} MiB, {d['opencl_c']}")
-    lines.append(f"* in use: {used.name} — chosen by {_state['why']}; set PYOPENCL_CTX='P:D' "
-                 "to pick platform P, device D")
+    if used is not None:
+        lines.append(f"* in use: {used.name} — chosen by {_state['why']}; set PYOPENCL_CTX='P:D' "
+                     "to pick platform P, device D")
+    else:
+        lines.append(f"no device in use: {problem}")
     return "\n".join(lines)

@@ -113,7 +113,29 @@ class RenderResult:
 
 
 def parse_size(size):
-    """``(w, h)``, ``"WxH"`` or an int (square) -> (w, h); ValueError otherwise."""
+    """``(w, h)``, ``"WxH"`` or an int (square) -> (w, h); ValueError otherwise.
+
+    Only whole numbers are sizes: ``True``, ``64.7`` or ``"abc"`` are refused
+    (not truncated).
+
+    Examples
+    --------
+    >>> parse_size("640x480"), parse_size(64), parse_size((32.0, 16))
+    ((640, 480), (64, 64), (32, 16))
+    >>> parse_size((64.7, 32.2))
+    Traceback (most recent call last):
+    ...
+    ValueError: size must be (width, height), 'WxH' or an int, each a whole number of pixels, got (64.7, 32.2)
+    """
+    def whole(v):
+        if isinstance(v, (bool, np.bool_)):
+            raise ValueError
+        if isinstance(v, (int, np.integer)):
+            return int(v)
+        if isinstance(v, (float, np.floating)) and float(v).is_integer():
+            return int(v)
+        raise ValueError
+
     if size is None:
         return None
     if isinstance(size, str):
@@ -121,13 +143,12 @@ def parse_size(size):
         if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
             raise ValueError(f"size must look like WIDTHxHEIGHT (e.g. 640x480), got {size!r}")
         w, h = int(parts[0]), int(parts[1])
-    elif isinstance(size, (int, np.integer)):
-        w = h = int(size)
     else:
         try:
-            w, h = (int(v) for v in size)
+            w, h = (whole(size),) * 2 if np.ndim(size) == 0 else (whole(v) for v in size)
         except (TypeError, ValueError):
-            raise ValueError(f"size must be (width, height), 'WxH' or an int, got {size!r}") from None
+            raise ValueError(f"size must be (width, height), 'WxH' or an int, each a whole "
+                             f"number of pixels, got {size!r}") from None
     if not (1 <= w <= 16384 and 1 <= h <= 16384):
         raise ValueError(f"size must be between 1 and 16384 pixels per side, got {w}x{h}")
     return w, h
