@@ -79,6 +79,26 @@ MS_E_MIN = 1.0e-4
 #: so the host clamps the denominator here (float64, material row).
 MS_ONE_MINUS_AVG_MIN = 1.0e-6
 
+#: Scene values, float32 range (issue 12). Every number a scene gives reaches the
+#: float32 kernels; these bounds keep each one, and the products the kernels form
+#: of them, finite. Coordinates (positions, centres, points, focal points,
+#: translations, mesh vertices): the ray-sphere terms square them (b^2 ~ 1e13),
+#: and float32 still resolves 0.06 units at this size.
+SCENE_COORD_MAX = 1.0e6
+
+#: Any other scene number without a tighter range (intensities, radii, sizes,
+#: exposure, scales): intensity x colour (<= SCENE_COLOR_MAX) x 1/d^2 (<= 1e8, the
+#: point-light floor) stays below 1e26, leaving float32 (3.4e38) a factor 1e12 for the BRDF.
+SCENE_VALUE_MAX = 1.0e15
+
+#: Colour channels without a tighter range (light colours, ambient): a tint, not
+#: an intensity (use ``intensity`` for brightness).
+SCENE_COLOR_MAX = 1.0e3
+
+#: Smallest accepted positive length, scale or exposure, and the shortest accepted
+#: direction vector: its square (1e-12) and 1/its square stay normal float32 numbers.
+SCENE_POSITIVE_MIN = 1.0e-6
+
 PI = math.pi
 INV_PI = 1.0 / math.pi
 

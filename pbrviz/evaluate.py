@@ -3,6 +3,14 @@
 Both backends take the same inputs and return the same types:
 ``backend="numpy"`` is the float64 reference, ``backend="opencl"`` the float32
 kernels (same formulas, same guards).
+
+Directions (one rule for the whole API, README "Conventions"): every
+direction given to pbrviz is normalised where it enters, in float64 (so
+``2 * wi`` means ``wi``); a zero vector has no direction and is answered by
+the model's horizon rule here, refused where a direction is required (a lobe's
+``wi``, a light's direction, a plane's normal). NaN and Inf are refused.
+Large inputs are evaluated in chunks of :data:`CHUNK` directions, so memory
+stays bounded (the outputs plus one chunk's temporaries).
 """
 
 from __future__ import annotations
@@ -16,9 +24,13 @@ from .constants import PI
 from .models import Material, material_params, model as get_model, phong_alpha
 
 __all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
-           "BACKENDS"]
+           "BACKENDS", "CHUNK", "normalize_directions"]
 
 BACKENDS = ("numpy", "opencl")
+
+#: Directions evaluated at once by eval_terms: bounds the temporaries (each model
+#: makes a few dozen (N,) and (N, 3) float64 arrays) to ~100 MB per chunk.
+CHUNK = 1 << 18
 
 
 class Terms(NamedTuple):
@@ -42,7 +54,27 @@ def _directions(name, w):
         raise ValueError(f"{name} must have shape (N, 3) (or (3,)), got {np.shape(w)}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains NaN or Inf; directions must be finite")
-    return a
+    return normalize_directions(a)
+
+
+def normalize_directions(a) -> np.ndarray:
+    """Rows of ``a`` (N, 3) scaled to unit length in float64; zero rows stay zero.
+
+    Scaled by the largest component first, so tiny (1e-200) and huge (1e200)
+    vectors normalise without underflow or overflow.
+
+    Examples
+    --------
+    >>> normalize_directions(np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 0.0], [3e-200, 0, 4e-200]]))
+    array([[0. , 0. , 1. ],
+           [0. , 0. , 0. ],
+           [0.6, 0. , 0.8]])
+    """
+    a = np.asarray(a, dtype=np.float64)
+    m = np.max(np.abs(a), axis=-1, keepdims=True)
+    b = np.divide(a, m, out=np.zeros_like(a), where=m > 0)
+    n = np.linalg.norm(b, axis=-1, keepdims=True)
+    return np.divide(b, n, out=np.zeros_like(b), where=n > 0)
 
 
 def _check_backend(backend):
@@ -60,8 +92,9 @@ def eval_terms(model, material: Material, wi, wo, *, backend: str = "numpy") -> 
     material : Material
     wi, wo : array_like (N, 3)
         Toward the light and toward the viewer, in the z-up shading frame,
-        both pointing away from the surface. Expected to be unit vectors; zero
-        and below-horizon vectors are answered by the model's horizon rule.
+        both pointing away from the surface. Normalised here (any non-zero
+        length means the same direction); zero and below-horizon vectors are
+        answered by the model's horizon rule.
     backend : {"numpy", "opencl"}
 
     Examples
@@ -77,8 +110,26 @@ def eval_terms(model, material: Material, wi, wo, *, backend: str = "numpy") -> 
         raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
     _check_backend(backend)
     wi, wo = _directions("wi", wi), _directions("wo", wo)
-    wi, wo = np.broadcast_arrays(wi, wo)
+    try:
+        wi, wo = np.broadcast_arrays(wi, wo)
+    except ValueError:
+        raise ValueError(f"wi and wo must have the same number of directions (or one of them "
+                         f"1), got {len(wi)} and {len(wo)}") from None
     params = material_params(m, material)
+    n = len(wi)
+    if n <= CHUNK:
+        return _terms(m, params, wi, wo, backend)
+    out = None
+    for s in range(0, n, CHUNK):  # bounded temporaries: one chunk at a time
+        t = _terms(m, params, wi[s:s + CHUNK], wo[s:s + CHUNK], backend)
+        if out is None:
+            out = Terms(*(np.empty((n,) + a.shape[1:], dtype=a.dtype) for a in t))
+        for dst, src in zip(out, t):
+            dst[s:s + CHUNK] = src
+    return out
+
+
+def _terms(m, params, wi, wo, backend) -> Terms:
     if backend == "numpy":
         f, D, G, F = compose.eval_model(wi, wo, np.array([0.0, 0.0, 1.0]), params, m)
         return Terms(D, G, F, f)

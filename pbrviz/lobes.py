@@ -51,7 +51,7 @@ import math
 import numpy as np
 
 from . import lobe_np
-from .evaluate import BACKENDS
+from .evaluate import BACKENDS, normalize_directions
 from .models import Material, material_params, model as get_model
 from ._pyvista import pyvista
 
@@ -81,7 +81,19 @@ def incident_direction(theta_deg: float, phi_deg: float = 0.0) -> np.ndarray:
     [0.0, 0.0, 1.0]
     >>> incident_direction(90.0, 90.0).round(12).tolist()
     [0.0, 1.0, 0.0]
+    >>> incident_direction(100.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: theta_deg must be a finite number in [0, 90] (the upper hemisphere), got 100.0
     """
+    for name, v in (("theta_deg", theta_deg), ("phi_deg", phi_deg)):
+        if isinstance(v, (str, bytes, bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+            raise ValueError(f"{name} must be a number of degrees, got {v!r}")
+    if not (math.isfinite(float(theta_deg)) and 0.0 <= float(theta_deg) <= 90.0):
+        raise ValueError(f"theta_deg must be a finite number in [0, 90] (the upper hemisphere), "
+                         f"got {theta_deg!r}")
+    if not math.isfinite(float(phi_deg)):
+        raise ValueError(f"phi_deg must be a finite number of degrees, got {phi_deg!r}")
     t, p = math.radians(float(theta_deg)), math.radians(float(phi_deg))
     return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)])
 
@@ -215,7 +227,8 @@ def lobe_values(model, material: Material, term: str, wi, directions, *, cosine:
     wi : (3,) array_like
         Toward the light, upper hemisphere (normalised here).
     directions : (N, 3) array_like
-        Unit directions (half vectors for D).
+        Directions (half vectors for D), finite; normalised here, like every
+        direction pbrviz takes (:mod:`pbrviz.evaluate`).
     cosine : bool, default False
         × cos(theta) of the direction for D and G1, × cos(theta_i) for G, F, f_r.
     scale : {"linear", "log"}
@@ -233,7 +246,13 @@ def lobe_values(model, material: Material, term: str, wi, directions, *, cosine:
     if not isinstance(material, Material):
         raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
     w = _check_wi(wi)
-    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    try:
+        d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    except (TypeError, ValueError):
+        raise ValueError(f"directions must have shape (N, 3), got {np.shape(directions)}") from None
+    if not np.all(np.isfinite(d)):
+        raise ValueError("directions contains NaN or Inf; directions must be finite")
+    d = normalize_directions(d)
     params = material_params(m, material)
     if backend == "opencl":
         from .cl.lobe import lobe_cl

@@ -41,8 +41,20 @@ def roughness_to_alpha(roughness):
     --------
     >>> roughness_to_alpha(0.5)
     0.25
+    >>> roughness_to_alpha(-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: roughness must be a finite number in [0, 1], got -1
     """
-    return np.asarray(roughness, dtype=np.float64) ** 2 if np.ndim(roughness) else float(roughness) ** 2
+    if isinstance(roughness, (str, bytes, bool, np.bool_)):
+        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}")
+    try:
+        a = np.asarray(roughness, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}") from None
+    if a.dtype.kind != "f" or not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(a > 1):
+        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}")
+    return a ** 2 if np.ndim(roughness) else float(a) ** 2
 
 
 #: The Phong exponents a Material accepts (its ``shininess`` range).
@@ -90,8 +102,17 @@ def _finite(name, x):
     return a
 
 
+def _not_number(value) -> bool:
+    """Strings and booleans are not numbers here, though float() takes "0.3" and True."""
+    return isinstance(value, (str, bytes, bool, np.bool_)) or (
+        isinstance(value, np.ndarray) and value.dtype.kind not in "iuf")
+
+
 def _rgb(name, value, lo, hi, *, hi_open=False):
     try:
+        if _not_number(value) or (isinstance(value, (list, tuple))
+                                  and any(_not_number(v) for v in value)):
+            raise TypeError
         a = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
     except (ValueError, TypeError):
         raise ValueError(f"Material {name} must be one number or 3 numbers (RGB), got {value!r}") from None
@@ -104,6 +125,8 @@ def _rgb(name, value, lo, hi, *, hi_open=False):
 
 def _scalar(name, value, lo, hi, *, lo_open=False):
     try:
+        if _not_number(value):
+            raise TypeError
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"Material {name} must be a number, got {value!r}") from None

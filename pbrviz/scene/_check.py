@@ -11,10 +11,14 @@ import difflib
 import math
 from numbers import Integral, Real
 
+from ..constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX
 from .errors import SceneError
 
 __all__ = ["Table", "number", "integer", "boolean", "string", "choice", "vec3", "rgb", "custom",
-           "MISSING"]
+           "MISSING", "validate_scene"]
+
+#: said after a float32 bound, so the reader knows why a finite number is refused
+_F32 = "(the float32 kernels' range)"
 
 
 class _Missing:
@@ -108,10 +112,18 @@ class _Bad(Exception):
 def number(*, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
     """Parser for one finite real number in a range (bools refused).
 
+    An open end is bounded by what float32 kernels carry: magnitudes above
+    ``SCENE_VALUE_MAX`` (1e15) are refused, and so are positive numbers
+    (``lo=0, lo_open=True``) below ``SCENE_POSITIVE_MIN`` (1e-6).
+
     Examples
     --------
     >>> number(lo=0)(3)
     3.0
+    >>> number(lo=0)(1e300)
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene._check._Bad: must be a finite number >= 0, at most 1e+15 (the float32 kernels' range)
     """
     def rng():
         if lo == -math.inf and hi == math.inf:
@@ -130,6 +142,12 @@ def number(*, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
             raise _Bad(f"must be a finite number{rng()}")
         if v < lo or v > hi or (lo_open and v <= lo) or (hi_open and v >= hi):
             raise _Bad(f"must be a finite number{rng()}")
+        if hi == math.inf and v > SCENE_VALUE_MAX:
+            raise _Bad(f"must be a finite number{rng()}, at most {SCENE_VALUE_MAX:g} {_F32}")
+        if lo == -math.inf and v < -SCENE_VALUE_MAX:
+            raise _Bad(f"must be a finite number{rng()}, at least {-SCENE_VALUE_MAX:g} {_F32}")
+        if lo == 0.0 and lo_open and v < SCENE_POSITIVE_MIN:
+            raise _Bad(f"must be a finite number{rng()}, at least {SCENE_POSITIVE_MIN:g} {_F32}")
         return v
     return parse
 
@@ -184,6 +202,8 @@ def choice(options):
 
 
 def _triple(value, what):
+    if hasattr(value, "tolist") and not isinstance(value, (list, tuple)):
+        value = value.tolist()  # a NumPy array from Python code: its values, not its type
     if (not isinstance(value, (list, tuple)) or len(value) != 3
             or not all(_is_number(v) for v in value)):
         raise _Bad(f"must be {what}")
@@ -194,20 +214,28 @@ def _triple(value, what):
 
 
 def vec3(*, nonzero=False):
-    """Parser for three finite numbers ``[x, y, z]``; ``nonzero`` refuses the zero vector.
+    """Parser for three finite numbers ``[x, y, z]``, each within +-``SCENE_COORD_MAX`` (1e6);
+    ``nonzero`` refuses vectors shorter than ``SCENE_POSITIVE_MIN`` (1e-6): a direction.
 
     Examples
     --------
     >>> vec3()([0, 1, 2])
     (0.0, 1.0, 2.0)
+    >>> vec3(nonzero=True)([0, 0, 1e-320])
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene._check._Bad: must be 3 numbers [x, y, z], not all zero (length at least 1e-06)
     """
     what = "3 numbers [x, y, z]" + (", not all zero" if nonzero else "")
 
     def parse(value):
         out = _triple(value, what)
-        if nonzero and math.hypot(*out) == 0.0:
-            # a direction or a normal of length 0 has no direction
-            raise _Bad(f"must be {what}")
+        if max(abs(v) for v in out) > SCENE_COORD_MAX:
+            raise _Bad(f"must be {what}, each in [{-SCENE_COORD_MAX:g}, {SCENE_COORD_MAX:g}] "
+                       f"{_F32}")
+        if nonzero and math.hypot(*out) < SCENE_POSITIVE_MIN:
+            # a direction or a normal of (about) length 0 has no direction
+            raise _Bad(f"must be {what} (length at least {SCENE_POSITIVE_MIN:g})")
         return out
     return parse
 
@@ -230,6 +258,9 @@ def rgb(*, lo=0.0, hi=math.inf, scalar_ok=False):
         out = _triple(value, what)
         if any(v < lo or v > hi for v in out):
             raise _Bad(f"must be {what}")
+        if hi == math.inf and max(out) > SCENE_COLOR_MAX:
+            raise _Bad(f"must be {what}, at most {SCENE_COLOR_MAX:g} {_F32}; use the intensity "
+                       "for brightness")
         return out
     return parse
 
@@ -242,3 +273,109 @@ def custom(check, message):
         except (ValueError, TypeError, _Bad):
             raise _Bad(message) from None
     return parse
+
+
+# --------------------------------------------------------------------------- scenes built in Python
+
+def _raw_scene(scene) -> dict:
+    """A Scene as the TOML-shaped dict it would have been read from, values untouched
+    (no float() or int(): a string, a bool or NaN stays what it is, for the checks)."""
+    from ..models import BRDFModel, Material
+    from .types import (Camera, DirectionalLight, Display, Mesh, Plane, PointLight, Sphere,
+                        SpotLight)
+
+    def fields(obj, names):
+        return {k: getattr(obj, k) for k in names if getattr(obj, k) is not None}
+
+    def light(lt, i):
+        if isinstance(lt, PointLight):
+            return {"type": "point", **fields(lt, ("position", "color", "intensity", "radius"))}
+        if isinstance(lt, DirectionalLight):
+            return {"type": "directional", **fields(lt, ("direction", "color", "intensity"))}
+        if isinstance(lt, SpotLight):
+            return {"type": "spot", **fields(lt, ("position", "direction", "color", "intensity",
+                                                  "cone_angle", "exponent", "radius"))}
+        raise SceneError(f"must be a PointLight, DirectionalLight or SpotLight, got "
+                         f"{_show(lt)}", source=_source(scene), table=f"lights.{i}")
+
+    def obj(o, i):
+        if isinstance(o, Sphere):
+            return {"type": "sphere", **fields(o, ("center", "radius", "material"))}
+        if isinstance(o, Plane):
+            return {"type": "plane", **fields(o, ("point", "normal", "size", "material"))}
+        if isinstance(o, Mesh):
+            return {"type": "mesh", "vertices": o.vertices, "faces": o.faces,
+                    "normals": o.normals, "material": o.material}
+        raise SceneError(f"must be a Sphere, Plane or Mesh, got {_show(o)}",
+                         source=_source(scene), table=f"objects.{i}")
+
+    def material(m, name):
+        if not isinstance(m, Material):  # a Material checks its own values when it is made
+            raise SceneError(f"must be a pbrviz.Material, got {_show(m)}", source=_source(scene),
+                             table=f"materials.{name}")
+        return {k: v for k, v in m.to_dict().items() if k != "name"}
+
+    def seq(value, what):
+        if not isinstance(value, (list, tuple)):
+            raise SceneError(f"must be a list of {what}, got {_show(value)}",
+                             source=_source(scene), key=what)
+        return value
+
+    cam, disp = scene.camera, scene.display
+    if not isinstance(cam, Camera):
+        raise SceneError(f"must be a Camera, got {_show(cam)}", source=_source(scene),
+                         key="camera")
+    if not isinstance(disp, Display):
+        raise SceneError(f"must be a Display, got {_show(disp)}", source=_source(scene),
+                         key="display")
+    if not isinstance(scene.materials, dict):
+        raise SceneError(f"must be a dict of name -> Material, got {_show(scene.materials)}",
+                         source=_source(scene), key="materials")
+    model = scene.model.name if isinstance(scene.model, BRDFModel) else scene.model
+    return {
+        "name": scene.name, "model": model, "width": scene.width, "height": scene.height,
+        "ambient": scene.ambient, "background": scene.background, "shadows": scene.shadows,
+        "camera": fields(cam, ("position", "focal_point", "view_up", "view_angle",
+                               "parallel_projection", "parallel_scale")),
+        "display": fields(disp, ("tonemap", "encoding", "gamma", "exposure")),
+        "materials": {n: material(m, n) for n, m in scene.materials.items()},
+        "lights": [light(lt, i) for i, lt in enumerate(seq(scene.lights, "lights"), 1)],
+        "objects": [obj(o, i) for i, o in enumerate(seq(scene.objects, "objects"), 1)],
+    }
+
+
+def _source(scene) -> str:
+    return f"Scene {getattr(scene, 'name', '?')!r}"
+
+
+def validate_scene(scene):
+    """Check a :class:`~pbrviz.scene.Scene` built in Python with the very checks (and
+    messages) a TOML file gets; raise the one :class:`SceneError` on the first problem.
+
+    The scene is written as the TOML-shaped dict it would have been read from,
+    its values untouched, and read back by :func:`pbrviz.scene.scene_from_dict`:
+    one validator for files, dicts and Python objects. Tables in arrays are
+    numbered from 1 as in files (``[lights.1]`` is ``scene.lights[0]``).
+    :func:`pbrviz.render` calls it once per render (the dataclasses are plain
+    and mutable, so they are checked when used, not when made; a
+    :class:`~pbrviz.Material` is frozen and checks itself when made).
+
+    Returns
+    -------
+    Scene
+        The scene as read back (normalised values: floats, tuples).
+
+    Examples
+    --------
+    >>> from pbrviz.scene import Scene, PointLight
+    >>> validate_scene(Scene(lights=[PointLight(intensity=float("nan"))]))
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: Scene 'scene': [lights.1] key 'intensity': must be a finite number >= 0, got nan
+    """
+    from . import Scene, scene_from_dict
+
+    if not isinstance(scene, Scene):
+        raise SceneError(f"expected a pbrviz.scene.Scene, got {_show(scene)}")
+    raw = _raw_scene(scene)
+    return scene_from_dict(raw, source=_source(scene), default_name=scene.name)

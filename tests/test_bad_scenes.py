@@ -1,0 +1,307 @@
+"""Scenes from Python objects, dicts, TOML and glTF: one validator, one error type, and
+every accepted scene renders finite (issue 12).
+
+The property test draws scenes whose values mix ordinary numbers with the
+edges of what the float32 kernels carry (SCENE_COORD_MAX, SCENE_VALUE_MAX,
+SCENE_COLOR_MAX, SCENE_POSITIVE_MIN in pbrviz/constants.py) and with what no
+scene may hold (NaN, Inf, 1e300, negative, strings, booleans); each scene is
+given as a dict, as a TOML file and as Python dataclasses. Each either
+raises SceneError or renders an all-finite linear image.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import pbrviz
+from pbrviz.constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX
+from pbrviz.scene import (Camera, DirectionalLight, Display, Plane, PointLight, Scene, SceneError,
+                          Sphere, SpotLight, load_scene, scene_from_dict)
+from pbrviz.scene._check import validate_scene
+
+# --------------------------------------------------------------------------- Python objects
+
+NAN = float("nan")
+
+
+@pytest.mark.parametrize("scene, where, allowed", [
+    (Scene(lights=[PointLight(intensity=NAN)]), "[lights.1] key 'intensity'", ">= 0"),
+    (Scene(lights=[PointLight(intensity=-1.0)]), "[lights.1] key 'intensity'", ">= 0"),
+    (Scene(lights=[PointLight(position=(NAN, 0, 0))]), "[lights.1] key 'position'", "finite"),
+    (Scene(lights=[PointLight(color=(-1, 0, 0))]), "[lights.1] key 'color'", "each >= 0"),
+    (Scene(camera=Camera(view_angle=0)), "[camera] key 'view_angle'", "(0, 180)"),
+    (Scene(camera=Camera(view_angle=NAN)), "[camera] key 'view_angle'", "(0, 180)"),
+    (Scene(width=10**6, height=10**6), "key 'width'", "[1, 16384]"),
+    (Scene(width=2.5), "key 'width'", "integer"),
+    (Scene(shadows=1), "key 'shadows'", "true or false"),
+    (Scene(objects=[Sphere(radius=1e300)]), "[objects.1] key 'radius'", "at most 1e+15"),
+    (Scene(objects=[Sphere(center=(2e6, 0, 0))]), "[objects.1] key 'center'", "1e+06"),
+    (Scene(objects=[Plane(normal=(0, 0, 1e-320))]), "[objects.1] key 'normal'", "not all zero"),
+    (Scene(objects=[Sphere(material="gold")]), "[objects.1] key 'material'", "defines: default"),
+    (Scene(objects=["sphere"]), "[objects.1]", "Sphere, Plane or Mesh"),
+    (Scene(lights=[SpotLight(cone_angle=95)]), "[lights.1] key 'cone_angle'", "(0, 90)"),
+    (Scene(display=Display(exposure=0)), "[display] key 'exposure'", "> 0"),
+])
+def test_python_scene_same_message_as_toml(scene, where, allowed):
+    with pytest.raises(SceneError) as e:
+        pbrviz.render(scene, size=(8, 8), backend="numpy")
+    msg = str(e.value)
+    assert msg.startswith("Scene 'scene': ") and where in msg and allowed in msg, msg
+    assert "\n" not in msg
+
+
+def test_python_and_toml_messages_agree(tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('[[lights]]\ntype = "point"\nposition = [0, 0, 1]\nintensity = -3\n')
+    with pytest.raises(SceneError) as from_file:
+        load_scene(p)
+    with pytest.raises(SceneError) as from_python:
+        validate_scene(Scene(lights=[PointLight(position=(0, 0, 1), intensity=-3)]))
+    assert from_file.value.detail == from_python.value.detail  # one validator, one message
+    assert (from_file.value.table, from_file.value.key) == (from_python.value.table,
+                                                            from_python.value.key)
+
+
+def test_toml_plane_normal_underflow_names_file_and_index(tmp_path):
+    p = tmp_path / "plane.toml"
+    p.write_text('[[objects]]\ntype = "sphere"\n[[objects]]\ntype = "plane"\n'
+                 'normal = [0, 0, 1e-320]\n')
+    with pytest.raises(SceneError, match=r"plane\.toml: \[objects\.2\] key 'normal'"):
+        load_scene(p)
+
+
+@pytest.mark.parametrize("value", [1e300, 1.5e15])
+def test_toml_float32_range(tmp_path, value):
+    p = tmp_path / "big.toml"
+    p.write_text(f'[[lights]]\ntype = "point"\nposition = [0, 0, 5]\nintensity = {value!r}\n'
+                 '[[objects]]\ntype = "sphere"\n')
+    with pytest.raises(SceneError, match="at most 1e\\+15 \\(the float32 kernels' range\\)"):
+        load_scene(p)
+
+
+def test_render_none_and_wrong_types():
+    with pytest.raises(ValueError, match="render needs a scene.*got None"):
+        pbrviz.render(None)
+    with pytest.raises(ValueError, match="render needs a scene"):
+        pbrviz.render(3)
+
+
+@pytest.mark.parametrize("size", [(64.7, 32.2), True, (True, 8), "abc", (0, 8), (8,)])
+def test_render_size_must_be_whole_pixels(size):
+    with pytest.raises(ValueError, match="size"):
+        pbrviz.render("spheres", size=size, backend="numpy")
+
+
+def test_material_and_small_leniencies():
+    from pbrviz.lobes import incident_direction
+    from pbrviz.models import roughness_to_alpha
+
+    for bad in ("0.3", True, np.bool_(True), NAN):
+        with pytest.raises(ValueError, match="roughness"):
+            pbrviz.Material(roughness=bad)
+    with pytest.raises(ValueError, match="base_color"):
+        pbrviz.Material(base_color=[0.1, "0.2", 0.3])
+    for bad in (-1, NAN, 1.5, "0.3", True):
+        with pytest.raises(ValueError, match=r"roughness must be a finite number in \[0, 1\]"):
+            roughness_to_alpha(bad)
+    assert roughness_to_alpha(0.5) == 0.25
+    for theta in (100, -1, NAN, "45"):
+        with pytest.raises(ValueError, match="theta_deg"):
+            incident_direction(theta, 0)
+
+
+# --------------------------------------------------------------------------- directions
+
+def test_non_unit_directions_are_normalised_everywhere():
+    """One rule: any non-zero length means the same direction (eval_brdf, eval_terms, lobe)."""
+    w = np.array([[0.3, 0.1, 0.9]])
+    u = w / np.linalg.norm(w)
+    mat = pbrviz.Material(roughness=0.3)
+    for backend in ("numpy", "opencl"):
+        ref = pbrviz.eval_brdf("exact", mat, u, u[:, [1, 0, 2]], backend=backend)
+        for s in (2.0, 1e-3, 1e30):
+            got = pbrviz.eval_brdf("exact", mat, s * u, u[:, [1, 0, 2]] * 7.0, backend=backend)
+            np.testing.assert_allclose(got, ref, rtol=1e-6)
+    from pbrviz.lobes import lobe_values
+
+    dirs = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8]])
+    np.testing.assert_allclose(lobe_values("exact", mat, "f_r", 2 * u[0], 3 * dirs),
+                               lobe_values("exact", mat, "f_r", u[0], dirs))
+    with pytest.raises(ValueError, match="NaN or Inf"):
+        pbrviz.eval_brdf("exact", mat, [[NAN, 0, 1]], u)
+
+
+def test_eval_brdf_chunks_match_one_pass(monkeypatch):
+    import pbrviz.evaluate as ev
+
+    rng = np.random.default_rng(3)
+    wi, wo = rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3))
+    mat = pbrviz.Material(roughness=0.4, metallic=0.5)
+    whole = pbrviz.eval_terms("exact", mat, wi, wo)
+    monkeypatch.setattr(ev, "CHUNK", 97)  # 11 chunks, the last one short
+    chunked = pbrviz.eval_terms("exact", mat, wi, wo)
+    for a, b in zip(whole, chunked):
+        np.testing.assert_array_equal(a, b)
+
+
+# --------------------------------------------------------------------------- property test
+
+# values a scene may hold at the edges of the float32 range, and values it may not hold
+_BAD = [-1.0, SCENE_VALUE_MAX * 1.01, 1e300, -1e300, NAN, math.inf, -math.inf, 1e-320, True,
+        "0.3", [1, 2], [NAN, 0, 1], [0, 0, 0], [1e300, 0, 0], [2 * SCENE_COORD_MAX, 0, 0]]
+
+
+def _num(lo, hi, *edges):
+    """Ordinary numbers in [lo, hi], or a valid edge of the range."""
+    return st.one_of(st.floats(lo, hi), st.floats(lo, hi), st.sampled_from([lo, hi, *edges]))
+
+
+def _vec(lo, hi, *edges):
+    return st.lists(_num(lo, hi, *edges), min_size=3, max_size=3)
+
+
+_C = SCENE_COORD_MAX
+
+
+def _light():
+    common = {"intensity": _num(0, 100, SCENE_VALUE_MAX, 1e12),
+              "color": st.one_of(_vec(0, 1, SCENE_COLOR_MAX), _num(0, 2, SCENE_COLOR_MAX))}
+    return st.one_of(
+        st.fixed_dictionaries({"type": st.just("point"), "position": _vec(-8, 8, _C, -_C),
+                               **common},
+                              optional={"radius": _num(0.1, 50, SCENE_POSITIVE_MIN,
+                                                       SCENE_VALUE_MAX)}),
+        st.fixed_dictionaries({"type": st.just("directional"),
+                               "direction": _vec(0.1, 1, -1.0, SCENE_POSITIVE_MIN), **common}),
+        st.fixed_dictionaries({"type": st.just("spot"), "position": _vec(-8, 8, _C),
+                               "direction": _vec(0.1, 1, -1.0), "cone_angle": _num(1, 89),
+                               "exponent": _num(0, 8, 1e6), **common}))
+
+
+def _object():
+    return st.one_of(
+        st.fixed_dictionaries({"type": st.just("sphere"), "center": _vec(-2, 2, _C),
+                               "radius": _num(0.05, 3, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX)}),
+        st.fixed_dictionaries({"type": st.just("plane"), "point": _vec(-2, 2, _C),
+                               "normal": _vec(0.1, 1, -1.0, SCENE_POSITIVE_MIN)},
+                              optional={"size": _num(0.1, 20, SCENE_POSITIVE_MIN,
+                                                     SCENE_VALUE_MAX)}))
+
+
+_VALID = st.fixed_dictionaries({
+    "size": st.sampled_from([[8, 6], [6, 8], [8, 8]]),
+    "camera": st.fixed_dictionaries({"position": _vec(3, 10, _C)},
+                                    optional={"view_angle": _num(5, 120, 1e-3, 179.9),
+                                              "parallel_projection": st.booleans(),
+                                              "parallel_scale": _num(0.1, 10, SCENE_POSITIVE_MIN,
+                                                                     SCENE_VALUE_MAX)}),
+    "display": st.fixed_dictionaries({}, optional={
+        "tonemap": st.sampled_from(["none", "reinhard", "aces"]),
+        "exposure": _num(0.01, 100, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX),
+        "gamma": _num(0.5, 4, 10.0)}),
+    "ambient": _num(0, 1, SCENE_COLOR_MAX),
+    "materials": st.just({"default": {"roughness": 0.0, "metallic": 1.0}}),
+    "lights": st.lists(_light(), max_size=3),
+    "objects": st.lists(_object(), min_size=1, max_size=3),
+})
+
+
+@st.composite
+def _scenes(draw):
+    """A valid scene (values up to the float32 bounds), half the time with one value
+    replaced by one no scene may hold."""
+    d = draw(_VALID)
+    if draw(st.booleans()):
+        slots = [("camera", None, k) for k in d["camera"]]
+        slots += [("display", None, k) for k in d["display"] if k != "tonemap"]
+        slots += [(part, i, k) for part in ("lights", "objects")
+                  for i, t in enumerate(d[part]) for k in t if k != "type"]
+        part, i, key = draw(st.sampled_from(slots))
+        table = d[part] if i is None else d[part][i]
+        table[key] = draw(st.sampled_from(_BAD))
+    return d
+
+
+_SCENES = _scenes()
+
+
+def _python_scene(d):
+    """The same scene as dataclasses, values untouched (wrong ones included)."""
+    cam = Camera(**{"focal_point": (0.0, 0.0, 0.0), "view_up": (0.0, 1.0, 0.0), **d["camera"]})
+    kinds = {"point": PointLight, "directional": DirectionalLight, "spot": SpotLight}
+    lights = [kinds[lt["type"]](**{k: v for k, v in lt.items() if k != "type"})
+              for lt in d["lights"]]
+    objs = [(Sphere if o["type"] == "sphere" else Plane)(**{k: v for k, v in o.items()
+                                                             if k != "type"})
+            for o in d["objects"]]
+    return Scene(camera=cam, width=d["size"][0], height=d["size"][1], lights=lights,
+                 objects=objs, display=Display(**d["display"]), ambient=d["ambient"],
+                 materials={"default": pbrviz.Material(roughness=0.0, metallic=1.0)})
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if v != v else ("inf" if v == math.inf else "-inf" if v == -math.inf
+                                     else repr(v))
+    if isinstance(v, (int,)):
+        return str(v)
+    if isinstance(v, str):
+        return '"' + v + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(v)
+
+
+def _toml_text(d):
+    """The dict as a TOML file (None values cannot be written: they are left out)."""
+    def keys(t):
+        return "".join(f"{k} = {_toml_value(v)}\n" for k, v in t.items()
+                       if v is not None and not (isinstance(v, list) and None in v))
+    out = keys({k: d[k] for k in ("size", "ambient")})
+    out += "[camera]\n" + keys(d["camera"]) + "[display]\n" + keys(d["display"])
+    out += "[materials.default]\n" + keys(d["materials"]["default"])
+    for lt in d["lights"]:
+        out += "[[lights]]\n" + keys(lt)
+    for o in d["objects"]:
+        out += "[[objects]]\n" + keys(o)
+    return out
+
+
+def _finite_or_refused(make, backend):
+    try:
+        res = pbrviz.render(make(), backend=backend)
+    except SceneError:
+        return "refused"
+    assert np.all(np.isfinite(res.linear)), "an accepted scene rendered NaN/Inf"
+    return "rendered"
+
+
+@settings(max_examples=int(__import__("os").environ.get("PBRVIZ_PROP_N", 25)), deadline=None, derandomize=not __import__("os").environ.get("PBRVIZ_PROP_N"),
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(d=_SCENES, backend=st.sampled_from(["numpy", "opencl"]))
+def test_every_scene_is_refused_or_renders_finite(tmp_path, d, backend):
+    import warnings
+
+    outcomes = set()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no overflow on the way either
+        outcomes.add(_finite_or_refused(lambda: scene_from_dict(d), backend))
+        p = tmp_path / "s.toml"
+        p.write_text(_toml_text(d))
+        _finite_or_refused(lambda: load_scene(p), backend)  # None values differ: own outcome
+        try:
+            py = _python_scene(d)
+        except (TypeError, ValueError):  # a dataclass that cannot even be made
+            py = None
+        if py is not None:
+            outcomes.add(_finite_or_refused(lambda: py, backend))
+    assert len(outcomes) == 1, "the dict and the Python objects were judged differently"
