@@ -32,9 +32,7 @@ def _cmd_stress(args):
     for p in paths:
         print(f"wrote {p}")
     if json_path is not None:
-        from pbrviz.atomic import write_atomic
-
-        write_atomic(json_path, rep.save_json)
+        rep.save_json(json_path)  # with the heat maps: one output set (apps/cli.py)
         print(f"wrote {json_path}")
 
 

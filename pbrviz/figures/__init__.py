@@ -30,10 +30,10 @@ Examples
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Callable
 
+from ..atomic import strict_json, write_atomic
 from .common import Figure
 from .bench import fig_bench, fig_roofline
 from .crosscheck import fig_crosscheck
@@ -79,6 +79,7 @@ def make_figure(name: str, out_dir, *, size: int = 384) -> Figure:
     out.mkdir(parents=True, exist_ok=True)
     rec = FIGURES[name](out, size=int(size))
     side = out / f"{name}.json"
-    side.write_text(json.dumps(rec.sidecar(), indent=2, sort_keys=True) + "\n")
+    write_atomic(side, lambda t: t.write_text(strict_json(rec.sidecar(), indent=2,
+                                                          sort_keys=True) + "\n"))
     rec.files.append(side)
     return rec

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import Figure, _add_png_text
+from .common import Figure, _save_mpl
 
 
 def fig_crosscheck(out: Path, *, size: int = 384) -> Figure:
@@ -14,8 +14,6 @@ def fig_crosscheck(out: Path, *, size: int = 384) -> Figure:
 
     w = size
     rep = crosscheck("spheres", size=(w, int(w * 0.75)))
-    p = out / "crosscheck_spheres.png"
-    rep.save_heatmap(p)
     d = rep.to_dict()
     caption = (f"VTK {d['vtk_version']} PBR render of the sphere grid against pbrviz's vtk model on VTK's "
                f"own surface: {100 * d['identical_fraction']:.3f} % of {d['interior_pixels']} interior pixels "
@@ -23,5 +21,7 @@ def fig_crosscheck(out: Path, *, size: int = 384) -> Figure:
                f"moves the image by ΔE2000 {d['consistent_model_delta_e_mean']:.2f} on average.")
     params = {"scene": "spheres", "size": [w, int(w * 0.75)],
               **{k: d[k] for k in ("identical_fraction", "max_byte_diff", "interior_pixels")}}
-    _add_png_text(p, caption, params, "crosscheck")
-    return Figure("crosscheck", [p], caption, params)
+    # written once with its text chunks (no read-back: inside an output set the file
+    # appears only when the whole set is written)
+    files = _save_mpl(rep.figure(), out / "crosscheck_spheres", caption, params, "crosscheck")
+    return Figure("crosscheck", files, caption, params)

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -96,8 +95,10 @@ class StressReport:
             approximations=self.approximations, regimes=self.rows, meta=self.meta)
 
     def save_json(self, path):
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(self.to_json(), indent=1, default=_json_default))
+        from ..atomic import strict_json, write_atomic
+
+        text = strict_json(self.to_json(), indent=1, default=_json_default)  # NaN -> null
+        write_atomic(Path(path), lambda t: t.write_text(text))
 
     def worst_rows(self):
         """Per (function, backend) the row of the regime with the largest relative error on valid input."""
