@@ -305,3 +305,88 @@ def test_every_scene_is_refused_or_renders_finite(tmp_path, d, backend):
         if py is not None:
             outcomes.add(_finite_or_refused(lambda: py, backend))
     assert len(outcomes) == 1, "the dict and the Python objects were judged differently"
+
+
+# --------------------------------------------------------------------------- glTF values
+
+@pytest.fixture(scope="module")
+def gltf_base(tmp_path_factory):
+    import json
+
+    import trimesh
+
+    d = tmp_path_factory.mktemp("gltf")
+    p = d / "ball.gltf"
+    trimesh.creation.icosphere(subdivisions=1).export(p)
+    return d, json.loads(p.read_text())
+
+
+def _with_camera(aspect=1.5, yfov=0.8):
+    def f(j):
+        j["cameras"] = [{"type": "perspective",
+                         "perspective": {"yfov": yfov, "aspectRatio": aspect, "znear": 0.1}}]
+        j["nodes"].append({"camera": 0, "translation": [0, 0, 5]})
+        j["scenes"][0]["nodes"].append(len(j["nodes"]) - 1)
+    return f
+
+
+def _with_light(**kw):
+    def f(j):
+        j["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "point", **kw}]}}
+        j["nodes"].append({"extensions": {"KHR_lights_punctual": {"light": 0}},
+                           "translation": [0, 3, 3]})
+        j["scenes"][0]["nodes"].append(len(j["nodes"]) - 1)
+    return f
+
+
+def _node0(**kw):
+    return lambda j: j["nodes"][0].update(kw)
+
+
+@pytest.mark.parametrize("change, where, allowed", [
+    (_with_camera(aspect=1e9), "cameras[0].perspective.aspectRatio", "in [0.00195312, 32]"),
+    (_with_camera(yfov=0.0), "cameras[0].perspective.yfov", "(0, 3.14159)"),
+    (_with_light(intensity="3"), "lights[0].intensity", ">= 0"),
+    (_with_light(intensity=NAN), "lights[0].intensity", "finite"),
+    (_with_light(intensity=math.inf), "lights[0].intensity", "finite"),
+    (_with_light(intensity=1e300), "lights[0].intensity", "at most 1e+15"),
+    (_with_light(color="red"), "lights[0].color", "3 finite numbers"),
+    (_with_light(range="far"), "lights[0].range", "> 0"),
+    (_node0(scale=[0, 0, 0]), "nodes[0].scale", "none within 1e-06 of 0"),
+    (_node0(scale=[NAN, 1, 1]), "nodes[0].scale", "finite"),
+    (_node0(rotation=[0, 0, 0, 0]), "nodes[0].rotation", "unit quaternion"),
+    (_node0(translation=[1e300, 0, 0]), "nodes[0].translation", "1e+06"),
+    (_node0(matrix=[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1]), "nodes[0].matrix",
+     "invertible"),
+    (_node0(camera=3), "nodes[0].camera", "refers to cameras"),
+    (lambda j: j.update(materials=[{"pbrMetallicRoughness": {"roughnessFactor": "rough"}}]),
+     "materials[0].pbrMetallicRoughness.roughnessFactor", "[0, 1]"),
+])
+def test_gltf_values_checked_like_toml(gltf_base, change, where, allowed):
+    import copy
+    import json
+
+    d, j = gltf_base
+    j = copy.deepcopy(j)
+    change(j)
+    p = d / "bad.gltf"
+    p.write_text(json.dumps(j))  # NaN and Infinity as JavaScript writes them
+    with pytest.raises(SceneError) as e:
+        load_scene(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: ") and where in msg and allowed in msg, msg
+
+
+def test_gltf_good_values_render_finite(gltf_base):
+    import copy
+    import json
+
+    d, j = gltf_base
+    j = copy.deepcopy(j)
+    _with_camera(aspect=1.5)(j)
+    p = d / "good.gltf"
+    p.write_text(json.dumps(j))
+    scene = load_scene(p)
+    assert (scene.width, scene.height) == (768, 512)
+    res = pbrviz.render(scene, size=(24, 16), backend="numpy")
+    assert np.isfinite(res.linear).all() and res.mask.any()

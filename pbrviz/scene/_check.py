@@ -348,7 +348,7 @@ def _source(scene) -> str:
     return f"Scene {getattr(scene, 'name', '?')!r}"
 
 
-def validate_scene(scene):
+def validate_scene(scene, *, source=None):
     """Check a :class:`~pbrviz.scene.Scene` built in Python with the very checks (and
     messages) a TOML file gets; raise the one :class:`SceneError` on the first problem.
 
@@ -359,6 +359,12 @@ def validate_scene(scene):
     :func:`pbrviz.render` calls it once per render (the dataclasses are plain
     and mutable, so they are checked when used, not when made; a
     :class:`~pbrviz.Material` is frozen and checks itself when made).
+
+    Parameters
+    ----------
+    scene : Scene
+    source : str, optional
+        Where it came from, for messages (default ``Scene 'NAME'``).
 
     Returns
     -------
@@ -378,4 +384,8 @@ def validate_scene(scene):
     if not isinstance(scene, Scene):
         raise SceneError(f"expected a pbrviz.scene.Scene, got {_show(scene)}")
     raw = _raw_scene(scene)
-    return scene_from_dict(raw, source=_source(scene), default_name=scene.name)
+    out = scene_from_dict(raw, source=source or _source(scene), default_name=scene.name)
+    for a, b in zip(out.objects, scene.objects):  # where meshes came from, for messages
+        if hasattr(b, "source") and hasattr(a, "source"):
+            a.source, a.transform = b.source, b.transform
+    return out

@@ -25,6 +25,14 @@ What is read:
   spot (the outer cone angle becomes ``cone_angle`` with ``exponent`` 1; glTF's
   smooth inner-to-outer edge is not reproduced); ``range`` -> ``radius``.
 
+Every value read is checked as a TOML scene's are (:mod:`pbrviz.scene._check`),
+before the meshes are loaded: one :class:`SceneError` names the file, the JSON
+path (``nodes[1].scale``) and what is allowed, e.g.
+``ball.gltf: nodes[1].scale: must be 3 finite numbers, none 0, got [0, 0, 0]``.
+A camera's ``aspectRatio`` must give an image width within the size limit
+(512 x aspectRatio in [1, 16384] pixels); light and material values must be in
+the ranges the float32 kernels carry.
+
 When the file has no camera, :func:`framing_camera` frames the model's
 bounding sphere (view angle 30°, seen from the front, +Z, 20° above, +Y up
 as glTF is). When it has no lights, :func:`default_light_rig` adds three
@@ -55,8 +63,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import SCENE_COORD_MAX, SCENE_POSITIVE_MIN
 from ..models import Material
+from . import _check as ck
 from .errors import SceneError
+from .schema import MAX_IMAGE_SIDE
 from .meshes import normalize_rows
 from .types import Camera, DirectionalLight, Display, Mesh, PointLight, Scene, SpotLight
 
@@ -72,6 +83,113 @@ _RIG = (  # (name, direction in the camera frame (right, up, toward the camera),
     ("back", (0.0, 1.0, -1.0), 2.0),
 )
 _RIG_DISTANCE = 2.5  # in bounding-sphere radii from the centre
+_HEIGHT = 512  # image height of a glTF scene; its camera's aspectRatio gives the width
+
+
+# --------------------------------------------------------------------------- checks
+
+class _Json:
+    """Typed, located access to one JSON object of a glTF file (messages name the JSON path)."""
+
+    def __init__(self, data, *, source: str, path: str):
+        if not isinstance(data, dict):
+            raise SceneError(f"{path}: must be a JSON object, got {ck._show(data)}", source=source)
+        self.data, self.source, self.path = data, source, path
+
+    def error(self, key, message) -> SceneError:
+        where = f"{self.path}.{key}" if key is not None else self.path
+        return SceneError(f"{where}: {message}", source=self.source)
+
+    def get(self, key, parse, default=ck.MISSING):
+        if key not in self.data:
+            if default is ck.MISSING:
+                raise self.error(key, "is required")
+            return default
+        try:
+            return parse(self.data[key])
+        except ck._Bad as e:
+            raise self.error(key, f"{e.args[0]}, got {ck._show(self.data[key])}") from None
+
+    def child(self, key, default=None):
+        value = self.data.get(key, default if default is not None else {})
+        return _Json(value, source=self.source, path=f"{self.path}.{key}")
+
+
+def _numbers(n, *, lo=-SCENE_COORD_MAX, hi=SCENE_COORD_MAX, nonzero=False):
+    """Parser for a list of n finite numbers in [lo, hi] (none 0 with nonzero)."""
+    what = (f"{n} finite numbers, each in [{lo:g}, {hi:g}]"
+            + (f", none within {SCENE_POSITIVE_MIN:g} of 0" if nonzero else ""))
+
+    def parse(value):
+        if (not isinstance(value, list) or len(value) != n
+                or not all(ck._is_number(v) for v in value)):
+            raise ck._Bad(f"must be {what}")
+        out = [float(v) for v in value]
+        if not all(math.isfinite(v) and lo <= v <= hi for v in out):
+            raise ck._Bad(f"must be {what}")
+        if nonzero and min(abs(v) for v in out) < SCENE_POSITIVE_MIN:
+            raise ck._Bad(f"must be {what}")  # a zero scale flattens: the matrix is singular
+        return out
+    return parse
+
+
+def _index(n, what):
+    """Parser for an index into a list of n things (``what``, for the message)."""
+    if n:
+        return ck.integer(lo=0, hi=n - 1)
+
+    def none(value):
+        raise ck._Bad(f"refers to {what}, but the file has none")
+    return none
+
+
+def _check_nodes(header: dict, source: str):
+    """Every node's transform, camera and light reference, before the meshes are loaded."""
+    nodes = header.get("nodes", [])
+    if not isinstance(nodes, list):
+        raise SceneError(f"nodes: must be a list, got {ck._show(nodes)}", source=source)
+    n_cam = len(header.get("cameras", []) or [])
+    n_light = len(_light_defs(header, source))
+    for i, raw in enumerate(nodes):
+        node = _Json(raw, source=source, path=f"nodes[{i}]")
+        if "matrix" in raw:
+            m = node.get("matrix", _numbers(16, lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX))
+            lin = np.asarray(m, dtype=np.float64).reshape(4, 4).T[:3, :3]
+            det = float(np.linalg.det(lin))
+            if not abs(det) >= SCENE_POSITIVE_MIN ** 3:
+                # a singular matrix flattens the node (normals need its inverse)
+                raise node.error("matrix", f"must be invertible (|det| of its 3x3 part at least "
+                                           f"{SCENE_POSITIVE_MIN ** 3:g}), got det {det:g}")
+            if np.max(np.abs(m[12:15])) > SCENE_COORD_MAX:
+                raise node.error("matrix", f"translation (elements 12-14) must be within "
+                                           f"+-{SCENE_COORD_MAX:g}, got {m[12:15]}")
+        node.get("translation", _numbers(3), None)
+        node.get("scale", _numbers(3, lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX,
+                                   nonzero=True), None)
+        q = node.get("rotation", _numbers(4, lo=-1.0 - 1e-6, hi=1.0 + 1e-6), None)
+        if q is not None and abs(math.sqrt(sum(c * c for c in q)) - 1.0) > 1e-3:
+            raise node.error("rotation", f"must be a unit quaternion [x, y, z, w] (length 1), "
+                                         f"got {q} (length {math.sqrt(sum(c * c for c in q)):.6g})")
+        if "camera" in raw:
+            node.get("camera", _index(n_cam, "cameras"))
+        ref = node.child("extensions").child("KHR_lights_punctual")
+        if "light" in ref.data:
+            ref.get("light", _index(n_light, "KHR_lights_punctual lights"))
+        children = raw.get("children", [])
+        if not isinstance(children, list) or not all(
+                isinstance(c, int) and not isinstance(c, bool) and 0 <= c < len(nodes)
+                for c in children):
+            raise node.error("children", f"must be a list of node indices in [0, "
+                                         f"{len(nodes) - 1}], got {ck._show(children)}")
+
+
+def _light_defs(header: dict, source: str) -> list:
+    ext = _Json(header, source=source, path="").child("extensions").child("KHR_lights_punctual")
+    defs = ext.data.get("lights", [])
+    if not isinstance(defs, list):
+        raise SceneError(f"extensions.KHR_lights_punctual.lights: must be a list, got "
+                         f"{ck._show(defs)}", source=source)
+    return defs
 
 
 def read_gltf_json(path) -> dict:
@@ -180,11 +298,21 @@ def load_gltf(path) -> Scene:
         raise SceneError(f"glTF file not found (looked at {path.absolute()})", source=source)
     try:
         header = read_gltf_json(path)
+    except Exception as e:  # json, struct and unicode errors alike: the file is unreadable
+        raise SceneError(f"cannot read the glTF file: {e}", source=source) from None
+    if not isinstance(header, dict):
+        raise SceneError("cannot read the glTF file: its JSON is not an object", source=source)
+    # the cheap checks first: a bad value is reported before the meshes are loaded
+    _check_nodes(header, source)
+    cameras = [_check_camera(c, i, source) for i, c in enumerate(header.get("cameras", []) or [])]
+    light_defs = [_check_light(d, i, source) for i, d in enumerate(_light_defs(header, source))]
+    json_materials = [_material_from_json(m, i, source)
+                      for i, m in enumerate(header.get("materials", []) or [])]
+    try:
         tscene = trimesh.load(str(path), force="scene")
-    except Exception as e:  # json, struct and trimesh errors alike: the file is unreadable
+    except Exception as e:  # trimesh errors: the file is unreadable
         raise SceneError(f"cannot read the glTF file: {e}", source=source) from None
 
-    json_materials = [_material_from_json(m, i) for i, m in enumerate(header.get("materials", []))]
     materials: dict[str, Material] = {}
     objects = []
     for node in tscene.graph.nodes_geometry:
@@ -201,47 +329,49 @@ def load_gltf(path) -> Scene:
 
     center, radius = bounding_sphere(np.concatenate([o.vertices for o in objects]))
     worlds = _node_world_matrices(header)
-    width, height = 512, 512
+    width, height = _HEIGHT, _HEIGHT
     camera = None
     for i, node in enumerate(header.get("nodes", [])):
         if "camera" in node and i in worlds:
-            try:
-                camera, aspect = _camera_from_json(header["cameras"][node["camera"]], worlds[i],
-                                                   center, radius)
-            except (KeyError, IndexError, TypeError, ValueError):
-                continue  # an incomplete camera: keep looking, else frame the model
+            camera, aspect = _camera_from_json(cameras[node["camera"]], worlds[i], center, radius)
             if aspect:
                 width = max(1, int(round(height * aspect)))
             break
     if camera is None:
         camera = framing_camera(center, radius)
-    lights = _lights_from_json(header, worlds)
+    lights = _lights_from_json(header, worlds, light_defs)
     if not lights:
         lights = default_light_rig(center, radius, camera)
-    return Scene(camera=camera, width=width, height=height, lights=lights, objects=objects,
-                 materials=materials, ambient=(0.03, 0.03, 0.03),
-                 display=Display(tonemap="reinhard", encoding="gamma", gamma=2.2),
-                 model="filament", name=path.stem)
+    scene = Scene(camera=camera, width=width, height=height, lights=lights, objects=objects,
+                  materials=materials, ambient=(0.03, 0.03, 0.03),
+                  display=Display(tonemap="reinhard", encoding="gamma", gamma=2.2),
+                  model="filament", name=path.stem)
+    # what the file's values make (world vertices, light positions, the camera) checked as a
+    # TOML scene is; named by the file
+    return ck.validate_scene(scene, source=source)
 
 
 # --------------------------------------------------------------------------- materials
 
-def _material_from_json(m: dict, index: int):
-    """(name, Material) from a glTF material's factors; None for one we cannot use."""
-    pbr = m.get("pbrMetallicRoughness", {})
-    base = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
-    kw = {"base_color": tuple(float(np.clip(c, 0.0, 1.0)) for c in base[:3]),
-          "metallic": float(np.clip(pbr.get("metallicFactor", 1.0), 0.0, 1.0)),
-          "roughness": float(np.clip(pbr.get("roughnessFactor", 1.0), 0.0, 1.0))}
-    ior = m.get("extensions", {}).get("KHR_materials_ior", {}).get("ior")
-    # Material's ior is in (1, 4]: ior 1 (no reflection at all) is left at the default
-    if ior is not None and 1.0 < float(ior) <= 4.0:
-        kw["ior"] = float(ior)
+def _material_from_json(m, index: int, source: str = "<gltf>"):
+    """(name, Material, raw name) from a glTF material's factors (checked: glTF's ranges)."""
+    t = _Json(m, source=source, path=f"materials[{index}]")
+    pbr = t.child("pbrMetallicRoughness")
+    unit = ck.number(lo=0.0, hi=1.0)
+    base = pbr.get("baseColorFactor", _numbers(4, lo=0.0, hi=1.0), [1.0, 1.0, 1.0, 1.0])
+    kw = {"base_color": tuple(base[:3]),
+          "metallic": pbr.get("metallicFactor", unit, 1.0),
+          "roughness": pbr.get("roughnessFactor", unit, 1.0)}
+    ior = t.child("extensions").child("KHR_materials_ior").get(
+        "ior", ck.number(lo=1.0, hi=ck.SCENE_VALUE_MAX), None)
+    # Material's ior is in (1, 4]: ior 1 (no reflection at all) is left at the default,
+    # above 4 (no real dielectric) it is clamped to 4
+    if ior is not None and ior > 1.0:
+        kw["ior"] = min(ior, 4.0)
     name = m.get("name") or f"material_{index}"
-    try:
-        return name, Material(**kw, name=name), m.get("name")
-    except ValueError:
-        return None
+    if not isinstance(name, str):
+        raise t.error("name", f"must be a string, got {ck._show(name)}")
+    return name, Material(**kw, name=name), m.get("name")
 
 
 def _match_material(tmat, json_materials):
@@ -251,8 +381,6 @@ def _match_material(tmat, json_materials):
                                             name=_DEFAULT_MATERIAL), None)
     factors = _trimesh_factors(tmat)
     for entry in json_materials:
-        if entry is None:
-            continue
         name, mat, raw_name = entry
         if (raw_name or None) != (getattr(tmat, "name", None) or None):
             continue
@@ -320,10 +448,12 @@ def _quat_matrix(q) -> np.ndarray:
 
 
 def _local_matrix(node: dict) -> np.ndarray:
+    """The node's local matrix (values checked by _check_nodes; a rotation is normalised)."""
     if "matrix" in node:
         return np.asarray(node["matrix"], dtype=np.float64).reshape(4, 4).T  # column-major
     m = np.eye(4)
-    m[:3, :3] = _quat_matrix(node.get("rotation", [0, 0, 0, 1])) @ np.diag(
+    q = np.asarray(node.get("rotation", [0, 0, 0, 1]), dtype=np.float64)
+    m[:3, :3] = _quat_matrix(q / np.linalg.norm(q)) @ np.diag(
         np.asarray(node.get("scale", [1, 1, 1]), dtype=np.float64))
     m[:3, 3] = node.get("translation", [0, 0, 0])
     return m  # T * R * S, as the spec composes them
@@ -349,6 +479,45 @@ def _node_world_matrices(header: dict) -> dict:
     return out
 
 
+def _check_camera(cam, index: int, source: str) -> dict:
+    """A glTF camera's values checked (glTF's ranges, and the image size limit)."""
+    t = _Json(cam, source=source, path=f"cameras[{index}]")
+    kind = t.get("type", ck.choice(("perspective", "orthographic")))
+    if kind == "orthographic":
+        o = t.child("orthographic")
+        for k in ("xmag", "ymag"):
+            v = o.get(k, ck.number(lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX))
+            if abs(v) < SCENE_POSITIVE_MIN:
+                raise o.error(k, f"must not be 0 (at least {SCENE_POSITIVE_MIN:g} in size), "
+                                 f"got {v!r}")
+        lo, hi = 1.0 / _HEIGHT, MAX_IMAGE_SIDE / _HEIGHT
+        if not lo <= abs(o.data["xmag"] / o.data["ymag"]) <= hi:
+            raise o.error("xmag", f"xmag / ymag gives the image aspect: must be in [{lo:g}, "
+                                  f"{hi:g}] (a {_HEIGHT}-pixel-high image at most "
+                                  f"{MAX_IMAGE_SIDE} wide), got {o.data['xmag'] / o.data['ymag']:g}")
+        return cam
+    p = t.child("perspective")
+    p.get("yfov", ck.number(lo=0.0, hi=math.pi, lo_open=True, hi_open=True))
+    # the image is 512 pixels high; its width 512 x aspectRatio must be within the size limit
+    p.get("aspectRatio", ck.number(lo=1.0 / _HEIGHT, hi=MAX_IMAGE_SIDE / _HEIGHT), None)
+    return cam
+
+
+def _check_light(d, index: int, source: str) -> dict:
+    """A KHR_lights_punctual light's values checked (types, ranges, finiteness)."""
+    t = _Json(d, source=source, path=f"extensions.KHR_lights_punctual.lights[{index}]")
+    kind = t.get("type", ck.choice(("point", "directional", "spot")))
+    t.get("color", _numbers(3, lo=0.0, hi=ck.SCENE_COLOR_MAX), None)
+    t.get("intensity", ck.number(lo=0.0), None)
+    t.get("range", ck.number(lo=0.0, lo_open=True), None)
+    if kind == "spot":
+        s = t.child("spot")
+        outer = s.get("outerConeAngle", ck.number(lo=0.0, hi=math.pi / 2.0, lo_open=True),
+                      math.pi / 4.0)
+        s.get("innerConeAngle", ck.number(lo=0.0, hi=outer, hi_open=True), None)
+    return d
+
+
 def _camera_from_json(cam: dict, world: np.ndarray, center, radius):
     pos = world[:3, 3]
     fwd = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
@@ -372,8 +541,7 @@ def _camera_from_json(cam: dict, world: np.ndarray, center, radius):
     return Camera(**common, view_angle=view_angle), (float(aspect) if aspect else None)
 
 
-def _lights_from_json(header: dict, worlds: dict) -> list:
-    defs = header.get("extensions", {}).get("KHR_lights_punctual", {}).get("lights", [])
+def _lights_from_json(header: dict, worlds: dict, defs: list) -> list:
     lights = []
     for i, node in enumerate(header.get("nodes", [])):
         ref = node.get("extensions", {}).get("KHR_lights_punctual", {}).get("light")
@@ -383,8 +551,8 @@ def _lights_from_json(header: dict, worlds: dict) -> list:
         world = worlds[i]
         pos = tuple(world[:3, 3].tolist())
         direction = tuple((world[:3, :3] @ np.array([0.0, 0.0, -1.0])).tolist())
-        color = tuple(float(max(c, 0.0)) for c in d.get("color", [1.0, 1.0, 1.0])[:3])
-        intensity = float(max(d.get("intensity", 1.0), 0.0))
+        color = tuple(float(c) for c in d.get("color", [1.0, 1.0, 1.0])[:3])
+        intensity = float(d.get("intensity", 1.0))
         radius = float(d["range"]) if d.get("range", 0) > 0 else None
         kind = d.get("type")
         if kind == "point":

@@ -298,6 +298,10 @@ def _mesh_file(t: ck.Table, *, material, base_dir: Path) -> Mesh:
         raise t.error("file", f"cannot load the mesh: {e}") from None
     v, n = transform_mesh(v, n, scale=transform.get("scale", 1.0),
                           translate=transform.get("translate", (0.0, 0.0, 0.0)))
+    if len(v) and np.max(np.abs(v)) > ck.SCENE_COORD_MAX:
+        raise t.error("file", f"the mesh (after its transform) reaches {np.max(np.abs(v)):g}; "
+                              f"vertices must be within +-{ck.SCENE_COORD_MAX:g} (the float32 "
+                              "kernels' range)")
     return Mesh(vertices=v, faces=f, normals=n, material=material, source=os.fspath(path),
                 transform=transform)
 
@@ -311,7 +315,8 @@ def _scale(value):
 
 def _mesh_inline(t: ck.Table, *, material) -> Mesh:
     v = t.get("vertices", ck.custom(_vertex_array, "must be a list of [x, y, z] finite numbers "
-                                                   "(at least 3 vertices)"))
+                                                   f"within +-{ck.SCENE_COORD_MAX:g} (at least 3 "
+                                                   "vertices)"))
     f = t.get("faces", ck.custom(lambda x: _face_array(x, len(v)),
                                  f"must be a list of [i, j, k] integers in [0, {len(v) - 1}] "
                                  "(at least 1 face)"))
@@ -327,6 +332,8 @@ def _vertex_array(value):
     a = np.asarray(value, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 3 or not np.all(np.isfinite(a)):
         raise ValueError("bad vertices")
+    if np.max(np.abs(a)) > ck.SCENE_COORD_MAX:  # float32 kernels: as every coordinate
+        raise ValueError("vertices beyond the float32 range")
     return a
 
 
