@@ -7,6 +7,7 @@ Every subcommand validates its input and, on bad input, prints one line
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -53,6 +54,41 @@ def _save_result(res, out: Path):
           f"{res.timings['visibility'] * 1e3:.0f} ms, shading {res.timings['shading'] * 1e3:.0f} ms)")
 
 
+@contextlib.contextmanager
+def _slow_progress(delay: float = 1.0):
+    """A progress callback ``(fraction, label)`` whose bar appears only once the job has run
+    ``delay`` seconds (quick renders print nothing); redrawn every 0.25 s so the elapsed
+    time moves during a long stage."""
+    import threading
+    import time
+
+    from .progress import Bar
+
+    state = {"f": 0.0, "label": "", "bar": None}
+    done = threading.Event()
+    t0 = time.perf_counter()
+
+    def tick():
+        while not done.wait(0.25):
+            if time.perf_counter() - t0 >= delay:
+                if state["bar"] is None:
+                    state["bar"] = Bar()
+                state["bar"](state["f"], state["label"])
+
+    def update(fraction, label=""):
+        state["f"], state["label"] = fraction, label
+
+    th = threading.Thread(target=tick, daemon=True)
+    th.start()
+    try:
+        yield update
+    finally:
+        done.set()
+        th.join()
+        if state["bar"] is not None:
+            state["bar"].close()
+
+
 def _cmd_render(args):
     import pbrviz
 
@@ -61,8 +97,10 @@ def _cmd_render(args):
     from .tables_cmd import multiscatter_model
 
     model = multiscatter_model(args.model, args.multiscatter, args.scene)
-    res = pbrviz.render(scene_with_environment(args.scene, args), model=model, backend=args.backend,
-                        size=args.size, **ibl_kwargs(args))
+    with _slow_progress() as bar:
+        res = pbrviz.render(scene_with_environment(args.scene, args), model=model,
+                            backend=args.backend, size=args.size, progress=bar,
+                            **ibl_kwargs(args))
     _save_result(res, out)
 
 
@@ -71,7 +109,11 @@ def _compare_image(scene, models, backend, size, **ibl):
     from pbrviz.render.montage import side_by_side
 
     sc = pbrviz.load_scene(scene)
-    results = [pbrviz.render(sc, model=m, backend=backend, size=size, **ibl) for m in models]
+    with _slow_progress() as bar:
+        results = [pbrviz.render(sc, model=m, backend=backend, size=size, **ibl,
+                                 progress=lambda f, label, i=i, m=m: bar(
+                                     (i + f) / len(models), f"{m}: {label}"))
+                   for i, m in enumerate(models)]
     return side_by_side([r.image for r in results], [r.model for r in results]), results
 
 
@@ -203,6 +245,31 @@ def _one_line(e: BaseException) -> str:
     return " ".join(msg.split())
 
 
+#: the commands that make VTK windows (offscreen or not)
+_VTK_COMMANDS = ("demo", "figures", "explore", "crosscheck", "bench")
+
+
+@contextlib.contextmanager
+def _one_line_warnings(command):
+    """SceneWarnings as ``pbrviz CMD: warning: ...`` lines on stderr (others as Python shows)."""
+    import warnings
+
+    from pbrviz.scene.errors import SceneWarning
+
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SceneWarning):
+                print(f"pbrviz {command}: warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        warnings.simplefilter("always", SceneWarning)
+        yield
+
+
 def main(argv=None) -> int:
     from pbrviz.cl.device import NoDeviceError
 
@@ -211,9 +278,14 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         ap.print_help()
         return 2
+    if args.command in _VTK_COMMANDS:
+        from pbrviz.render.vtk_log import quiet_vtk_warnings
+
+        quiet_vtk_warnings()  # VTK's errors still show; its warnings mean nothing here
     try:
-        # every file a command writes through write_atomic appears together at the end, or none
-        with output_set():
+        # every file a command writes through write_atomic appears together at the end, or
+        # none; a scene warning is one line, the command goes on
+        with output_set(), _one_line_warnings(args.command):
             args.func(args)
     except NoDeviceError as e:
         hint = "" if args.command == "devices" else "; or use --backend numpy (no OpenCL needed)"

@@ -99,6 +99,11 @@ SCENE_COLOR_MAX = 1.0e3
 #: direction vector: its square (1e-12) and 1/its square stay normal float32 numbers.
 SCENE_POSITIVE_MIN = 1.0e-6
 
+#: Peak memory of a render per pixel, by backend, for the check before allocating
+#: (pbrviz.memory): measured peak RSS growth of `spheres` renders at 1024^2 and 2048^2
+#: was 84 and 64 B/px on OpenCL, 404 B/px on NumPy (float64); rounded up for margin.
+RENDER_BYTES_PER_PIXEL = {"opencl": 96, "numpy": 480}
+
 PI = math.pi
 INV_PI = 1.0 / math.pi
 

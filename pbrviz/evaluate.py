@@ -54,7 +54,7 @@ def _directions(name, w):
         raise ValueError(f"{name} must have shape (N, 3) (or (3,)), got {np.shape(w)}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains NaN or Inf; directions must be finite")
-    return normalize_directions(a)
+    return a  # normalised chunk by chunk (_terms): no full-size copy
 
 
 def normalize_directions(a) -> np.ndarray:
@@ -75,6 +75,15 @@ def normalize_directions(a) -> np.ndarray:
     b = np.divide(a, m, out=np.zeros_like(a), where=m > 0)
     n = np.linalg.norm(b, axis=-1, keepdims=True)
     return np.divide(b, n, out=np.zeros_like(b), where=n > 0)
+
+
+def _pair(wi, wo):
+    wi, wo = _directions("wi", wi), _directions("wo", wo)
+    try:
+        return np.broadcast_arrays(wi, wo)
+    except ValueError:
+        raise ValueError(f"wi and wo must have the same number of directions (or one of them "
+                         f"1), got {len(wi)} and {len(wo)}") from None
 
 
 def _check_backend(backend):
@@ -109,27 +118,31 @@ def eval_terms(model, material: Material, wi, wo, *, backend: str = "numpy") -> 
     if not isinstance(material, Material):
         raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
     _check_backend(backend)
-    wi, wo = _directions("wi", wi), _directions("wo", wo)
-    try:
-        wi, wo = np.broadcast_arrays(wi, wo)
-    except ValueError:
-        raise ValueError(f"wi and wo must have the same number of directions (or one of them "
-                         f"1), got {len(wi)} and {len(wo)}") from None
-    params = material_params(m, material)
+    wi, wo = _pair(wi, wo)
+    return _chunked(m, material_params(m, material), wi, wo, backend, Terms._fields)
+
+
+def _chunked(m, params, wi, wo, backend, keep):
+    """The Terms named in ``keep``, one CHUNK of directions at a time (bounded temporaries);
+    parts not kept are None."""
     n = len(wi)
     if n <= CHUNK:
-        return _terms(m, params, wi, wo, backend)
+        t = _terms(m, params, wi, wo, backend)
+        return Terms(*(a if f in keep else None for f, a in zip(Terms._fields, t)))
     out = None
-    for s in range(0, n, CHUNK):  # bounded temporaries: one chunk at a time
+    for s in range(0, n, CHUNK):
         t = _terms(m, params, wi[s:s + CHUNK], wo[s:s + CHUNK], backend)
         if out is None:
-            out = Terms(*(np.empty((n,) + a.shape[1:], dtype=a.dtype) for a in t))
+            out = Terms(*(np.empty((n,) + a.shape[1:], dtype=a.dtype) if f in keep else None
+                          for f, a in zip(Terms._fields, t)))
         for dst, src in zip(out, t):
-            dst[s:s + CHUNK] = src
+            if dst is not None:
+                dst[s:s + CHUNK] = src
     return out
 
 
 def _terms(m, params, wi, wo, backend) -> Terms:
+    wi, wo = normalize_directions(wi), normalize_directions(wo)
     if backend == "numpy":
         f, D, G, F = compose.eval_model(wi, wo, np.array([0.0, 0.0, 1.0]), params, m)
         return Terms(D, G, F, f)
@@ -150,7 +163,12 @@ def eval_brdf(model, material: Material, wi, wo, *, backend: str = "numpy") -> n
     >>> f.shape
     (1, 3)
     """
-    return eval_terms(model, material, wi, wo, backend=backend).f_r
+    m = get_model(model)
+    if not isinstance(material, Material):
+        raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
+    _check_backend(backend)
+    wi, wo = _pair(wi, wo)
+    return _chunked(m, material_params(m, material), wi, wo, backend, ("f_r",)).f_r
 
 
 class DirectionalAlbedo(NamedTuple):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from apps.cli import main
+from pbrviz_apps.cli import main
 from pbrviz.atomic import (OutputPathError, check_output_dir, check_output_path, output_set,
                            strict_json, write_atomic)
 
@@ -204,7 +204,7 @@ def test_size_options(capsys, tmp_path, argv, needle):
 def test_explore_without_x_server(capsys, monkeypatch):
     monkeypatch.setenv("DISPLAY", ":99")  # nothing listens there
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    from apps.explore_cmd import display_problem
+    from pbrviz_apps.explore_cmd import display_problem
 
     if sys.platform.startswith("linux") and display_problem() is None:
         pytest.skip("an X server answers on :99 here")
@@ -216,7 +216,7 @@ def test_explore_without_x_server(capsys, monkeypatch):
 
 def _cli(*args, env=None):
     e = dict(os.environ, **(env or {}))
-    return subprocess.run([sys.executable, "-m", "apps.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "pbrviz_apps.cli", *args], capture_output=True,
                           text=True, env=e, timeout=300, cwd=Path(__file__).parents[1])
 
 
@@ -248,3 +248,65 @@ def test_os_errors_are_one_line_exit_2(tmp_path):
     r = _cli("render", "spheres", "--size", "8x8", "-o", str(tmp_path / "f" / "x.png"))
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+# --------------------------------------------------------------------------- degenerate scenes
+
+@pytest.mark.parametrize("text, needle", [
+    ("", "has no objects"),
+    ('[[lights]]\ntype = "point"\nposition = [0, 0, 5]\n', "has no objects"),
+    ('[[objects]]\ntype = "sphere"\n', "has no lights"),
+    ('[[lights]]\ntype = "point"\nposition = [0, 0, 5]\n[[objects]]\ntype = "mesh"\n'
+     'vertices = [[0, 0, 0], [1, 0, 0], [2, 0, 0]]\nfaces = [[0, 1, 2]]\n'
+     'normals = [[0, 0, 1], [0, 0, 1], [0, 0, 1]]\n', "zero area"),
+])
+def test_degenerate_scene_warns_and_renders(capsys, tmp_path, text, needle):
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    out = tmp_path / "x.png"
+    assert main(["render", str(p), "--size", "8x8", "--backend", "numpy", "-o", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("pbrviz render: warning: ") and needle in err[0]
+    assert out.is_file()
+
+
+# --------------------------------------------------------------------------- large jobs
+
+def test_render_refused_when_memory_is_short(capsys, tmp_path, monkeypatch):
+    import pbrviz.memory
+
+    monkeypatch.setattr(pbrviz.memory, "available_bytes", lambda: 2**20)  # a 1 MiB machine
+    line = refused(capsys, ["render", "spheres", "--size", "512x512", "-o",
+                            str(tmp_path / "x.png")], "needs about 24 MiB of memory",
+                   root=tmp_path)
+    assert "1 MiB available" in line
+
+
+def test_bad_camera_reported_before_the_objects_are_read(monkeypatch):
+    import pbrviz.scene.parse as parse
+    from pbrviz.scene import SceneError, scene_from_dict
+
+    def no_objects(*a, **kw):
+        raise AssertionError("objects read before [camera] was checked")
+
+    monkeypatch.setattr(parse, "_object", no_objects)
+    with pytest.raises(SceneError, match=r"\[camera\] key 'view_angle'"):
+        scene_from_dict({"camera": {"view_angle": 0}, "objects": [{"type": "sphere"}] * 10})
+
+
+def test_progress_reported_by_stage():
+    import pbrviz
+
+    seen = []
+    pbrviz.render("spheres", size=(8, 8), backend="numpy", progress=lambda f, s: seen.append((f, s)))
+    assert [s for _, s in seen] == ["reading the scene", "visibility", "shading", "done"]
+    assert [f for f, _ in seen] == sorted(f for f, _ in seen) and seen[-1][0] == 1.0
+
+
+def test_headless_screenshot_prints_no_vtk_warning(tmp_path):
+    """DISPLAY names no server: VTK falls back offscreen; its X warning is not shown."""
+    out = tmp_path / "e.png"
+    r = _cli("explore", "--screenshot", str(out), "--pane-size", "64", env={"DISPLAY": ":99"})
+    assert r.returncode == 0, r.stderr
+    assert "bad X server" not in r.stderr and "WARN" not in r.stderr, r.stderr
+    assert out.is_file()

@@ -9,7 +9,7 @@ True
 """
 
 from .builtin import BUILTIN_SCENES, builtin_scene
-from .errors import SceneError
+from .errors import SceneError, SceneWarning
 from .dump import scene_to_dict
 from .load import load_scene
 from .parse import scene_from_dict
@@ -19,5 +19,5 @@ from .types import (Camera, DirectionalLight, Display, Environment, Mesh, Plane,
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
            "Display", "Scene", "Environment", "load_scene", "scene_from_dict", "scene_to_dict",
-           "builtin_scene", "BUILTIN_SCENES", "SceneError", "MATERIAL_PRESETS",
+           "builtin_scene", "BUILTIN_SCENES", "SceneError", "SceneWarning", "MATERIAL_PRESETS",
            "material_preset"]

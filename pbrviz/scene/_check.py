@@ -7,6 +7,7 @@ floats) or raises :class:`SceneError` naming the file, table and key.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 from numbers import Integral, Real
@@ -15,7 +16,7 @@ from ..constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SC
 from .errors import SceneError
 
 __all__ = ["Table", "number", "integer", "boolean", "string", "choice", "vec3", "rgb", "custom",
-           "MISSING", "validate_scene"]
+           "MISSING", "validate_scene", "scene_warnings"]
 
 #: said after a float32 bound, so the reader knows why a finite number is refused
 _F32 = "(the float32 kernels' range)"
@@ -332,7 +333,18 @@ def _raw_scene(scene) -> dict:
         raise SceneError(f"must be a dict of name -> Material, got {_show(scene.materials)}",
                          source=_source(scene), key="materials")
     model = scene.model.name if isinstance(scene.model, BRDFModel) else scene.model
-    return {
+    extra = {}
+    env = getattr(scene, "environment", None)
+    if env is not None:
+        from ..ibl.envmap import BUILTIN_MAPS
+
+        if getattr(env, "data", None) is None and env.map in BUILTIN_MAPS:
+            # a built-in map: every value checked as its [environment] table would be
+            # (a map file or an array given in code is kept as it is, checked where it is read)
+            extra["environment"] = fields(env, ("map", "intensity", "rotation", "background",
+                                                "up", "color", "resolution", "sun_direction",
+                                                "sun_radius", "sun_irradiance"))
+    return {**extra,
         "name": scene.name, "model": model, "width": scene.width, "height": scene.height,
         "ambient": scene.ambient, "background": scene.background, "shadows": scene.shadows,
         "camera": fields(cam, ("position", "focal_point", "view_up", "view_angle",
@@ -388,4 +400,46 @@ def validate_scene(scene, *, source=None):
     for a, b in zip(out.objects, scene.objects):  # where meshes came from, for messages
         if hasattr(b, "source") and hasattr(a, "source"):
             a.source, a.transform = b.source, b.transform
+    for f in dataclasses.fields(scene):  # what the checks above do not rebuild, kept as given
+        if f.name not in _REBUILT:
+            setattr(out, f.name, getattr(scene, f.name))
+    return out
+
+
+#: the Scene fields validate_scene rebuilds from their checked values
+_REBUILT = ("name", "model", "width", "height", "ambient", "background", "shadows", "camera",
+            "display", "materials", "lights", "objects")
+
+
+def scene_warnings(scene) -> list[str]:
+    """What makes an accepted scene render as nobody means it (empty, unlit, zero-area
+    meshes), one line each; :func:`pbrviz.render` issues them as :class:`SceneWarning`.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import Scene
+    >>> scene_warnings(Scene(name="empty"))
+    ["scene 'empty' has no objects: the image is the background only"]
+    """
+    import numpy as np
+
+    from .types import Mesh
+
+    out = []
+    name = getattr(scene, "name", "scene")
+    if not scene.objects:
+        out.append(f"scene {name!r} has no objects: the image is the background only")
+    has_env = getattr(scene, "environment", None) is not None
+    if scene.objects and not scene.lights and not has_env:
+        lit = "only the ambient term lights it" if max(scene.ambient) > 0 else "it renders black"
+        out.append(f"scene {name!r} has no lights: {lit}")
+    for i, o in enumerate(scene.objects, 1):
+        if isinstance(o, Mesh) and len(o.faces):
+            v = np.asarray(o.vertices, dtype=np.float64)
+            f = np.asarray(o.faces)
+            area = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]),
+                                  axis=1)
+            if not np.any(area > 0):
+                out.append(f"scene {name!r}: [objects.{i}] mesh has zero area (every triangle "
+                           f"degenerate): it is invisible")
     return out

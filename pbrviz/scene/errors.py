@@ -11,7 +11,7 @@ the order they appear in the file.
 
 from __future__ import annotations
 
-__all__ = ["SceneError"]
+__all__ = ["SceneError", "SceneWarning"]
 
 
 class SceneError(ValueError):
@@ -69,3 +69,8 @@ def format_location(*, source=None, table=None, key=None) -> str:
     if key is not None:
         parts.append(f"key {key!r}:")
     return " ".join(parts) + (" " if parts else "")
+
+
+class SceneWarning(UserWarning):
+    """A scene that renders, but almost surely not as meant (no objects, no light, a mesh
+    of zero area): the CLI prints it as one ``warning:`` line on stderr and goes on."""

@@ -61,25 +61,32 @@ def scene_from_dict(d, *, source="<dict>", base_dir=None, default_name="scene") 
     base_dir = Path.cwd() if base_dir is None else Path(base_dir)
     top = ck.Table(d, source=source, name=None, allowed=_TOP_KEYS)
     top.check_keys()
+    # the small tables first: a bad [camera] is reported before a million objects are read
     width, height = _size(top)
-    materials = _materials(top)
-    objects = [_object(t, source=source, index=i, base_dir=base_dir)
-               for i, t in enumerate(_array(top, "objects"), 1)]
-    _check_material_refs(objects, materials, source=source)
-    return Scene(
-        camera=_camera(top),
-        width=width,
-        height=height,
-        lights=[_light(t, source=source, index=i) for i, t in enumerate(_array(top, "lights"), 1)],
-        objects=objects,
-        materials=materials,
+    camera = _camera(top)
+    display = _display(top)
+    cheap = dict(
         ambient=top.get("ambient", ck.rgb(scalar_ok=True), (0.03, 0.03, 0.03)),
-        display=_display(top),
         background=top.get("background", ck.rgb(hi=1.0, scalar_ok=True), (0.0, 0.0, 0.0)),
         shadows=top.get("shadows", ck.boolean, False),
         model=top.get("model", ck.choice(MODELS), "learnopengl"),
         name=top.get("name", ck.string, default_name),
+    )
+    materials = _materials(top)
+    lights = [_light(t, source=source, index=i) for i, t in enumerate(_array(top, "lights"), 1)]
+    objects = [_object(t, source=source, index=i, base_dir=base_dir)
+               for i, t in enumerate(_array(top, "objects"), 1)]
+    _check_material_refs(objects, materials, source=source)
+    return Scene(
+        camera=camera,
+        width=width,
+        height=height,
+        lights=lights,
+        objects=objects,
+        materials=materials,
+        display=display,
         environment=parse_environment(top, base_dir=base_dir),
+        **cheap,
     )
 
 def _array(top: ck.Table, key: str) -> list:

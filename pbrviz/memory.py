@@ -1,0 +1,62 @@
+"""Memory a job needs against what the machine has, checked before allocating.
+
+A render of 16384 x 16384 pixels needs ~24 GiB on the OpenCL backend (the
+G-buffer, shading inputs and the float32 / uint8 images): on a smaller machine
+it is refused at once with one line, instead of swapping or being killed
+after minutes. The per-pixel figures are in :mod:`pbrviz.constants`.
+"""
+
+from __future__ import annotations
+
+import os
+
+__all__ = ["available_bytes", "check_memory", "MemoryLimitError"]
+
+
+class MemoryLimitError(ValueError):
+    """A job that would need more memory than the machine has available (one line; the CLI
+    exits 2)."""
+
+
+def available_bytes() -> int | None:
+    """Memory available to a new allocation without swapping: ``MemAvailable`` from
+    /proc/meminfo (Linux), else free physical pages; None when unknown.
+
+    Examples
+    --------
+    >>> n = available_bytes()
+    >>> n is None or n > 0
+    True
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(n: float) -> str:
+    return f"{n / 2**30:.1f} GiB" if n >= 2**30 else f"{n / 2**20:.0f} MiB"
+
+
+def check_memory(nbytes: float, what: str, *, hint: str = "") -> None:
+    """Raise :class:`MemoryLimitError` when ``nbytes`` exceeds :func:`available_bytes`.
+
+    Examples
+    --------
+    >>> check_memory(1024, "a tiny job")
+    >>> check_memory(2.0**70, "render 10^9 x 10^9")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pbrviz.memory.MemoryLimitError: render 10^9 x 10^9 needs about ... of memory, more than the ... available on this machine
+    """
+    avail = available_bytes()
+    if avail is not None and nbytes > avail:
+        raise MemoryLimitError(f"{what} needs about {_gib(nbytes)} of memory, more than the "
+                               f"{_gib(avail)} available on this machine{hint}")
