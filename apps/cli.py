@@ -294,6 +294,9 @@ def main(argv=None) -> int:
     except (UsageError, ValueError, OSError) as e:
         print(f"pbrviz {args.command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # the output set has removed its temporary files
+        print(f"pbrviz {args.command}: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 

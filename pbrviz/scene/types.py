@@ -7,6 +7,13 @@ directional lights give I c cos(theta); colours are linear RGB except
 The camera follows VTK's (position, focal point, view up, vertical view angle
 in degrees, optional parallel projection with ``parallel_scale`` = half the
 view height in world units), so a scene renders the same in VTK.
+
+Validation: these dataclasses are plain and mutable, so they are checked when
+used, not when made: :func:`pbrviz.render` passes a Scene built in Python
+through :func:`pbrviz.scene._check.validate_scene` once per render, which
+applies the very checks (and messages) of a TOML file, including the float32
+range of every value (README, "The float32 range of scene values"). A
+:class:`~pbrviz.Material` is frozen and checks itself when made.
 """
 
 from __future__ import annotations
