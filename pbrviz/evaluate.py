@@ -61,7 +61,9 @@ def normalize_directions(a) -> np.ndarray:
     """Rows of ``a`` (N, 3) scaled to unit length in float64; zero rows stay zero.
 
     Scaled by the largest component first, so tiny (1e-200) and huge (1e200)
-    vectors normalise without underflow or overflow.
+    vectors normalise without underflow or overflow. Rows already of unit
+    length to float32 precision (|len - 1| <= 1e-6) are kept bit for bit, so a
+    float32 kernel and its float64 twin still see identical inputs.
 
     Examples
     --------
@@ -74,7 +76,9 @@ def normalize_directions(a) -> np.ndarray:
     m = np.max(np.abs(a), axis=-1, keepdims=True)
     b = np.divide(a, m, out=np.zeros_like(a), where=m > 0)
     n = np.linalg.norm(b, axis=-1, keepdims=True)
-    return np.divide(b, n, out=np.zeros_like(b), where=n > 0)
+    out = np.divide(b, n, out=np.zeros_like(b), where=n > 0)
+    unit = np.abs(np.linalg.norm(a, axis=-1, keepdims=True) - 1.0) <= 1e-6
+    return np.where(unit, a, out)
 
 
 def _pair(wi, wo):
