@@ -201,14 +201,21 @@ def test_size_options(capsys, tmp_path, argv, needle):
 
 # --------------------------------------------------------------------------- display
 
+def _free_display() -> str:
+    """An X display number no server uses here (Xvfb of other tests may hold :99)."""
+    n = next(n for n in range(517, 600) if not Path(f"/tmp/.X11-unix/X{n}").exists())
+    return f":{n}"
+
+
 def test_explore_without_x_server(capsys, monkeypatch):
-    monkeypatch.setenv("DISPLAY", ":99")  # nothing listens there
+    display = _free_display()
+    monkeypatch.setenv("DISPLAY", display)  # nothing listens there
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     from pbrviz_apps.explore_cmd import display_problem
 
     if sys.platform.startswith("linux") and display_problem() is None:
-        pytest.skip("an X server answers on :99 here")
-    line = refused(capsys, ["explore"], "DISPLAY=':99'")
+        pytest.skip(f"an X server answers on {display} here")
+    line = refused(capsys, ["explore"], f"DISPLAY={display!r}")
     assert "--screenshot" in line
 
 
@@ -306,7 +313,8 @@ def test_progress_reported_by_stage():
 def test_headless_screenshot_prints_no_vtk_warning(tmp_path):
     """DISPLAY names no server: VTK falls back offscreen; its X warning is not shown."""
     out = tmp_path / "e.png"
-    r = _cli("explore", "--screenshot", str(out), "--pane-size", "64", env={"DISPLAY": ":99"})
+    r = _cli("explore", "--screenshot", str(out), "--pane-size", "64",
+             env={"DISPLAY": _free_display()})
     assert r.returncode == 0, r.stderr
     assert "bad X server" not in r.stderr and "WARN" not in r.stderr, r.stderr
     assert out.is_file()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -196,23 +197,43 @@ class Renderer:
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
                copy: bool = True, ibl=None, ibl_samples: int = 64, ibl_batches: int = 8,
-               ibl_seed: int = 0, irradiance: str = "map") -> RenderResult:
+               ibl_seed: int = 0, irradiance: str = "map", progress=None) -> RenderResult:
         """Render ``scene``; arguments as :func:`render`.
 
         ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
         renderer's buffers, overwritten by its next frame of the same size.
         """
-        from ..scene import Scene, load_scene
-        from .shading import shade
+        import warnings
 
-        if not isinstance(scene, Scene):
-            scene = load_scene(scene)
+        from ..constants import RENDER_BYTES_PER_PIXEL
+        from ..memory import check_memory
+        from ..scene import Scene, load_scene
+        from ..scene._check import scene_warnings, validate_scene
+        from ..scene.errors import SceneWarning
+
+        # the cheap checks first: backend, path and size, before any scene file is read
         if backend not in RENDER_BACKENDS:
             raise ValueError(f"backend must be one of {', '.join(RENDER_BACKENDS)}, got {backend!r}")
         if path not in RENDER_PATHS:
             raise ValueError(f"path must be one of {', '.join(RENDER_PATHS)}, got {path!r}")
+        override = parse_size(size)
+        step = progress or (lambda fraction, label: None)
+        if isinstance(scene, Scene):
+            # built in Python: the checks (and messages) a scene file gets, once per frame; the
+            # checked copy is drawn (its values normalised: floats, tuples, ints)
+            scene = validate_scene(scene)
+        elif scene is None or not isinstance(scene, (str, os.PathLike)):
+            raise ValueError(f"render needs a scene: a pbrviz.scene.Scene, a built-in scene name "
+                             f"or a .toml/.gltf/.glb path, got {scene!r}")
+        else:
+            step(0.0, "reading the scene")
+            scene = load_scene(scene)
+        for w in scene_warnings(scene):  # renders, but almost surely not as meant
+            warnings.warn(w, SceneWarning, stacklevel=3)
         m = get_model(model if model is not None else scene.model)
-        wh = parse_size(size) or (scene.width, scene.height)
+        wh = override or (int(scene.width), int(scene.height))
+        check_memory(wh[0] * wh[1] * RENDER_BYTES_PER_PIXEL[backend],
+                     f"render {wh[0]}x{wh[1]} ({backend})", hint="; render a smaller size")
         t0 = time.perf_counter()
         if scene.environment is not None or ibl not in (None, "off"):
             # the environment is its own pass over the G-buffer (pbrviz.ibl.shading)
@@ -225,23 +246,30 @@ class Renderer:
         if backend == "opencl" and path != "gbuffer":
             why, geo = self._fused_check(scene)
             if why is None:
-                return self._render_fused(scene, m, wh, geo, t0, copy)
+                step(0.1, "rendering")
+                res = self._render_fused(scene, m, wh, geo, t0, copy)
+                step(1.0, "done")
+                return res
             if path == "fused":
                 raise ValueError(f"the fused path cannot draw this frame: {why}")
         elif path == "fused":
             raise ValueError("the fused path needs backend='opencl'")
-        lin, img, gb, t1 = self._render_gbuffer(scene, m, backend, wh, t0)
+        step(0.1, "visibility")
+        lin, img, gb, t1 = self._render_gbuffer(scene, m, backend, wh, t0, step)
         t2 = time.perf_counter()
+        step(1.0, "done")
         return RenderResult(lin, img, gb.mask.copy(), {"visibility": t1 - t0, "shading": t2 - t1,
                                                        "total": t2 - t0},
                             gb, m.name, backend, scene.name)
 
-    def _render_gbuffer(self, scene, m, backend, wh, t0):
+    def _render_gbuffer(self, scene, m, backend, wh, t0, step=None):
         from .shading import shade
         from .visibility import gbuffer
 
         gb = gbuffer(scene, backend=backend, width=wh[0], height=wh[1])
         t1 = time.perf_counter()
+        if step is not None:
+            step(0.5, "shading")
         lin, img = shade(gb, scene, m, backend=backend)
         return lin, img, gb, t1
 
@@ -295,7 +323,7 @@ def shared_renderer() -> Renderer:
 
 def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto", ibl=None,
            ibl_samples: int = 64, ibl_batches: int = 8, ibl_seed: int = 0,
-           irradiance: str = "map") -> RenderResult:
+           irradiance: str = "map", progress=None) -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
     Parameters
@@ -308,7 +336,7 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     backend : {"opencl", "numpy"}
         ``opencl``: float32 kernels (the fast path); ``numpy``: the float64 reference.
     size : (w, h), "WxH" or int, optional
-        Overrides the scene's image size.
+        Overrides the scene's image size (whole numbers of pixels, 1 to 16384 per side).
     path : {"auto", "fused", "gbuffer"}
         OpenCL only. ``fused``: ray cast, shading and display in one kernel
         writing 8-bit pixels (kernels/frame.cl; spheres and planes, no
@@ -323,6 +351,17 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         per batch, ``ibl_batches`` batches and ``ibl_seed`` drive ``reference``
         (its per-pixel standard error is ``RenderResult.stderr``); ``irradiance``
         is ``map`` (convolution) or ``sh`` (9 spherical harmonics) for the split sum.
+    progress : callable, optional
+        ``progress(fraction, label)`` at each stage (reading, visibility or
+        rendering, shading, done).
+
+    Raises
+    ------
+    ValueError
+        Bad input, in one line: a :class:`~pbrviz.scene.SceneError` for the scene (a
+        Scene built in Python gets the checks a scene file gets, once per frame), a
+        bad size, backend or path, or a :class:`~pbrviz.memory.MemoryLimitError` when
+        the image would need more memory than the machine has available.
 
     Examples
     --------
@@ -332,4 +371,4 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     """
     return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
                                     ibl_samples=ibl_samples, ibl_batches=ibl_batches,
-                                    ibl_seed=ibl_seed, irradiance=irradiance)
+                                    ibl_seed=ibl_seed, irradiance=irradiance, progress=progress)
