@@ -68,12 +68,17 @@ def _slow_progress(delay: float = 1.0):
     done = threading.Event()
     t0 = time.perf_counter()
 
+    stream = sys.stderr  # the stderr of now (a test's capture replaces it per test)
+
     def tick():
         while not done.wait(0.25):
             if time.perf_counter() - t0 >= delay:
-                if state["bar"] is None:
-                    state["bar"] = Bar()
-                state["bar"](state["f"], state["label"])
+                try:  # a progress bar never breaks the job it reports on
+                    if state["bar"] is None:
+                        state["bar"] = Bar(stream=stream)
+                    state["bar"](state["f"], state["label"])
+                except (ValueError, OSError):
+                    return
 
     def update(fraction, label=""):
         state["f"], state["label"] = fraction, label
@@ -86,7 +91,10 @@ def _slow_progress(delay: float = 1.0):
         done.set()
         th.join()
         if state["bar"] is not None:
-            state["bar"].close()
+            try:
+                state["bar"].close()
+            except (ValueError, OSError):
+                pass
 
 
 def _cmd_render(args):

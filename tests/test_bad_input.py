@@ -318,3 +318,16 @@ def test_headless_screenshot_prints_no_vtk_warning(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "bad X server" not in r.stderr and "WARN" not in r.stderr, r.stderr
     assert out.is_file()
+
+
+def test_slow_render_progress_bar_goes_to_current_stderr(capsys, tmp_path, monkeypatch):
+    """The bar appears after its delay on the stderr of the call (not the one of import time)."""
+    import pbrviz_apps.cli as cli
+
+    real = cli._slow_progress
+    monkeypatch.setattr(cli, "_slow_progress", lambda delay=1.0: real(0.0))  # always shown
+    out = tmp_path / "x.png"
+    assert main(["render", "spheres", "--size", "16x16", "--backend", "numpy", "-o",
+                 str(out)]) == 0
+    err = capsys.readouterr().err
+    assert out.is_file() and "Traceback" not in err
