@@ -390,3 +390,17 @@ def test_gltf_good_values_render_finite(gltf_base):
     assert (scene.width, scene.height) == (768, 512)
     res = pbrviz.render(scene, size=(24, 16), backend="numpy")
     assert np.isfinite(res.linear).all() and res.mask.any()
+
+
+def test_python_mesh_arrays_read_only_and_untouched():
+    """Validation copies what it normalises: a read-only (trimesh-cached) array is fine and
+    the caller's arrays are never changed."""
+    from pbrviz.scene import Mesh
+
+    v = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    n = np.array([[0.0, 0.0, 2.0]] * 3)
+    n.flags.writeable = False
+    scene = Scene(objects=[Mesh(vertices=v, faces=np.array([[0, 1, 2]]), normals=n)],
+                  lights=[PointLight()])
+    checked = validate_scene(scene)
+    assert np.all(n == [0.0, 0.0, 2.0]) and np.allclose(checked.objects[0].normals, [0, 0, 1])

@@ -355,7 +355,7 @@ def _face_array(value, n_vertices):
 
 
 def _normal_array(value, n_vertices):
-    a = _vertex_array(value)
+    a = np.array(_vertex_array(value), dtype=np.float64)  # a copy: never the caller's array
     norm = np.linalg.norm(a, axis=1)
     if a.shape[0] != n_vertices or np.any(norm == 0.0):
         raise ValueError("bad normals")
