@@ -287,7 +287,7 @@ def main(argv=None) -> int:
         ap.print_help()
         return 2
     if args.command in _VTK_COMMANDS:
-        from pbrviz.render.vtk_log import quiet_vtk_warnings
+        from .vtk_log import quiet_vtk_warnings
 
         quiet_vtk_warnings()  # VTK's errors still show; its warnings mean nothing here
     try:

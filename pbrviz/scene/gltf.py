@@ -40,6 +40,10 @@ point lights (key, fill, back) around the bounding sphere at 2.5 radii from
 its centre, with intensities ``E * d^2`` so the irradiance at the centre
 (key 3, fill 1, back 2) does not depend on the model's size.
 
+Length: one module on purpose: reading a glTF file is one chain (the JSON's
+values checked before the meshes load, then meshes, materials, camera and
+lights from the same JSON), and the checks name the JSON paths it reads.
+
 The scene uses the ``filament`` model (the BRDF glTF's specification
 describes: GGX, height-correlated Smith, Schlick Fresnel, Lambert diffuse).
 
