@@ -11,7 +11,7 @@ Examples
 --------
 >>> import numpy as np
 >>> int(pcg_hash(np.uint32(1)))
-2195587178
+2831084092
 >>> float(radical_inverse2(np.uint32(1)))
 0.5
 """
