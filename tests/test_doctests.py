@@ -8,9 +8,15 @@ import doctest
 import importlib
 import pkgutil
 
+import numpy as np
 import pytest
 
 import pbrviz
+
+# NumPy's default print options: something imported earlier in the suite (not pbrviz)
+# leaves legacy 1.13 printing on, which changes the examples' array reprs
+PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, suppress=False,
+                      nanstr="nan", infstr="inf", sign="-", floatmode="maxprec", legacy=False)
 
 PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants",
@@ -29,7 +35,8 @@ def _modules():
 @pytest.mark.parametrize("name", _modules())
 def test_docstring_examples_run(name):
     mod = importlib.import_module(name)
-    result = doctest.testmod(mod, verbose=False, report=True)
+    with np.printoptions(**PRINT_DEFAULTS):
+        result = doctest.testmod(mod, verbose=False, report=True)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples in {name} failed"
 
 
