@@ -37,6 +37,25 @@ from .state import FAST_PANES, PANES, Controller, ExplorerState, canonical_key
 __all__ = ["Explorer", "screenshot", "measure_latency", "PANEL_PX"]
 
 _BG = (0.09, 0.10, 0.12)          # window background
+
+
+def lobe_context(p, wi, *, labels: bool, **kw) -> dict:
+    """The lobe pane's context (surface disc, angle grid, arrows) and camera, for the
+    window and the web page alike: :func:`pbrviz.lobes.add_context`, made opaque
+    (the translucent disc and grid pre-blended over the background they are seen
+    against, so the pane has no translucent geometry to sort or peel)."""
+    from pbrviz.lobes import add_context
+
+    context = add_context(p, wi, labels=labels, **kw)
+    for key in ("disc", "grid"):
+        prop = context[key].prop
+        a = float(prop.opacity)
+        c = np.asarray(prop.color.float_rgb, dtype=np.float64)
+        prop.color = tuple(a * c + (1.0 - a) * np.asarray(_BG))
+        prop.opacity = 1.0
+    p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
+    p.camera.view_angle = 30.0
+    return context
 _TEXT = "#e6eaef"
 _DIM = "#9aa3ad"
 PANEL_PX = 340                    # width of the control column
@@ -120,24 +139,13 @@ class Explorer:
 
     # ------------------------------------------------------------------ building
     def _build_lobe_pane(self):
-        from pbrviz.lobes import add_context
 
         p = self.plotter
         p.subplot(0, 0)
         self.lobe_renderer = p.renderer
         self._renderers = {"lobe": p.renderer}
         p.set_background(_BG)
-        self.context = add_context(p, self.state.wi(), labels=True, font_size=11)
-        # an opaque context: the translucent disc and grid, pre-blended over the background
-        # they are seen against, so the pane has no translucent geometry to sort or peel
-        for key in ("disc", "grid"):
-            prop = self.context[key].prop
-            a = float(prop.opacity)
-            c = np.asarray(prop.color.float_rgb, dtype=np.float64)
-            prop.color = tuple(a * c + (1.0 - a) * np.asarray(_BG))
-            prop.opacity = 1.0
-        p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
-        p.camera.view_angle = 30.0
+        self.context = lobe_context(p, self.state.wi(), labels=True, font_size=11)
         if "EGL" not in p.render_window.GetClassName() and "OSMesa" not in p.render_window.GetClassName():
             p.renderer.enable_anti_aliasing("fxaa")  # a real window; EGL would fall back to slow SSAA
         self._text("lobe_title", "", (0, 0), "upper_left", 13)

@@ -99,22 +99,13 @@ class WebExplorer:
     # ------------------------------------------------------------------ the lobe scene
     def _build_lobe_plotter(self):
         import pyvista as pv
-        from pbrviz.lobes import add_context
 
-        from .desktop import _BG
+        from .desktop import _BG, lobe_context
 
         n = self.ctl.pane
         self.plotter = p = pv.Plotter(off_screen=True, window_size=(n, n), lighting="light kit")
         p.set_background(_BG)
-        self.context = add_context(p, self.ctl.state.wi(), labels=False)
-        for key in ("disc", "grid"):  # opaque, pre-blended over the background (as on the desktop)
-            prop = self.context[key].prop
-            a = float(prop.opacity)
-            c = np.asarray(prop.color.float_rgb, dtype=np.float64)
-            prop.color = tuple(a * c + (1.0 - a) * np.asarray(_BG))
-            prop.opacity = 1.0
-        p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
-        p.camera.view_angle = 30.0
+        self.context = lobe_context(p, self.ctl.state.wi(), labels=False)
         self.lobe_mesh = None
         self.lobe_actor = None
 
