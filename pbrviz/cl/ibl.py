@@ -80,6 +80,16 @@ def _gbuf(gb):
     return pos, nrm, ids
 
 
+# the pixel kernels stop at n_pix: pad the global size to a fixed local size, so a
+# pixel count with no good divisor (a prime) never gets local size 1 (10-20x slower on PoCL)
+_PIXEL_LOCAL = 64
+
+
+def _pixel_launch(n):
+    """(global size, local size) for the pixel kernels."""
+    return ((-(-max(n, 1) // _PIXEL_LOCAL)) * _PIXEL_LOCAL,), (_PIXEL_LOCAL,)
+
+
 def reference_cl(gb, table, model, data, *, seed: int, samples: int):
     """One batch of the Monte Carlo reference: mean of ``samples`` MIS pairs per pixel, (N, 3)."""
     prg = ibl_program(model)
@@ -88,7 +98,7 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int):
     host, ob = _out(n)
     H, W = data.env.shape[:2]
     get_kernel(prg, "reference_kernel")(
-        get_queue(), (max(n, 1),), None, _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        get_queue(), *_pixel_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
         _ro(gb.camera_position), _ro(table), _ro(data.env), np.int32(W), np.int32(H),
         _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond), np.int32(data.env_sampling),
         np.uint32(seed & 0xFFFFFFFF), np.int32(samples), ob)
@@ -103,7 +113,7 @@ def split_sum_cl(gb, table, model, data, brdf_table, *, irradiance: str = "map",
     host, ob = _out(n)
     ih, iw = data.irradiance.shape[:2]
     get_kernel(prg, "split_sum_kernel")(
-        get_queue(), (max(n, 1),), None, _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        get_queue(), *_pixel_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
         _ro(gb.camera_position), _ro(table), _ro(data.levels), _ro(data.level_info, np.int32),
         np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
         _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
