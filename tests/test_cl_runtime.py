@@ -47,3 +47,25 @@ def test_call_function_argument_checks():
     out = call_function("D_ggx", np.ones((2, 3)), 0.0, 0.5)   # broadcasting, shape kept
     assert out.shape == (2, 3) and out.dtype == np.float32
     assert call_function("D_ggx", [], [], []).shape == (0,)
+
+
+def test_every_launch_has_a_fixed_local_size():
+    """PoCL compiles a work-group function per kernel and local size it meets; a launch
+    that leaves the local size to the driver gets one chosen from its item count, so each
+    new count is a compile (~0.35 s; a cold suite met 433 local sizes of eval_brdf_kernel)
+    and a prime count gets local size 1. Every launch in pbrviz/cl passes one of the fixed
+    sizes of pbrviz.cl.program (linear_launch / grid_launch) or its own constant; only the
+    bench's device probes (microbench.py) time the driver's own choice."""
+    import re
+    from pathlib import Path
+
+    import pbrviz.cl
+
+    root = Path(pbrviz.cl.__file__).parent
+    driver_choice = re.compile(r"\(\s*(?:q|queue|get_queue\(\))\s*,\s*\([^()]*(?:\([^()]*\)[^()]*)*\)\s*,\s*None\b")
+    offenders = [f"{p.name}:{s.count(chr(10), 0, m.start()) + 1}"
+                 for p in sorted(root.glob("*.py")) if p.name != "microbench.py"
+                 for s in [p.read_text()] for m in driver_choice.finditer(s)]
+    assert not offenders, offenders
+    # the pattern does find a driver-chosen launch (microbench keeps them on purpose)
+    assert driver_choice.search((root / "microbench.py").read_text())

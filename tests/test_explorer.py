@@ -314,7 +314,7 @@ def test_roughness_sweep_launches_the_lobe_kernel_at_one_local_size(monkeypatch)
     cache, 40-step sweep: 14 kernel binaries compiled before, 0 after)."""
     import pyopencl as cl
 
-    from pbrviz.cl import lobe as cl_lobe
+    from pbrviz.cl import program as cl_program
 
     calls = []
     real = cl.Kernel.__call__
@@ -332,7 +332,7 @@ def test_roughness_sweep_launches_the_lobe_kernel_at_one_local_size(monkeypatch)
         ctl.update(("lobe",))
         sizes.add(ctl.results["lobe"].mesh.n_points)
     assert len(sizes) > 3                       # the grid did change size ...
-    L = cl_lobe.LOCAL_SIZE
+    L = cl_program.LOCAL_1D
     assert calls and all(loc == (L,) and g[0] % L == 0 for g, loc in calls), calls  # ... the launch did not
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..kernel_source import read_source
 from .device import get_context, get_queue
-from .program import build_program, get_kernel
+from .program import build_program, get_kernel, linear_launch
 
 __all__ = ["env_dir_to_uv_cl", "env_lookup_cl", "env_uv_to_dir_cl"]
 
@@ -51,7 +51,7 @@ def _run(name, out_cols, n, *args):
 
     out = np.empty((max(n, 1), out_cols), np.float32)
     ob = cl.Buffer(get_context(), cl.mem_flags.WRITE_ONLY, out.nbytes)
-    get_kernel(_prg(), name)(get_queue(), (max(n, 1),), None, *args, ob, np.int32(n))
+    get_kernel(_prg(), name)(get_queue(), *linear_launch(n), *args, ob, np.int32(n))
     cl.enqueue_copy(get_queue(), out, ob)
     return out[:n]
 

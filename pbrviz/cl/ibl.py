@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .device import get_context, get_queue
-from .program import build_program, get_kernel
+from .program import build_program, get_kernel, linear_launch
 
 __all__ = ["prefilter_level_cl", "irradiance_map_cl", "reference_cl", "split_sum_cl",
            "background_cl", "ibl_program"]
@@ -57,7 +57,7 @@ def prefilter_level_cl(mips_packed, mip_info, rows, alpha, samples):
     host, ob = _out(W * H)
     info = np.asarray(mip_info, np.int32)
     get_kernel(prg, "prefilter_kernel")(
-        get_queue(), (W * H,), None, _ro(mips_packed), _ro(info, np.int32), np.int32(len(info)),
+        get_queue(), *linear_launch(W * H), _ro(mips_packed), _ro(info, np.int32), np.int32(len(info)),
         _ro(_identity_frame()), np.int32(W), np.int32(H), np.float32(alpha), np.int32(samples), ob)
     return _read(host, ob, W * H).reshape(H, W, 3).copy()
 
@@ -68,7 +68,7 @@ def irradiance_map_cl(src, rows):
     W, H = 2 * int(rows), int(rows)
     host, ob = _out(W * H)
     get_kernel(prg, "irradiance_kernel")(
-        get_queue(), (W * H,), None, _ro(src), np.int32(src.shape[1]), np.int32(src.shape[0]),
+        get_queue(), *linear_launch(W * H), _ro(src), np.int32(src.shape[1]), np.int32(src.shape[0]),
         _ro(_identity_frame()), np.int32(W), np.int32(H), ob)
     return _read(host, ob, W * H).reshape(H, W, 3).copy()
 
@@ -80,16 +80,6 @@ def _gbuf(gb):
     return pos, nrm, ids
 
 
-# the pixel kernels stop at n_pix: pad the global size to a fixed local size, so a
-# pixel count with no good divisor (a prime) never gets local size 1 (10-20x slower on PoCL)
-_PIXEL_LOCAL = 64
-
-
-def _pixel_launch(n):
-    """(global size, local size) for the pixel kernels."""
-    return ((-(-max(n, 1) // _PIXEL_LOCAL)) * _PIXEL_LOCAL,), (_PIXEL_LOCAL,)
-
-
 def reference_cl(gb, table, model, data, *, seed: int, samples: int):
     """One batch of the Monte Carlo reference: mean of ``samples`` MIS pairs per pixel, (N, 3)."""
     prg = ibl_program(model)
@@ -98,7 +88,7 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int):
     host, ob = _out(n)
     H, W = data.env.shape[:2]
     get_kernel(prg, "reference_kernel")(
-        get_queue(), *_pixel_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
         _ro(gb.camera_position), _ro(table), _ro(data.env), np.int32(W), np.int32(H),
         _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond), np.int32(data.env_sampling),
         np.uint32(seed & 0xFFFFFFFF), np.int32(samples), ob)
@@ -113,7 +103,7 @@ def split_sum_cl(gb, table, model, data, brdf_table, *, irradiance: str = "map",
     host, ob = _out(n)
     ih, iw = data.irradiance.shape[:2]
     get_kernel(prg, "split_sum_kernel")(
-        get_queue(), *_pixel_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
         _ro(gb.camera_position), _ro(table), _ro(data.levels), _ro(data.level_info, np.int32),
         np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
         _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
@@ -129,6 +119,6 @@ def background_cl(mat_id, cam_row, data):
     host, ob = _out(Hh * Ww)
     H, W = data.env.shape[:2]
     get_kernel(prg, "background_kernel")(
-        get_queue(), (Hh * Ww,), None, _ro(ids, np.int32), np.int32(Ww), np.int32(Hh), _ro(cam_row),
+        get_queue(), *linear_launch(Hh * Ww), _ro(ids, np.int32), np.int32(Ww), np.int32(Hh), _ro(cam_row),
         _ro(data.env), np.int32(W), np.int32(H), _ro(data.frame), ob)
     return _read(host, ob, Hh * Ww)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .device import get_context, get_queue
-from .program import build_program, get_kernel
+from .program import build_program, get_kernel, linear_launch
 
 __all__ = ["eval_brdf_cl"]
 
@@ -43,7 +43,7 @@ def eval_brdf_cl(model, params, mat_id, wi, wo, *, options: tuple[str, ...] = ()
     b_m, b_id = cl.Buffer(ctx, ro, hostbuf=table), cl.Buffer(ctx, ro, hostbuf=ids)
     b_f = cl.Buffer(ctx, mf.WRITE_ONLY, f.nbytes)
     b_t = cl.Buffer(ctx, mf.WRITE_ONLY, terms.nbytes)
-    get_kernel(prg, "eval_brdf_kernel")(q, (n,), None, b_wi, b_wo, b_m, b_id, np.int32(n), b_f, b_t)
+    get_kernel(prg, "eval_brdf_kernel")(q, *linear_launch(n), b_wi, b_wo, b_m, b_id, np.int32(n), b_f, b_t)
     cl.enqueue_copy(q, f, b_f)
     cl.enqueue_copy(q, terms, b_t)
     return f, terms

@@ -5,17 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from .device import get_context, get_queue
-from .program import build_program
+from .program import build_program, linear_launch
 
 __all__ = ["lobe_cl", "LOBE_TERM_CODES"]
 
 _kernels: dict = {}  # program -> its lobe_kernel, retrieved once (pyopencl: retrieval is costly)
-
-#: Work-group size of every lobe launch; the global size is padded to a multiple of it
-#: (the kernel skips i >= n). Left to the driver, the local size follows the number of
-#: directions, and PoCL compiles the kernel anew for each new local size (20-100 ms: a
-#: roughness sweep in the explorer saw 19 sizes); a prime count would get local size 1.
-LOCAL_SIZE = 64
 
 #: pbrviz.lobes term name -> the -D LOBE_TERM value lobe.cl expects
 LOBE_TERM_CODES = {"D": "TERM_D", "G1": "TERM_G1", "G": "TERM_G", "F": "TERM_F", "f_r": "TERM_FR"}
@@ -48,8 +42,9 @@ def lobe_cl(model, params, term: str, wi, dirs, *, cosine: bool = False, log_sca
     knl = _kernels.get(prg)
     if knl is None:
         knl = _kernels[prg] = cl.Kernel(prg, "lobe_kernel")
-    padded = -(-n // LOCAL_SIZE) * LOCAL_SIZE
-    knl(q, (padded,), (LOCAL_SIZE,), b_d, np.int32(n), b_wi, b_m, np.int32(bool(cosine)),
+    # a fixed local size (pbrviz.cl.program.LOCAL_1D): a roughness sweep in the explorer
+    # changes the direction count, and each new local size would be a PoCL compile (20-100 ms)
+    knl(q, *linear_launch(n), b_d, np.int32(n), b_wi, b_m, np.int32(bool(cosine)),
         np.int32(bool(log_scale)), b_o)
     cl.enqueue_copy(q, out, b_o)
     return out

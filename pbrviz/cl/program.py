@@ -22,7 +22,7 @@ from ..kernel_source import device_functions, kernel_dir, read_source
 from .device import get_context, get_queue
 
 __all__ = ["build_program", "get_kernel", "call_function", "KernelBuildError", "build_stats",
-           "cache_dir", "inline_builtins"]
+           "cache_dir", "inline_builtins", "linear_launch", "grid_launch", "LOCAL_1D", "LOCAL_2D"]
 
 _lock = threading.Lock()
 _programs: dict = {}
@@ -150,6 +150,36 @@ def clear_program_cache() -> None:
 
 _kernels: dict = {}
 
+#: Every launch uses a fixed local size and a global size padded up to it (every kernel
+#: stops at its own count). PoCL compiles a work-group function per kernel and local
+#: size it meets, and with a local size left to it picks one from the global size: each
+#: new item count then costs a compile (~0.35 s; a cold test suite met 433 local sizes
+#: of eval_brdf_kernel alone), and a prime count gets local size 1 (10-20x slower).
+LOCAL_1D = 64
+#: the 2-D image launches (ray cast, fused frame): 8 x 4 work-items
+LOCAL_2D = (8, 4)
+
+
+def linear_launch(n: int, local: int = LOCAL_1D):
+    """(global, local) sizes of a 1-D launch over ``n`` items, the global size padded.
+
+    >>> linear_launch(100)
+    ((128,), (64,))
+    >>> linear_launch(0)            # an empty launch still has one work-group
+    ((64,), (64,))
+    """
+    return ((-(-max(int(n), 1) // local)) * local,), (local,)
+
+
+def grid_launch(width: int, height: int, local: tuple[int, int] = LOCAL_2D):
+    """(global, local) sizes of a 2-D launch over ``width`` x ``height`` pixels, padded.
+
+    >>> grid_launch(100, 30)
+    ((104, 32), (8, 4))
+    """
+    lx, ly = local
+    return ((-(-max(int(width), 1) // lx)) * lx, (-(-max(int(height), 1) // ly)) * ly), (lx, ly)
+
 
 def get_kernel(program, name: str):
     """The kernel ``name`` of a built program, made once and reused (making a
@@ -222,6 +252,6 @@ def call_function(name: str, *args, options: tuple[str, ...] = ()) -> np.ndarray
     mf = cl.mem_flags
     bufs = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=a) for a in flat]
     obuf = cl.Buffer(ctx, mf.WRITE_ONLY, out.nbytes)
-    get_kernel(prg, f"call_{name}")(q, (n,), None, *bufs, obuf, np.int32(n))
+    get_kernel(prg, f"call_{name}")(q, *linear_launch(n), *bufs, obuf, np.int32(n))
     cl.enqueue_copy(q, out, obuf)
     return out

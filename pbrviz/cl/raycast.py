@@ -16,7 +16,7 @@ import numpy as np
 from .device import get_context, get_queue
 from ..constants import BVH_TFAR_SCALE_F32
 from ..tiles import sphere_tiles
-from .program import build_program
+from .program import build_program, grid_launch, linear_launch
 
 __all__ = ["raycast_cl", "BVH_STACK_SIZE"]
 
@@ -117,14 +117,14 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
         t_list, t_count, t_max, t_x = tiles
     else:
         t_list, t_count, t_max, t_x = np.zeros(1, np.int32), np.zeros(1, np.int32), 1, 1
-    kern(q, (width, height), None,
-                f4(camera.position), f4(fwd), f4(right), f4(up),
-                np.float32(scale), np.int32(parallel), np.int32(width), np.int32(height),
-                np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
-                buf(geo.sphere_material, np.int32),
-                np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
-                nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d,
-                buf(t_list, np.int32), buf(t_count, np.int32), np.int32(t_max), np.int32(t_x))
+    kern(q, *grid_launch(width, height),
+         f4(camera.position), f4(fwd), f4(right), f4(up),
+         np.float32(scale), np.int32(parallel), np.int32(width), np.int32(height),
+         np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
+         buf(geo.sphere_material, np.int32),
+         np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
+         nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d,
+         buf(t_list, np.int32), buf(t_count, np.int32), np.int32(t_max), np.int32(t_x))
     cl.enqueue_copy(q, position, b_pos)
     cl.enqueue_copy(q, normal, b_nrm)
     cl.enqueue_copy(q, material, b_mat)
@@ -160,7 +160,7 @@ def shadow_rays_cl(geo, gb, lights, offset: float) -> np.ndarray:
     kern = _kernels.get(key)
     if kern is None:
         kern = _kernels[key] = cl.Kernel(prg, "shadow_rays")
-    kern(q, (n,), None, np.int32(n), buf(gb.position, np.float32), buf(gb.normal, np.float32),
+    kern(q, *linear_launch(n), np.int32(n), buf(gb.position, np.float32), buf(gb.normal, np.float32),
          buf(gb.material_id, np.int32), buf(lights, np.float32), np.int32(n_l), np.float32(offset),
          np.int32(len(geo.spheres)), buf(geo.spheres, np.float32),
          np.int32(len(geo.planes)), buf(geo.planes, np.float32), nodes, tris, b_vis)

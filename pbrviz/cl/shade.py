@@ -8,7 +8,7 @@ import numpy as np
 
 from .device import get_context, get_queue
 from ..tiles import TILE, tile_light_lists
-from .program import build_program, get_kernel
+from .program import build_program, get_kernel, linear_launch
 
 __all__ = ["shade_cl"]
 
@@ -44,7 +44,7 @@ def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, opti
     b_vis = cl.Buffer(ctx, ro, hostbuf=v)
     b_lin = cl.Buffer(ctx, mf.WRITE_ONLY, lin.nbytes)
     b_rgb = cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes)
-    get_kernel(prg, "shade_kernel")(q, (n,), None, buf(pos), buf(nrm), cl.Buffer(ctx, ro, hostbuf=ids), np.int32(n),
+    get_kernel(prg, "shade_kernel")(q, *linear_launch(n), buf(pos), buf(nrm), cl.Buffer(ctx, ro, hostbuf=ids), np.int32(n),
                      buf(frame), buf(lights), np.int32(len(lights)), buf(table), b_vis, b_lin, b_rgb)
     cl.enqueue_copy(q, lin, b_lin)
     cl.enqueue_copy(q, rgb8, b_rgb)
@@ -85,7 +85,7 @@ def tile_bounds_cl(position, material, tile: int = TILE):
     lo = np.empty((n_t, 3), np.float32)
     hi = np.empty((n_t, 3), np.float32)
     b_lo, b_hi = cl.Buffer(ctx, mf.WRITE_ONLY, lo.nbytes), cl.Buffer(ctx, mf.WRITE_ONLY, hi.nbytes)
-    get_kernel(prg, "tile_bounds")(q, (n_t,), None, cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=pos),
+    get_kernel(prg, "tile_bounds")(q, *linear_launch(n_t), cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=pos),
                                    cl.Buffer(ctx, mf.READ_ONLY | mf.USE_HOST_PTR, hostbuf=mat),
                                    np.int32(W), np.int32(H), np.int32(tw), np.int32(n_t), b_lo, b_hi)
     cl.enqueue_copy(q, lo, b_lo)
@@ -128,7 +128,7 @@ def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None =
     bufs = [cl.Buffer(ctx, mf.READ_ONLY | use, hostbuf=a) for a in (pos, mat, lights if lights.size else
                                                                     np.zeros(16, np.float32))]
     b_l, b_c = (cl.Buffer(ctx, mf.WRITE_ONLY | use, hostbuf=a) for a in (lists, counts))
-    get_kernel(prg, "tile_light_lists")(q, (n_t,), None, bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
+    get_kernel(prg, "tile_light_lists")(q, *linear_launch(n_t), bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
                                         np.int32(th), np.int32(two), bufs[2], np.int32(lights.size // 16),
                                         np.int32(n_l), b_l, b_c)
     for b, a in ((b_l, lists), (b_c, counts)):
@@ -211,11 +211,11 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     b_rgb = buf(rgb8, np.uint8, flags=mf.READ_WRITE)
     b_frame = buf(frame)
     if len(idle):
-        get_kernel(prg, "fill_background_kernel")(q, (len(idle),), None, buf(idle, np.int32),
+        get_kernel(prg, "fill_background_kernel")(q, *linear_launch(len(idle)), buf(idle, np.int32),
                                                    np.int32(len(idle)), b_frame, b_lin, b_rgb)
     if len(active):
         get_kernel(prg, "shade_wide_kernel")(
-            q, (len(active),), None, buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
+            q, *linear_launch(len(active)), buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
             buf(ids, np.int32), np.int32(W8), b_frame, buf(lights), np.int32(len(lights)), buf(table),
             buf(lists, np.int32), buf(counts, np.int32), np.int32(mx), b_lin, b_rgb)
     # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
