@@ -43,41 +43,30 @@ static PBRVIZ_FN void load_aos8(global const float* p, int i, float8* ox, float8
     *ox = x; *oy = y; *oz = z;
 }
 
-static PBRVIZ_FN void store_aos8(float8 x, float8 y, float8 z, global float* p, int i)
-{
-    float8 a = SHUF_F8(x, y, 0, 8, 0, 1, 9, 0, 2, 10);
-    a = SHUF_F8(a, z, 0, 1, 8, 3, 4, 9, 6, 7);
-    float8 b = SHUF_F8(x, y, 0, 3, 11, 0, 4, 12, 0, 5);
-    b = SHUF_F8(b, z, 10, 1, 2, 11, 4, 5, 12, 7);
-    float8 c = SHUF_F8(x, y, 13, 0, 6, 14, 0, 7, 15, 0);
-    c = SHUF_F8(c, z, 0, 13, 2, 3, 14, 5, 6, 15);
-    vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
-}
-
-static PBRVIZ_FN void store_aos8_u8(uchar8 x, uchar8 y, uchar8 z, global uchar* p, int i)
-{
-    uchar8 a = SHUF_U8(x, y, 0, 8, 0, 1, 9, 0, 2, 10);
-    a = SHUF_U8(a, z, 0, 1, 8, 3, 4, 9, 6, 7);
-    uchar8 b = SHUF_U8(x, y, 0, 3, 11, 0, 4, 12, 0, 5);
-    b = SHUF_U8(b, z, 10, 1, 2, 11, 4, 5, 12, 7);
-    uchar8 c = SHUF_U8(x, y, 13, 0, 6, 14, 0, 7, 15, 0);
-    c = SHUF_U8(c, z, 0, 13, 2, 3, 14, 5, 6, 15);
-    vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p);
-}
+/* 8 (x, y, z) -> 24 interleaved values at p + 24 i, for linear radiance
+ * (float) and 8-bit colour (uchar): one shuffle pattern, two element types */
+#define DEFINE_STORE_AOS8(NAME, T, T8, SHUF)                                   \
+    static PBRVIZ_FN void NAME(T8 x, T8 y, T8 z, global T* p, int i)          \
+    {                                                                          \
+        T8 a = SHUF(x, y, 0, 8, 0, 1, 9, 0, 2, 10);                            \
+        a = SHUF(a, z, 0, 1, 8, 3, 4, 9, 6, 7);                                \
+        T8 b = SHUF(x, y, 0, 3, 11, 0, 4, 12, 0, 5);                           \
+        b = SHUF(b, z, 10, 1, 2, 11, 4, 5, 12, 7);                             \
+        T8 c = SHUF(x, y, 13, 0, 6, 14, 0, 7, 15, 0);                          \
+        c = SHUF(c, z, 0, 13, 2, 3, 14, 5, 6, 15);                             \
+        vstore8(a, 3 * i, p); vstore8(b, 3 * i + 1, p); vstore8(c, 3 * i + 2, p); \
+    }
+DEFINE_STORE_AOS8(store_aos8, float, float8, SHUF_F8)
+DEFINE_STORE_AOS8(store_aos8_u8, uchar, uchar8, SHUF_U8)
 
 /* W pixels: one 8-pixel block (W = 8) or two (W = 16); j counts W-pixel groups */
 #if PBRVIZ_WIDTH == 8
 typedef uchar8 UCHARW;
-#define CONVERT_UCHARW convert_uchar_sat_rte
 static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
 {
     REAL3 v; load_aos8(p, j, &v.x, &v.y, &v.z); return v;
 }
-static PBRVIZ_FN void store_aos(REAL3 v, global float* p, int j) { store_aos8(v.x, v.y, v.z, p, j); }
-static PBRVIZ_FN void store_aos_u8(uchar8 x, uchar8 y, uchar8 z, global uchar* p, int j)
-{
-    store_aos8_u8(x, y, z, p, j);
-}
+#define STORE_AOS_W(STORE8, x, y, z, p, j) STORE8(x, y, z, p, j)
 static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar8(convert_char8(c)); }
 #else
 typedef uchar16 UCHARW;
@@ -88,18 +77,20 @@ static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
     load_aos8(p, 2 * j + 1, &x1, &y1, &z1);
     return r3((float16)(x0, x1), (float16)(y0, y1), (float16)(z0, z1));
 }
-static PBRVIZ_FN void store_aos(REAL3 v, global float* p, int j)
-{
-    store_aos8(v.x.lo, v.y.lo, v.z.lo, p, 2 * j);
-    store_aos8(v.x.hi, v.y.hi, v.z.hi, p, 2 * j + 1);
-}
-static PBRVIZ_FN void store_aos_u8(uchar16 x, uchar16 y, uchar16 z, global uchar* p, int j)
-{
-    store_aos8_u8(x.lo, y.lo, z.lo, p, 2 * j);
-    store_aos8_u8(x.hi, y.hi, z.hi, p, 2 * j + 1);
-}
+#define STORE_AOS_W(STORE8, x, y, z, p, j)                                     \
+    do {                                                                       \
+        STORE8((x).lo, (y).lo, (z).lo, p, 2 * (j));                            \
+        STORE8((x).hi, (y).hi, (z).hi, p, 2 * (j) + 1);                        \
+    } while (0)
 static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar16(convert_char16(c)); }
 #endif
+
+/* the W-pixel group j's linear radiance (float) and 8-bit colour (uchar) */
+static PBRVIZ_FN void store_aos(REAL3 v, global float* p, int j) { STORE_AOS_W(store_aos8, v.x, v.y, v.z, p, j); }
+static PBRVIZ_FN void store_aos_u8(UCHARW x, UCHARW y, UCHARW z, global uchar* p, int j)
+{
+    STORE_AOS_W(store_aos8_u8, x, y, z, p, j);
+}
 
 
 /* One work-item per W-pixel group that has a covered pixel: groups[g] is the

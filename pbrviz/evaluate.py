@@ -251,8 +251,7 @@ def _albedo_gauss(m, material, mu, n, backend):
     (the tail). dw_i = 4 (v.h) dw_h.
     """
     params = material_params(m, material)
-    a = float(params[4]) if m.kind == "microfacet" else \
-        float(np.sqrt(2.0 / (material.shininess + 2.0)))
+    a = float(params[4]) if m.kind == "microfacet" else phong_alpha(material.shininess)
     s = np.sqrt(max(1.0 - mu * mu, 0.0))
     x, w = np.polynomial.legendre.leggauss(n)
     x, w = 0.5 * (x + 1), 0.5 * w

@@ -51,8 +51,9 @@ import math
 import numpy as np
 
 from . import lobe_np
+from .brdf.compose import MAT
 from .evaluate import BACKENDS, normalize_directions
-from .models import Material, material_params, model as get_model
+from .models import Material, material_params, model as get_model, phong_alpha
 from ._pyvista import pyvista
 
 __all__ = ["TERMS", "SCALES", "incident_direction", "mirror_direction", "lobe_axes",
@@ -141,10 +142,10 @@ def _resolution(resolution) -> tuple[int, int]:
 
 
 def _lobe_width(m, params) -> float:
-    """Angular width (radians) of the model's specular lobe: alpha, or Phong's ~ sqrt(2/(n+2))."""
+    """Angular width (radians) of the model's specular lobe: alpha, or Phong's (models.phong_alpha)."""
     if m.kind == "microfacet":
-        return float(params[4])  # alpha_d after the min-roughness and ALPHA_MIN clamps
-    return math.sqrt(2.0 / (float(params[21]) + 2.0))  # shininess
+        return float(params[MAT["alpha_d"]])  # after the min-roughness and ALPHA_MIN clamps
+    return phong_alpha(params[MAT["shininess"]])
 
 
 def _graded_side(length: float, s0: float, smax: float, growth: float) -> np.ndarray:

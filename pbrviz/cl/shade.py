@@ -157,22 +157,22 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     mf = cl.mem_flags
     H, W = gb.shape
     vw = wide_width()
-    W8 = -(-W // vw) * vw
+    W_pad = -(-W // vw) * vw  # the row width padded to a multiple of the vector width (8 or 16)
     pos = np.asarray(gb.position, dtype=np.float32)
     nrm = np.asarray(gb.normal, dtype=np.float32)
     ids = np.asarray(gb.material_id, dtype=np.int32)
-    if W8 != W:  # pad each row with background so W-pixel groups never straddle rows
-        pos = np.pad(pos, ((0, 0), (0, W8 - W), (0, 0)))
-        nrm = np.pad(nrm, ((0, 0), (0, W8 - W), (0, 0)))
-        ids = np.pad(ids, ((0, 0), (0, W8 - W)), constant_values=-1)
+    if W_pad != W:  # pad each row with background so W-pixel groups never straddle rows
+        pos = np.pad(pos, ((0, 0), (0, W_pad - W), (0, 0)))
+        nrm = np.pad(nrm, ((0, 0), (0, W_pad - W), (0, 0)))
+        ids = np.pad(ids, ((0, 0), (0, W_pad - W)), constant_values=-1)
     pos, nrm, ids = (np.ascontiguousarray(a).reshape(-1) for a in (pos, nrm, ids))
-    n_pix = H * W8
+    n_pix = H * W_pad
     n_groups = n_pix // vw
     lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
     defines = dict(model.cl_defines())
     defines.update(display_defines)
     if defines.get("SHADOWS", "0") != "0":
-        raise ValueError("the 8-wide kernel has no shadows; use the per-pixel kernel")
+        raise ValueError("the wide kernel (8 or 16 pixels per work-item) has no shadows; use the per-pixel kernel")
     defines.pop("SHADOWS", None)
     defines["PBRVIZ_WIDTH"] = str(vw)
     if specialize and not cull:
@@ -183,7 +183,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         defines["CULL_LIGHTS"] = "1"
         mat2 = np.asarray(gb.material_id).reshape(H, W)
         # made on the device, over the kernel's tile grid (padded width)
-        lists, counts, mx = tile_light_lists_cl(gb.position, mat2, lights, tiles_x_out=-(-W8 // TILE))
+        lists, counts, mx = tile_light_lists_cl(gb.position, mat2, lights, tiles_x_out=-(-W_pad // TILE))
     else:
         lists, counts, mx = np.zeros(1, np.int32), np.zeros(1, np.int32), 1
     prg = build_program("shade_wide.cl", defines, tuple(options))
@@ -200,7 +200,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     covered = (ids.reshape(n_groups, vw) >= 0).any(axis=1)
     active = np.flatnonzero(covered).astype(np.int32)
     idle = np.flatnonzero(~covered).astype(np.int32)
-    if out is not None and W8 == W:
+    if out is not None and W_pad == W:
         lin, rgb8 = out
         if lin.shape != (n_pix, 3) or lin.dtype != np.float32 or rgb8.shape != (n_pix, 3) or rgb8.dtype != np.uint8:
             raise ValueError(f"out must be float32 and uint8 arrays of shape ({n_pix}, 3)")
@@ -216,7 +216,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     if len(active):
         get_kernel(prg, "shade_wide_kernel")(
             q, *linear_launch(len(active)), buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
-            buf(ids, np.int32), np.int32(W8), b_frame, buf(lights), np.int32(len(lights)), buf(table),
+            buf(ids, np.int32), np.int32(W_pad), b_frame, buf(lights), np.int32(len(lights)), buf(table),
             buf(lists, np.int32), buf(counts, np.int32), np.int32(mx), b_lin, b_rgb)
     # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
     for b, a in ((b_lin, lin), (b_rgb, rgb8)):
@@ -225,7 +225,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
             a[...] = view  # a device with its own memory: copy back
         view.base.release(q)
     q.finish()
-    if W8 != W:
-        lin = lin.reshape(H, W8, 3)[:, :W].reshape(-1, 3)
-        rgb8 = rgb8.reshape(H, W8, 3)[:, :W].reshape(-1, 3)
+    if W_pad != W:
+        lin = lin.reshape(H, W_pad, 3)[:, :W].reshape(-1, 3)
+        rgb8 = rgb8.reshape(H, W_pad, 3)[:, :W].reshape(-1, 3)
     return lin, rgb8

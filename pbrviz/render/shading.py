@@ -62,7 +62,7 @@ def frame_constants(scene: Scene, camera_position) -> np.ndarray:
 
 def display_defines(scene: Scene) -> dict[str, str]:
     d = scene.display
-    # no lights: nothing casts a shadow (and the 8-wide kernel, which has none, can run)
+    # no lights: nothing casts a shadow (and the wide kernel, which has none, can run)
     return {"SHADOWS": "1" if scene.shadows and scene.lights else "0",
             "TONEMAP": {"none": "TONEMAP_NONE", "reinhard": "TONEMAP_REINHARD",
                         "aces": "TONEMAP_ACES"}[d.tonemap],
