@@ -286,16 +286,24 @@ float3 sh9_irradiance(float3 n, global const float* sh, global const float* fram
 
 /* ---------------------------------------------------------------- the split sum */
 
-/* Bilinear (A, B) of the cell-centred table [mu][roughness][2], clamped at the edges. */
+/* Bilinear (A, B) of the BRDF table [mu][roughness][2] (size x size nodes): rows uniform in
+ * log((mu + c) / (mu_min + c)), c = WARP r^2, columns uniform in cbrt((r - r_min) / (1 - r_min)),
+ * mu and r clamped to the table (pbrviz/ibl/table.py: table_coords, the one layout rule).
+ * The one table read of every split-sum path (frame.cl includes this file). */
 float2 brdf_table_lookup(global const float* table, int size, float mu, float roughness)
 {
-    float x = clamp(mu * (float)size - 0.5f, 0.0f, (float)(size - 1));
-    float y = clamp(roughness * (float)size - 0.5f, 0.0f, (float)(size - 1));
+    float r = fmin(fmax(roughness, PBRVIZ_IBL_TABLE_R_MIN), 1.0f);   /* fmax: NaN -> the edge */
+    float m = fmin(fmax(mu, PBRVIZ_IBL_MU_MIN), 1.0f);
+    float c = PBRVIZ_IBL_TABLE_MU_WARP * r * r;
+    float n1 = (float)(size - 1);
+    float x = clamp(log((m + c) / (PBRVIZ_IBL_MU_MIN + c)) / log((1.0f + c) / (PBRVIZ_IBL_MU_MIN + c)) * n1,
+                    0.0f, n1);
+    float y = clamp(cbrt((r - PBRVIZ_IBL_TABLE_R_MIN) / (1.0f - PBRVIZ_IBL_TABLE_R_MIN)) * n1, 0.0f, n1);
     int i0 = min((int)x, size - 2), j0 = min((int)y, size - 2);
     float fx = x - (float)i0, fy = y - (float)j0;
     float2 a = vload2(i0 * size + j0, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0, table) * fx;
-    float2 c = vload2(i0 * size + j0 + 1, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0 + 1, table) * fx;
-    return a * (1.0f - fy) + c * fy;
+    float2 c2 = vload2(i0 * size + j0 + 1, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0 + 1, table) * fx;
+    return a * (1.0f - fy) + c2 * fy;
 }
 
 /* Prefiltered radiance toward R at roughness r: levels k = 0 .. n-1 hold r_k = k / (n - 1),
@@ -323,7 +331,7 @@ float3 ibl_split_sum(float3 N, float3 V, MaterialParams m, global const float* l
                      int table_size, global const float* irr, int irr_width, int irr_height,
                      global const float* sh, global const float* frame, int irr_mode, int ms)
 {
-    float NoV = clamp(dot(N, V), 1.0e-4f, 1.0f);  /* a silhouette pixel reads the table's edge */
+    float NoV = clamp(dot(N, V), PBRVIZ_IBL_MU_MIN, 1.0f);  /* a silhouette pixel reads the table's edge */
     float r = sqrt(m.alpha_d);
     float3 R = 2.0f * dot(N, V) * N - V;
     float2 ab = brdf_table_lookup(table, table_size, NoV, r);

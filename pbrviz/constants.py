@@ -74,6 +74,19 @@ BVH_TFAR_SCALE_F64 = 1.0 + 2.0 * (3 * 2.0 ** -53 / (1.0 - 3 * 2.0 ** -53))
 #: 1/E is held, so the lobe (~0 there) times it stays finite.
 MS_E_MIN = 1.0e-4
 
+#: The split sum clamps mu = n.v from below (a silhouette pixel, n.v <= 0 in
+#: float32, reads the table's edge) and the BRDF table's first mu row sits there.
+IBL_MU_MIN = 1.0e-4
+
+#: The BRDF table's first roughness column: r = sqrt(ALPHA_MIN), below which
+#: alpha is clamped, so the table is flat there and has no kink inside.
+IBL_TABLE_R_MIN = math.sqrt(ALPHA_MIN)
+
+#: The BRDF table's mu rows are uniform in log((mu + c) / (IBL_MU_MIN + c)),
+#: c = IBL_TABLE_MU_WARP r^2: rows follow G's drop near mu ~ alpha = r^2 at every
+#: roughness (measured, pbrviz/ibl/table.py: max error 5.4e-4 at 0.05; 8.9e-4 at 0.1).
+IBL_TABLE_MU_WARP = 0.05
+
 #: Kulla-Conty and the layered diffuse divide by 1 - E_avg (1 - Es_avg), which
 #: goes to 0 for a perfect mirror; their numerators vanish faster (1 - E)^2,
 #: so the host clamps the denominator here (float64, material row).
@@ -119,6 +132,6 @@ def cl_defines() -> dict[str, str]:
     names = [
         "ALPHA_MIN", "FILAMENT_MIN_ROUGHNESS", "FILAMENT_MIN_NOV", "SEED_SPEC_EPS",
         "SEED_D_DENOM_MIN", "VTK_DOT_MIN", "VTK_D_DENOM_MIN", "COS_DIV_MIN", "LEN2_MIN",
-        "POINT_LIGHT_MIN_DIST2", "MS_E_MIN",
+        "POINT_LIGHT_MIN_DIST2", "MS_E_MIN", "IBL_MU_MIN", "IBL_TABLE_R_MIN", "IBL_TABLE_MU_WARP",
     ]
     return {f"PBRVIZ_{n}": f"{globals()[n]:.8e}f" for n in names}

@@ -111,12 +111,65 @@ def test_table_at_f0_one_is_the_directional_albedo():
     E = pbrviz.directional_albedo(m.replace(F="one", diffuse="none"), white, mus, samples=16384)
     AB = np.array([brdf_table_entry(mu, 0.5, m) for mu in mus])
     assert np.all(np.abs(AB.sum(1) - E.E[:, 0]) <= E.error[:, 0] + 1e-6), (AB.sum(1), E.E[:, 0], E.error)
-    # the interpolated table (32 x 32, cell centres) stays within 1e-3 of the exact entries
-    T = brdf_table("learnopengl", size=32)
-    rng = np.random.default_rng(3)
-    pts = rng.uniform([0.2, 0.05], [1.0, 1.0], (40, 2))
-    exact = np.array([sum(brdf_table_entry(a, b, "learnopengl")) for a, b in pts])
-    assert np.max(np.abs(table_lookup(T, pts[:, 0], pts[:, 1]).sum(-1) - exact)) <= 1e-3
+
+
+def _kernel_r(m, roughness):
+    """The table coordinate the split sum reads for a material roughness: sqrt(alpha_d)."""
+    return np.sqrt(material_params(m, Material(roughness=float(roughness)))[compose.MAT["alpha_d"]])
+
+
+@pytest.mark.parametrize("model", ["learnopengl", "filament",
+                                   pytest.param("vtk", marks=pytest.mark.slow),
+                                   pytest.param("exact", marks=pytest.mark.slow)])
+def test_table_interpolation_everywhere(model):
+    """The default table, read as the kernels read it, is within 1e-3 of A and B (and of
+    E = A + B) off its nodes over mu in [IBL_MU_MIN, 1] x r in [0, 1] (the split sum clamps
+    mu there). The off-node values are the table's own h-space quadrature (its entries are
+    checked above against the separate l-space rule to 1e-5, so this measures interpolation
+    only). Measured max |A + B error|: learnopengl 5.4e-4, filament 5.2e-4 (table.py)."""
+    from pbrviz.ibl.table import _NODES, _column, _row
+
+    m = table_model(model)
+    T = brdf_table(model)
+    rng = np.random.default_rng(7)
+    # near-mirror rows (G's drop at mu ~ r^2), Filament's floor 0.045, the edges, and random
+    rs = np.concatenate([[0.0, 0.005, 0.01, 0.02, 0.035, 0.045, 0.06, 0.1, 0.5, 1.0], rng.uniform(0, 1, 4)])
+    mus = np.unique(np.concatenate([np.geomspace(1e-4, 1.0, 40), rng.uniform(1e-4, 1.0, 12)]))
+    worst = 0.0
+    for r in rs:
+        A, B = _column(mus, _row(m, r), m, _NODES)
+        got = table_lookup(T, mus, _kernel_r(m, r))
+        err = max(np.max(np.abs(got.sum(-1) - (A + B))), np.max(np.abs(got[:, 0] - A)),
+                  np.max(np.abs(got[:, 1] - B)))
+        worst = max(worst, err)
+        if model == "vtk" and r < 0.01:   # vtk's G takes r itself; the split sum indexes by alpha
+            continue
+        assert err <= 1e-3, (model, r, err)
+    assert worst > 1e-6   # off the nodes: interpolation is measured, not the nodes themselves
+
+
+@pytest.mark.parametrize("variant", ["filament", pytest.param("vtk", marks=pytest.mark.slow),
+                                     pytest.param("exact", marks=pytest.mark.slow)])
+def test_table_lookup_is_the_energy_issue_albedo_everywhere(variant):
+    """The default table's A + B at F0 = 1, read as the kernels read it, against the E(mu)
+    nodes of the energy-compensation tables (data/ms_albedo.npz, directional_albedo's
+    Gauss-Legendre rule: an independent quadrature of the same G) at every node with
+    mu >= IBL_MU_MIN: within 1e-3 + their stated error."""
+    from pbrviz.brdf.multiscatter import albedo_table
+    from pbrviz.constants import IBL_MU_MIN
+
+    t = albedo_table(variant)
+    m = table_model(variant)
+    T = brdf_table(variant)
+    mu = np.clip(t.mu, IBL_MU_MIN, 1.0)
+    for j, r in enumerate(t.r):
+        if variant == "vtk" and r < 0.01:   # vtk's G takes r itself; the split sum indexes by alpha
+            continue
+        if r < m.min_roughness:             # the energy table holds the clamped lobe there too
+            continue
+        got = table_lookup(T, mu, _kernel_r(m, r)).sum(-1)
+        err = np.abs(got - t.E[:, j])
+        assert np.all(err <= 1e-3 + 2 * t.error[:, j]), (variant, r, mu[np.argmax(err)], err.max())
 
 
 def test_table_twin_lookup():

@@ -73,14 +73,15 @@ def fig_ibl_table(out: Path, *, size: int = 384) -> Figure:
 
     from ..ibl.envmap import Environment
     from ..ibl.precompute import prepare
-    from ..ibl.table import brdf_table
+    from ..ibl.table import TABLE_SIZE, brdf_table, table_lookup
 
-    n = 64 if size >= 128 else 16
+    n = TABLE_SIZE if size >= 128 else 16
     models = ("learnopengl", "filament", "vtk")
     fig = MplFigure(figsize=(12, 9.5), dpi=100, layout="constrained")
     axs = fig.subplots(4, 3)
     for i, name in enumerate(models):
-        T = brdf_table(name, size=n)
+        g = (np.arange(128) + 0.5) / 128     # the table read on a uniform (mu, r) grid
+        T = table_lookup(brdf_table(name, size=n), g[:, None], g[None, :])
         for j, (img, lab) in enumerate(((T[..., 0], "A (scale of F0)"), (T[..., 1], "B (bias)"),
                                        (T.sum(-1), "A + B = E(μ) at F0 = 1"))):
             im = axs[j, i].imshow(img.T, origin="lower", extent=(0, 1, 0, 1), cmap="inferno",
@@ -104,7 +105,8 @@ def fig_ibl_table(out: Path, *, size: int = 384) -> Figure:
     ax.set_title("studio map prefiltered by GGX, roughness " + ", ".join(
         f"{k / (d.n_levels - 1):.1f}" for k in range(d.n_levels)) + " (level 0 is the mirror)", fontsize=9)
     ax.axis("off")
-    caption = (f"The split-sum BRDF table ({n} x {n}, cell centres, float64 quadrature over the half "
+    caption = (f"The split-sum BRDF table ({n} x {n} nodes, log-warped in μ, shown read on a uniform grid; "
+               "float64 quadrature over the half "
                "vector) of learnopengl (Schlick-GGX k = r²/2), filament (height-correlated Smith) and "
                "vtk (its own G with α = r): A, B and A + B, the white-furnace albedo E(μ). Bottom: "
                "the studio environment's prefiltered levels.")

@@ -23,8 +23,9 @@ import numpy as np
 from ..brdf import compose
 from ..brdf.geometry import G1_smith_ggx
 from ..brdf.ndf import D_ggx
-from ..constants import INV_PI, PI
+from ..constants import IBL_MU_MIN, INV_PI, PI
 from .envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
+from .table import table_lookup
 
 __all__ = ["pcg_hash", "rand_u01", "radical_inverse2", "sample_ggx_vndf", "pdf_ggx_vndf",
            "brdf_strategy_pdf", "env_sample", "env_pdf", "ibl_reference_estimate",
@@ -319,17 +320,10 @@ def sh9_irradiance(n, sh, frame):
 # ------------------------------------------------------------------ the split sum
 
 def brdf_table_lookup(table, size, mu, roughness):
-    """Bilinear (A, B) (..., 2) of the cell-centred table, clamped at the edges."""
+    """Bilinear (A, B) (..., 2) of the BRDF table at (mu, roughness): the layout of
+    :func:`pbrviz.ibl.table.table_lookup` (one rule, used here)."""
     n = int(size)
-    T = _f(table).reshape(n, n, 2)
-    x = np.clip(_f(mu) * n - 0.5, 0.0, n - 1)
-    y = np.clip(_f(roughness) * n - 0.5, 0.0, n - 1)
-    i0 = np.minimum(x.astype(int), n - 2)
-    j0 = np.minimum(y.astype(int), n - 2)
-    fx, fy = (x - i0)[..., None], (y - j0)[..., None]
-    a = T[i0, j0] * (1 - fx) + T[i0 + 1, j0] * fx
-    c = T[i0, j0 + 1] * (1 - fx) + T[i0 + 1, j0 + 1] * fx
-    return a * (1 - fy) + c * fy
+    return table_lookup(_f(table).reshape(n, n, 2), mu, roughness)
 
 
 def prefiltered_lookup(levels, level_info, n_levels, frame, R, roughness):
@@ -359,7 +353,7 @@ def ibl_split_sum(N, V, params, levels, level_info, n_levels, table, table_size,
     """Split-sum radiance (..., 3) toward V (kernels/ibl.cl ibl_split_sum, branch for branch)."""
     N, V, p = _f(N), _f(V), _f(params)
     M = compose.MAT
-    NoV = np.clip(_dot(N, V), 1e-4, 1.0)
+    NoV = np.clip(_dot(N, V), IBL_MU_MIN, 1.0)
     r = np.sqrt(p[..., M["alpha_d"]])
     R = 2.0 * _dot(N, V)[..., None] * N - V
     ab = brdf_table_lookup(table, table_size, NoV, r)

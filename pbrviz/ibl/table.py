@@ -22,8 +22,32 @@ and from the first break; the square-root ends of phi* are substituted
 away. 16 x 16 nodes per panel give A and B to ~1e-8 (tests/test_ibl.py
 checks them against a separate quadrature over l through pbrviz's eval_model).
 
-The table is sampled at cell centres mu_i = (i + 0.5) / N, r_j = (j + 0.5) / N
-(LearnOpenGL's layout) and read bilinearly, clamped at the edges.
+Layout (:func:`table_coords`, one rule for building and reading; the kernel's
+``brdf_table_lookup`` is the same arithmetic): an N x N grid of nodes, bilinear
+between them, no cell centres and no clamping region at the edges.
+
+* roughness: column j at y_j = j / (N - 1), r_j = r_min + (1 - r_min) y_j^3,
+  r_min = ``IBL_TABLE_R_MIN`` = sqrt(ALPHA_MIN) (alpha is clamped below it, so
+  the table is flat there); the cube root gives small roughness many columns.
+* mu: row i at x_i = i / (N - 1), uniform in log((mu + c) / (mu_min + c)),
+  c = ``IBL_TABLE_MU_WARP`` r^2, mu_min = ``IBL_MU_MIN`` (the split sum's clamp).
+  Near-mirror G drops from ~1 to ~0.6 around mu ~ alpha = r^2 (below mu = 1e-3
+  for r < 0.03): the warp follows that drop at every roughness, so rows are
+  dense where it is, and the column-to-column interpolation sees the drop at
+  the same x.
+
+Columns below the model's roughness floor (Filament's 0.045) hold the unclamped
+lobe, so the table has no kink between nodes; renders read r = sqrt(alpha_d), at
+or above the floor. (For ``vtk``, whose G takes the roughness itself, a material
+below r = 0.01 reads G at 0.01: the split sum indexes by alpha.)
+
+Measured (``test_table_interpolation_everywhere`` in tests/test_ibl.py: max
+|lookup - quadrature| of A + B over mu in [1e-4, 1] x r in [0, 1], N = 80):
+learnopengl 5.4e-4, filament 5.2e-4; A and B each <= 8e-4. The previous layout
+(cell centres uniform in mu and r, N = 64) was 0.36 near mu = 1e-4, 2.5e-3 at
+mu = 0.05 and 8.5e-3 at r > 1 - 1/(2N) (its clamped edge). Sizes: N = 64 gives
+~1e-3, 96 ~4e-4. 80 x 80 x 2 float32 is 51 KB; one model's table takes ~10 s on
+one core, once (cached on disk by content hash).
 
 Examples
 --------
@@ -37,15 +61,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..brdf import compose
-from ..constants import ALPHA_MIN
+from ..constants import ALPHA_MIN, IBL_MU_MIN, IBL_TABLE_MU_WARP, IBL_TABLE_R_MIN
 from ..models import BRDFModel, Material, material_params, model as get_model
 from .cache import cached
 
-__all__ = ["table_model", "brdf_table_entry", "brdf_table", "table_lookup", "TABLE_SIZE"]
+__all__ = ["table_model", "brdf_table_entry", "brdf_table", "table_coords", "table_nodes", "table_lookup",
+           "TABLE_SIZE"]
 
-#: default table size N x N (mu by roughness)
-TABLE_SIZE = 64
+#: default table size N x N (mu by roughness): max interpolation error ~5e-4 (~1e-3 at 64)
+TABLE_SIZE = 80
 _NODES = 16
+_TABLE_NODES = _NODES
 
 
 def table_model(model) -> BRDFModel:
@@ -202,29 +228,79 @@ def brdf_table(model, *, size: int = TABLE_SIZE, use_cache: bool = True) -> np.n
     size = int(size)
     if not 2 <= size <= 1024:
         raise ValueError(f"table size must be in [2, 1024], got {size}")
-    centres = (np.arange(size) + 0.5) / size
+    mus, rs = table_nodes(size)
+    # columns below the model's roughness floor hold the unclamped lobe: the table stays
+    # smooth in r (no kink between nodes); renders read only r >= the floor (sqrt(alpha_d))
+    mc = m.replace(min_roughness=0.0) if m.min_roughness > 0 else m
 
     def compute():
         T = np.zeros((size, size, 2))
-        for j, r in enumerate(centres):
-            A, B = _column(centres, _row(m, r), m, _NODES)
+        for j, r in enumerate(rs):
+            A, B = _column(mus[:, j], _row(mc, r), mc, _TABLE_NODES)
             T[:, j, 0], T[:, j, 1] = A, B
         return {"table": T}
 
     key = {k: getattr(m, k) for k in ("kind", "D", "G", "F", "alpha_g", "denominator",
                                        "min_roughness")}
-    key.update(size=size, nodes=_NODES)
+    key.update(size=size, nodes=_TABLE_NODES, layout="nodes: log-warped mu, cube-root r",
+               mu_min=IBL_MU_MIN, r_min=IBL_TABLE_R_MIN, warp=IBL_TABLE_MU_WARP)
     return cached("brdf-table", key, (), compute, use_cache=use_cache)["table"]
 
 
+def table_coords(mu, roughness, size):
+    """Fractional node coordinates (x, y) in [0, size - 1] of (mu, roughness) in the table.
+
+    The layout of the module docstring; mu is clamped to [IBL_MU_MIN, 1] and r
+    to [IBL_TABLE_R_MIN, 1] (NaN reads the first node).
+
+    Examples
+    --------
+    >>> x, y = table_coords([1e-4, 1.0], [0.0, 1.0], 80)
+    >>> x.tolist(), y.tolist()
+    ([0.0, 79.0], [0.0, 79.0])
+    """
+    n = int(size)
+    r = np.fmin(np.fmax(np.asarray(roughness, dtype=np.float64), IBL_TABLE_R_MIN), 1.0)
+    mu = np.fmin(np.fmax(np.asarray(mu, dtype=np.float64), IBL_MU_MIN), 1.0)
+    c = IBL_TABLE_MU_WARP * r * r
+    x = np.log((mu + c) / (IBL_MU_MIN + c)) / np.log((1.0 + c) / (IBL_MU_MIN + c))
+    y = np.cbrt((r - IBL_TABLE_R_MIN) / (1.0 - IBL_TABLE_R_MIN))
+    return np.clip(x * (n - 1), 0.0, n - 1), np.clip(y * (n - 1), 0.0, n - 1)
+
+
+def table_nodes(size):
+    """The table's nodes: mu (size, size) [row i, column j] and roughness (size,) per column.
+
+    Examples
+    --------
+    >>> mus, rs = table_nodes(8)
+    >>> float(mus[0, 3]), float(mus[-1, 3]), float(rs[0]), float(rs[-1])
+    (0.0001, 1.0, 0.01, 1.0)
+    """
+    n = int(size)
+    t = np.arange(n) / (n - 1)
+    rs = IBL_TABLE_R_MIN + (1.0 - IBL_TABLE_R_MIN) * t**3
+    c = IBL_TABLE_MU_WARP * rs * rs
+    L = np.log((1.0 + c) / (IBL_MU_MIN + c))
+    mus = (IBL_MU_MIN + c)[None, :] * np.exp(t[:, None] * L[None, :]) - c[None, :]
+    mus[0], mus[-1] = IBL_MU_MIN, 1.0    # exact ends (the formula rounds there)
+    return mus, rs
+
+
 def table_lookup(table, mu, roughness):
-    """Bilinear (A, B) (..., 2) of a cell-centred table at (mu, roughness), clamped at the edges."""
+    """Bilinear (A, B) (..., 2) of a table at (mu, roughness) (:func:`table_coords`).
+
+    Examples
+    --------
+    >>> T = brdf_table("learnopengl", size=8)
+    >>> bool(np.allclose(table_lookup(T, 1.0, 1.0), T[-1, -1]))
+    True
+    """
     T = np.asarray(table, dtype=np.float64)
-    n_mu, n_r = T.shape[:2]
-    x = np.clip(np.asarray(mu, dtype=np.float64) * n_mu - 0.5, 0.0, n_mu - 1)
-    y = np.clip(np.asarray(roughness, dtype=np.float64) * n_r - 0.5, 0.0, n_r - 1)
-    i0 = np.minimum(np.floor(x).astype(int), n_mu - 2) if n_mu > 1 else np.zeros_like(x, int)
-    j0 = np.minimum(np.floor(y).astype(int), n_r - 2) if n_r > 1 else np.zeros_like(y, int)
+    n = T.shape[0]
+    x, y = table_coords(mu, roughness, n)
+    i0 = np.minimum(np.floor(x).astype(int), n - 2)
+    j0 = np.minimum(np.floor(y).astype(int), n - 2)
     fx = (x - i0)[..., None]
     fy = (y - j0)[..., None]
     a = T[i0, j0] * (1 - fx) + T[i0 + 1, j0] * fx
