@@ -248,6 +248,47 @@ def _guards():
                            max_rel_change=worst, where=at,
                            at_limit=f"binds at {n_low} table entries (E < 1e-4: learnopengl at mu -> 0), "
                                     "where the lobe itself is ~0")
+    # IBL_MU_MIN / IBL_TABLE_R_MIN / IBL_TABLE_MU_WARP: the split-sum table's clamps and layout
+    from ..ibl import table as ibl_table
+
+    worst, at = 0.0, {}
+    for r in (0.1, 0.5, 1.0):
+        e0 = sum(ibl_table.brdf_table_entry(constants.IBL_MU_MIN, r, "learnopengl"))
+        for mu in (1e-7, 1e-6, 1e-5):
+            ch = abs(e0 / sum(ibl_table.brdf_table_entry(mu, r, "learnopengl")) - 1.0)
+            if ch >= worst:
+                worst, at = float(ch), dict(model="learnopengl", mu=mu, roughness=r)
+    out["IBL_MU_MIN"] = dict(value=constants.IBL_MU_MIN,
+                             compares="split-sum E = A + B at max(mu, 1e-4) vs at mu (table entries)",
+                             max_rel_change=worst, where=at,
+                             at_limit="mu < 1e-4 (silhouette pixels) reads the table's first row")
+    worst, at = 0.0, {}
+    for name in ("learnopengl", "vtk"):
+        for r in (0.0, 0.005):
+            for mu in (0.01, 0.1, 0.5):
+                ch = abs(sum(ibl_table.brdf_table_entry(mu, constants.IBL_TABLE_R_MIN, name))
+                         / sum(ibl_table.brdf_table_entry(mu, r, name)) - 1.0)
+                if ch >= worst:
+                    worst, at = float(ch), dict(model=name, mu=mu, roughness=r)
+    out["IBL_TABLE_R_MIN"] = dict(value=constants.IBL_TABLE_R_MIN,
+                                  compares="E = A + B at r = sqrt(ALPHA_MIN) vs at r (table entries)",
+                                  max_rel_change=worst, where=at,
+                                  at_limit="0 where alpha is clamped (every model's D); vtk's G takes r itself, "
+                                           "so a vtk material below r = 0.01 reads G at 0.01")
+    T = ibl_table.brdf_table("learnopengl")
+    m = ibl_table.table_model("learnopengl")
+    mus = np.geomspace(1e-4, 1.0, 30)
+    worst, at = 0.0, {}
+    for r in (0.02, 0.035, 0.3, 1.0):
+        A, B = ibl_table._column(mus, ibl_table._row(m, r), m, ibl_table._NODES)
+        err = np.abs(ibl_table.table_lookup(T, mus, r).sum(-1) - (A + B))
+        if err.max() >= worst:
+            worst, at = float(err.max()), dict(model="learnopengl", mu=float(mus[np.argmax(err)]), roughness=r)
+    out["IBL_TABLE_MU_WARP"] = dict(value=constants.IBL_TABLE_MU_WARP,
+                                    compares="absolute error of the interpolated table's A + B vs its quadrature "
+                                             f"(a layout parameter, not a guard; N = {T.shape[0]})",
+                                    max_rel_change=worst, where=at,
+                                    at_limit="the table's rows follow G's drop at mu ~ r^2; bound 1e-3 (tests)")
     for name in constants.cl_defines():  # a guard added later without a comparison here: say so
         name = name.removeprefix("PBRVIZ_")
         if name not in out:
