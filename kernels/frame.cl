@@ -12,8 +12,10 @@
  * the host uses this kernel only with PBRVIZ_INLINE_BUILTINS=1.
  *
  * Primitives: analytic spheres (per-16x16-tile sphere lists when there are
- * many, SPHERE_TILES) with the float64 refinement of raycast.cl, and planes.
- * Meshes and shadows take the G-buffer path (pbrviz/cl/frame.py decides).
+ * many, SPHERE_TILES) with the float64 refinement of raycast.cl, planes, and
+ * meshes through the BVH (HAS_MESH: bvh_packet.h, a packet traversal, and
+ * raycast.cl's mesh_surface per hit lane). Shadows take the G-buffer path
+ * (pbrviz/cl/frame.py decides).
  * New per-pixel lighting terms belong in shade_point (shade.cl): both paths
  * call it.
  *
@@ -23,11 +25,9 @@
 #if PBRVIZ_WIDTH != 8 && PBRVIZ_WIDTH != 16
 #error "frame.cl is compiled with -DPBRVIZ_WIDTH=8 or 16"
 #endif
-#if defined(HAS_MESH) && HAS_MESH
-#error "meshes use the G-buffer path (raycast.cl + shade_wide.cl)"
-#endif
 #include "shade_wide.cl"
 #include "raycast.cl"
+#include "bvh_packet.h"          /* meshes: the W rays traverse the BVH together */
 
 #if PBRVIZ_WIDTH == 8
 #define AS_RINT as_int8
@@ -199,6 +199,8 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                            float cam_scale, int parallel, int width, int height, int groups_x,
                            int n_spheres, global const float4* spheres, global const int* sphere_mat,
                            int n_planes, global const float4* planes, global const int* plane_mat,
+                           global const float4* nodes, global const float4* tris,
+                           global const float* tri_normals, global const int* tri_mat,
                            global const CAM_D_TYPE* cam_d,
                            global const int* tile_spheres, global const int* tile_scount,
                            int max_spheres, int tiles_x,
@@ -258,6 +260,9 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
         kind = select(kind, (RINT)(2), closer);
         index = select(index, (RINT)(k), closer);
     }
+#endif
+#if HAS_MESH
+    trace_bvh_packet(ro, rd, nodes, tris, &t_best, &kind, &index);   /* kind 3: a triangle */
 #endif
     kind = select(kind, (RINT)(0), icol >= width);   /* row padding is background */
 
@@ -327,6 +332,10 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
 #endif
     /* two-sided, as face_camera: turned toward the camera */
     REAL3 n = r3_where(vdot(ng, rd) > 0.0f, r3_neg(ng), ng);
+#if HAS_MESH
+    if (any(kind == 3))
+        mesh_lanes(kind == 3, index, ro, rd, x, y, parallel, cam_d, tris, tri_normals, tri_mat, &pos, &n, &mat);
+#endif
     pos = r3_where(hit, pos, r3_splat(0.0f));
     n = r3_where(hit, n, r3_splat(0.0f));
 

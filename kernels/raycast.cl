@@ -244,7 +244,9 @@ static int trace_bvh(float3 ro, float3 rd, global const float4* nodes,
             for (int k = first; k < first + count; ++k) {
                 float3 r = intersect_triangle_sheared(ro, kz, flip, S, tris[3 * k].xyz,
                                                       tris[3 * k + 1].xyz, tris[3 * k + 2].xyz);
-                if (r.x < *t_best) { *t_best = r.x; *hu = r.y; *hv = r.z; hit = k; }
+                /* ties go to the lower index: the result does not depend on the
+                 * visiting order (frame.cl's packet traversal gives the same) */
+                if (r.x < *t_best || (r.x == *t_best && k < hit)) { *t_best = r.x; *hu = r.y; *hv = r.z; hit = k; }
             }
         } else {
             int c0 = first, c1 = first + 1;
@@ -357,6 +359,51 @@ static int triangle_hit_f64(double3 ro, double3 rd, double3 v0, double3 v1, doub
 }
 #endif
 
+#if HAS_MESH
+/* The surface at a triangle hit (kind 3 of the raycast kernel, and the mesh
+ * lanes of frame.cl): *pos (ro + t rd on entry; replaced by the float64
+ * point where the device refines), the shading normal *n, the geometric
+ * normal *ng and the material; face_camera is the caller's. hu, hv: the
+ * float32 barycentrics of triangle `index` (BVH order). */
+static void mesh_surface(int index, float hu, float hv, float x, float y, int parallel,
+                         global const CAM_D_TYPE* cam_d, global const float4* tris,
+                         global const float* tri_normals, global const int* tri_mat,
+                         float3* pos_io, float3* n_out, float3* ng_out, int* mat_out)
+{
+    float3 pos = *pos_io, n, ng;
+    float3 v0 = tris[3 * index].xyz;
+    float3 c = cross(tris[3 * index + 1].xyz - v0, tris[3 * index + 2].xyz - v0);
+    float l2 = dot(c, c);
+#if PBRVIZ_FP64
+    {
+        double td, ud, vd;
+        double3 dro = ray_org_f64(cam_d, parallel, x, y), drd = ray_dir_f64(cam_d, parallel, x, y);
+        if (triangle_hit_f64(dro, drd, convert_double3(v0), convert_double3(tris[3 * index + 1].xyz),
+                             convert_double3(tris[3 * index + 2].xyz), &td, &ud, &vd)) {
+            pos = convert_float3(dro + td * drd);
+            double3 dn = (1.0 - ud - vd) * convert_double3(vload3(3 * index, tri_normals))
+                       + ud * convert_double3(vload3(3 * index + 1, tri_normals))
+                       + vd * convert_double3(vload3(3 * index + 2, tri_normals));
+            double dl2 = dot(dn, dn);
+            /* as interpolate_normal: the zero vector when the vertex normals cancel */
+            n = dl2 > (double)PBRVIZ_LEN2_MIN ? convert_float3(dn / sqrt(dl2)) : (float3)(0.0f);
+        }
+        else
+            n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
+                                   vload3(3 * index + 2, tri_normals), hu, hv);
+    }
+#else
+    n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
+                           vload3(3 * index + 2, tri_normals), hu, hv);
+#endif
+    /* a (near-)degenerate triangle has no geometric normal: use the shading one,
+     * and the geometric one when the vertex normals cancel */
+    ng = l2 > PBRVIZ_LEN2_MIN ? c * rsqrt(l2) : n;
+    if (dot(n, n) == 0.0f) n = ng;
+    *pos_io = pos; *n_out = n; *ng_out = ng; *mat_out = tri_mat[index];
+}
+#endif
+
 /* ---- entry point -------------------------------------------------------- */
 
 /* Buffers a configuration does not use are 1-element dummies.
@@ -452,38 +499,8 @@ __kernel void raycast(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 c
         if (kind == 2) { ng = planes[3 * index + 1].xyz; n = ng; mat = plane_mat[index]; }
 #endif
 #if HAS_MESH
-        if (kind == 3) {
-            float3 v0 = tris[3 * index].xyz;
-            float3 c = cross(tris[3 * index + 1].xyz - v0, tris[3 * index + 2].xyz - v0);
-            float l2 = dot(c, c);
-#if PBRVIZ_FP64
-            {
-                double td, ud, vd;
-                double3 dro = ray_org_f64(cam_d, parallel, x, y), drd = ray_dir_f64(cam_d, parallel, x, y);
-                if (triangle_hit_f64(dro, drd, convert_double3(v0), convert_double3(tris[3 * index + 1].xyz),
-                                     convert_double3(tris[3 * index + 2].xyz), &td, &ud, &vd)) {
-                    pos = convert_float3(dro + td * drd);
-                    double3 dn = (1.0 - ud - vd) * convert_double3(vload3(3 * index, tri_normals))
-                               + ud * convert_double3(vload3(3 * index + 1, tri_normals))
-                               + vd * convert_double3(vload3(3 * index + 2, tri_normals));
-                    double dl2 = dot(dn, dn);
-                    /* as interpolate_normal: the zero vector when the vertex normals cancel */
-                    n = dl2 > (double)PBRVIZ_LEN2_MIN ? convert_float3(dn / sqrt(dl2)) : (float3)(0.0f);
-                }
-                else
-                    n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
-                                           vload3(3 * index + 2, tri_normals), hu, hv);
-            }
-#else
-            n = interpolate_normal(vload3(3 * index, tri_normals), vload3(3 * index + 1, tri_normals),
-                                   vload3(3 * index + 2, tri_normals), hu, hv);
-#endif
-            /* a (near-)degenerate triangle has no geometric normal: use the shading one,
-             * and the geometric one when the vertex normals cancel */
-            ng = l2 > PBRVIZ_LEN2_MIN ? c * rsqrt(l2) : n;
-            if (dot(n, n) == 0.0f) n = ng;
-            mat = tri_mat[index];
-        }
+        if (kind == 3) mesh_surface(index, hu, hv, x, y, parallel, cam_d, tris, tri_normals, tri_mat,
+                                    &pos, &n, &ng, &mat);
 #endif
         n = face_camera(n, ng, rd);
     }

@@ -28,16 +28,26 @@ def _fused_available() -> bool:
 needs_fused = pytest.mark.skipif("not _fused_available()", reason="fused path needs the PoCL CPU device")
 
 
+#: presets for the mesh scenes: the shading code is the one every sphere scene
+#: checks under all 8 presets; what a mesh adds (the packet BVH traversal,
+#: mesh_surface per lane) does not depend on the model. A microfacet, a sharp
+#: Phong-type and VTK's model, one fused binary each (frame.cl compiles slowly).
+MESH_MODELS = ("learnopengl", "blinn-phong", "vtk")
+
+
+def _has_mesh(scene) -> bool:
+    return any(type(o).__name__ == "Mesh" for o in scene.objects)
+
+
 @needs_fused
 # scenes lit by an environment are drawn by the G-buffer path (pbrviz.ibl): not fused
 @pytest.mark.parametrize("scene_name", [n for n in BUILTIN_SCENES if load_scene(n).environment is None])
 def test_fused_bytes_equal_gbuffer_path_every_model(scene_name):
     scene = load_scene(scene_name)
-    for m in MODELS:
+    for m in (MESH_MODELS if _has_mesh(scene) else MODELS):
         a = pbrviz.render(scene, model=m, size=(96, 64), path="gbuffer")
         b = pbrviz.render(scene, model=m, size=(96, 64))
-        has_mesh = any(type(o).__name__ == "Mesh" for o in scene.objects)
-        assert b.path == ("gbuffer" if has_mesh else "fused"), (scene_name, m)
+        assert b.path == "fused", (scene_name, m)       # meshes too (kernels/bvh_packet.h)
         assert np.array_equal(a.mask, b.mask), (scene_name, m)
         bad = np.flatnonzero((a.image != b.image).any(axis=2))
         assert bad.size == 0, f"{scene_name}/{m}: {bad.size} pixels differ, first at {bad[:5]}"
@@ -81,8 +91,64 @@ def test_renderer_reuses_its_buffers_between_frames():
     assert np.array_equal(f2, ref) and not np.array_equal(first, ref)  # and the new material is drawn
 
 
+def _shiny_meshes(position=(0.5, -6, 3)):
+    """The issue's glTF scene of icosphere, box and torus (shiny Phong; as test_perf_paths)."""
+    trimesh = pytest.importorskip("trimesh")
+    from pbrviz.models import Material
+    from pbrviz.scene import Camera, Mesh, PointLight, Scene
+
+    def mesh(tm, off):
+        return Mesh(vertices=np.asarray(tm.vertices) + off, faces=np.asarray(tm.faces),
+                    normals=np.asarray(tm.vertex_normals), material="shiny")
+
+    objs = [mesh(trimesh.creation.icosphere(subdivisions=3), (-2.2, 0, 0)),
+            mesh(trimesh.creation.box(extents=(1.4, 1.4, 1.4)), (0, 0, 0)),
+            mesh(trimesh.creation.torus(major_radius=0.8, minor_radius=0.3), (2.2, 0, 0))]
+    return Scene(camera=Camera(position=position, focal_point=(0, 0, 0)), objects=objs,
+                 lights=[PointLight((3, -4, 6), (1, 1, 1), 60.0), PointLight((-4, -3, 2), (1, 1, 1), 30.0)],
+                 materials={"shiny": Material(name="shiny", base_color=(0.7, 0.3, 0.2), roughness=0.05,
+                                              shininess=256.0)},
+                 width=128, height=96, model="phong")
+
+
+def _mixed_packets(scene, w, h, width=16) -> int:
+    """How many W-pixel groups hold rays of different watertight permutations (kz, flip)."""
+    _, d = scene.camera.rays(w, h)
+    d = np.asarray(d).reshape(h, w, 3)
+    ad = np.abs(d)
+    kz = np.where((ad[..., 0] >= ad[..., 1]) & (ad[..., 0] >= ad[..., 2]), 0, np.where(ad[..., 1] >= ad[..., 2], 1, 2))
+    dom = np.take_along_axis(d, kz[..., None], axis=2)[..., 0]
+    code = kz + 3 * (dom < 0)
+    pad = -(-w // width) * width
+    code = np.pad(code, ((0, 0), (0, pad - w)), mode="edge").reshape(h, -1, width)
+    return int((code != code[..., :1]).any(axis=-1).sum())
+
+
+@needs_fused
+def test_fused_meshes_bytes_equal_gbuffer_path():
+    """Shiny Phong meshes (fp64-refined hits): a diagonal view whose 16-ray packets
+    mix dominant axes (the per-lane permutation of the watertight test), the
+    usual view, a parallel projection, and row padding (an odd width)."""
+    for position, parallel, size in (((6, -6, 1.0), False, (96, 64)), ((0.5, -6, 3), False, (37, 23)),
+                                     ((0.5, -6, 3), True, (96, 64))):
+        scene = _shiny_meshes(position)
+        scene.camera.parallel_projection = parallel
+        scene.camera.parallel_scale = 2.5
+        if position[0] == 6:
+            assert _mixed_packets(scene, *size) > 0     # the case is really exercised
+        a = pbrviz.render(scene, size=size, path="gbuffer")
+        b = pbrviz.render(scene, size=size)
+        assert b.path == "fused"
+        assert a.mask.mean() > 0.1
+        assert np.array_equal(a.mask, b.mask), (position, parallel)
+        bad = np.flatnonzero((a.image != b.image).any(axis=2))
+        assert bad.size == 0, f"{position} parallel={parallel}: {bad.size} pixels differ, first at {bad[:5]}"
+
+
 def test_fused_path_refuses_what_it_cannot_draw():
+    scene = load_scene("knot")
+    scene.shadows = True
     with pytest.raises(ValueError, match="fused path"):
-        pbrviz.render("knot", size=(32, 24), path="fused")
+        pbrviz.render(scene, size=(32, 24), path="fused")
     with pytest.raises(ValueError, match="path must be one of"):
         pbrviz.render("spheres", size=(32, 24), path="fast")

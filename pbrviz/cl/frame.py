@@ -19,7 +19,7 @@ import numpy as np
 
 from .device import get_context, get_queue
 from .program import build_program, get_kernel, inline_builtins
-from .raycast import SPHERE_TILE_MIN, _has_fp64, sphere_tiles
+from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
 __all__ = ["FrameKernel", "fused_unsupported", "LOCAL_SIZE"]
@@ -33,8 +33,6 @@ def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
     """Why the fused kernel cannot draw this frame byte-identically (None: it can)."""
     if not inline_builtins():
         return "the fused kernel's bit-identity needs the inlined built-ins (PoCL CPU devices)"
-    if geo.mesh is not None:
-        return "meshes take the G-buffer path"
     if scene.shadows:
         return "shadows take the G-buffer path"
     if getattr(scene, "environment", None) is not None:
@@ -137,6 +135,9 @@ class FrameKernel:
         defines.update({k: str(v) for k, v in geo.features.items()})
         defines.update(PBRVIZ_WIDTH=str(vw), PBRVIZ_FP64="1" if fp64 else "0", N_LIGHTS=str(len(lights)),
                        LIGHT_KINDS=str(light_kinds(lights)), SPHERE_TILES="1" if tiles is not None else "0")
+        if geo.mesh is not None:  # the BVH's stack size and far-t scale, as the ray caster has them
+            rc = _raycast_defines(geo)
+            defines.update(BVH_STACK_SIZE=rc["BVH_STACK_SIZE"], PBRVIZ_BVH_TFAR_SCALE=rc["PBRVIZ_BVH_TFAR_SCALE"])
         defines.update(extra_defines or {})
         kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
 
@@ -154,6 +155,11 @@ class FrameKernel:
             t_list, t_count, t_max, t_x = tiles
         else:
             t_list, t_count, t_max, t_x = np.zeros(1, np.int32), np.zeros(1, np.int32), 1, 1
+        if geo.mesh is not None:
+            nodes, tris, tri_n, tri_m = _mesh_buffers(cl, ctx, geo.mesh)  # uploaded once per mesh
+        else:
+            nodes = tris = tri_n = self._buf(np.zeros(4), np.float32)
+            tri_m = self._buf(np.zeros(4), np.int32)
         rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height)
         i32 = np.int32
         kern(q, (gx, gy), (lx, ly),
@@ -161,6 +167,7 @@ class FrameKernel:
              i32(width), i32(height), i32(groups_x),
              i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),
              i32(len(geo.planes)), self._buf(geo.planes, np.float32), self._buf(geo.plane_material, np.int32),
+             nodes, tris, tri_n, tri_m,
              self._buf(cam_d, np.float64 if fp64 else np.float32),
              self._buf(t_list, np.int32), self._buf(t_count, np.int32), i32(t_max), i32(t_x),
              self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
