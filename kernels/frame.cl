@@ -28,6 +28,7 @@
 #include "shade_wide.cl"
 #include "raycast.cl"
 #include "bvh_packet.h"          /* meshes: the W rays traverse the BVH together */
+#include "frame_cull.h"          /* FRAME_CULL: a light list per work-item */
 
 #if PBRVIZ_WIDTH == 8
 #define AS_RINT as_int8
@@ -360,6 +361,10 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     return;
 #endif
     MaterialParams m = load_material(materials, id);
+#if defined(FRAME_CULL) && FRAME_CULL
+    int list[FRAME_MAX_LIGHTS];
+    int nl = frame_light_list(pos, cov, lights, n_lights, list);
+#else
     int nl = n_lights;
     global const int* list = tile_lights;
     if (CULL_LIGHTS) {
@@ -368,6 +373,7 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
         nl = tile_lcount[tile];
         list = tile_lights + tile * max_lights;
     }
+#endif
     REAL3 c = shade_point(pos, n, r3_from(vload3(0, frame)), m, r3_from(vload3(1, frame)), lights, nl, list,
                           (global const uchar*)0);
     c = r3_where(cov, c, r3_splat(0.0f));

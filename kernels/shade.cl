@@ -31,6 +31,9 @@
 #ifndef CULL_LIGHTS
 #define CULL_LIGHTS 0
 #endif
+#ifndef LIGHT_LIST_SPACE
+#define LIGHT_LIST_SPACE global   /* frame.cl's culled lists are per work-item: private */
+#endif
 
 /* The cosine that multiplies f_r: VTK clamps N.L to [1e-5, 1] (a surface
  * facing away still gets a trace of light); everyone else uses max(N.L, 0). */
@@ -44,7 +47,7 @@ PBRVIZ_FN REAL shading_cosine(REAL NoL)
  * holds this pixel's visibility per light. Light type and count are the same
  * for every pixel, so their branches cost nothing in the 8-wide kernel. */
 PBRVIZ_FN REAL3 shade_point(REAL3 P, REAL3 N, REAL3 cam, MaterialParams m, REAL3 ambient,
-                  global const float* lights, int n_lights, global const int* light_index,
+                  global const float* lights, int n_lights, LIGHT_LIST_SPACE const int* light_index,
                   global const uchar* vis)
 {
     REAL3 V = r3_normalize(r3_sub(cam, P));

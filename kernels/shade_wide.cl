@@ -93,6 +93,7 @@ static PBRVIZ_FN void store_aos_u8(UCHARW x, UCHARW y, UCHARW z, global uchar* p
 }
 
 
+#if !(defined(FRAME_CULL) && FRAME_CULL)   /* frame.cl culling: shade_point takes private lists there */
 /* One work-item per W-pixel group that has a covered pixel: groups[g] is the
  * group's index in the padded image (row-major, width_pad / W groups per
  * row). Groups of background only are never launched: the host fills their
@@ -137,6 +138,7 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
     store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
                  select(bz, quantize8(d.z), msk), rgb8_out, i);
 }
+#endif
 
 /* The groups without a covered pixel: zero radiance and the background colour
  * as displayed (a separate, tiny kernel, so the shading kernel's work-items

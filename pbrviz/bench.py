@@ -308,6 +308,63 @@ def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     report.meta["frame_size"] = size
 
 
+def _mesh_frame_paths(report: BenchReport, quick: bool, repeat: int):
+    """Whole frames of the mesh scene `knot` (10240 triangles through the BVH): the
+    fused pass (packet traversal, kernels/bvh_packet.h) against the G-buffer
+    path, timed interleaved in the same run; the load average beside them (the
+    machine may be shared: the ratio is what compares)."""
+    import pbrviz
+    from .scene import load_scene
+
+    size = 256 if quick else 1024
+    scene = load_scene("knot")
+    paths = {"fused": lambda: pbrviz.render(scene, size=size),
+             "gbuffer": lambda: pbrviz.render(scene, size=size, path="gbuffer")}
+    load0 = os.getloadavg()[0]
+    times = time_interleaved(paths, repeat=max(repeat, 7 if quick else 15))
+    load = (load0, os.getloadavg()[0])
+    a, b = pbrviz.render(scene, size=size, path="gbuffer"), pbrviz.render(scene, size=size)
+    same = bool(np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask))
+    note = f"load average {load[0]:.1f} -> {load[1]:.1f}"
+    report.add(f"frame knot {size}^2 (mesh, BVH): pbrviz opencl, render() (fused pass)", "frame", times["fused"],
+               None, f"{b.path}, packet BVH traversal; bytes identical to the G-buffer path: {same}; {note}")
+    report.add(f"frame knot {size}^2 (mesh, BVH): pbrviz opencl, G-buffer path", "frame", times["gbuffer"], None,
+               f"ray cast (one ray per work-item) -> G-buffer -> shade + encode; {note}")
+    report.ratios["fused_vs_gbuffer_mesh_frame"] = times["gbuffer"] / times["fused"]
+    report.meta["mesh_frame_fused_bytes_identical"] = same
+    report.meta["mesh_frame_load_average"] = list(load)
+
+
+def _culled_frame_paths(report: BenchReport, quick: bool, repeat: int):
+    """Whole frames of the culling entry's many-light scene (256 windowed lights
+    over the sphere grid): the fused pass, culling per work-item from the box
+    of its 16 points (kernels/frame_cull.h), against the G-buffer path with the
+    device's per-tile lists; interleaved, with the load average."""
+    import pbrviz
+    from .scene import load_scene
+    from .scene.types import PointLight
+
+    scene = load_scene("spheres")
+    rng = np.random.default_rng(5)
+    n_l = 64 if quick else 256
+    xy = rng.uniform(-8.5, 8.5, (n_l, 2))
+    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy]
+    size = 384 if quick else 1024
+    paths = {"fused": lambda: pbrviz.render(scene, size=size),
+             "gbuffer": lambda: pbrviz.render(scene, size=size, path="gbuffer")}
+    load0 = os.getloadavg()[0]
+    times = time_interleaved(paths, repeat=max(repeat, 7))
+    note = f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f}"
+    a, b = pbrviz.render(scene, size=size, path="gbuffer"), pbrviz.render(scene, size=size)
+    same = bool(np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask))
+    report.add(f"frame {n_l} windowed lights {size}^2: fused pass, a light list per work-item", "culling",
+               times["fused"], None, f"{b.path}; bytes identical to the G-buffer path: {same}; {note}")
+    report.add(f"frame {n_l} windowed lights {size}^2: G-buffer path, per-tile device lists", "culling",
+               times["gbuffer"], None, note)
+    report.ratios["fused_vs_gbuffer_culled_frame"] = times["gbuffer"] / times["fused"]
+    report.meta["culled_frame_fused_bytes_identical"] = same
+
+
 def _frame_parts(report: BenchReport, quick: bool, repeat: int):
     """Where a warm spheres frame's time goes: device time per kernel (OpenCL
     profiling events) and the host's share (wall time of the same calls minus
@@ -705,7 +762,8 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) 
              ("shading", lambda: _shading_paths(report, quick, rep)),
              ("culling", lambda: _culling_paths(report, quick, rep)),
              ("energy compensation", lambda: _energy_paths(report, quick, rep)),
-             ("frames", lambda: _frame_paths(report, quick, rep)),
+             ("frames", lambda: (_frame_paths(report, quick, rep), _mesh_frame_paths(report, quick, rep),
+                                 _culled_frame_paths(report, quick, rep))),
              ("frame parts", lambda: (_frame_parts(report, quick, rep), _frame_stats(report, quick))),
              ("memory", lambda: _memory_paths(report, quick)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),

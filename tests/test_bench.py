@@ -85,3 +85,11 @@ def test_cli_bench_quick(tmp_path):
     assert "ratios (same run)" in r.stdout
     assert (tmp_path / "bench_time_vs_error.png").stat().st_size > 10000
     assert "opencl_vs_numpy_shading" in json.loads((tmp_path / "b.json").read_text())["ratios"]
+
+
+def test_mesh_and_culled_frames_fused_bytes_identical(report):
+    # the fused pass on a mesh scene (packet BVH) and on a culled many-light scene
+    # draws the G-buffer path's bytes; their time ratios are reported, not asserted
+    assert report.meta["mesh_frame_fused_bytes_identical"]
+    assert report.meta["culled_frame_fused_bytes_identical"]
+    assert report.ratios["fused_vs_gbuffer_mesh_frame"] > 0 and report.ratios["fused_vs_gbuffer_culled_frame"] > 0

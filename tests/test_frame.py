@@ -152,3 +152,26 @@ def test_fused_path_refuses_what_it_cannot_draw():
         pbrviz.render(scene, size=(32, 24), path="fused")
     with pytest.raises(ValueError, match="path must be one of"):
         pbrviz.render("spheres", size=(32, 24), path="fast")
+
+
+@needs_fused
+def test_fused_culled_many_lights_bytes_equal_gbuffer_path():
+    """48 windowed lights (the scene of test_perf_paths' light-list test): the fused
+    pass culls per work-item (kernels/frame_cull.h), the G-buffer path per 16x16
+    tile; a light either drops contributes an exact 0, so the bytes agree."""
+    from pbrviz.cl.frame import cull_lights
+    from pbrviz.render.shading import light_table
+    from pbrviz.scene.types import PointLight
+
+    scene = load_scene("spheres")
+    rng = np.random.default_rng(7)
+    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
+                    for x, y in rng.uniform(-8.5, 8.5, (48, 2))]
+    assert cull_lights(light_table(scene))
+    a = pbrviz.render(scene, size=(150, 96), path="gbuffer")
+    b = pbrviz.render(scene, size=(150, 96))
+    assert b.path == "fused"
+    assert np.array_equal(a.mask, b.mask)
+    assert a.image[a.mask].max() > 40                    # lit: the lights reach the spheres
+    bad = np.flatnonzero((a.image != b.image).any(axis=2))
+    assert bad.size == 0, f"{bad.size} pixels differ, first at {bad[:5]}"

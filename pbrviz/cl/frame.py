@@ -22,11 +22,17 @@ from .program import build_program, get_kernel, inline_builtins
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "fused_unsupported", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows); every launch pads its
 #: global size to a multiple, so PoCL compiles one work-group function per kernel
 LOCAL_SIZE = (8, 4)
+
+
+def cull_lights(lights) -> bool:
+    """Whether a frame culls its lights: from 8 windowed ones on, as the G-buffer path
+    (pbrviz.render.shading.shade); culled or not, the bytes are the same."""
+    return bool(len(lights)) and int(np.sum(np.asarray(lights).reshape(-1, 16)[:, 10] > 0)) >= 8
 
 
 def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
@@ -37,8 +43,6 @@ def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
         return "shadows take the G-buffer path"
     if getattr(scene, "environment", None) is not None:
         return "environment lighting takes the G-buffer path"
-    if n_windowed_lights >= 8:
-        return "per-tile light culling takes the G-buffer path"
     return None
 
 
@@ -135,6 +139,10 @@ class FrameKernel:
         defines.update({k: str(v) for k, v in geo.features.items()})
         defines.update(PBRVIZ_WIDTH=str(vw), PBRVIZ_FP64="1" if fp64 else "0", N_LIGHTS=str(len(lights)),
                        LIGHT_KINDS=str(light_kinds(lights)), SPHERE_TILES="1" if tiles is not None else "0")
+        if cull_lights(lights):  # a light list per work-item (kernels/frame_cull.h), not a light-count loop
+            del defines["N_LIGHTS"]
+            defines.update(CULL_LIGHTS="1", FRAME_CULL="1", LIGHT_LIST_SPACE="private",
+                           FRAME_MAX_LIGHTS=str(len(lights)))
         if geo.mesh is not None:  # the BVH's stack size and far-t scale, as the ray caster has them
             rc = _raycast_defines(geo)
             defines.update(BVH_STACK_SIZE=rc["BVH_STACK_SIZE"], PBRVIZ_BVH_TFAR_SCALE=rc["PBRVIZ_BVH_TFAR_SCALE"])

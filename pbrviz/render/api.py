@@ -340,8 +340,8 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     path : {"auto", "fused", "gbuffer"}
         OpenCL only. ``fused``: ray cast, shading and display in one kernel
         writing 8-bit pixels (kernels/frame.cl; spheres, planes and meshes,
-        no shadows, no light culling); ``gbuffer``: a G-buffer, then shading
-        (everything: meshes, shadows, culling, linear output). ``auto``: fused
+        no shadows); ``gbuffer``: a G-buffer, then shading
+        (everything: shadows, linear output). ``auto``: fused
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
     ibl : {"split-sum", "split-sum-ms", "reference", "off"}, optional

@@ -1,0 +1,79 @@
+/* frame_cull.h -- light culling inside the fused frame pass (FRAME_CULL=1).
+ *
+ * The G-buffer path culls per 16x16 tile from the tile's box of visible
+ * points (tiles.cl tile_light_lists), which needs the whole tile's G-buffer
+ * first. The fused pass knows its own W points only, so each work-item makes
+ * its own list from the box of its covered points: the same keep test as
+ * tile_light_lists (the box widened by 8 float32 ulps, lights kept up to
+ * (1 + 2^-12) radius, directional and unwindowed lights always), ascending
+ * light order. A light left out has a window of exactly 0 at every point of
+ * the box, so it would have added an exact 0 to the sum: the per-work-item
+ * list, the per-tile lists and no culling give the same bytes (the bench's
+ * culling entry checks the last two; tests/test_frame.py the fused one).
+ * A W-pixel box is smaller than a tile's: fewer lights per pixel.
+ *
+ * The list is private (shade.cl's LIGHT_LIST_SPACE) and FRAME_MAX_LIGHTS
+ * long (the scene's light count). Static functions only.
+ */
+#ifndef PBRVIZ_FRAME_CULL_H
+#define PBRVIZ_FRAME_CULL_H
+#if defined(FRAME_CULL) && FRAME_CULL
+#if !CULL_LIGHTS
+#error "FRAME_CULL needs CULL_LIGHTS=1 (shade_point loops over the list)"
+#endif
+
+/* smallest / largest lane of the covered ones (+inf / -inf when none) */
+static PBRVIZ_FN float fc_min(REAL v, RINT cov)
+{
+    v = select((REAL)(INFINITY), v, cov);
+#if PBRVIZ_WIDTH == 16
+    float8 m8 = fmin(v.lo, v.hi);
+#else
+    float8 m8 = v;
+#endif
+    float4 m4 = fmin(m8.lo, m8.hi);
+    float2 m2 = fmin(m4.lo, m4.hi);
+    return fmin(m2.x, m2.y);
+}
+
+static PBRVIZ_FN float fc_max(REAL v, RINT cov)
+{
+    v = select((REAL)(-INFINITY), v, cov);
+#if PBRVIZ_WIDTH == 16
+    float8 m8 = fmax(v.lo, v.hi);
+#else
+    float8 m8 = v;
+#endif
+    float4 m4 = fmax(m8.lo, m8.hi);
+    float2 m2 = fmax(m4.lo, m4.hi);
+    return fmax(m2.x, m2.y);
+}
+
+/* The lights that may reach this work-item's covered points, into list;
+ * returns how many. */
+static PBRVIZ_FN int frame_light_list(REAL3 pos, RINT cov, global const float* lights, int n_lights,
+                                      private int* list)
+{
+    float3 mn = (float3)(fc_min(pos.x, cov), fc_min(pos.y, cov), fc_min(pos.z, cov));
+    float3 mx = (float3)(fc_max(pos.x, cov), fc_max(pos.y, cov), fc_max(pos.z, cov));
+    if (!(mn.x <= mx.x)) return 0;                 /* no covered pixel */
+    float3 pad = 8.0f * FLT_EPSILON * fmax(fabs(mn), fabs(mx));
+    mn -= pad;
+    mx += pad;
+    int n = 0;
+    for (int l = 0; l < n_lights; ++l) {
+        global const float* lt = lights + l * 16;
+        float r = lt[10];
+        int keep = ((int)lt[0] == 1) || !(r > 0.0f);
+        if (!keep) {
+            float3 c = vload3(0, lt + 1);
+            float3 d = clamp(c, mn, mx) - c;
+            keep = dot(d, d) < r * r * (1.0f + 0x1p-12f);
+        }
+        if (keep) list[n++] = l;
+    }
+    return n;
+}
+
+#endif
+#endif
