@@ -9,6 +9,10 @@ export PBRVIZ_CACHE_DIR ?= $(CURDIR)/.cache
 export POCL_CACHE_DIR ?= $(CURDIR)/.cache/pocl
 # VTK renders offscreen through EGL (llvmpipe); no display is needed.
 export PYVISTA_OFF_SCREEN := true
+# test worker processes (pytest-xdist): one per core; each test file runs whole in one
+# worker (--dist loadfile), so a module's fixtures are built once. TEST_JOBS=0 runs serially.
+TEST_JOBS ?= auto
+TEST_FLAGS := -q -p no:cacheprovider -n $(TEST_JOBS) --dist loadfile
 
 .PHONY: demo test test-all venv clean xvfb chromium
 
@@ -37,10 +41,10 @@ demo: $(STAMP)
 	$(VENV)/bin/pbrviz demo --out out
 
 test: $(STAMP) xvfb chromium
-	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
+	$(PY) -m pytest $(TEST_FLAGS) -m "not slow"
 
 test-all: $(STAMP) xvfb chromium
-	$(PY) -m pytest -q -p no:cacheprovider
+	$(PY) -m pytest $(TEST_FLAGS)
 
 clean:
 	rm -rf $(VENV) out .cache build *.egg-info
