@@ -45,10 +45,24 @@ class PathResult:
 
 @dataclass
 class BenchReport:
+    """What one bench run measured: paths, ratios (same run), scaling, meta.
+
+    ``outputs``: the raw arrays every reported error, flag and count was
+    computed from (images, masks, inputs), so a reader can recompute them;
+    filled only by ``run_bench(keep_outputs=True)`` and never written to JSON.
+    """
+
     paths: list = field(default_factory=list)
     ratios: dict = field(default_factory=dict)
     scaling: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict, repr=False)
+    keep_outputs: bool = field(default=False, repr=False)
+
+    def keep(self, group: str, **arrays) -> None:
+        """Keep the raw arrays behind ``group``'s numbers (when asked to)."""
+        if self.keep_outputs:
+            self.outputs.setdefault(group, {}).update(arrays)
 
     def add(self, *a, **kw) -> PathResult:
         p = PathResult(*a, **kw)
@@ -113,7 +127,8 @@ def _peak_flops(report: BenchReport, quick: bool):
     n = 1 << (14 if quick else 16)
     t = time_call(peak_fma_runner(iters=iters, n=n, width=vw), repeat=3)
     flops = n * iters * 8 * vw * 2 / t
-    report.add(f"peak: float{vw} multiply-add", "peak", t, None, f"{flops / 1e9:.1f} GFLOP/s")
+    report.add(f"peak: float{vw} multiply-add", "peak", t, None, f"{flops / 1e9:.1f} GFLOP/s",
+               extra={"n": n, "iters": iters, "width": vw})
     report.ratios["peak_flops"] = flops
     return flops
 
@@ -153,6 +168,7 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
         t32 = time_call(lambda: shade(gb, scene, m, backend="numpy"), repeat=1, warmup=0)
         out32, _ = shade(gb, scene, m, backend="numpy")
     report.add("shade G-buffer: numpy float32", "shading", t32, _rel_err(out32[cov], ref[cov]))
+    outs = {"numpy float32": (out32, None)}
     table, lights, frame, dd = _shade_inputs(scene, gb, m)
     vw = wide_width()
     paths = {
@@ -165,7 +181,6 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
         f"opencl wide x{vw}, specialised, -cl-fast-relaxed-math":
             lambda: shade_wide_cl(gb, table, lights, frame, m, dd, options=("-cl-fast-relaxed-math",)),
     }
-    outs = {}
     for label, fn in paths.items():
         b0 = build_stats["seconds"]
         t0 = time.perf_counter()
@@ -181,6 +196,7 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
     rt, spec = report.paths[-3], report.paths[-2]
     lg, ig = outs[gen.name.split(": ", 1)[1]]
     ls_, is_ = outs[spec.name.split(": ", 1)[1]]
+    report.keep("shading", reference=ref, mask=cov, paths=outs)
     report.meta["specialized_vs_generic_identical"] = bool(np.array_equal(lg, ls_) and np.array_equal(ig, is_))
     report.meta["specialized_vs_generic_max_abs_diff"] = float(np.abs(lg - ls_).max())
     report.ratios["opencl_vs_numpy_shading"] = t_np / spec.seconds
@@ -260,6 +276,7 @@ def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     report.meta["culling_lists"] = "device (kernels/tiles.cl tile_light_lists)"
     report.meta["culling_max_abs_diff"] = diff
     report.meta["culling_bytes_identical"] = bool(np.array_equal(ia, ib))
+    report.keep("culling", unculled=(a, ia), culled=(b, ib))
 
 
 def _frame_paths(report: BenchReport, quick: bool, repeat: int):
@@ -305,6 +322,9 @@ def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     report.ratios["fused_vs_gbuffer_frame"] = times["gbuffer"] / times["fused"]
     report.ratios["opencl_vs_numpy_frame"] = t_np / times["fused"]
     report.meta["frame_fused_bytes_identical"] = same
+    report.keep("frame", fused={"image": fu_res.image, "mask": fu_res.mask},
+                gbuffer={"image": gb_res.image, "mask": gb_res.mask, "linear": gb_res.linear},
+                numpy={"image": ref.image, "mask": ref.mask, "linear": ref.linear})
     report.meta["frame_size"] = size
 
 
@@ -495,7 +515,7 @@ def _bandwidth(report: BenchReport, quick: bool):
     t = time_call(stream_runner(n_bytes=n_bytes), repeat=5)
     bw = 2 * n_bytes / t
     report.add("memory bandwidth: float16 scale-copy", "peak", t, None,
-               f"{bw / 1e9:.1f} GB/s ({n_bytes >> 20} MiB read + written)")
+               f"{bw / 1e9:.1f} GB/s ({n_bytes >> 20} MiB read + written)", extra={"bytes": n_bytes})
     report.ratios["memory_bandwidth"] = bw
     return bw
 
@@ -667,9 +687,11 @@ def _approximation_paths(report: BenchReport, quick: bool, repeat: int):
         exact = np.asarray(ref_b, np.float64)
         approx_err = _rel_err(np.asarray(ref_a, np.float64).reshape(exact.shape), exact, 1e-30)
         report.add(f"{label}: {name_a}", "approx", ta, approx_err, f"vs {name_b} (the exact form)")
-        report.add(f"{label}: {name_b}", "approx", tb, _rel_err(call_function(name_b, *args_b), exact, 1e-30),
-                   "exact form, float32")
+        got_b = call_function(name_b, *args_b)
+        report.add(f"{label}: {name_b}", "approx", tb, _rel_err(got_b, exact, 1e-30), "exact form, float32")
+        report.keep("approx", **{f"opencl {name_b}": got_b})
 
+    report.keep("approx", inputs={"cos_i": c, "cos_o": c2, "alpha": a, "eta": eta})
     pair("F_schlick", (c, f0, f90), brdf.F_schlick(c, f0, f90)[:, 0],
          "F_dielectric", (c, eta), brdf.F_dielectric(c, eta), "Fresnel")
     k = (a / 2).astype(np.float32)  # Schlick-GGX approximates Smith with k = alpha/2
@@ -686,7 +708,9 @@ def _approximation_paths(report: BenchReport, quick: bool, repeat: int):
     for kname in ("pow5_builtin", "pow5_mul"):
         run, fetch = pow5_runner(x, kname)
         t = time_call(run, repeat=repeat)
-        report.add(f"x^5: {kname}", "approx", t, _rel_err(fetch(), ref, 1e-30))
+        got = np.array(fetch())
+        report.add(f"x^5: {kname}", "approx", t, _rel_err(got, ref, 1e-30))
+        report.keep("approx", **{f"opencl {kname}": got}, pow5_x=x)
 
 
 def _lobe_paths(report: BenchReport, quick: bool):
@@ -748,9 +772,14 @@ def _ibl_paths(report: BenchReport, quick: bool, repeat: int):
     ibl_paths(report, quick, repeat)
 
 
-def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None) -> BenchReport:
-    """Run every benchmark path and return the report (no files written)."""
-    report = BenchReport()
+def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None,
+              keep_outputs: bool = False) -> BenchReport:
+    """Run every benchmark path and return the report (no files written).
+
+    ``keep_outputs``: keep the raw arrays behind the errors and flags in
+    ``report.outputs`` (tests/test_bench.py recomputes them).
+    """
+    report = BenchReport(keep_outputs=keep_outputs)
     rep = repeat or (3 if quick else 5)
     from .cl import get_context
 
