@@ -24,7 +24,10 @@ def _cmd_devices(args):
     from pbrviz.cl import device_report
     from pbrviz.cl.device import device_problem
 
-    print(device_report())  # never raises: lists what exists, says why none is usable
+    # never raises: lists what exists on stdout; why none is usable goes to stderr, once
+    report = device_report(say_problem=False)
+    if report:
+        print(report)
     problem = device_problem()
     if problem:
         raise UsageError(problem)
@@ -301,6 +304,11 @@ def main(argv=None) -> int:
         return 2
     except (UsageError, ValueError, OSError) as e:
         print(f"pbrviz {args.command}: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except MemoryError as e:  # the output set has removed its temporary files
+        what = _one_line(e)
+        print(f"pbrviz {args.command}: error: out of memory{f' ({what})' if what else ''}; "
+              "try a smaller --size or a smaller scene", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # the output set has removed its temporary files
         print(f"pbrviz {args.command}: interrupted", file=sys.stderr)

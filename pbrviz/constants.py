@@ -115,7 +115,13 @@ SCENE_POSITIVE_MIN = 1.0e-6
 #: Peak memory of a render per pixel, by backend, for the check before allocating
 #: (pbrviz.memory): measured peak RSS growth of `spheres` renders at 1024^2 and 2048^2
 #: was 84 and 64 B/px on OpenCL, 404 B/px on NumPy (float64); rounded up for margin.
-RENDER_BYTES_PER_PIXEL = {"opencl": 96, "numpy": 480}
+#: ``vtk`` (render_vtk with its surface read-back) measured 273 and 247 B/px,
+#: ``crosscheck`` (VTK + three shadings + the comparison) 376 and 346 B/px.
+RENDER_BYTES_PER_PIXEL = {"opencl": 96, "numpy": 480, "vtk": 320, "crosscheck": 448}
+
+#: Tessellation of a sphere for VTK (theta and phi steps): 3 is the coarsest closed
+#: pv.Sphere; 1024 (2 M triangles a sphere) is finer than any image's pixels.
+SPHERE_RESOLUTION_RANGE = (3, 1024)
 
 PI = math.pi
 INV_PI = 1.0 / math.pi

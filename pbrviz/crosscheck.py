@@ -330,18 +330,24 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     -------
     CrosscheckReport
     """
-    from .render.api import parse_size
+    from .constants import RENDER_BYTES_PER_PIXEL, SPHERE_RESOLUTION_RANGE
+    from .memory import check_memory
+    from .render.api import parse_size, scene_argument
     from .render.gbuffer import GBuffer
     from .render.shading import shade
     from .render.vtk_backend import quantize_colors, render_vtk_frame, vtk_expressible
-    if not isinstance(scene, Scene):
-        from .scene import load_scene
+    from .scene._check import argument, integer
 
-        scene = load_scene(scene)
-    erode = int(erode)
-    if not 0 <= erode <= 64:
-        raise ValueError(f"erode must be between 0 and 64 pixels, got {erode}")
-    w, h = parse_size(size) or (scene.width, scene.height)
+    # the arguments first, then the scene (a Scene built in Python gets a scene file's checks)
+    erode = argument(erode, integer(lo=0, hi=64), name="erode", caller="crosscheck")
+    lo, hi = SPHERE_RESOLUTION_RANGE
+    sphere_resolution = argument(sphere_resolution, integer(lo=lo, hi=hi), name="sphere_resolution",
+                                 caller="crosscheck")
+    override = parse_size(size)
+    m = get_model(model) if model is not None else _default_model()
+    scene = scene_argument(scene, caller="crosscheck")
+    w, h = override or (scene.width, scene.height)
+    check_memory(w * h * RENDER_BYTES_PER_PIXEL["crosscheck"], f"crosscheck {w}x{h}", hint="; use a smaller size")
     t0 = time.perf_counter()
     s2, changes = vtk_expressible(scene)
     s2, quantized = quantize_colors(s2)
@@ -356,7 +362,6 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     N = np.where(cov[..., None], np.nan_to_num(fr.normal_vc), 0.0)
     gb = GBuffer(P, N, mid, cov, np.where(cov, np.linalg.norm(P, axis=-1), np.inf), np.zeros(3))
     svc = _to_view(s2, fr.view_matrix)
-    m = get_model(model) if model is not None else _default_model()
     lin, img = shade(gb, svc, m, backend="opencl")
     cm = consistent_model()
     lin_c, img_c = shade(gb, svc, cm, backend="opencl")

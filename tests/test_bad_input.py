@@ -239,6 +239,8 @@ def test_devices_never_crashes(env, needle):
     assert len(err) == 1 and needle in err[0], r.stderr
     if "PYOPENCL_CTX" in needle:
         assert "[0:0]" in r.stdout  # what exists is still listed
+    # the problem is said once (on stderr), not also as the listing's last line
+    assert needle not in r.stdout and "no device in use" not in r.stdout, r.stdout
 
 
 def test_render_without_device_suggests_numpy(tmp_path):
@@ -287,6 +289,59 @@ def test_render_refused_when_memory_is_short(capsys, tmp_path, monkeypatch):
                             str(tmp_path / "x.png")], "needs about 24 MiB of memory",
                    root=tmp_path)
     assert "1 MiB available" in line
+
+
+def test_memory_error_during_work_is_one_line(capsys, tmp_path, monkeypatch):
+    """A MemoryError the estimate did not foresee (here a real NumPy allocation of
+    8 PiB): one line, exit 2, no traceback, nothing written."""
+    import numpy as np
+
+    import pbrviz
+
+    def huge(*a, **kw):
+        return np.empty((2**40, 2**10), np.float64)
+
+    monkeypatch.setattr(pbrviz, "render", huge)
+    line = refused(capsys, ["render", "spheres", "--size", "8x8", "-o", str(tmp_path / "x.png")],
+                   "pbrviz render: error: out of memory (Unable to allocate", root=tmp_path)
+    assert "try a smaller --size" in line
+
+
+def test_memory_error_after_a_write_leaves_nothing(capsys, tmp_path, monkeypatch):
+    """The JSON is written, then the heat map runs out of memory: neither file remains."""
+    import pbrviz.crosscheck as cc
+
+    def oom(self, path):
+        raise MemoryError()
+
+    monkeypatch.setattr(cc.CrosscheckReport, "save_heatmap", oom)
+    line = refused(capsys, ["crosscheck", "spheres", "--size", "96x96", "--json",
+                            str(tmp_path / "r.json"), "-o", str(tmp_path / "h.png")],
+                   "pbrviz crosscheck: error: out of memory; try a smaller", root=tmp_path)
+    assert "()" not in line
+
+
+@pytest.mark.parametrize("text, where", [
+    ("[camera]\nposition = [0, 0, 5\nview_angle = 30\n", "Unclosed array (at line 3, column 1)"),
+    ('name = "x"\n[camera\n', "at line 2, column 8"),
+    ("a = 1\na = 2\n", "Cannot overwrite a value (at line 2, column 6)"),
+    ("[camera]\nview_angle = 30 30\n", "at line 2, column 17"),
+    ('x = """never closed\n', "Unterminated string"),
+    ("width = \n", "at line 1"),
+])
+def test_toml_syntax_error_is_one_line(capsys, tmp_path, text, where, monkeypatch):
+    """tomllib reads the whole file before [camera] is checked: a syntax error anywhere is one
+    line naming the file, that it is not valid TOML, and where tomllib stopped."""
+    import importlib
+
+    api = importlib.import_module("pbrviz.render.api")
+    for name in ("_render_fused", "_render_gbuffer"):
+        monkeypatch.setattr(api.Renderer, name, lambda *a, **k: pytest.fail("rendered a file that is not TOML"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    line = refused(capsys, ["render", str(bad), "-o", str(tmp_path / "x.png")],
+                   f"pbrviz render: error: {bad}: not valid TOML: ", root=tmp_path)
+    assert where in line, line
 
 
 def test_bad_camera_reported_before_the_objects_are_read(monkeypatch):

@@ -91,6 +91,96 @@ def test_render_none_and_wrong_types():
         pbrviz.render(3)
 
 
+# crosscheck() and render_vtk() called from Python: the arguments, then the scene, are checked
+# before VTK or OpenCL is touched (``work`` below fails the test if either is reached)
+
+def _vtk_calls():
+    from pbrviz.crosscheck import crosscheck
+    from pbrviz.render.vtk_backend import render_vtk
+
+    return {"crosscheck": crosscheck, "render_vtk": render_vtk}
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Make VTK's frame and the shading fail loudly: a refusal must come before them."""
+    import importlib
+
+    def reached(*a, **k):
+        raise AssertionError("the work started before the input was refused")
+
+    for module, name in (("pbrviz.render.vtk_backend.frame", "render_vtk_frame"),
+                         ("pbrviz.render.vtk_backend", "render_vtk_frame"),
+                         ("pbrviz.render.shading", "shade")):
+        monkeypatch.setattr(importlib.import_module(module), name, reached)
+
+
+@pytest.mark.parametrize("call", ["crosscheck", "render_vtk"])
+@pytest.mark.parametrize("kwargs, needle", [
+    (dict(scene="no-such-scene"), "unknown scene 'no-such-scene'"),
+    (dict(scene=None), "needs a scene: a pbrviz.scene.Scene, a built-in scene name"),
+    (dict(scene=3), "needs a scene"),
+    (dict(scene="spheres", size="12y"), "size must look like WIDTHxHEIGHT"),
+    (dict(scene="spheres", size=(0, 10)), "size must be between 1 and 16384"),
+    (dict(scene="spheres", size=(64.5, 32)), "whole number of pixels"),
+    (dict(scene="spheres", size=(8, 8), model="nope"), "unknown model 'nope'"),
+    (dict(scene="spheres", size=(8, 8), sphere_resolution=NAN), "argument 'sphere_resolution': must be an integer in [3, 1024], got nan"),
+    (dict(scene="spheres", size=(8, 8), sphere_resolution=2), "argument 'sphere_resolution'"),
+    (dict(scene=Scene(lights=[PointLight(intensity=NAN)], objects=[Sphere()], model="vtk")),
+     "Scene 'scene': [lights.1] key 'intensity': must be a finite number >= 0, got nan"),
+    (dict(scene=Scene(camera=Camera(view_angle=NAN), objects=[Sphere()], model="vtk")),
+     "Scene 'scene': [camera] key 'view_angle'"),
+    (dict(scene=Scene(objects=[Sphere(center=(NAN, 0, 0))], model="vtk")), "[objects.1] key 'center'"),
+])
+def test_crosscheck_and_render_vtk_refuse_in_one_line(call, kwargs, needle, no_work):
+    kwargs = dict(kwargs)
+    with pytest.raises(ValueError) as e:
+        _vtk_calls()[call](kwargs.pop("scene"), **kwargs)
+    msg = str(e.value)
+    assert needle in msg and "\n" not in msg, msg
+    if "sphere_resolution" in needle or "needs a scene" in needle:
+        assert isinstance(e.value, SceneError) and msg.startswith(f"{call}"), msg
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    (dict(erode=NAN), "crosscheck(): argument 'erode': must be an integer in [0, 64], got nan"),
+    (dict(erode=-1), "argument 'erode'"),
+    (dict(erode="2"), "argument 'erode'"),
+    (dict(erode=True), "argument 'erode'"),
+])
+def test_crosscheck_erode_is_checked(kwargs, needle, no_work):
+    with pytest.raises(SceneError) as e:
+        _vtk_calls()["crosscheck"]("spheres", size=(8, 8), **kwargs)
+    assert needle in str(e.value)
+
+
+@pytest.mark.parametrize("kwargs", [dict(strict="no"), dict(surface=1)])
+def test_render_vtk_flags_are_booleans(kwargs, no_work):
+    with pytest.raises(SceneError, match=r"render_vtk\(\): argument '(strict|surface)': must be true or false"):
+        _vtk_calls()["render_vtk"]("spheres", size=(8, 8), **kwargs)
+
+
+def test_python_scene_same_message_in_render_crosscheck_and_render_vtk(no_work):
+    # one validator: the message render() gives for a Scene is the one the VTK calls give
+    scene = Scene(lights=[PointLight(position=(0, 0, 1), intensity=-3)], objects=[Sphere()], model="vtk")
+    msgs = set()
+    for fn in (pbrviz.render, *_vtk_calls().values()):
+        with pytest.raises(SceneError) as e:
+            fn(scene, size=(8, 8))
+        msgs.add(str(e.value))
+    assert len(msgs) == 1, msgs
+
+
+def test_crosscheck_and_render_vtk_check_memory_first(monkeypatch, no_work):
+    import pbrviz.memory
+    from pbrviz.memory import MemoryLimitError
+
+    monkeypatch.setattr(pbrviz.memory, "available_bytes", lambda: 2**20)  # 1 MiB left
+    for call in ("crosscheck", "render_vtk"):
+        with pytest.raises(MemoryLimitError, match=f"{call} 1024x1024 needs about"):
+            _vtk_calls()[call]("metals", size=(1024, 1024), **({} if call == "crosscheck" else {"strict": False}))
+
+
 @pytest.mark.parametrize("size", [(64.7, 32.2), True, (True, 8), "abc", (0, 8), (8,)])
 def test_render_size_must_be_whole_pixels(size):
     with pytest.raises(ValueError, match="size"):

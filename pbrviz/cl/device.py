@@ -156,20 +156,21 @@ def device_problem() -> str | None:
     return None
 
 
-def device_report() -> str:
+def device_report(*, say_problem: bool = True) -> str:
     """A human-readable listing for ``pbrviz devices``, marking the device in use.
 
     Never raises: when no device can be used, the last line says why
-    (see :func:`device_problem`).
+    (see :func:`device_problem`), unless ``say_problem=False`` (the caller
+    reports it itself, as the CLI does on stderr: said once, not twice).
     """
     try:
         devs = list_devices()
     except NoDeviceError as e:
-        return f"no OpenCL: {e}"
+        return f"no OpenCL: {e}" if say_problem else ""
     problem = device_problem()
     used = None if problem else _state["ctx"].devices[0]
     lines = []
-    if not devs:
+    if not devs and say_problem:
         lines.append(f"no OpenCL platform found{_where_icd()}")
     for d in devs:
         mark = "*" if (used is not None and d["device"] == used.name
@@ -180,6 +181,6 @@ def device_report() -> str:
     if used is not None:
         lines.append(f"* in use: {used.name} — chosen by {_state['why']}; set PYOPENCL_CTX='P:D' "
                      "to pick platform P, device D")
-    else:
+    elif say_problem:
         lines.append(f"no device in use: {problem}")
     return "\n".join(lines)

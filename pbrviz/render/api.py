@@ -12,7 +12,7 @@ from ..models import model as get_model
 from .gbuffer import GBuffer
 
 __all__ = ["render", "Renderer", "RenderResult", "RENDER_BACKENDS", "RENDER_PATHS", "parse_size",
-           "shared_renderer"]
+           "shared_renderer", "scene_argument"]
 
 RENDER_BACKENDS = ("opencl", "numpy")
 
@@ -158,6 +158,35 @@ def parse_size(size):
 RENDER_PATHS = ("auto", "fused", "gbuffer")
 
 
+def scene_argument(scene, *, caller: str = "render", progress=None):
+    """The scene a call draws, checked once: a Scene built in Python gets the checks
+    (and messages) a scene file gets (:func:`~pbrviz.scene._check.validate_scene`,
+    the checked copy is returned); a built-in name or a path is loaded
+    (:func:`pbrviz.scene.load_scene`); anything else is refused in one line.
+    :func:`render`, :func:`pbrviz.crosscheck` and :func:`~pbrviz.render.vtk_backend.render_vtk`
+    take their scene through it.
+
+    Examples
+    --------
+    >>> scene_argument(None, caller="crosscheck")
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: crosscheck needs a scene: a pbrviz.scene.Scene, a built-in scene name or a .toml/.gltf/.glb path, got None
+    """
+    from ..scene import Scene, load_scene
+    from ..scene._check import validate_scene
+    from ..scene.errors import SceneError
+
+    if isinstance(scene, Scene):
+        return validate_scene(scene)
+    if scene is None or not isinstance(scene, (str, os.PathLike)):
+        raise SceneError(f"{caller} needs a scene: a pbrviz.scene.Scene, a built-in scene name "
+                         f"or a .toml/.gltf/.glb path, got {scene!r}")
+    if progress:
+        progress(0.0, "reading the scene")
+    return load_scene(scene)
+
+
 class Renderer:
     """Draws frames and keeps what consecutive frames share.
 
@@ -207,8 +236,7 @@ class Renderer:
 
         from ..constants import RENDER_BYTES_PER_PIXEL
         from ..memory import check_memory
-        from ..scene import Scene, load_scene
-        from ..scene._check import scene_warnings, validate_scene
+        from ..scene._check import scene_warnings
         from ..scene.errors import SceneWarning
 
         # the cheap checks first: backend, path and size, before any scene file is read
@@ -218,16 +246,9 @@ class Renderer:
             raise ValueError(f"path must be one of {', '.join(RENDER_PATHS)}, got {path!r}")
         override = parse_size(size)
         step = progress or (lambda fraction, label: None)
-        if isinstance(scene, Scene):
-            # built in Python: the checks (and messages) a scene file gets, once per frame; the
-            # checked copy is drawn (its values normalised: floats, tuples, ints)
-            scene = validate_scene(scene)
-        elif scene is None or not isinstance(scene, (str, os.PathLike)):
-            raise ValueError(f"render needs a scene: a pbrviz.scene.Scene, a built-in scene name "
-                             f"or a .toml/.gltf/.glb path, got {scene!r}")
-        else:
-            step(0.0, "reading the scene")
-            scene = load_scene(scene)
+        # built in Python: the checks (and messages) a scene file gets, once per frame; the
+        # checked copy is drawn (its values normalised: floats, tuples, ints)
+        scene = scene_argument(scene, caller="render", progress=step)
         for w in scene_warnings(scene):  # renders, but almost surely not as meant
             warnings.warn(w, SceneWarning, stacklevel=3)
         m = get_model(model if model is not None else scene.model)

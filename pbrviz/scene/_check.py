@@ -16,7 +16,7 @@ from ..constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SC
 from .errors import SceneError
 
 __all__ = ["Table", "number", "integer", "boolean", "string", "choice", "vec3", "rgb", "custom",
-           "MISSING", "validate_scene", "scene_warnings"]
+           "MISSING", "validate_scene", "scene_warnings", "argument"]
 
 #: said after a float32 bound, so the reader knows why a finite number is refused
 _F32 = "(the float32 kernels' range)"
@@ -274,6 +274,26 @@ def custom(check, message):
         except (ValueError, TypeError, _Bad):
             raise _Bad(message) from None
     return parse
+
+
+def argument(value, parse, *, name: str, caller: str):
+    """A keyword argument of a library call through one of the parsers above: the
+    parsed value, or one :class:`SceneError` naming the call, the argument, what
+    is allowed and what was given.
+
+    Examples
+    --------
+    >>> argument(2, integer(lo=0, hi=64), name="erode", caller="crosscheck")
+    2
+    >>> argument(float("nan"), integer(lo=0, hi=64), name="erode", caller="crosscheck")
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: crosscheck(): argument 'erode': must be an integer in [0, 64], got nan
+    """
+    try:
+        return parse(value)
+    except _Bad as e:
+        raise SceneError(f"{caller}(): argument {name!r}: {e.args[0]}, got {_show(value)}") from None
 
 
 # --------------------------------------------------------------------------- scenes built in Python

@@ -234,6 +234,10 @@ def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bo
 
     Raises
     ------
+    ValueError
+        Bad input, in one line: the arguments (size, model, strict, surface,
+        sphere_resolution) first, then the scene (a :class:`~pbrviz.scene.SceneError`;
+        a Scene built in Python gets the checks a scene file gets).
     VTKUnsupported
         In strict mode, naming every feature VTK cannot express.
 
@@ -246,19 +250,30 @@ def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bo
     >>> res.image.shape                                   # doctest: +SKIP
     (48, 64, 3)
     """
-    from ..api import RenderResult, parse_size
+    from ...constants import RENDER_BYTES_PER_PIXEL, SPHERE_RESOLUTION_RANGE
+    from ...memory import check_memory
+    from ...models import model as get_model
+    from ...scene._check import argument, boolean, integer
+    from ..api import RenderResult, parse_size, scene_argument
     from ..gbuffer import GBuffer
 
-    if not isinstance(scene, Scene):
-        from ...scene import load_scene
-
-        scene = load_scene(scene)
+    # the arguments first, then the scene (a Scene built in Python gets a scene file's checks)
+    override = parse_size(size)
+    if model is not None:
+        get_model(model)
+    strict = argument(strict, boolean, name="strict", caller="render_vtk")
+    surface = argument(surface, boolean, name="surface", caller="render_vtk")
+    lo, hi = SPHERE_RESOLUTION_RANGE
+    sphere_resolution = argument(sphere_resolution, integer(lo=lo, hi=hi), name="sphere_resolution",
+                                 caller="render_vtk")
+    scene = scene_argument(scene, caller="render_vtk")
     s2, changes = vtk_expressible(scene, model)
     if strict and changes:
         raise VTKUnsupported("VTK cannot express: " + "; ".join(changes)
                              + " (use strict=False to render the nearest VTK scene)")
     s2, quantized = quantize_colors(s2)
-    w, h = parse_size(size) or (scene.width, scene.height)
+    w, h = override or (scene.width, scene.height)
+    check_memory(w * h * RENDER_BYTES_PER_PIXEL["vtk"], f"render_vtk {w}x{h}", hint="; use a smaller size")
     t0 = time.perf_counter()
     fr = render_vtk_frame(s2, w, h, surface=surface, sphere_resolution=sphere_resolution)
     t1 = time.perf_counter()
