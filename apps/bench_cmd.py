@@ -15,10 +15,20 @@ def _cmd_bench(args):
     if args.json:  # every output checked before the runs start
         check_output_path(args.json, exts=(".json",), option="--json")
     check_output_dir(args.out, option="--out")
+    only = None
+    if args.only:
+        from pbrviz.bench import BENCH_STEPS
+
+        groups = BENCH_STEPS + ("latency",)     # latency: the explorer's, measured here (apps)
+        only = [g.strip() for a in args.only for g in a.split(",") if g.strip()]
+        for g in only:
+            if g not in groups:
+                raise ValueError(f"--only: unknown group {g!r}; the groups are: {', '.join(groups)}")
     bar = Bar()
-    report = run_bench(quick=args.quick, progress=bar.step)
+    report = run_bench(quick=args.quick, progress=bar.step,
+                       only=None if only is None else [g for g in only if g != "latency"])
     bar.close()
-    if not args.quick:
+    if not args.quick and (only is None or "latency" in only):
         # the explorer's latency, measured here in the application layer (the library never
         # calls the GUI): a roughness change to the redrawn lobe + OpenCL panes, and to VTK's
         from .explorer import measure_latency
@@ -65,8 +75,12 @@ def add_parser(subparsers):
                     "several runs; kernel builds timed separately), measure each path's error "
                     "against the float64 NumPy reference, print a table, write the run time "
                     "against error plot with the Pareto front. Speeds are ratios from this run.",
-        epilog="example: pbrviz bench --quick --json out/bench.json")
+        epilog="examples: pbrviz bench --quick --json out/bench.json; pbrviz bench --only frames ibl")
     p.add_argument("--json", metavar="FILE", help="write every path and the ratios as JSON")
     p.add_argument("--quick", action="store_true", help="small sizes (what make test runs)")
     p.add_argument("--out", default="out/bench", help="folder for the plot (default out/bench)")
+    p.add_argument("--only", nargs="+", metavar="GROUP",
+                   help="run only these groups of paths (names or a comma list): peak, bandwidth, "
+                        "shading, culling, energy, frames, parts, memory, approximations, lobes, albedo, "
+                        "ibl; a full run also binaries, scaling, first-frame, latency (the explorer)")
     p.set_defaults(func=_cmd_bench)

@@ -772,13 +772,29 @@ def _ibl_paths(report: BenchReport, quick: bool, repeat: int):
     ibl_paths(report, quick, repeat)
 
 
+#: the groups of benchmarks run_bench runs, in order (``only=`` / ``pbrviz bench --only``);
+#: the last three only in a full run
+BENCH_STEPS = ("peak", "bandwidth", "shading", "culling", "energy", "frames", "parts", "memory",
+               "approximations", "lobes", "albedo", "ibl", "binaries", "scaling", "first-frame")
+
+
 def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None,
-              keep_outputs: bool = False) -> BenchReport:
+              keep_outputs: bool = False, only=None) -> BenchReport:
     """Run every benchmark path and return the report (no files written).
 
     ``keep_outputs``: keep the raw arrays behind the errors and flags in
     ``report.outputs`` (tests/test_bench.py recomputes them).
+    ``only``: a subset of :data:`BENCH_STEPS` to run (default: all); ratios
+    whose paths did not run are None.
+
+    >>> run_bench(only=("nosuch",))
+    Traceback (most recent call last):
+    ...
+    ValueError: bench: unknown group 'nosuch'; the groups are: peak, bandwidth, shading, culling, energy, frames, parts, memory, approximations, lobes, albedo, ibl, binaries, scaling, first-frame
     """
+    wanted = set(BENCH_STEPS) if only is None else set(only)
+    for name in sorted(wanted - set(BENCH_STEPS)):
+        raise ValueError(f"bench: unknown group {name!r}; the groups are: {', '.join(BENCH_STEPS)}")
     report = BenchReport(keep_outputs=keep_outputs)
     rep = repeat or (3 if quick else 5)
     from .cl import get_context
@@ -790,19 +806,21 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None,
              ("bandwidth", lambda: _bandwidth(report, quick)),
              ("shading", lambda: _shading_paths(report, quick, rep)),
              ("culling", lambda: _culling_paths(report, quick, rep)),
-             ("energy compensation", lambda: _energy_paths(report, quick, rep)),
+             ("energy", lambda: _energy_paths(report, quick, rep)),
              ("frames", lambda: (_frame_paths(report, quick, rep), _mesh_frame_paths(report, quick, rep),
                                  _culled_frame_paths(report, quick, rep))),
-             ("frame parts", lambda: (_frame_parts(report, quick, rep), _frame_stats(report, quick))),
+             ("parts", lambda: (_frame_parts(report, quick, rep), _frame_stats(report, quick))),
              ("memory", lambda: _memory_paths(report, quick)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),
-             ("lobe resolution", lambda: _lobe_paths(report, quick)),
+             ("lobes", lambda: _lobe_paths(report, quick)),
              ("albedo", lambda: _albedo_paths(report, quick)),
-             ("image-based lighting", lambda: _ibl_paths(report, quick, rep))]
+             ("ibl", lambda: _ibl_paths(report, quick, rep))]
     if not quick:
         steps += [("binaries", lambda: _binary_paths(report)),
                   ("scaling", lambda: _scaling(report, quick)),
-                  ("first frame", lambda: _first_frame(report))]
+                  ("first-frame", lambda: _first_frame(report))]
+    assert tuple(n for n, _ in steps) == BENCH_STEPS[:len(steps)]   # one list of names
+    steps = [(n, fn) for n, fn in steps if n in wanted]
     for i, (name, fn) in enumerate(steps):
         if progress:
             progress(i, len(steps), name)

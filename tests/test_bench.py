@@ -239,12 +239,25 @@ def test_pareto_front():
 
 
 def test_cli_bench_quick(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "pbrviz_apps.cli", "bench", "--quick", "--json",
-                        str(tmp_path / "b.json"), "--out", str(tmp_path)], capture_output=True, text=True)
+    # the CLI's own work (table, JSON, plot) on one group; the fixture above runs them all
+    r = subprocess.run([sys.executable, "-m", "pbrviz_apps.cli", "bench", "--quick", "--only", "shading",
+                        "--json", str(tmp_path / "b.json"), "--out", str(tmp_path)],
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "ratios (same run)" in r.stdout
     assert (tmp_path / "bench_time_vs_error.png").stat().st_size > 10000
-    assert "opencl_vs_numpy_shading" in json.loads((tmp_path / "b.json").read_text())["ratios"]
+    data = json.loads((tmp_path / "b.json").read_text())
+    assert data["ratios"]["opencl_vs_numpy_shading"] > 0          # ran
+    assert data["ratios"]["opencl_vs_vtk_frame"] is None            # did not run
+    assert {p["group"] for p in data["paths"]} == {"shading"}
+
+
+def test_cli_bench_only_unknown_group_is_one_line(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "pbrviz_apps.cli", "bench", "--only", "shading,nosuch",
+                        "--json", str(tmp_path / "b.json")], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0, r.stderr
+    assert "'nosuch'" in r.stderr and "shading, culling" in r.stderr
+    assert not (tmp_path / "b.json").exists()
 
 
 def test_mesh_and_culled_frames_fused_bytes_identical(report):
