@@ -25,12 +25,18 @@ def _cmd_figures(args):
         raise ValueError(f"--size must be a whole number of pixels between 16 and 4096, "
                          f"got {args.size!r}")
     size = int(size)
+    from pbrviz.figures.common import FORMATS
+
+    formats = tuple(f.strip().lower() for a in (args.format or FORMATS) for f in a.split(",") if f.strip())
+    for f in formats:
+        if f not in FORMATS:
+            raise ValueError(f"--format: unknown format {f!r}; the formats are: {', '.join(FORMATS)}")
     out = check_output_dir(args.out, option="--out")
     bar = Bar()
     written = []
     for i, name in enumerate(names):
         bar.step(i, len(names), name)
-        written += make_figure(name, out, size=size).files
+        written += make_figure(name, out, size=size, formats=formats).files
     bar.step(len(names), len(names), "done")
     bar.close()
     for p in written:
@@ -47,4 +53,7 @@ def add_parser(subparsers):
     p.add_argument("--only", nargs="+", metavar="NAME", help="only these figures (see --list)")
     p.add_argument("--size", default="384", help="pixel size of rendered panels (default 384)")
     p.add_argument("--list", action="store_true", help="list the figures and exit")
+    p.add_argument("--format", nargs="+", metavar="EXT",
+                   help="files of the 2D plots: some of png, pdf, svg (default all three; PNG is "
+                        "always written)")
     p.set_defaults(func=_cmd_figures)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -14,13 +15,20 @@ from pbrviz.figures import FIGURES, make_figure
 TINY = 48
 
 
+#: the second run writes every figure's PNG (each figure's content), and PDF and SVG
+#: for a few whose plots cover the writers (images, log axes, text): matplotlib's
+#: vector writers take most of a figure's time, and their determinism (no dates,
+#: fixed SVG ids) is the writer's, not the figure's
+VECTOR_TWICE = ("radiometry", "sphere-grid", "bench")
+
+
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
     a, b = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
     recs = {}
     for name in FIGURES:
         recs[name] = make_figure(name, a, size=TINY)
-        make_figure(name, b, size=TINY)
+        make_figure(name, b, size=TINY, formats=None if name in VECTOR_TWICE else ("png",))
     return a, b, recs
 
 
@@ -36,10 +44,18 @@ def test_every_figure_builds_with_caption_and_params(two_runs):
 
 
 def test_same_command_twice_gives_the_same_bytes(two_runs):
-    a, b, _ = two_runs
-    files = sorted(p.name for p in a.iterdir())
-    assert files == sorted(p.name for p in b.iterdir())
-    for f in files:
+    a, b, recs = two_runs
+    written_twice = sorted(p.name for p in b.iterdir())
+    # every PNG and sidecar, and all the files of VECTOR_TWICE, were written twice
+    assert written_twice == sorted({p.name for p in a.iterdir() if p.suffix in (".png", ".json")}
+                                   | {Path(f).name for n in VECTOR_TWICE for f in recs[n].files})
+    assert {Path(f).suffix for f in written_twice} >= {".png", ".pdf", ".svg", ".json"}
+    for f in written_twice:
+        if f.endswith(".json") and f[:-5] not in VECTOR_TWICE:
+            # the sidecar lists the files written (PNG only the second time); the rest is the same
+            ja, jb = (json.loads((d / f).read_text()) for d in (a, b))
+            assert [x for x in ja.pop("files") if x.endswith((".png", ".json"))] == jb.pop("files") and ja == jb, f
+            continue
         assert (a / f).read_bytes() == (b / f).read_bytes(), f
 
 
@@ -83,3 +99,11 @@ def test_writers_leave_nothing_behind_on_failure(tmp_path):
     with pytest.raises(Exception):
         _save_rgb(np.zeros((4, 4, 5), np.uint8), tmp_path / "bad", "caption", {}, "bad")  # 5 channels
     assert list(tmp_path.iterdir()) == []
+
+
+def test_formats_are_checked(tmp_path):
+    with pytest.raises(ValueError, match="formats must be some of png, pdf, svg"):
+        make_figure("radiometry", tmp_path, formats=("png", "jpg"))
+    r = _cli("--only", "radiometry", "--format", "png,gif", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "'gif'" in r.stderr and r.stderr.strip().count("\n") == 0
+    assert not (tmp_path / "x").exists()

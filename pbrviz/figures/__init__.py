@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..atomic import strict_json, write_atomic
-from .common import Figure
+from .common import FORMATS, Figure, _wanted
 from .bench import fig_bench, fig_roofline
 from .crosscheck import fig_crosscheck
 from .energy import fig_energy
@@ -69,15 +69,27 @@ def figure_names() -> list[str]:
     return list(FIGURES)
 
 
-def make_figure(name: str, out_dir, *, size: int = 384) -> Figure:
-    """Make one figure into ``out_dir`` and write its ``NAME.json`` sidecar."""
+def make_figure(name: str, out_dir, *, size: int = 384, formats=FORMATS) -> Figure:
+    """Make one figure into ``out_dir`` and write its ``NAME.json`` sidecar.
+
+    ``formats``: the files of the 2D plots, a subset of ``("png", "pdf", "svg")``
+    (None: all); PNG is always written (rendered panels are PNG only).
+    """
     if name not in FIGURES:
         raise ValueError(f"unknown figure {name!r}; the figures are: {', '.join(FIGURES)}")
     if not (16 <= int(size) <= 4096):
         raise ValueError(f"size must be between 16 and 4096 pixels, got {size}")
+    formats = FORMATS if formats is None else (formats,) if isinstance(formats, str) else tuple(formats)
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ValueError(f"formats must be some of {', '.join(FORMATS)}, got {formats!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    rec = FIGURES[name](out, size=int(size))
+    token = _wanted.set(formats)
+    try:
+        rec = FIGURES[name](out, size=int(size))
+    finally:
+        _wanted.reset(token)
     side = out / f"{name}.json"
     write_atomic(side, lambda t: t.write_text(strict_json(rec.sidecar(), indent=2,
                                                           sort_keys=True) + "\n"))

@@ -6,6 +6,7 @@ the same call twice gives the same bytes.
 
 from __future__ import annotations
 
+import contextvars
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,12 +36,18 @@ def _png_meta(fig_name: str, caption: str, params: dict) -> dict:
             "Software": "pbrviz"}
 
 
+#: the vector formats wanted (make_figure(formats=...)); PNG is always written
+FORMATS = ("png", "pdf", "svg")
+_wanted = contextvars.ContextVar("pbrviz_figure_formats", default=FORMATS)
+
+
 def _save_mpl(fig, path: Path, caption: str, params: dict, name: str, formats=("png",)) -> list:
-    """Save a matplotlib Figure deterministically (no dates, fixed SVG ids)."""
+    """Save a matplotlib Figure deterministically (no dates, fixed SVG ids), in those of
+    ``formats`` that make_figure was asked for."""
     import matplotlib
 
     out = []
-    for ext in formats:
+    for ext in [f for f in formats if f == "png" or f in _wanted.get()]:
         p = path.with_suffix("." + ext)
         if ext == "png":
             meta = _png_meta(name, caption, params)
