@@ -67,6 +67,7 @@ typedef long16 DINT;
 #define GATHER_I(t, r) ((int16)(t[r.s0], t[r.s1], t[r.s2], t[r.s3], t[r.s4], t[r.s5], t[r.s6], t[r.s7], \
                                 t[r.s8], t[r.s9], t[r.sa], t[r.sb], t[r.sc], t[r.sd], t[r.se], t[r.sf]))
 #endif
+#include "frame_out.h"           /* RGB8 + coverage, or RGBA8 (FRAME_RGBA8) */
 
 /* ---- the built-ins of the scalar ray caster, for W lanes ----------------------- */
 
@@ -195,7 +196,8 @@ static PBRVIZ_FN DREAL3 dnormalize(DREAL3 v)
 
 /* Arguments as raycast (geometry, camera, sphere tiles) and shade_wide_kernel
  * (frame constants, lights, materials, light tiles); out: rgb8_out (3 bytes
- * per pixel) and mask_out (1 covered, 0 background) over groups_x W columns. */
+ * per pixel) and mask_out (1 covered, 0 background) over groups_x W columns,
+ * or RGBA8 in rgb8_out (FRAME_RGBA8, frame_out.h). */
 __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 cam_up,
                            float cam_scale, int parallel, int width, int height, int groups_x,
                            int n_spheres, global const float4* spheres, global const int* sphere_mat,
@@ -349,15 +351,14 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
     UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
     UCHARW msk = mask_u8(cov);
-    VSTOREW_U8(msk & (UCHARW)(1), j, mask_out);
     if (!any(cov)) {
-        store_aos_u8(bx, by, bz, rgb8_out, j);
+        frame_store(bx, by, bz, msk, rgb8_out, mask_out, j);
         return;
     }
 #if defined(FRAME_RAYS_ONLY) && FRAME_RAYS_ONLY
     /* the benchmark's split of the frame: visibility alone (normals as colours) */
-    store_aos_u8(quantize8(n.x * 0.5f + 0.5f), quantize8(n.y * 0.5f + 0.5f), quantize8(n.z * 0.5f + 0.5f),
-                 rgb8_out, j);
+    frame_store(quantize8(n.x * 0.5f + 0.5f), quantize8(n.y * 0.5f + 0.5f), quantize8(n.z * 0.5f + 0.5f), msk,
+                rgb8_out, mask_out, j);
     return;
 #endif
     MaterialParams m = load_material(materials, id);
@@ -378,6 +379,6 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                           (global const uchar*)0);
     c = r3_where(cov, c, r3_splat(0.0f));
     REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
-    store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
-                 select(bz, quantize8(d.z), msk), rgb8_out, j);
+    frame_store(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
+                select(bz, quantize8(d.z), msk), msk, rgb8_out, mask_out, j);
 }

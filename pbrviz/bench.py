@@ -352,6 +352,7 @@ def _mesh_frame_paths(report: BenchReport, quick: bool, repeat: int):
                f"ray cast (one ray per work-item) -> G-buffer -> shade + encode; {note}")
     report.ratios["fused_vs_gbuffer_mesh_frame"] = times["gbuffer"] / times["fused"]
     report.meta["mesh_frame_fused_bytes_identical"] = same
+    report.keep("mesh_frame", fused={"image": b.image, "mask": b.mask}, gbuffer={"image": a.image, "mask": a.mask})
     report.meta["mesh_frame_load_average"] = list(load)
 
 
@@ -383,6 +384,33 @@ def _culled_frame_paths(report: BenchReport, quick: bool, repeat: int):
                times["gbuffer"], None, note)
     report.ratios["fused_vs_gbuffer_culled_frame"] = times["gbuffer"] / times["fused"]
     report.meta["culled_frame_fused_bytes_identical"] = same
+    report.keep("culled_frame", fused={"image": b.image, "mask": b.mask}, gbuffer={"image": a.image, "mask": a.mask})
+
+
+def _rgba_frame_paths(report: BenchReport, quick: bool, repeat: int):
+    """The fused pass writing RGB8 + a coverage byte (two streams) against one RGBA8
+    stream (kernels/frame_out.h), warm `spheres` frames through a kept Renderer
+    (copy=False: the persistent buffers themselves), interleaved."""
+    from .render.api import Renderer
+    from .scene import load_scene
+
+    size = 256 if quick else 1024
+    scene = load_scene("spheres")
+    keep = Renderer()
+    paths = {"rgb8": lambda: keep.render(scene, size=size, copy=False),
+             "rgba8": lambda: keep.render(scene, size=size, copy=False, rgba=True)}
+    load0 = os.getloadavg()[0]
+    times = time_interleaved(paths, repeat=max(repeat, 7 if quick else 15))
+    note = f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f}"
+    a, b = keep.render(scene, size=size), keep.render(scene, size=size, rgba=True)
+    same = bool(np.array_equal(a.rgba, b.rgba))
+    report.add(f"frame spheres {size}^2: fused pass, RGB8 + coverage byte", "frame", times["rgb8"], None,
+               f"Renderer(copy=False); {note}")
+    report.add(f"frame spheres {size}^2: fused pass, RGBA8 (rgba=True)", "frame", times["rgba8"], None,
+               f"one 4 B/px stream; same bytes as RGB8 + coverage: {same}; {note}")
+    report.ratios["rgba8_vs_rgb8_frame"] = times["rgba8"] / times["rgb8"]
+    report.meta["rgba8_frame_bytes_identical"] = same
+    report.keep("rgba_frame", rgb8={"image": a.image, "mask": a.mask}, rgba8={"rgba": b.rgba})
 
 
 def _frame_parts(report: BenchReport, quick: bool, repeat: int):
@@ -808,7 +836,7 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None,
              ("culling", lambda: _culling_paths(report, quick, rep)),
              ("energy", lambda: _energy_paths(report, quick, rep)),
              ("frames", lambda: (_frame_paths(report, quick, rep), _mesh_frame_paths(report, quick, rep),
-                                 _culled_frame_paths(report, quick, rep))),
+                                 _culled_frame_paths(report, quick, rep), _rgba_frame_paths(report, quick, rep))),
              ("parts", lambda: (_frame_parts(report, quick, rep), _frame_stats(report, quick))),
              ("memory", lambda: _memory_paths(report, quick)),
              ("approximations", lambda: _approximation_paths(report, quick, rep)),

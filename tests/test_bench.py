@@ -260,9 +260,30 @@ def test_cli_bench_only_unknown_group_is_one_line(tmp_path):
     assert not (tmp_path / "b.json").exists()
 
 
-def test_mesh_and_culled_frames_fused_bytes_identical(report):
-    # the fused pass on a mesh scene (packet BVH) and on a culled many-light scene
-    # draws the G-buffer path's bytes; their time ratios are reported, not asserted
-    assert report.meta["mesh_frame_fused_bytes_identical"]
-    assert report.meta["culled_frame_fused_bytes_identical"]
-    assert report.ratios["fused_vs_gbuffer_mesh_frame"] > 0 and report.ratios["fused_vs_gbuffer_culled_frame"] > 0
+def test_mesh_culled_and_rgba_frames_recomputed_from_the_images(report):
+    # the fused pass on a mesh scene (packet BVH), on a culled many-light scene and
+    # writing RGBA8 draws the G-buffer path's (the RGB8 + coverage) bytes; the ratios
+    # are the timed paths' (speed is reported, not asserted)
+    def same(a, b):
+        return bool(np.array_equal(a["image"], b["image"]) and np.array_equal(a["mask"], b["mask"]))
+
+    for group, flag in (("mesh_frame", "mesh_frame_fused_bytes_identical"),
+                        ("culled_frame", "culled_frame_fused_bytes_identical")):
+        out = report.outputs[group]
+        assert out["fused"]["mask"].any() and same(out["fused"], out["gbuffer"]), group
+        assert report.meta[flag] is True
+    out = report.outputs["rgba_frame"]
+    rgba, rgb = out["rgba8"]["rgba"], out["rgb8"]
+    assert np.array_equal(rgba[..., :3], rgb["image"]) and np.array_equal(rgba[..., 3], np.where(rgb["mask"], 255, 0))
+    assert report.meta["rgba8_frame_bytes_identical"] is True
+    secs = {p.name: p.seconds for p in report.paths}
+
+    def ratio(num, den):
+        return secs[next(k for k in secs if num in k)] / secs[next(k for k in secs if den in k)]
+
+    assert report.ratios["fused_vs_gbuffer_mesh_frame"] == pytest.approx(
+        ratio("(mesh, BVH): pbrviz opencl, G-buffer", "(mesh, BVH): pbrviz opencl, render()"), rel=1e-12)
+    assert report.ratios["fused_vs_gbuffer_culled_frame"] == pytest.approx(
+        ratio("G-buffer path, per-tile device lists", "fused pass, a light list per work-item"), rel=1e-12)
+    assert report.ratios["rgba8_vs_rgb8_frame"] == pytest.approx(ratio("RGBA8 (rgba=True)", "RGB8 + coverage"),
+                                                                 rel=1e-12)

@@ -175,3 +175,23 @@ def test_fused_culled_many_lights_bytes_equal_gbuffer_path():
     assert a.image[a.mask].max() > 40                    # lit: the lights reach the spheres
     bad = np.flatnonzero((a.image != b.image).any(axis=2))
     assert bad.size == 0, f"{bad.size} pixels differ, first at {bad[:5]}"
+
+
+@needs_fused
+def test_fused_rgba8_output_same_bytes():
+    """rgba=True: the fused kernel writes one RGBA8 stream (kernels/frame_out.h); its
+    colour bytes are the RGB ones, its alpha the coverage (255 / 0)."""
+    from pbrviz.render.api import Renderer
+
+    scene = load_scene("phong-vs-pbr")
+    a = pbrviz.render(scene, size=(37, 23), path="gbuffer")
+    b = pbrviz.render(scene, size=(37, 23), rgba=True)
+    assert b.path == "fused" and b.rgba.shape == (23, 37, 4) and b.rgba.dtype == np.uint8
+    assert a.mask.any() and (~a.mask).any()
+    assert np.array_equal(b.image, a.image) and np.array_equal(b.mask, a.mask)
+    assert np.array_equal(b.rgba[..., 3], np.where(a.mask, 255, 0))
+    assert np.array_equal(b.rgba, a.rgba)               # the G-buffer path's, put together on the host
+    r = Renderer()
+    c = r.render(scene, size=(64, 48), copy=False, rgba=True)
+    assert np.shares_memory(c.image, c.rgba)            # one persistent buffer, no copy
+    assert np.array_equal(c.image, pbrviz.render(scene, size=(64, 48), path="gbuffer").image)

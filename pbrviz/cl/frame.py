@@ -81,15 +81,16 @@ class FrameKernel:
             self._small.move_to_end(key)
         return b
 
-    def outputs(self, width_pad: int, height: int):
-        """(rgb (H, width_pad, 3) uint8, mask (H, width_pad) uint8, their device buffers), kept per size."""
+    def outputs(self, width_pad: int, height: int, rgba: bool = False):
+        """(rgb (H, width_pad, 3) uint8, mask (H, width_pad) uint8, their device buffers), kept per size;
+        ``rgba``: (rgba (H, width_pad, 4) uint8, an unused 4-byte mask, buffers)."""
         import pyopencl as cl
 
-        key = (id(get_context()), width_pad, height)
+        key = (id(get_context()), width_pad, height, bool(rgba))
         got = self._outputs.get(key)
         if got is None:
-            rgb = np.zeros((height, width_pad, 3), np.uint8)
-            mask = np.zeros((height, width_pad), np.uint8)
+            rgb = np.zeros((height, width_pad, 4 if rgba else 3), np.uint8)
+            mask = np.zeros(4 if rgba else (height, width_pad), np.uint8)
             f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
             got = (rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask))
             self._outputs[key] = got
@@ -112,8 +113,12 @@ class FrameKernel:
 
     # ---- a frame --------------------------------------------------------------
     def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
-               copy: bool = True, extra_defines: dict | None = None):
+               copy: bool = True, extra_defines: dict | None = None, rgba: bool = False):
         """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
+
+        ``rgba=True``: the kernel writes one RGBA8 stream (kernels/frame_out.h;
+        alpha 255 covered, 0 background) and this returns rgba8 (H, W, 4) uint8
+        (same colour bytes) and the mask read from its alpha.
 
         ``extra_defines``: e.g. ``{"FRAME_RAYS_ONLY": "1"}`` (the benchmark's
         visibility-only variant: normals as colours, no shading).
@@ -146,6 +151,8 @@ class FrameKernel:
         if geo.mesh is not None:  # the BVH's stack size and far-t scale, as the ray caster has them
             rc = _raycast_defines(geo)
             defines.update(BVH_STACK_SIZE=rc["BVH_STACK_SIZE"], PBRVIZ_BVH_TFAR_SCALE=rc["PBRVIZ_BVH_TFAR_SCALE"])
+        if rgba:
+            defines["FRAME_RGBA8"] = "1"
         defines.update(extra_defines or {})
         kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
 
@@ -168,7 +175,7 @@ class FrameKernel:
         else:
             nodes = tris = tri_n = self._buf(np.zeros(4), np.float32)
             tri_m = self._buf(np.zeros(4), np.int32)
-        rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height)
+        rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height, rgba)
         i32 = np.int32
         kern(q, (gx, gy), (lx, ly),
              f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
@@ -190,6 +197,11 @@ class FrameKernel:
             view.base.release(q)
         q.finish()
         self.frames += 1
+        if rgba:
+            img = rgb[:, :width]
+            if copy or groups_x * vw != width:
+                img = img.copy() if copy else np.ascontiguousarray(img)
+            return img, img[..., 3] != 0
         img, cov = rgb[:, :width], mask[:, :width]
         if copy or groups_x * vw != width:
             return np.ascontiguousarray(img) if not copy else img.copy(), cov.astype(bool)

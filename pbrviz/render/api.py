@@ -31,6 +31,9 @@ class RenderResult:
     gbuffer : the G-buffer that was shaded
     model, backend, scene_name : what made it
     path : ``"gbuffer"`` or ``"fused"`` (8-bit pixels in one pass, no G-buffer)
+    rgba : (H, W, 4) uint8, ``image`` with alpha 255 on covered pixels, 0 on
+        background: written by the fused kernel itself with ``rgba=True``
+        (then ``image`` is a view of it), else put together on first use
 
     A frame drawn by the fused path has no G-buffer and no linear radiance;
     reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
@@ -51,6 +54,13 @@ class RenderResult:
         self.path = path
         self._complete = complete
         self.stderr = None  # per-pixel standard error (the IBL Monte Carlo reference)
+        self._rgba = None
+
+    @property
+    def rgba(self):
+        if self._rgba is None:
+            self._rgba = np.dstack([self.image, np.where(self.mask, 255, 0).astype(np.uint8)])
+        return self._rgba
 
     def _fill(self):
         if self._complete is not None:
@@ -226,7 +236,7 @@ class Renderer:
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
                copy: bool = True, ibl=None, ibl_samples: int = 64, ibl_batches: int = 8,
-               ibl_seed: int = 0, irradiance: str = "map", progress=None) -> RenderResult:
+               ibl_seed: int = 0, irradiance: str = "map", progress=None, rgba: bool = False) -> RenderResult:
         """Render ``scene``; arguments as :func:`render`.
 
         ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
@@ -268,7 +278,7 @@ class Renderer:
             why, geo = self._fused_check(scene)
             if why is None:
                 step(0.1, "rendering")
-                res = self._render_fused(scene, m, wh, geo, t0, copy)
+                res = self._render_fused(scene, m, wh, geo, t0, copy, rgba)
                 step(1.0, "done")
                 return res
             if path == "fused":
@@ -304,7 +314,7 @@ class Renderer:
         n_win = int(np.sum(lights[:, 10] > 0)) if len(lights) else 0
         return fused_unsupported(geo, scene, n_win), geo
 
-    def _render_fused(self, scene, m, wh, geo, t0, copy):
+    def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False):
         from ..cl.frame import FrameKernel
         from .shading import display_defines, frame_constants, light_table
 
@@ -319,16 +329,19 @@ class Renderer:
         img, mask = self._frame_kernel.render(
             geo, scene.camera, w, h, table=self._material_table(scene, m), lights=light_table(scene),
             frame=frame_constants(scene, scene.camera.position), model=m,
-            display_defines=display_defines(scene), copy=copy)
+            display_defines=display_defines(scene), copy=copy, rgba=rgba)
         t1 = time.perf_counter()
+        rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
         def complete():
             lin, _, gb, _ = self._render_gbuffer(scene, m, "opencl", wh, time.perf_counter())
             return lin, gb
 
-        return RenderResult(None, img, mask, {"visibility": t1 - t0, "shading": 0.0, "total": t1 - t0,
-                                              "fused": t1 - t0},
-                            None, m.name, "opencl", scene.name, path="fused", complete=complete)
+        res = RenderResult(None, img, mask, {"visibility": t1 - t0, "shading": 0.0, "total": t1 - t0,
+                                             "fused": t1 - t0},
+                           None, m.name, "opencl", scene.name, path="fused", complete=complete)
+        res._rgba = rgba8
+        return res
 
 
 _shared: dict = {}
@@ -344,7 +357,7 @@ def shared_renderer() -> Renderer:
 
 def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto", ibl=None,
            ibl_samples: int = 64, ibl_batches: int = 8, ibl_seed: int = 0,
-           irradiance: str = "map", progress=None) -> RenderResult:
+           irradiance: str = "map", progress=None, rgba: bool = False) -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
     Parameters
@@ -375,6 +388,11 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     progress : callable, optional
         ``progress(fraction, label)`` at each stage (reading, visibility or
         rendering, shading, done).
+    rgba : bool
+        Fused path: the kernel writes RGBA8 (alpha 255 covered, 0 background; 4 bytes
+        per pixel in one stream) and ``image`` is a view of ``RenderResult.rgba``.
+        Other paths, or False: ``rgba`` is put together from ``image`` and ``mask``
+        when first read. The bytes are the same either way.
 
     Raises
     ------
@@ -392,4 +410,4 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     """
     return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
                                     ibl_samples=ibl_samples, ibl_batches=ibl_batches,
-                                    ibl_seed=ibl_seed, irradiance=irradiance, progress=progress)
+                                    ibl_seed=ibl_seed, irradiance=irradiance, progress=progress, rgba=rgba)
