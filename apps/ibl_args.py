@@ -8,6 +8,8 @@ replacing the scene's own ``[environment]``; ``--ibl`` picks how it lights
 
 from __future__ import annotations
 
+from pbrviz.constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
+
 __all__ = ["add_ibl_args", "scene_with_environment", "ibl_kwargs"]
 
 
@@ -27,8 +29,9 @@ def add_ibl_args(p):
                    help="how the environment lights the scene: split-sum (default), split-sum-ms "
                         "(with multiple-scattering compensation), reference (Monte Carlo ground "
                         "truth, slow) or off")
-    g.add_argument("--ibl-samples", type=int, default=64, metavar="N",
-                   help="reference: MIS sample pairs per pixel and batch (8 batches; default 64)")
+    g.add_argument("--ibl-samples", type=int, default=REFERENCE_SAMPLES, metavar="N",
+                   help=f"reference: MIS sample pairs per pixel and batch ({REFERENCE_BATCHES} batches; "
+                        f"default {REFERENCE_SAMPLES})")
     g.add_argument("--irradiance", default="map", choices=IRRADIANCE_MODES,
                    help="split sum's diffuse: map (convolution, default) or sh (9 spherical harmonics, as VTK)")
 

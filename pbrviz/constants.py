@@ -87,6 +87,14 @@ IBL_TABLE_R_MIN = math.sqrt(ALPHA_MIN)
 #: roughness (measured, pbrviz/ibl/table.py: max error 5.4e-4 at 0.05; 8.9e-4 at 0.1).
 IBL_TABLE_MU_WARP = 0.05
 
+#: The Monte Carlo reference's default sample pairs per batch and batches (512 per
+#: pixel). Its standard error is the batches' spread: unbiased at any count, but the
+#: batch means are skewed (small bright panels, a sun: median skewness ~1 at 16-64
+#: pairs), so with 8 batches the z-scores spread 1.34-1.50 instead of Student's t7
+#: 1.18; 32 batches of 16 give 1.13-1.16 (t31: 1.03) at the same cost (tests/test_ibl.py).
+REFERENCE_SAMPLES = 16
+REFERENCE_BATCHES = 32
+
 #: Kulla-Conty and the layered diffuse divide by 1 - E_avg (1 - Es_avg), which
 #: goes to 0 for a perfect mirror; their numerators vanish faster (1 - E)^2,
 #: so the host clamps the denominator here (float64, material row).

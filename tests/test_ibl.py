@@ -235,8 +235,7 @@ def test_reference_in_uniform_env_is_the_directional_albedo():
     assert np.all(np.abs(got - E.E[:, 0]) <= 4 * se + E.error[:, 0]), (got, se, E.E[:, 0], E.error[:, 0])
 
 
-def test_reference_converges_and_its_error_is_honest():
-    """RMS error against a 16x longer run falls about as 1/sqrt(N); z-scores are O(1)."""
+def _reference_pixels():
     env = Environment(map="studio", resolution=32)
     mats = {"a": Material(base_color=(0.8, 0.5, 0.3), metallic=0.0, roughness=0.4),
             "b": Material(base_color=(0.9, 0.9, 0.9), metallic=1.0, roughness=0.25)}
@@ -245,26 +244,48 @@ def test_reference_converges_and_its_error_is_honest():
     N = rng.normal(size=(n, 3)); N /= np.linalg.norm(N, axis=1, keepdims=True)
     V = N + rng.normal(size=(n, 3)) * 0.6
     V = np.where((np.sum(V * N, 1) > 0.1)[:, None], V, N)
-    gb = _gbuffer(N, V, material_ids=np.arange(n) % 2)
-    gb.normal[0] = N
-    s = _scene(env, mats)
-    m = pbrviz.model("learnopengl")
-    t = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=2048, batches=8,
-                         seed=99)
-    truth, tse = t.linear, t.stderr
-    errs, zs = [], []
+    return _gbuffer(N, V, material_ids=np.arange(n) % 2), _scene(env, mats), pbrviz.model("learnopengl")
+
+
+def test_reference_converges_as_one_over_sqrt_n():
+    """RMS error against a 16x longer run falls at least as 1/sqrt(N) (slope -0.5; the
+    stratified pairs do a little better, measured -0.6)."""
+    gb, s, m = _reference_pixels()
+    t = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=2048, batches=8, seed=99)
+    errs = []
     Ns = (16, 64, 256)
     for k in Ns:
         ep = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=k, batches=8, seed=k)
-        e = ep.linear - truth
-        errs.append(np.sqrt(np.mean(e**2)))
-        zs.append((e / np.sqrt(ep.stderr**2 + tse**2 + 1e-12))[ep.stderr > 0])
+        errs.append(np.sqrt(np.mean((ep.linear - t.linear) ** 2)))
     slope = np.polyfit(np.log(Ns), np.log(errs), 1)[0]
-    assert -1.0 <= slope <= -0.35, (slope, errs)   # 1/sqrt(N) is -0.5; stratification may do better
-    # 8 batches: z follows Student's t with 7 degrees of freedom (std 1.18) when the error
-    # is honest; measured over many seeds (README) the std is 1.25 - 1.4 (skewed batch means)
+    assert -1.0 <= slope <= -0.45, (slope, errs)
+
+
+@pytest.mark.parametrize("samples", [16, 64])
+def test_reference_standard_error_is_honest(samples):
+    """Calibration of the reported standard error at the default 32 batches, over 8 seeds.
+
+    The truth is the same estimator with 256 batches (its own error is included). The
+    batches are independent and the variance estimate unbiased (measured over 256 batches:
+    var(mean of B) / (var / B) = 0.93-1.06, E[s^2] B / var = 1.00), so z = error / stderr
+    follows Student's t with 31 degrees of freedom (sd 1.034, 95.4 % within |z| < 2) up to
+    the skewness of the batch means (small bright studio panels: median skewness ~1 at 16-64
+    pairs), which widens it: measured here sd 1.11-1.13, 93.5-94.4 % within 2. Bounds: sd in
+    [0.9, 1.2] and >= 90 % within 2; the former default of 8 batches fails both (measured here
+    sd 1.25-1.26, 87.6-87.8 % within 2; t7 would give 1.18 and 91.4 %).
+    """
+    gb, s, m = _reference_pixels()
+    t = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=samples, batches=256,
+                         seed=1000 + samples)
+    zs = []
+    for seed in range(8):
+        ep = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=samples, seed=seed)
+        assert ep.stderr is not None
+        ok = ep.stderr > 0
+        zs.append(((ep.linear - t.linear) / np.sqrt(ep.stderr**2 + t.stderr**2 + 1e-30))[ok])
     z = np.concatenate(zs)
-    assert np.mean(np.abs(z) < 4) >= 0.95 and 0.6 <= np.std(z) <= 1.8, (np.mean(np.abs(z) < 4), np.std(z))
+    assert len(z) > 1000
+    assert 0.9 <= np.std(z) <= 1.2 and np.mean(np.abs(z) < 2) >= 0.90, (np.std(z), np.mean(np.abs(z) < 2))
 
 
 def test_reference_kernel_is_its_twin():

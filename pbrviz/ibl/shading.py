@@ -8,7 +8,9 @@ Lighting modes (:data:`IBL_MODES`):
                   per pair, balance heuristic; ``samples`` stratified pairs per batch
                   (Hammersley points with per-pixel random shifts), ``batches``
                   independent batches (seeds). The value is the batches' mean; its
-                  standard error is their spread / sqrt(batches). Same seed, same image.
+                  standard error is their spread / sqrt(batches) (defaults 16 x 32:
+                  batch means are skewed, so few batches give too-wide z-scores;
+                  constants.REFERENCE_BATCHES). Same seed, same image.
 ``split-sum``     prefiltered radiance x (F0 A + f90 B) + kD albedo / pi x irradiance
                   (Karis 2013; LearnOpenGL "Specular IBL"); ``irradiance="map"`` (direct
                   convolution) or ``"sh"`` (9 spherical harmonics, as VTK).
@@ -33,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
 from ..models import BRDFModel, material_table
 from . import ibl_np
 from .precompute import IBLData, prepare
@@ -107,7 +110,8 @@ def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed:
 
 
 def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", backend: str = "opencl",
-                     samples: int = 64, batches: int = 8, seed: int = 0, irradiance: str = "map",
+                     samples: int = REFERENCE_SAMPLES, batches: int = REFERENCE_BATCHES, seed: int = 0,
+                     irradiance: str = "map",
                      data: IBLData | None = None, table_size: int | None = None) -> EnvironmentPass:
     """The environment's contribution to a G-buffer and its background (see the module docstring).
 
@@ -230,7 +234,8 @@ def composite(direct_linear, env_pass: EnvironmentPass, gb, scene):
     return lin.astype(np.float32), rgb8.astype(np.uint8)
 
 
-def render_environment(renderer, scene, m, backend, wh, t0, *, ibl=None, samples=64, batches=8, seed=0,
+def render_environment(renderer, scene, m, backend, wh, t0, *, ibl=None, samples=REFERENCE_SAMPLES,
+                       batches=REFERENCE_BATCHES, seed=0,
                        irradiance="map"):
     """A frame with an environment: G-buffer, direct light, the environment pass, composite.
 

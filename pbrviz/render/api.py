@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
 from ..models import model as get_model
 from .gbuffer import GBuffer
 
@@ -235,8 +236,9 @@ class Renderer:
         return t
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
-               copy: bool = True, ibl=None, ibl_samples: int = 64, ibl_batches: int = 8,
-               ibl_seed: int = 0, irradiance: str = "map", progress=None, rgba: bool = False) -> RenderResult:
+               copy: bool = True, ibl=None, ibl_samples: int = REFERENCE_SAMPLES,
+               ibl_batches: int = REFERENCE_BATCHES, ibl_seed: int = 0, irradiance: str = "map",
+               progress=None, rgba: bool = False) -> RenderResult:
         """Render ``scene``; arguments as :func:`render`.
 
         ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
@@ -356,7 +358,7 @@ def shared_renderer() -> Renderer:
 
 
 def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto", ibl=None,
-           ibl_samples: int = 64, ibl_batches: int = 8, ibl_seed: int = 0,
+           ibl_samples: int = REFERENCE_SAMPLES, ibl_batches: int = REFERENCE_BATCHES, ibl_seed: int = 0,
            irradiance: str = "map", progress=None, rgba: bool = False) -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
@@ -382,7 +384,9 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         How the scene's environment lights it (:mod:`pbrviz.ibl.shading`, always
         the G-buffer path); default ``split-sum`` when the scene has one
         (``reference`` for Phong-type models). ``ibl_samples`` MIS sample pairs
-        per batch, ``ibl_batches`` batches and ``ibl_seed`` drive ``reference``
+        per batch (default 16), ``ibl_batches`` batches (default 32: fewer make the
+        standard error's z-scores too wide, see constants.REFERENCE_BATCHES) and
+        ``ibl_seed`` drive ``reference``
         (its per-pixel standard error is ``RenderResult.stderr``); ``irradiance``
         is ``map`` (convolution) or ``sh`` (9 spherical harmonics) for the split sum.
     progress : callable, optional
