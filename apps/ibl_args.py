@@ -28,7 +28,7 @@ def add_ibl_args(p):
     g.add_argument("--ibl", default=None, choices=IBL_MODES,
                    help="how the environment lights the scene: split-sum (default), split-sum-ms "
                         "(with multiple-scattering compensation), reference (Monte Carlo ground "
-                        "truth, slow) or off")
+                        "truth, slow), vtk (VTK's own IBL reproduced in float64) or off")
     g.add_argument("--ibl-samples", type=int, default=REFERENCE_SAMPLES, metavar="N",
                    help=f"reference: MIS sample pairs per pixel and batch ({REFERENCE_BATCHES} batches; "
                         f"default {REFERENCE_SAMPLES})")

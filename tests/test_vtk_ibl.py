@@ -286,3 +286,33 @@ def test_environment_pass_on_world_gbuffer_matches_vtk():
     assert inner.sum() > 800
     assert np.mean(d[inner] <= 2) >= 0.99
     assert np.mean(d[~res.mask] <= 1) >= 0.99
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl"])
+def test_ibl_vtk_render_mode_matches_vtk(backend):
+    """``pbrviz.render(..., ibl="vtk")``: VTK's IBL as a render mode (G-buffer, the vtk variant,
+    composite) gives VTK's own image: >= 99 % of interior pixels within 2 levels (the
+    crosscheck bound; measured 100 % at 64² on this scene), the skybox behind within 1."""
+    ibl = pytest.importorskip("pbrviz.ibl")
+    import pbrviz
+    from pbrviz.crosscheck import interior_mask
+    from pbrviz.render.vtk_backend import quantize_colors, render_vtk
+
+    scene = quantize_colors(_env_scene(ibl.Environment(map="studio", resolution=32, rotation=25.0,
+                                                       background=True), size=64))[0]
+    ref = render_vtk(scene, size=(64, 64))
+    res = pbrviz.render(scene, size=64, backend=backend, ibl="vtk")
+    assert res.metadata["ibl"] == "vtk" and res.stderr is None
+    d = np.abs(res.image.astype(int) - ref.image.astype(int)).max(-1)
+    inner = interior_mask(np.where(ref.mask, ref.gbuffer.material_id, -1), 2)
+    assert inner.sum() > 800
+    assert np.mean(d[inner] <= 2) >= 0.99, np.mean(d[inner] <= 2)
+    assert np.mean(d[~ref.mask] <= 1) >= 0.99
+
+
+def test_cli_ibl_vtk(tmp_path):
+    from pbrviz_apps.cli import main
+
+    out = tmp_path / "v.png"
+    assert main(["render", "furnace", "--size", "24x16", "--ibl", "vtk", "-o", str(out)]) == 0
+    assert out.is_file()

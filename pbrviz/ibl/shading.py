@@ -16,6 +16,12 @@ Lighting modes (:data:`IBL_MODES`):
                   convolution) or ``"sh"`` (9 spherical harmonics, as VTK).
 ``split-sum-ms``  the split sum with Fdez-Aguera's (2019) multiple-scattering
                   compensation from the same table (Ess = A + B).
+``vtk``           VTK's own IBL as VTK 9.7 computes it for ``pbr=True`` actors (its 512²
+                  16-bit BRDF LUT, SH-9 irradiance, 5-level half-float prefiltered cube
+                  read at level 4r, Fdez-Aguera multiple scattering, 0.96 diffuse):
+                  :func:`pbrviz.render.vtk_ibl.vtk_environment_pass`, float64 NumPy on
+                  both backends (a reproduction of VTK, not a kernel), the model's own
+                  direct light added. Matches ``render_vtk`` within 2 levels.
 ``off``           no environment light (the background is still drawn).
 
 Both backends run the same estimator with the same random numbers: the NumPy
@@ -44,7 +50,7 @@ from .table import brdf_table, table_model
 __all__ = ["IBL_MODES", "IRRADIANCE_MODES", "EnvironmentPass", "environment_pass", "batch_seed",
            "reference_numpy", "camera_row", "composite", "render_environment"]
 
-IBL_MODES = ("split-sum", "split-sum-ms", "reference", "off")
+IBL_MODES = ("split-sum", "split-sum-ms", "reference", "vtk", "off")
 IRRADIANCE_MODES = ("map", "sh")
 
 
@@ -144,6 +150,16 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
         table_model(model)  # a clear error for Phong-type models before any work
     H, W = gb.shape
     timings = {}
+    if mode == "vtk":     # VTK's IBL reproduced in float64 (pure NumPy: no VTK needed)
+        from ..render.vtk_ibl import vtk_environment_pass
+
+        t0 = time.perf_counter()
+        lin, bg = vtk_environment_pass(gb, scene)
+        timings["shading"] = time.perf_counter() - t0
+        lin = np.where((np.asarray(gb.material_id) >= 0)[..., None], lin, 0.0)
+        return EnvironmentPass(np.asarray(lin, np.float64).reshape(H, W, 3),
+                               None if bg is None else np.asarray(bg, np.float64).reshape(H, W, 3),
+                               None, timings, data)
     t0 = time.perf_counter()
     if data is None or (split and data.levels is None):
         data = prepare(env, model, backend=backend, split_sum=split)

@@ -380,7 +380,7 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         (everything: shadows, linear output). ``auto``: fused
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
-    ibl : {"split-sum", "split-sum-ms", "reference", "off"}, optional
+    ibl : {"split-sum", "split-sum-ms", "reference", "vtk", "off"}, optional
         How the scene's environment lights it (:mod:`pbrviz.ibl.shading`, always
         the G-buffer path); default ``split-sum`` when the scene has one
         (``reference`` for Phong-type models). ``ibl_samples`` MIS sample pairs
