@@ -411,3 +411,52 @@ def test_real_window_under_xvfb(xvfb_display):
     line = [l for l in res.stdout.splitlines() if l.startswith("WINDOW")][-1]
     assert line.endswith("OK"), res.stdout + res.stderr[-2000:]
     assert "XOpenGL" in line, line          # a real X window, not the EGL offscreen fallback
+
+
+def test_environment_choice_lights_the_pbrviz_and_vtk_panes():
+    """The environment setting (none/uniform/studio/sky) redraws the pbrviz and VTK panes only;
+    the pbrviz pane is pbrviz.render of the state's scene with the split sum (float32 vs the
+    float64 twin: at most 2 levels), the VTK pane render_vtk of the same scene (VTK's IBL)."""
+    import pbrviz
+    from pbrviz.render.vtk_backend import render_vtk
+
+    ctl = Controller(ExplorerState(roughness=0.3, theta=30.0), pane_size=96)
+    assert ctl.table["environment"].choices == ("none", "uniform", "studio", "sky")
+    ctl.refresh()
+    plain = ctl.image("pbr").copy(), ctl.image("vtk").copy()
+    assert ctl.set("environment", "studio") and ctl.dirty == {"pbr", "vtk"}
+    ctl.refresh()
+    scene = ctl.state.scene()
+    assert scene.environment is not None and scene.environment.map == "studio"
+    ref = pbrviz.render(scene, backend="numpy", size=96, ibl="split-sum").image
+    d = np.abs(ctl.image("pbr").astype(int) - ref.astype(int))
+    assert d.max() <= 2, d.max()
+    vtk = render_vtk(scene, size=96, model="vtk", strict=False, surface=False,
+                     sphere_resolution=P.VTK_SPHERE_RESOLUTION).image
+    assert np.array_equal(ctl.image("vtk"), vtk)
+    inner = ctl.cache.interior(scene)
+    for k, img in enumerate((ctl.image("pbr"), ctl.image("vtk"))):   # the environment adds light
+        assert img[inner].astype(float).mean() > plain[k][inner].astype(float).mean() + 2
+    with pytest.raises(ValueError, match=r"environment: must be one of: 'none', 'uniform', 'studio', "
+                                         r"'sky', got 'beach'"):
+        ctl.set("environment", "beach")
+    assert ctl.state.environment == "studio"
+    ctl.set("model", "vtk")     # VTK's model: VTK's IBL reproduced, so the panes agree
+    ctl.refresh()
+    assert "VTK's IBL" in ctl.results["pbr"].info and ctl.diff() < 1.0, ctl.diff()
+    ctl.set("model", "phong")   # no split sum for Phong models: said in the caption, not hidden
+    ctl.update()
+    assert "n/a for phong" in ctl.results["pbr"].info
+    ctl.set("environment", "none")
+    assert ctl.state.scene().environment is None
+
+
+def test_environment_is_a_window_control(app):
+    """The window's choice slider for the environment, operated as VTK operates it."""
+    w, label, _ = app._widgets["environment"]
+    w.GetRepresentation().SetValue(2.2)          # snaps to item 2
+    w.InvokeEvent("InteractionEvent")
+    assert app.state.environment == "studio"
+    assert "studio" in label.GetInput()
+    app.set("environment", "none")
+    assert app._widgets["environment"][0].GetRepresentation().GetValue() == 0

@@ -4,13 +4,16 @@
 ``lobe``   the selected term as a 3D polar plot (:func:`pbrviz.lobes.lobe`)
 ``pbr``    the sphere scene (:meth:`.ExplorerState.scene`) shaded by pbrviz
            (:mod:`pbrviz.render`: the ray-cast G-buffer, then
-           :func:`~pbrviz.render.shading.shade`) with the selected model
+           :func:`~pbrviz.render.shading.shade`) with the selected model, plus the
+           chosen environment through the split sum (:mod:`pbrviz.ibl.shading`; for
+           VTK's models through ``ibl="vtk"``, VTK's IBL reproduced)
 ``phong``  the same scene and G-buffer shaded with the seed's ``phong`` model,
            its exponent matched to the roughness
            (:func:`pbrviz.models.phong_shininess`), for contrast
 ``vtk``    the same scene rendered by VTK's own PBR mode through the library's
-           translation (:func:`pbrviz.render.vtk_backend.render_vtk`), and its
-           mean difference from the ``pbr`` pane in 8-bit levels
+           translation (:func:`pbrviz.render.vtk_backend.render_vtk`; an environment
+           through VTK's own IBL), and its mean difference from the ``pbr`` pane
+           in 8-bit levels
 =========  ==================================================================
 
 Each pane is a function of the controller's state returning a small result
@@ -123,12 +126,24 @@ def _shaded(ctl, name) -> ImagePane:
     gb = ctl.cache.gbuffer(scene)
     m = s.brdf_model() if name == "pbr" else get_model("phong")
     t0 = time.perf_counter()
-    _, rgb8 = shade(gb, scene, m, backend=ctl.backend)
+    lin, rgb8 = shade(gb, scene, m, backend=ctl.backend)
+    env_note = []
+    if name == "pbr" and scene.environment is not None:
+        if m.kind == "microfacet":   # precomputed maps and tables are cached on disk
+            from pbrviz.ibl.shading import composite, environment_pass
+
+            # VTK's models: VTK's own IBL reproduced (the pane then compares like with like)
+            mode = "vtk" if s.model in ("vtk", "vtk-bytes") else "split-sum"
+            ep = environment_pass(gb, scene, m, mode=mode, backend=ctl.backend)
+            _, rgb8 = composite(lin, ep, gb, scene)
+            env_note = [f"{s.environment} environment: " + ("VTK's IBL" if mode == "vtk" else "split sum")]
+        else:
+            env_note = [f"{s.environment} environment n/a for {s.model} (split sum: microfacet only)"]
     dt = time.perf_counter() - t0
     if name == "pbr":
         opts = [f"{k}={getattr(m, k)}" for k in s.options if k not in s.ignored_options()
                 and getattr(m, k) != "none"]
-        skipped = [f"{k} n/a for {s.model}" for k in s.ignored_options()]
+        skipped = [f"{k} n/a for {s.model}" for k in s.ignored_options()] + env_note
         return ImagePane(rgb8, f"pbrviz OpenCL · {s.model}" + "".join(f" · {o}" for o in opts),
                          f"shading {1e3 * dt:.0f} ms, {ctl.pane}×{ctl.pane}"
                          + "".join(f"; {x}" for x in skipped), {"pbr_shade": dt})

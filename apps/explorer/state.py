@@ -37,7 +37,7 @@ import numpy as np
 
 __all__ = ["Setting", "settings", "ExplorerState", "Controller", "parse_value", "parse_setting",
            "parse_settings", "canonical_key", "PANES", "FAST_PANES", "MODEL_OPTIONS",
-           "LIGHT_INTENSITY", "CAMERA"]
+           "LIGHT_INTENSITY", "CAMERA", "ENVIRONMENTS"]
 
 #: The four panes: the lobe, pbrviz's OpenCL sphere, the seed's Phong, VTK's PBR sphere.
 PANES = ("lobe", "pbr", "phong", "vtk")
@@ -56,6 +56,13 @@ LIGHT_INTENSITY = math.pi
 CAMERA = dict(position=(0.0, 0.0, 4.5), focal_point=(0.0, 0.0, 0.0), view_up=(0.0, 1.0, 0.0),
               view_angle=30.0)
 SPHERE_BACKGROUND = (0.16, 0.17, 0.20)
+#: The environment choices of the sphere panes: none, or a built-in map
+#: (:class:`pbrviz.ibl.Environment`) lighting the pbrviz pane (split sum) and the VTK
+#: pane (VTK's own IBL, ``set_environment_texture``) besides the directional light.
+ENVIRONMENTS = ("none", "uniform", "studio", "sky")
+#: Rows of the environment map (twice as many columns): VTK's prefilter cube has faces
+#: of this size, and 64 keeps the VTK pane's IBL set-up well under a second.
+ENVIRONMENT_ROWS = 64
 
 _ALIASES = {"log": "log_scale", "cos": "cosine", "color": "base_color", "colour": "base_color",
             "base_colour": "base_color", "theta_i": "theta", "phi_i": "phi"}
@@ -143,6 +150,9 @@ def settings(extra_model_options=()) -> dict[str, Setting]:
         "log_scale": Setting("log_scale", "log scale: log10(1 + x)", "flag",
                              "true/false: plot log10(1 + x)", lobe),
         "cosine": Setting("cosine", "× cos θ", "flag", "true/false: multiply by the cosine", lobe),
+        "environment": Setting("environment", "environment", "choice",
+                               "none or a built-in environment map", frozenset({"pbr", "vtk"}),
+                               choices=ENVIRONMENTS),
     }
     opts = dict(_model_option_choices())
     table = getattr(models, "_CHOICES", {})
@@ -250,7 +260,7 @@ def parse_setting(text, table=None) -> tuple[str, object]:
     >>> parse_setting("rough=0.3")
     Traceback (most recent call last):
     ...
-    ValueError: unknown setting 'rough'; the settings are: model, material, base_color, roughness, metallic, theta, phi, term, log_scale, cosine, multiscatter
+    ValueError: unknown setting 'rough'; the settings are: model, material, base_color, roughness, metallic, theta, phi, term, log_scale, cosine, environment, multiscatter
     """
     table = table or settings()
     if "=" not in str(text):
@@ -276,7 +286,8 @@ class ExplorerState:
 
     ``base_color`` / ``metallic`` of None mean the material preset's own;
     ``theta`` and ``phi`` are the incident direction in degrees (z up);
-    ``options`` holds the model options (:data:`MODEL_OPTIONS`) that were set.
+    ``options`` holds the model options (:data:`MODEL_OPTIONS`) that were set;
+    ``environment`` is one of :data:`ENVIRONMENTS`.
     """
 
     model: str = "learnopengl"
@@ -289,6 +300,7 @@ class ExplorerState:
     term: str = "f_r"
     log_scale: bool = False
     cosine: bool = False
+    environment: str = "none"
     options: dict = field(default_factory=dict)
 
     def get(self, key):
@@ -347,7 +359,9 @@ class ExplorerState:
 
         The material is the preset with the chosen colour, metallic and roughness;
         its Phong exponent follows the roughness (:func:`pbrviz.models.phong_shininess`),
-        so the Phong models and the Phong pane follow the same slider.
+        so the Phong models and the Phong pane follow the same slider. With an
+        :attr:`environment` other than ``none`` the scene has that built-in map
+        (:data:`ENVIRONMENT_ROWS` rows, not drawn as the background).
         """
         from pbrviz.models import phong_shininess, roughness_to_alpha
         from pbrviz.render.vtk_backend import quantize_colors
@@ -364,8 +378,17 @@ class ExplorerState:
                                                intensity=LIGHT_INTENSITY)],
                       objects=[Sphere(center=(0.0, 0.0, 0.0), radius=1.0, material="sphere")],
                       materials={"sphere": mat}, ambient=(0.0, 0.0, 0.0),
-                      background=SPHERE_BACKGROUND, model=self.model, name="explorer")
+                      background=SPHERE_BACKGROUND, model=self.model, name="explorer",
+                      environment=self.environment_obj())
         return quantize_colors(scene)[0]
+
+    def environment_obj(self):
+        """The :class:`pbrviz.ibl.Environment` of :attr:`environment`, or None for ``none``."""
+        if self.environment == "none":
+            return None
+        from pbrviz.ibl import Environment
+
+        return Environment(map=self.environment, resolution=ENVIRONMENT_ROWS, background=False)
 
     def material_obj(self):
         """The material every pane uses (:meth:`scene`'s, colour rounded to 8 bits)."""
