@@ -18,11 +18,14 @@ from pbrviz.scene.types import Camera, Mesh, PointLight, Sphere
 SIZE = (120, 90)
 
 
-# Environment-lit scenes (issue 15) add float32 texture lookups: a direction's
-# equirectangular coordinate, two mixed prefilter levels and the BRDF table, each
-# bilinear. Measured worst OpenCL vs NumPy on spheres-studio at 120x90: 1.04e-4
-# relative (5 of 3740 pixels above 0.5e-4), so those scenes get twice the bound;
-# point-light scenes keep the issue's 1e-4.
+# Environment-lit scenes (issue 15): measured worst OpenCL vs NumPy on spheres-studio
+# at 120x90: 1.06e-4 relative (5 of 3740 pixels above 0.5e-4), so those scenes get
+# twice the bound; point-light scenes keep the issue's 1e-4. Diagnosed: the IBL kernel
+# and its twin on the same G-buffer agree to 3.8e-5 (texture coordinates in float32:
+# <= 8e-6); the rest is the float32 ray-cast G-buffer (normals off by up to 5.8e-6 from
+# the float64 one), which the r = 0.05 spheres' mirror reflection turns into a shifted
+# read across the studio panels' sharp edges (the NumPy twin on the two G-buffers: 1.1e-4).
+# Tightening needs a more accurate float32 hit point / normal in kernels/raycast.cl.
 ENV_REL_BOUND = 2e-4
 
 

@@ -9,7 +9,8 @@ Paths, all timed in the same run:
   same size (ratio ``ibl_split_sum_vs_point_lights``, target <= 2);
 * the Monte Carlo reference at several samples per pixel, each against a run
   16 times longer: ΔE2000 p99 and seconds (the Pareto curve), and the first
-  sample count whose p99 is below 1;
+  sample count whose p99 is below 1 (:func:`reference_pareto`; full size:
+  spheres-studio at 96², the default 32 batches, 32 to 8192 samples per pixel);
 * the split sum's (and the compensated split sum's) error floor against a
   long reference run and its cost.
 """
@@ -20,7 +21,9 @@ import time
 
 import numpy as np
 
-__all__ = ["ibl_paths"]
+from ..constants import REFERENCE_BATCHES
+
+__all__ = ["ibl_paths", "reference_pareto"]
 
 
 def _timed(fn, repeat=3):
@@ -34,18 +37,14 @@ def _timed(fn, repeat=3):
 
 
 def ibl_paths(report, quick: bool, repeat: int):
-    import dataclasses
-
     import pbrviz
     from ..crosscheck import delta_e_2000
-    from ..render.shading import shade
-    from ..render.visibility import gbuffer
     from ..scene import load_scene
     from . import cache
     from .envmap import Environment
     from .precompute import prepare
     from .shading import composite, environment_pass
-    from .table import brdf_table
+    from .table import TABLE_SIZE, brdf_table
 
     # ---- precomputation (1024 x 512), then the cache
     rows = 64 if quick else 512
@@ -57,14 +56,15 @@ def ibl_paths(report, quick: bool, repeat: int):
                f"prefilter {d.timings['prefilter']:.2f} s, irradiance {d.timings['irradiance']:.2f} s")
     prepare(env, backend="opencl")  # make sure the disk holds it
     t_tab0 = time.perf_counter()
-    brdf_table("learnopengl", size=64, use_cache=False)
+    brdf_table("learnopengl", size=TABLE_SIZE, use_cache=False)
     t_tab = time.perf_counter() - t_tab0
-    report.add("ibl BRDF table 64x64 (float64 quadrature, host)", "ibl", t_tab, None, "learnopengl")
+    report.add(f"ibl BRDF table {TABLE_SIZE}x{TABLE_SIZE} (float64 quadrature, host)", "ibl", t_tab, None,
+               "learnopengl")
 
     def load():
         cache.clear_memory()
         prepare(env, backend="opencl")
-        brdf_table("learnopengl", size=64)
+        brdf_table("learnopengl", size=TABLE_SIZE)
 
     t_load = _timed(load, repeat=repeat)
     report.add("ibl precompute + table from the disk cache", "ibl", t_load, None)
@@ -83,29 +83,8 @@ def ibl_paths(report, quick: bool, repeat: int):
     report.ratios["ibl_split_sum_vs_point_lights"] = t_ss / t_pt
 
     # ---- the reference's Pareto curve: error against a 16x longer run
-    px = 24 if quick else 96
-    sc = dataclasses.replace(envs, lights=[])
-    m = pbrviz.model(sc.model)
-    gb = gbuffer(sc, width=px, height=px)
-    direct, _ = shade(gb, sc, m)
-    ns = (2, 8) if quick else (4, 16, 64, 256)
-    curve, reached = [], None
-    for n in ns:
-        t0 = time.perf_counter()
-        a = environment_pass(gb, sc, m, mode="reference", samples=n, batches=8, seed=1)
-        t_n = time.perf_counter() - t0
-        b = environment_pass(gb, sc, m, mode="reference", samples=16 * n, batches=8, seed=2)
-        ia = composite(direct, a, gb, sc)[1]
-        ib = composite(direct, b, gb, sc)[1]
-        dE = delta_e_2000(ia, ib)[gb.material_id >= 0]
-        p99 = float(np.percentile(dE, 99))
-        curve.append((8 * n, t_n, p99))
-        report.add(f"ibl reference {px}^2, {8 * n} samples/px", "ibl-mc", t_n, p99,
-                   "error: ΔE2000 p99 vs a 16x longer run")
-        if reached is None and p99 < 1.0:
-            reached = (8 * n, t_n)
-    report.ratios["ibl_reference_samples_for_dE99_below_1"] = None if reached is None else reached[0]
-    report.ratios["ibl_reference_seconds_for_dE99_below_1"] = None if reached is None else reached[1]
+    curve, (gb, sc, m, direct, b, n_long) = reference_pareto(report, quick)
+    px = gb.shape[0]
 
     # ---- the split sum's error floor (against the longest reference above)
     ref_img = composite(direct, b, gb, sc)[1]
@@ -114,6 +93,61 @@ def ibl_paths(report, quick: bool, repeat: int):
         ep = environment_pass(gb, sc, m, mode=mode)
         dE = delta_e_2000(composite(direct, ep, gb, sc)[1], ref_img)[gb.material_id >= 0]
         report.add(f"ibl {mode} {px}^2 (environment pass)", "ibl", t, float(np.percentile(dE, 99)),
-                   f"error: ΔE2000 p99 vs the reference ({8 * 16 * ns[-1]} samples/px); "
+                   f"error: ΔE2000 p99 vs the reference ({REFERENCE_BATCHES * 16 * n_long} samples/px); "
                    f"p50 {np.percentile(dE, 50):.2f}")
     return curve
+
+
+def reference_pareto(report, quick: bool):
+    """The reference's error against a 16x longer run, per sample count (the Pareto curve).
+
+    spheres-studio without its point lights (the environment alone), 96² (4156 sphere pixels;
+    quick: 24²), the default :data:`~pbrviz.constants.REFERENCE_BATCHES` batches of n pairs,
+    n = 1, 4, 16, 64, 256 (quick: 1, 2), stopping after the first n that reaches p99 < 1 (the
+    16x runs beyond cost minutes); each image against a run with 16 n pairs per batch and
+    another seed, ΔE2000 p99 over covered pixels. Adds one path per n and the ratios
+    ``ibl_reference_samples_for_dE99_below_1`` / ``..._seconds_...`` (None if not reached).
+    Returns (curve [(samples per pixel, seconds, p99)], (gb, scene, model, direct, longest run, its n)).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> curve, _ = reference_pareto(BenchReport(), quick=True)  # doctest: +SKIP
+    """
+    import dataclasses
+
+    import pbrviz
+    from ..crosscheck import delta_e_2000
+    from ..render.shading import shade
+    from ..render.visibility import gbuffer
+    from ..scene import load_scene
+    from .shading import composite, environment_pass
+
+    px = 24 if quick else 96
+    sc = dataclasses.replace(load_scene("spheres-studio"), lights=[])
+    m = pbrviz.model(sc.model)
+    gb = gbuffer(sc, width=px, height=px)
+    direct, _ = shade(gb, sc, m)
+    B = REFERENCE_BATCHES
+    ns = (1, 2) if quick else (1, 4, 16, 64, 256)
+    curve, reached = [], None
+    cov = gb.material_id >= 0
+    for n in ns:
+        t0 = time.perf_counter()
+        a = environment_pass(gb, sc, m, mode="reference", samples=n, batches=B, seed=1)
+        t_n = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        b = environment_pass(gb, sc, m, mode="reference", samples=16 * n, batches=B, seed=2)
+        t_b = time.perf_counter() - t0
+        dE = delta_e_2000(composite(direct, a, gb, sc)[1], composite(direct, b, gb, sc)[1])[cov]
+        p99 = float(np.percentile(dE, 99))
+        curve.append((B * n, t_n, p99))
+        report.add(f"ibl reference {px}^2, {B * n} samples/px ({B} x {n})", "ibl-mc", t_n, p99,
+                   f"error: ΔE2000 p99 vs a 16x longer run ({B * 16 * n} samples/px, {t_b:.1f} s); "
+                   f"p50 {np.percentile(dE, 50):.2f}")
+        if reached is None and p99 < 1.0:
+            reached = (B * n, t_n)
+            break
+    report.ratios["ibl_reference_samples_for_dE99_below_1"] = None if reached is None else reached[0]
+    report.ratios["ibl_reference_seconds_for_dE99_below_1"] = None if reached is None else reached[1]
+    return curve, (gb, sc, m, direct, b, n)
