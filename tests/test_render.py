@@ -19,8 +19,9 @@ SIZE = (120, 90)
 
 
 # Environment-lit scenes (issue 15): measured worst OpenCL vs NumPy on spheres-studio
-# at 120x90: 1.06e-4 relative (5 of 3740 pixels above 0.5e-4), so those scenes get
-# twice the bound; point-light scenes keep the issue's 1e-4. Diagnosed: the IBL kernel
+# at 120x90: 1.06e-4 relative with its 256-row map (5 of 3740 pixels above 0.5e-4); on
+# the 64-row maps used below 8.9e-5 (studio), 6.8e-5 (sky), 1.0e-5 (furnace). Those
+# scenes keep twice the bound; point-light scenes keep the issue's 1e-4. Diagnosed: the IBL kernel
 # and its twin on the same G-buffer agree to 3.8e-5 (texture coordinates in float32:
 # <= 8e-6); the rest is the float32 ray-cast G-buffer (normals off by up to 5.8e-6 from
 # the float64 one), which the r = 0.05 spheres' mirror reflection turns into a shifted
