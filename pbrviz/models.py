@@ -91,7 +91,11 @@ def phong_alpha(shininess):
     --------
     >>> round(phong_alpha(phong_shininess(0.09)), 12)
     0.09
+    >>> phong_alpha(np.array([0.0, 6.0]))          # arrays element-wise (the IBL sampling twin)
+    array([1. , 0.5])
     """
+    if np.ndim(shininess):
+        return np.sqrt(2.0 / (np.asarray(shininess, dtype=np.float64) + 2.0))
     return math.sqrt(2.0 / (float(shininess) + 2.0))
 
 

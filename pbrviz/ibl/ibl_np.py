@@ -24,6 +24,7 @@ from ..brdf import compose
 from ..brdf.geometry import G1_smith_ggx
 from ..brdf.ndf import D_ggx
 from ..constants import IBL_MU_MIN, INV_PI, PI
+from ..models import phong_alpha
 from .envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
 from .table import table_lookup
 
@@ -121,7 +122,7 @@ def _sampling(params, model):
     p = _f(params)
     M = compose.MAT
     if model.kind != "microfacet":
-        alpha = np.sqrt(2.0 / (p[..., M["shininess"]] + 2.0))
+        alpha = np.asarray(phong_alpha(p[..., M["shininess"]]), dtype=np.float64)
         p_spec = np.full(np.shape(alpha), 0.5)
     else:
         alpha = p[..., M["alpha_d"]]
