@@ -19,6 +19,12 @@
  * New per-pixel lighting terms belong in shade_point (shade.cl): both paths
  * call it.
  *
+ * Environments (issue 15): ENV_LIGHT=1 adds the split sum (ibl.cl's
+ * ibl_split_sum, written once for every width; the per-pixel split_sum_kernel
+ * calls the same function) to the direct light, ENV_BACKGROUND=1 draws the
+ * environment (envmap.cl's env_lookup) through background pixels. The map,
+ * levels, table and irradiance come as the ibl_* arguments (unused otherwise).
+ *
  * Layout: work-item (g, row) shades pixels [g W, g W + W) of `row`; the
  * output rows are padded to groups_x W pixels (padding is background).
  */
@@ -29,6 +35,15 @@
 #include "raycast.cl"
 #include "bvh_packet.h"          /* meshes: the W rays traverse the BVH together */
 #include "frame_cull.h"          /* FRAME_CULL: a light list per work-item */
+#ifndef ENV_LIGHT
+#define ENV_LIGHT 0
+#endif
+#ifndef ENV_BACKGROUND
+#define ENV_BACKGROUND 0
+#endif
+#if ENV_LIGHT || ENV_BACKGROUND
+#include "ibl.cl"
+#endif
 
 #if PBRVIZ_WIDTH == 8
 #define AS_RINT as_int8
@@ -197,7 +212,9 @@ static PBRVIZ_FN DREAL3 dnormalize(DREAL3 v)
 /* Arguments as raycast (geometry, camera, sphere tiles) and shade_wide_kernel
  * (frame constants, lights, materials, light tiles); out: rgb8_out (3 bytes
  * per pixel) and mask_out (1 covered, 0 background) over groups_x W columns,
- * or RGBA8 in rgb8_out (FRAME_RGBA8, frame_out.h). */
+ * or RGBA8 in rgb8_out (FRAME_RGBA8, frame_out.h); then the environment (ibl_*:
+ * split_sum_kernel's and background_kernel's arguments), read only with
+ * ENV_LIGHT / ENV_BACKGROUND. */
 __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, float4 cam_up,
                            float cam_scale, int parallel, int width, int height, int groups_x,
                            int n_spheres, global const float4* spheres, global const int* sphere_mat,
@@ -210,7 +227,12 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                            global const float* frame, global const float* lights, int n_lights,
                            global const float* materials,
                            global const int* tile_lights, global const int* tile_lcount, int max_lights,
-                           global uchar* rgb8_out, global uchar* mask_out)
+                           global uchar* rgb8_out, global uchar* mask_out,
+                           global const float* ibl_levels, global const int* ibl_level_info, int ibl_n_levels,
+                           global const float* ibl_table, int ibl_table_size, global const float* ibl_irr,
+                           int ibl_irr_w, int ibl_irr_h, global const float* ibl_sh,
+                           global const float* ibl_frame, int ibl_irr_mode, int ibl_ms,
+                           global const float* ibl_env, int ibl_env_w, int ibl_env_h)
 {
     int g = get_global_id(0), row = get_global_id(1);
     if (g >= groups_x || row >= height) return;
@@ -351,6 +373,13 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
     UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
     UCHARW msk = mask_u8(cov);
+#if ENV_BACKGROUND
+    if (!all(cov)) {   /* the environment through the background pixels, as background_kernel */
+        REAL3 e = display_color(env_lookup(ibl_env, ibl_env_w, ibl_env_h, ibl_frame, rd),
+                                (REAL)(frame[9]), (REAL)(frame[10]));
+        bx = quantize8(e.x); by = quantize8(e.y); bz = quantize8(e.z);
+    }
+#endif
     if (!any(cov)) {
         frame_store(bx, by, bz, msk, rgb8_out, mask_out, j);
         return;
@@ -377,6 +406,12 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
 #endif
     REAL3 c = shade_point(pos, n, r3_from(vload3(0, frame)), m, r3_from(vload3(1, frame)), lights, nl, list,
                           (global const uchar*)0);
+#if ENV_LIGHT
+    /* + the split sum toward the camera, as split_sum_kernel on the G-buffer's values */
+    REAL3 V = vnormalize(r3_sub(r3_from(cam_pos.xyz), pos));
+    c = r3_add(c, ibl_split_sum(n, V, m, ibl_levels, ibl_level_info, ibl_n_levels, ibl_table, ibl_table_size,
+                                ibl_irr, ibl_irr_w, ibl_irr_h, ibl_sh, ibl_frame, ibl_irr_mode, ibl_ms));
+#endif
     c = r3_where(cov, c, r3_splat(0.0f));
     REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
     frame_store(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),

@@ -1,7 +1,9 @@
 /* ibl.cl -- image-based lighting: sampling, the Monte Carlo reference, the split sum
  * and its precomputation (twins: pbrviz/ibl/ibl_np.py).
  *
- * Per pixel (PBRVIZ_WIDTH 1) only. Directions are world space unless named
+ * Per pixel (PBRVIZ_WIDTH 1), except the split sum (its lookups, sh9_irradiance,
+ * ibl_split_sum), which is written in REAL / REAL3 for any width: frame.cl
+ * includes this file at 8 or 16 pixels per work-item. Directions are world space unless named
  * *_local (the shading frame of onb(): z = n). The environment mapping is
  * envmap.cl's; f_r is brdf.cl's eval_model (so every model works here).
  *
@@ -17,6 +19,7 @@
 #include "brdf.cl"
 #include "envmap.cl"
 
+#if PBRVIZ_WIDTH == 1
 /* ---------------------------------------------------------------- random numbers */
 
 /* PCG-RXS-M-XS 32-bit hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"). */
@@ -267,22 +270,7 @@ float3 irradiance_texel(global const float* env, int width, int height, global c
     return sum;
 }
 
-/* Irradiance from 9 SH coefficients (sh: 9 RGB triples, l = 0..2 in the order
- * Y00, Y1-1, Y10, Y11, Y2-2, Y2-1, Y20, Y21, Y22 over the map's local axes),
- * each band convolved with the clamped cosine (pi, 2pi/3, pi/4). */
-float3 sh9_irradiance(float3 n, global const float* sh, global const float* frame)
-{
-    float3 d = env_to_local(n, frame);
-    float x = d.x, y = d.y, z = d.z;
-    float A0 = PBRVIZ_PI, A1 = 2.0f * PBRVIZ_PI / 3.0f, A2 = PBRVIZ_PI / 4.0f;
-    float Y[9] = {0.282094792f, 0.488602512f * y, 0.488602512f * z, 0.488602512f * x,
-                  1.092548431f * x * y, 1.092548431f * y * z, 0.315391565f * (3.0f * z * z - 1.0f),
-                  1.092548431f * x * z, 0.546274215f * (x * x - y * y)};
-    float A[9] = {A0, A1, A1, A1, A2, A2, A2, A2, A2};
-    float3 e = (float3)(0.0f);
-    for (int k = 0; k < 9; ++k) e += vload3(k, sh) * (A[k] * Y[k]);
-    return fmax(e, (float3)(0.0f));
-}
+#endif /* PBRVIZ_WIDTH == 1 */
 
 /* ---------------------------------------------------------------- the split sum */
 
@@ -306,59 +294,143 @@ float2 brdf_table_lookup(global const float* table, int size, float mu, float ro
     return a * (1.0f - fy) + c2 * fy;
 }
 
+/* (A, B) for each pixel of a W-wide group: brdf_table_lookup lane by lane (the one
+ * definition of the table's parametrisation; it has no transcendental to vectorise). */
+static PBRVIZ_FN void table_ab(global const float* table, int size, REAL mu, REAL roughness, REAL* A, REAL* B)
+{
+#if PBRVIZ_WIDTH == 1
+    float2 ab = brdf_table_lookup(table, size, mu, roughness);
+    *A = ab.x; *B = ab.y;
+#else
+    union { REAL v; float s[PBRVIZ_WIDTH]; } m_, r_, a_, b_;
+    m_.v = mu;
+    r_.v = roughness;
+    for (int k = 0; k < PBRVIZ_WIDTH; ++k) {
+        float2 ab = brdf_table_lookup(table, size, m_.s[k], r_.s[k]);
+        a_.s[k] = ab.x; b_.s[k] = ab.y;
+    }
+    *A = a_.v; *B = b_.v;
+#endif
+}
+
+/* the smallest lane of v (v itself per pixel) */
+static PBRVIZ_FN int lanes_min(RINT v)
+{
+#if PBRVIZ_WIDTH == 1
+    return v;
+#else
+#if PBRVIZ_WIDTH == 16
+    int8 h8 = min(v.lo, v.hi);
+#else
+    int8 h8 = v;
+#endif
+    int4 h4 = min(h8.lo, h8.hi);
+    int2 h2 = min(h4.lo, h4.hi);
+    return min(h2.x, h2.y);
+#endif
+}
+
+/* Irradiance from 9 SH coefficients (sh: 9 RGB triples, l = 0..2 in the order
+ * Y00, Y1-1, Y10, Y11, Y2-2, Y2-1, Y20, Y21, Y22 over the map's local axes),
+ * each band convolved with the clamped cosine (pi, 2pi/3, pi/4). */
+PBRVIZ_FN REAL3 sh9_irradiance(REAL3 n, global const float* sh, global const float* frame)
+{
+    REAL3 d = env_to_local(n, frame);
+    REAL x = d.x, y = d.y, z = d.z;
+    float A0 = PBRVIZ_PI, A1 = 2.0f * PBRVIZ_PI / 3.0f, A2 = PBRVIZ_PI / 4.0f;
+    REAL Y[9] = {(REAL)(0.282094792f), 0.488602512f * y, 0.488602512f * z, 0.488602512f * x,
+                 1.092548431f * x * y, 1.092548431f * y * z, 0.315391565f * (3.0f * z * z - 1.0f),
+                 1.092548431f * x * z, 0.546274215f * (x * x - y * y)};
+    float A[9] = {A0, A1, A1, A1, A2, A2, A2, A2, A2};
+    REAL3 e = r3_splat(0.0f);
+    for (int k = 0; k < 9; ++k) e = r3_add(e, r3_scale(r3_from(vload3(k, sh)), A[k] * Y[k]));
+    return r3(fmax(e.x, 0.0f), fmax(e.y, 0.0f), fmax(e.z, 0.0f));
+}
+
 /* Prefiltered radiance toward R at roughness r: levels k = 0 .. n-1 hold r_k = k / (n - 1),
  * read at the two nearest levels and mixed by alpha = r^2 (the lobe's width), not by r
- * (level_info = (offset, width, height) each). */
-float3 prefiltered_lookup(global const float* levels, global const int* level_info, int n_levels,
-                          global const float* frame, float3 R, float roughness)
+ * (level_info = (offset, width, height) each; offsets count texels per pixel, cells
+ * at 8 or 16 pixels: envmap.cl's env_cell). R's (u, v) is found once; a W-wide group
+ * reads each level pair its pixels need (one pair inside an object). */
+PBRVIZ_FN REAL3 prefiltered_lookup(global const float* levels, global const int* level_info, int n_levels,
+                         global const float* frame, REAL3 R, REAL roughness)
 {
-    float rr = clamp(roughness, 0.0f, 1.0f);
-    float lod = rr * (float)(n_levels - 1);
-    int k0 = min((int)lod, n_levels - 1);
-    int k1 = min(k0 + 1, n_levels - 1);
-    float r0 = (float)k0 / (float)(n_levels - 1), r1 = (float)k1 / (float)(n_levels - 1);
-    float fk = (k1 > k0) ? (rr * rr - r0 * r0) / (r1 * r1 - r0 * r0) : 0.0f;
-    float3 c0 = env_lookup(levels + 3 * level_info[3 * k0], level_info[3 * k0 + 1], level_info[3 * k0 + 2], frame, R);
-    float3 c1 = env_lookup(levels + 3 * level_info[3 * k1], level_info[3 * k1 + 1], level_info[3 * k1 + 2], frame, R);
-    return c0 + (c1 - c0) * fk;
+    REAL rr = clamp(roughness, 0.0f, 1.0f);
+    REAL lod = rr * (float)(n_levels - 1);
+    RINT k0 = min(ENV_INT(lod), n_levels - 1);
+    RINT k1 = min(k0 + 1, n_levels - 1);
+    REAL r0 = ENV_FLOAT(k0) / (float)(n_levels - 1), r1 = ENV_FLOAT(k1) / (float)(n_levels - 1);
+    REAL fk = where(k1 > k0, (rr * rr - r0 * r0) / (r1 * r1 - r0 * r0), (REAL)(0.0f));
+    REAL u, v;
+    env_uv(R, frame, &u, &v);
+    REAL3 c0, c1;
+#if PBRVIZ_WIDTH == 1
+    int q0 = k0, q1 = k1;
+#else
+    c0 = r3_splat(0.0f); c1 = r3_splat(0.0f);
+    RINT todo = (RINT)(-1);
+    while (any(todo)) {
+        int q0 = lanes_min(select((RINT)(n_levels), k0, todo));
+        int q1 = min(q0 + 1, n_levels - 1);
+        RINT here = k0 == q0;
+#endif
+        REAL3 a0 = env_bilinear(levels + ENV_TEXEL_STRIDE * level_info[3 * q0], level_info[3 * q0 + 1],
+                                level_info[3 * q0 + 2], u, v);
+        REAL3 a1 = env_bilinear(levels + ENV_TEXEL_STRIDE * level_info[3 * q1], level_info[3 * q1 + 1],
+                                level_info[3 * q1 + 2], u, v);
+#if PBRVIZ_WIDTH == 1
+        c0 = a0; c1 = a1;
+#else
+        c0 = r3_where(here, a0, c0);
+        c1 = r3_where(here, a1, c1);
+        todo &= ~here;
+    }
+#endif
+    return r3_add(c0, r3_scale(r3_sub(c1, c0), fk));
 }
 
 /* Split-sum radiance toward V: prefiltered(R, r) (F0 A + f90 B) + kD albedo / pi E(n).
  * irr_mode 0: E from the irradiance map irr (irr_width x irr_height); 1: from the SH-9 sh.
- * ms 1: Fdez-Aguera 2019 multiple scattering (Ess = A + B, Favg = F0 + (1 - F0) / 21). */
-float3 ibl_split_sum(float3 N, float3 V, MaterialParams m, global const float* levels,
-                     global const int* level_info, int n_levels, global const float* table,
-                     int table_size, global const float* irr, int irr_width, int irr_height,
-                     global const float* sh, global const float* frame, int irr_mode, int ms)
+ * ms 1: Fdez-Aguera 2019 multiple scattering (Ess = A + B, Favg = F0 + (1 - F0) / 21).
+ * Any width (the per-pixel split_sum_kernel and the fused frame). */
+PBRVIZ_FN REAL3 ibl_split_sum(REAL3 N, REAL3 V, MaterialParams m, global const float* levels,
+                    global const int* level_info, int n_levels, global const float* table,
+                    int table_size, global const float* irr, int irr_width, int irr_height,
+                    global const float* sh, global const float* frame, int irr_mode, int ms)
 {
-    float NoV = clamp(dot(N, V), PBRVIZ_IBL_MU_MIN, 1.0f);  /* a silhouette pixel reads the table's edge */
-    float r = sqrt(m.alpha_d);
-    float3 R = 2.0f * dot(N, V) * N - V;
-    float2 ab = brdf_table_lookup(table, table_size, NoV, r);
-    float3 f0 = m.f0, f90 = m.f90;
-    if (MODEL_F != F_SCHLICK) { f0 = model_fresnel(1.0f, m); f90 = (float3)(1.0f); }
-    float3 fss = f0 * ab.x + f90 * ab.y;
-    float3 spec_w = fss;
-    float3 diff_w;
+    REAL NoV = clamp(r3_dot(N, V), PBRVIZ_IBL_MU_MIN, 1.0f);  /* a silhouette pixel reads the table's edge */
+    REAL r = sqrt(m.alpha_d);
+    REAL3 R = r3_sub(r3_scale(N, 2.0f * r3_dot(N, V)), V);
+    REAL A, B;
+    table_ab(table, table_size, NoV, r, &A, &B);
+    REAL3 f0 = m.f0, f90 = m.f90;
+    if (MODEL_F != F_SCHLICK) { f0 = model_fresnel((REAL)(1.0f), m); f90 = r3_splat(1.0f); }
+    REAL3 fss = r3_add(r3_scale(f0, A), r3_scale(f90, B));
+    REAL3 spec_w = fss;
+    REAL3 diff_w;
+    REAL kd = 1.0f - m.metallic;
     if (ms) {
-        float ess = ab.x + ab.y;
-        float3 favg = f0 + (1.0f - f0) / 21.0f;
-        float3 fms = fss * favg / (1.0f - (1.0f - ess) * favg);
-        spec_w = fss + fms * (1.0f - ess);
-        diff_w = (1.0f - spec_w) * (1.0f - m.metallic);
+        REAL ess = A + B;
+        REAL3 favg = r3_add(f0, r3_div(r3_sub(r3_splat(1.0f), f0), r3_splat(21.0f)));
+        REAL3 fms = r3_div(r3_mul(fss, favg), r3_sub(r3_splat(1.0f), r3_scale(favg, 1.0f - ess)));
+        spec_w = r3_add(fss, r3_scale(fms, 1.0f - ess));
+        diff_w = r3_scale(r3_sub(r3_splat(1.0f), spec_w), kd);
     } else if (MODEL_DIFFUSE == DIFFUSE_SEED) {
         /* LearnOpenGL's fresnelSchlickRoughness(NoV, F0, r) for kD */
-        float3 fr = f0 + (fmax((float3)(1.0f - r), f0) - f0) * pow5(1.0f - NoV);
-        diff_w = (1.0f - fr) * (1.0f - m.metallic);
+        REAL p5 = pow5(1.0f - NoV);
+        REAL3 fr = r3_add(f0, r3_scale(r3_sub(r3(fmax(1.0f - r, f0.x), fmax(1.0f - r, f0.y), fmax(1.0f - r, f0.z)),
+                                              f0), p5));
+        diff_w = r3_scale(r3_sub(r3_splat(1.0f), fr), kd);
     } else {
-        diff_w = (float3)(1.0f - m.metallic);
+        diff_w = r3_splat(kd);
     }
-    if (MODEL_DIFFUSE == DIFFUSE_NONE) diff_w = (float3)(0.0f);
-    float3 spec = prefiltered_lookup(levels, level_info, n_levels, frame, R, r) * spec_w;
-    float3 E = irr_mode ? sh9_irradiance(N, sh, frame) : env_lookup(irr, irr_width, irr_height, frame, N);
-    return spec + diff_w * m.albedo * PBRVIZ_INV_PI * E;
+    if (MODEL_DIFFUSE == DIFFUSE_NONE) diff_w = r3_splat(0.0f);
+    REAL3 spec = r3_mul(prefiltered_lookup(levels, level_info, n_levels, frame, R, r), spec_w);
+    REAL3 E = irr_mode ? sh9_irradiance(N, sh, frame) : env_lookup(irr, irr_width, irr_height, frame, N);
+    return r3_add(spec, r3_mul(r3_scale(r3_mul(diff_w, m.albedo), PBRVIZ_INV_PI), E));
 }
 
+#if PBRVIZ_WIDTH == 1
 /* ---------------------------------------------------------------- launch wrappers */
 
 /* one output texel of a prefiltered level (the map's own frame) */
@@ -456,5 +528,7 @@ __kernel void background_kernel(global const int* mat_id, int width, int height,
     float3 d = (cam[14] > 0.5f) ? fwd : normalize(fwd + (x * t * aspect) * right + (y * t) * up);
     vstore3(env_lookup(env, env_w, env_h, frame, d), i, out);
 }
+
+#endif /* PBRVIZ_WIDTH == 1 */
 
 #endif

@@ -864,6 +864,7 @@ def run_bench(*, quick: bool = False, progress=None, repeat: int | None = None,
     for k in ("opencl_vs_numpy_shading", "opencl_vs_vtk_frame", "specialized_vs_generic",
               "culled_vs_unculled", "pixel_lights_per_second", "peak_flops", "peak_fraction",
               "first_frame_seconds", "ibl_cache_speedup", "ibl_split_sum_vs_point_lights",
+              "ibl_split_sum_gbuffer_vs_point_lights",
               "ibl_reference_samples_for_dE99_below_1", "ibl_reference_seconds_for_dE99_below_1"):
         report.ratios.setdefault(k, None)
     return report

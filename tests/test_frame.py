@@ -1,8 +1,10 @@
 """The fused frame kernel (kernels/frame.cl) against the G-buffer path.
 
 Expected values: ``pbrviz.render(..., path="gbuffer")`` (raycast.cl, then
-shade_wide.cl), whose accuracy against the float64 reference the other tests
-establish. The fused path must give the same bytes, pixel for pixel.
+shade_wide.cl; for environment scenes then ibl.cl's split_sum_kernel and
+background_kernel and the composite), whose accuracy against the float64
+reference the other tests establish. The fused path must give the same bytes,
+pixel for pixel.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def _has_mesh(scene) -> bool:
 
 
 @needs_fused
-# scenes lit by an environment are drawn by the G-buffer path (pbrviz.ibl): not fused
+# scenes lit by an environment: test_fused_environment_bytes_equal_gbuffer_path
 @pytest.mark.parametrize("scene_name", [n for n in BUILTIN_SCENES if load_scene(n).environment is None])
 def test_fused_bytes_equal_gbuffer_path_every_model(scene_name):
     scene = load_scene(scene_name)
@@ -195,3 +197,58 @@ def test_fused_rgba8_output_same_bytes():
     c = r.render(scene, size=(64, 48), copy=False, rgba=True)
     assert np.shares_memory(c.image, c.rgba)            # one persistent buffer, no copy
     assert np.array_equal(c.image, pbrviz.render(scene, size=(64, 48), path="gbuffer").image)
+
+
+ENV_SCENES = [n for n in BUILTIN_SCENES if load_scene(n).environment is not None]
+SPLIT_SUM_MODELS = [m for m in MODELS if pbrviz.model(m).kind == "microfacet"]
+
+
+def _same_bytes(a, b, what):
+    assert np.array_equal(a.mask, b.mask), what
+    bad = np.flatnonzero((a.image != b.image).any(axis=2))
+    assert bad.size == 0, f"{what}: {bad.size} pixels differ, first at {bad[:5]}"
+
+
+@needs_fused
+@pytest.mark.parametrize("scene_name", ENV_SCENES)
+def test_fused_environment_bytes_equal_gbuffer_path(scene_name):
+    """The split sum (ibl.cl's ibl_split_sum, one definition for both paths) and the
+    environment background in the fused pass give the G-buffer path's bytes: every
+    split-sum model on spheres-studio, the scene's own model elsewhere; the SH-9
+    irradiance, the compensated split sum and the background alone (ibl="off") on the
+    scene's model. Size and models as the tests of the G-buffer path (no new binaries
+    there); the fused variants add one per (scene features, model, environment part)."""
+    scene = load_scene(scene_name)
+    runs = [dict(model=m) for m in (SPLIT_SUM_MODELS if scene_name == "spheres-studio" else [None])]
+    runs += [dict(irradiance="sh"), dict(ibl="split-sum-ms"), dict(ibl="off")]
+    for kw in runs:
+        a = pbrviz.render(scene, size=(96, 64), path="gbuffer", **kw)
+        b = pbrviz.render(scene, size=(96, 64), **kw)
+        assert b.path == "fused", (scene_name, kw)
+        _same_bytes(a, b, f"{scene_name} {kw}")
+
+
+@needs_fused
+def test_fused_environment_with_lights_rotation_odd_size_and_parallel():
+    """Point lights + a rotated, tilted environment (direct + split sum in one pass), an
+    image width that is not a multiple of 16, and a parallel camera."""
+    scene = load_scene("spheres")
+    scene.environment = load_scene("spheres-studio").environment.replace(rotation=30.0, up=(0.2, 1.0, 0.1))
+    for parallel in (False, True):
+        scene.camera.parallel_projection = parallel
+        scene.camera.parallel_scale = 4.0
+        a = pbrviz.render(scene, size=(37, 23), path="gbuffer")
+        b = pbrviz.render(scene, size=(37, 23))
+        assert b.path == "fused" and b.metadata["ibl"] == "split-sum"
+        _same_bytes(a, b, f"parallel={parallel}")
+        # the linear radiance of a fused frame is drawn on demand by the G-buffer path
+        assert np.array_equal(b.linear, a.linear)
+
+
+@needs_fused
+def test_fused_environment_leaves_the_reference_to_the_gbuffer_path():
+    scene = load_scene("spheres-studio")
+    kw = dict(size=(16, 16), ibl="reference", ibl_samples=2, ibl_batches=2)
+    assert pbrviz.render(scene, **kw).path == "gbuffer"
+    with pytest.raises(ValueError, match="fused path cannot draw this frame: the Monte Carlo reference"):
+        pbrviz.render(scene, path="fused", **kw)

@@ -22,7 +22,7 @@ from .program import build_program, get_kernel, inline_builtins
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows); every launch pads its
 #: global size to a multiple, so PoCL compiles one work-group function per kernel
@@ -41,9 +41,47 @@ def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
         return "the fused kernel's bit-identity needs the inlined built-ins (PoCL CPU devices)"
     if scene.shadows:
         return "shadows take the G-buffer path"
-    if getattr(scene, "environment", None) is not None:
-        return "environment lighting takes the G-buffer path"
     return None
+
+
+def bilinear_cells(m) -> np.ndarray:
+    """A map (H, W, 3) in the layout the 8/16-wide kernels read (kernels/envmap.cl, env_cell).
+
+    ((H + 1) W, 16) float32: cell (y0 + 1) W + x0 (y0 = -1 .. H - 1) holds the four
+    texels a bilinear read at (x0, y0) mixes, RGB each (rows y0, y0 + 1 clamped to the
+    map, columns x0, x0 + 1 wrapped), then 4 floats of padding: one 64-byte load per
+    pixel. The values are the map's own, so the lookups equal the per-pixel kernels'.
+
+    Examples
+    --------
+    >>> m = np.arange(2 * 4 * 3, dtype=np.float32).reshape(2, 4, 3)
+    >>> c = bilinear_cells(m)
+    >>> c.shape, c[4 + 3, :12].reshape(4, 3).tolist() == [m[0, 3].tolist(), m[0, 0].tolist(),
+    ...                                                   m[1, 3].tolist(), m[1, 0].tolist()]
+    ((12, 16), True)
+    """
+    m = np.asarray(m, np.float32)
+    H, W = m.shape[:2]
+    r0 = np.clip(np.arange(-1, H), 0, H - 1)
+    r1 = np.clip(np.arange(0, H + 1), 0, H - 1)
+    c0 = np.arange(W)
+    c1 = (c0 + 1) % W
+    out = np.zeros((H + 1, W, 16), np.float32)
+    out[..., 0:3] = m[r0][:, c0]
+    out[..., 3:6] = m[r0][:, c1]
+    out[..., 6:9] = m[r1][:, c0]
+    out[..., 9:12] = m[r1][:, c1]
+    return out.reshape(-1, 16)
+
+
+def _level_cells(levels, level_info):
+    """Prefiltered levels (packed texels + (offset, w, h) each) as cells + cell offsets."""
+    parts, info, off = [], [], 0
+    for o, w, h in np.asarray(level_info, np.int64):
+        parts.append(bilinear_cells(np.asarray(levels)[o:o + w * h].reshape(h, w, 3)))
+        info.append((off, w, h))
+        off += len(parts[-1])
+    return np.concatenate(parts), np.asarray(info, np.int32)
 
 
 class FrameKernel:
@@ -81,6 +119,25 @@ class FrameKernel:
             self._small.move_to_end(key)
         return b
 
+    def _big_buf(self, a, dtype):
+        """A read-only device buffer for a large array that is never changed in place (the
+        environment's maps): keyed by the array object, kept alive with it, no hashing of bytes."""
+        import pyopencl as cl
+
+        key = ("obj", id(a), dtype)
+        got = self._small.get(key)
+        if got is None or got[0] is not a:
+            h = np.ascontiguousarray(a, dtype).reshape(-1)
+            if h.size == 0:
+                h = np.zeros(4, dtype)
+            got = (a, cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=h))
+            self._small[key] = got
+            while len(self._small) > 8 * self._max:
+                self._small.popitem(last=False)
+        else:
+            self._small.move_to_end(key)
+        return got[1]
+
     def outputs(self, width_pad: int, height: int, rgba: bool = False):
         """(rgb (H, width_pad, 3) uint8, mask (H, width_pad) uint8, their device buffers), kept per size;
         ``rgba``: (rgba (H, width_pad, 4) uint8, an unused 4-byte mask, buffers)."""
@@ -111,9 +168,44 @@ class FrameKernel:
                 self._tiles.popitem(last=False)
         return got
 
+    def _cells(self, m, levels_info=None):
+        """The cell layout of a map (or of packed levels), made once per array object."""
+        key = ("cells", id(m))
+        got = self._small.get(key)
+        if got is None or got[0] is not m:
+            cells = bilinear_cells(m) if levels_info is None else _level_cells(m, levels_info)
+            got = (m, cells)
+            self._small[key] = got
+        return got[1]
+
+    def _environment_args(self, env):
+        """frame_kernel's ibl_* arguments (placeholders when the frame has no environment);
+        the maps go in their cell layout (:func:`bilinear_cells`)."""
+        i32 = np.int32
+        z = self._buf(np.zeros(4, np.float32), np.float32)
+        zi = self._buf(np.zeros(4, np.int32), np.int32)
+        if env.get("light"):
+            T, irr = env["brdf_table"], env["irradiance"]
+            lv, li = self._cells(env["levels"], env["level_info"])
+            light = (self._big_buf(lv, np.float32), self._buf(li, np.int32),
+                     i32(len(li)), self._big_buf(T, np.float32), i32(T.shape[0]),
+                     self._big_buf(self._cells(irr), np.float32), i32(irr.shape[1]), i32(irr.shape[0]),
+                     self._buf(env["sh"], np.float32))
+        else:
+            light = (z, zi, i32(0), z, i32(0), z, i32(0), i32(0), z)
+        fr = self._buf(env["frame"], np.float32) if env else z
+        mode = (i32(env.get("irr_mode", 0)), i32(env.get("ms", 0)))
+        if env.get("background"):
+            E = env["env"]
+            bg = (self._big_buf(self._cells(E), np.float32), i32(E.shape[1]), i32(E.shape[0]))
+        else:
+            bg = (z, i32(0), i32(0))
+        return (*light, fr, *mode, *bg)
+
     # ---- a frame --------------------------------------------------------------
     def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
-               copy: bool = True, extra_defines: dict | None = None, rgba: bool = False):
+               copy: bool = True, extra_defines: dict | None = None, rgba: bool = False,
+               environment: dict | None = None):
         """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
 
         ``rgba=True``: the kernel writes one RGBA8 stream (kernels/frame_out.h;
@@ -122,6 +214,12 @@ class FrameKernel:
 
         ``extra_defines``: e.g. ``{"FRAME_RAYS_ONLY": "1"}`` (the benchmark's
         visibility-only variant: normals as colours, no shading).
+
+        ``environment``: the split sum and/or the environment background, as a dict
+        of the arrays split_sum_kernel and background_kernel read (kernels/ibl.cl):
+        ``light`` / ``background`` (bools), ``levels``, ``level_info``,
+        ``brdf_table`` (n, n, 2), ``irradiance`` (h, w, 3), ``sh`` (9, 3), ``frame``
+        (10,), ``irr_mode`` (0 map, 1 SH-9), ``ms`` (0/1), ``env`` (H, W, 3).
 
         ``copy=False`` returns views of the persistent output arrays, valid
         until the next frame of the same size (what an interactive loop wants).
@@ -153,6 +251,11 @@ class FrameKernel:
             defines.update(BVH_STACK_SIZE=rc["BVH_STACK_SIZE"], PBRVIZ_BVH_TFAR_SCALE=rc["PBRVIZ_BVH_TFAR_SCALE"])
         if rgba:
             defines["FRAME_RGBA8"] = "1"
+        env = environment or {}
+        if env.get("light"):
+            defines["ENV_LIGHT"] = "1"
+        if env.get("background"):
+            defines["ENV_BACKGROUND"] = "1"
         defines.update(extra_defines or {})
         kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
 
@@ -188,7 +291,7 @@ class FrameKernel:
              self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
              self._buf(table, np.float32),
              self._buf(np.zeros(1, np.int32), np.int32), self._buf(np.zeros(1, np.int32), np.int32), i32(1),
-             b_rgb, b_mask)
+             b_rgb, b_mask, *self._environment_args(env))
         # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
         for b, a in ((b_rgb, rgb), (b_mask, mask)):
             view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)

@@ -6,7 +6,9 @@ Paths, all timed in the same run:
   and irradiance; the BRDF table separately, float64 on the host), and the
   same data loaded again from the disk cache (ratio ``ibl_cache_speedup``);
 * a split-sum frame of the sphere grid against the 4-point-light frame at the
-  same size (ratio ``ibl_split_sum_vs_point_lights``, target <= 2);
+  same size, each as ``render()`` draws it (both in the fused pass; ratio
+  ``ibl_split_sum_vs_point_lights``, target <= 2), and the split-sum frame through
+  the G-buffer path (``ibl_split_sum_gbuffer_vs_point_lights``);
 * the Monte Carlo reference at several samples per pixel, each against a run
   16 times longer: ΔE2000 p99 and seconds (the Pareto curve), and the first
   sample count whose p99 is below 1 (:func:`reference_pareto`; full size:
@@ -70,17 +72,25 @@ def ibl_paths(report, quick: bool, repeat: int):
     report.add("ibl precompute + table from the disk cache", "ibl", t_load, None)
     report.ratios["ibl_cache_speedup"] = (t_pre + t_tab) / t_load
 
-    # ---- split-sum frame vs the 4-point-light frame
+    # ---- split-sum frame vs the 4-point-light frame (both as render() draws them: the
+    # fused pass where it applies), and the split sum through the G-buffer path
     size = 128 if quick else 1024
     point = load_scene("spheres")
     envs = load_scene("spheres-studio")
-    pbrviz.render(envs, size=size)  # precompute (cached) outside the timing
+    got = pbrviz.render(envs, size=size)  # precompute (cached) and compile outside the timing
+    pbrviz.render(envs, size=size, path="gbuffer")
     t_pt = _timed(lambda: pbrviz.render(point, size=size), repeat=repeat)
     t_ss = _timed(lambda: pbrviz.render(envs, size=size), repeat=repeat)
-    report.add(f"frame spheres {size}^2: 4 point lights (opencl)", "ibl", t_pt, None)
+    t_gb = _timed(lambda: pbrviz.render(envs, size=size, path="gbuffer"), repeat=repeat)
+    report.add(f"frame spheres {size}^2: 4 point lights (opencl)", "ibl", t_pt, None,
+               f"{pbrviz.render(point, size=size).path} path")
     report.add(f"frame spheres-studio {size}^2: split sum (opencl)", "ibl", t_ss, None,
-               "environment pass + background + composite")
+               f"{got.path} path" + (": ray cast + split sum + background in one kernel"
+                                     if got.path == "fused" else ": environment pass + background + composite"))
+    report.add(f"frame spheres-studio {size}^2: split sum, G-buffer path (opencl)", "ibl", t_gb, None,
+               "G-buffer + environment pass + background + composite")
     report.ratios["ibl_split_sum_vs_point_lights"] = t_ss / t_pt
+    report.ratios["ibl_split_sum_gbuffer_vs_point_lights"] = t_gb / t_pt
 
     # ---- the reference's Pareto curve: error against a 16x longer run
     curve, (gb, sc, m, direct, b, n_long) = reference_pareto(report, quick)

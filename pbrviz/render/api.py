@@ -217,6 +217,7 @@ class Renderer:
     def __init__(self):
         self._frame_kernel = None
         self._tables: dict = {}
+        self._environments: dict = {}
 
     def _material_table(self, scene, m):
         from ..models import material_table
@@ -269,13 +270,30 @@ class Renderer:
                      f"render {wh[0]}x{wh[1]} ({backend})", hint="; render a smaller size")
         t0 = time.perf_counter()
         if scene.environment is not None or ibl not in (None, "off"):
-            # the environment is its own pass over the G-buffer (pbrviz.ibl.shading)
+            # the split sum (and the environment background) in the fused pass where it can
+            # draw them; else the environment is its own pass over the G-buffer (pbrviz.ibl.shading)
             from ..ibl.shading import render_environment
 
-            if path == "fused":
-                raise ValueError("the fused path has no environment lighting: use path='gbuffer'")
-            return render_environment(self, scene, m, backend, wh, t0, ibl=ibl, samples=ibl_samples,
-                                      batches=ibl_batches, seed=ibl_seed, irradiance=irradiance)
+            env_args = dict(ibl=ibl, samples=ibl_samples, batches=ibl_batches, seed=ibl_seed,
+                            irradiance=irradiance)
+            if backend == "opencl" and path != "gbuffer":
+                why, geo = self._fused_check(scene)
+                mode = ibl or ("split-sum" if m.kind == "microfacet" else "reference")
+                if why is None:
+                    why = _fused_environment_unsupported(scene, m, mode, irradiance)
+                if why is None:
+                    step(0.1, "rendering")
+                    res = self._render_fused(scene, m, wh, geo, t0, copy, rgba,
+                                             environment=self._fused_environment(scene, m, mode, irradiance),
+                                             env_args=env_args)
+                    res.metadata["ibl"] = mode
+                    step(1.0, "done")
+                    return res
+                if path == "fused":
+                    raise ValueError(f"the fused path cannot draw this frame: {why}")
+            elif path == "fused":
+                raise ValueError("the fused path needs backend='opencl'")
+            return render_environment(self, scene, m, backend, wh, t0, **env_args)
         if backend == "opencl" and path != "gbuffer":
             why, geo = self._fused_check(scene)
             if why is None:
@@ -316,7 +334,30 @@ class Renderer:
         n_win = int(np.sum(lights[:, 10] > 0)) if len(lights) else 0
         return fused_unsupported(geo, scene, n_win), geo
 
-    def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False):
+    def _fused_environment(self, scene, m, mode, irradiance):
+        """The fused kernel's environment arrays (FrameKernel.render's ``environment``), kept
+        per environment and model: a warm frame neither rebuilds the map nor hashes it."""
+        from ..ibl.precompute import prepare
+        from ..ibl.table import TABLE_SIZE, brdf_table
+
+        env = scene.environment
+        light = mode in ("split-sum", "split-sum-ms")
+        key = (_environment_key(env), m if light else None, light)
+        got = self._environments.get(key)
+        if got is None:
+            data = prepare(env, m, backend="opencl", split_sum=light)
+            got = {"frame": np.asarray(data.frame, np.float32), "env": data.env, "light": light}
+            if light:
+                got.update(levels=data.levels, level_info=np.asarray(data.level_info, np.int32),
+                           brdf_table=np.asarray(brdf_table(m, size=TABLE_SIZE), np.float32),
+                           irradiance=data.irradiance, sh=data.sh)
+            if len(self._environments) > 8:
+                self._environments.clear()
+            self._environments[key] = got
+        return dict(got, background=bool(env.background), irr_mode=1 if irradiance == "sh" else 0,
+                    ms=1 if mode == "split-sum-ms" else 0)
+
+    def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, environment=None, env_args=None):
         from ..cl.frame import FrameKernel
         from .shading import display_defines, frame_constants, light_table
 
@@ -331,11 +372,16 @@ class Renderer:
         img, mask = self._frame_kernel.render(
             geo, scene.camera, w, h, table=self._material_table(scene, m), lights=light_table(scene),
             frame=frame_constants(scene, scene.camera.position), model=m,
-            display_defines=display_defines(scene), copy=copy, rgba=rgba)
+            display_defines=display_defines(scene), copy=copy, rgba=rgba, environment=environment)
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
         def complete():
+            if environment is not None:
+                from ..ibl.shading import render_environment
+
+                res = render_environment(self, scene, m, "opencl", wh, time.perf_counter(), **env_args)
+                return res.linear, res.gbuffer
             lin, _, gb, _ = self._render_gbuffer(scene, m, "opencl", wh, time.perf_counter())
             return lin, gb
 
@@ -344,6 +390,45 @@ class Renderer:
                            None, m.name, "opencl", scene.name, path="fused", complete=complete)
         res._rgba = rgba8
         return res
+
+
+def _fused_environment_unsupported(scene, m, mode, irradiance) -> str | None:
+    """Why the fused pass cannot light this frame by its environment (None: it can)."""
+    from ..ibl.shading import IBL_MODES, IRRADIANCE_MODES
+
+    if scene.environment is None:
+        return "the scene has no environment"   # render_environment says it in full
+    if mode not in IBL_MODES or irradiance not in IRRADIANCE_MODES:
+        return f"ibl={mode!r}, irradiance={irradiance!r}"   # render_environment refuses them
+    if mode == "reference":
+        return "the Monte Carlo reference takes the G-buffer path"
+    if mode not in ("split-sum", "split-sum-ms", "off"):
+        return f"ibl={mode!r} takes the G-buffer path"
+    if mode != "off" and m.kind != "microfacet":
+        return f"model {m.name!r} has no split sum"   # render_environment says why
+    return None
+
+
+def _environment_key(env):
+    """A hashable key of an Environment's values (its map file's size and time, its data's bytes)."""
+    import dataclasses
+    import hashlib
+
+    key = []
+    for f in dataclasses.fields(env):
+        v = getattr(env, f.name)
+        if isinstance(v, np.ndarray):
+            v = (v.shape, v.dtype.str, hashlib.sha1(np.ascontiguousarray(v).tobytes()).hexdigest())
+        elif isinstance(v, list):
+            v = tuple(v)
+        key.append(v)
+    if env.is_file:
+        try:
+            st = os.stat(env.map)
+            key.append((st.st_size, st.st_mtime_ns))
+        except OSError:
+            key.append(None)   # prepare() raises the clear error
+    return tuple(key)
 
 
 _shared: dict = {}
@@ -376,13 +461,15 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     path : {"auto", "fused", "gbuffer"}
         OpenCL only. ``fused``: ray cast, shading and display in one kernel
         writing 8-bit pixels (kernels/frame.cl; spheres, planes and meshes,
-        no shadows); ``gbuffer``: a G-buffer, then shading
-        (everything: shadows, linear output). ``auto``: fused
+        no shadows, no Monte Carlo reference); ``gbuffer``: a G-buffer, then shading
+        (everything: shadows, the reference, linear output). ``auto``: fused
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
     ibl : {"split-sum", "split-sum-ms", "reference", "vtk", "off"}, optional
-        How the scene's environment lights it (:mod:`pbrviz.ibl.shading`, always
-        the G-buffer path); default ``split-sum`` when the scene has one
+        How the scene's environment lights it (:mod:`pbrviz.ibl.shading`); default
+        ``split-sum`` when the scene has one. The split sums and ``off`` (the
+        environment as background only) run in the fused pass where it applies
+        (same bytes as the G-buffer path); ``reference`` and ``vtk`` take the G-buffer path
         (``reference`` for Phong-type models). ``ibl_samples`` MIS sample pairs
         per batch (default 16), ``ibl_batches`` batches (default 32: fewer make the
         standard error's z-scores too wide, see constants.REFERENCE_BATCHES) and
