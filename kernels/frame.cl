@@ -374,10 +374,14 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
     UCHARW msk = mask_u8(cov);
 #if ENV_BACKGROUND
-    if (!all(cov)) {   /* the environment through the background pixels, as background_kernel */
-        REAL3 e = display_color(env_lookup(ibl_env, ibl_env_w, ibl_env_h, ibl_frame, rd),
-                                (REAL)(frame[9]), (REAL)(frame[10]));
-        bx = quantize8(e.x); by = quantize8(e.y); bz = quantize8(e.z);
+    /* the environment through the background pixels, as background_kernel; displayed with
+     * the covered pixels' colours below (one display per group) */
+    REAL3 env_bg = r3_splat(0.0f);
+    if (!all(cov)) env_bg = env_lookup(ibl_env, ibl_env_w, ibl_env_h, ibl_frame, rd);
+    if (!any(cov)) {
+        REAL3 e = display_color(env_bg, (REAL)(frame[9]), (REAL)(frame[10]));
+        frame_store(quantize8(e.x), quantize8(e.y), quantize8(e.z), msk, rgb8_out, mask_out, j);
+        return;
     }
 #endif
     if (!any(cov)) {
@@ -412,8 +416,13 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     c = r3_add(c, ibl_split_sum(n, V, m, ibl_levels, ibl_level_info, ibl_n_levels, ibl_table, ibl_table_size,
                                 ibl_irr, ibl_irr_w, ibl_irr_h, ibl_sh, ibl_frame, ibl_irr_mode, ibl_ms));
 #endif
+#if ENV_BACKGROUND
+    REAL3 d = display_color(r3_where(cov, c, env_bg), (REAL)(frame[9]), (REAL)(frame[10]));
+    frame_store(quantize8(d.x), quantize8(d.y), quantize8(d.z), msk, rgb8_out, mask_out, j);
+#else
     c = r3_where(cov, c, r3_splat(0.0f));
     REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
     frame_store(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
                 select(bz, quantize8(d.z), msk), msk, rgb8_out, mask_out, j);
+#endif
 }

@@ -157,3 +157,15 @@ __kernel void fill_background_kernel(global const int* groups, int n_groups,
     store_aos(r3_splat(0.0f), linear_out, i);
     store_aos_u8(bx, by, bz, rgb8_out, i);
 }
+
+/* Linear radiance -> displayed 8-bit pixels, W at a time: shade_wide_kernel's own
+ * display_color and quantize8 (the G-buffer path's composite of an environment frame,
+ * pbrviz.ibl.shading.composite, gets the fused frame's bytes). */
+__kernel void display_wide_kernel(global const float* linear, int n_groups, global const float* frame,
+                                  global uchar* rgb8_out)
+{
+    int i = get_global_id(0);
+    if (i >= n_groups) return;
+    REAL3 d = display_color(load_aos(linear, i), (REAL)(frame[9]), (REAL)(frame[10]));
+    store_aos_u8(quantize8(d.x), quantize8(d.y), quantize8(d.z), rgb8_out, i);
+}

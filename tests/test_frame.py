@@ -226,6 +226,10 @@ def test_fused_environment_bytes_equal_gbuffer_path(scene_name):
         b = pbrviz.render(scene, size=(96, 64), **kw)
         assert b.path == "fused", (scene_name, kw)
         _same_bytes(a, b, f"{scene_name} {kw}")
+    # the scene's background colour instead of the environment behind
+    scene.environment = scene.environment.replace(background=False)
+    _same_bytes(pbrviz.render(scene, size=(96, 64), path="gbuffer"), pbrviz.render(scene, size=(96, 64)),
+                f"{scene_name} background=False")
 
 
 @needs_fused

@@ -10,7 +10,7 @@ from .device import get_context, get_queue
 from ..tiles import TILE, tile_light_lists
 from .program import build_program, get_kernel, linear_launch
 
-__all__ = ["shade_cl"]
+__all__ = ["shade_cl", "display_wide_cl"]
 
 
 def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, options=()):
@@ -140,6 +140,51 @@ def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None =
     return lists, counts, n_l
 
 
+def _wide_defines(model, display_defines, lights, *, specialize: bool = True, cull: bool = False) -> dict:
+    """shade_wide.cl's defines for a frame (display_wide_cl uses the same: one program)."""
+    defines = dict(model.cl_defines())
+    defines.update(display_defines)
+    if defines.get("SHADOWS", "0") != "0":
+        raise ValueError("the wide kernel (8 or 16 pixels per work-item) has no shadows; use the per-pixel kernel")
+    defines.pop("SHADOWS", None)
+    defines["PBRVIZ_WIDTH"] = str(wide_width())
+    if specialize and not cull:
+        defines["N_LIGHTS"] = str(len(lights))
+    if specialize:
+        defines["LIGHT_KINDS"] = str(light_kinds(lights))
+    if cull:
+        defines["CULL_LIGHTS"] = "1"
+    return defines
+
+
+def display_wide_cl(linear, frame, model, display_defines, lights, *, cull: bool = False) -> np.ndarray:
+    """Displayed 8-bit pixels (H, W, 3) of linear radiance (H, W, 3), by shade_wide.cl's
+    display_wide_kernel: the display of shade_wide_kernel and of the fused frame, bit for
+    bit (built with the frame's shading defines: the same program as its shading)."""
+    import pyopencl as cl
+
+    ctx, q = get_context(), get_queue()
+    lin = np.asarray(linear, np.float32)
+    H, W = lin.shape[:2]
+    vw = wide_width()
+    W_pad = -(-W // vw) * vw
+    if W_pad != W:
+        lin = np.pad(lin, ((0, 0), (0, W_pad - W), (0, 0)))
+    lin = np.ascontiguousarray(lin).reshape(-1)
+    lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
+    prg = build_program("shade_wide.cl", _wide_defines(model, display_defines, lights, cull=cull))
+    n_groups = H * W_pad // vw
+    rgb8 = np.empty((H * W_pad, 3), np.uint8)
+    mf = cl.mem_flags
+    fr = np.ascontiguousarray(frame, np.float32)
+    get_kernel(prg, "display_wide_kernel")(
+        q, *linear_launch(n_groups), cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=lin),
+        np.int32(n_groups), cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=fr),
+        b := cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes))
+    cl.enqueue_copy(q, rgb8, b)
+    return rgb8.reshape(H, W_pad, 3)[:, :W]
+
+
 def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specialize: bool = True,
                   cull: bool = False, options=(), out=None):
     """Shade a G-buffer with the wide kernel (kernels/shade_wide.cl), 8 or 16 pixels per work-item.
@@ -169,18 +214,8 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     n_pix = H * W_pad
     n_groups = n_pix // vw
     lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
-    defines = dict(model.cl_defines())
-    defines.update(display_defines)
-    if defines.get("SHADOWS", "0") != "0":
-        raise ValueError("the wide kernel (8 or 16 pixels per work-item) has no shadows; use the per-pixel kernel")
-    defines.pop("SHADOWS", None)
-    defines["PBRVIZ_WIDTH"] = str(vw)
-    if specialize and not cull:
-        defines["N_LIGHTS"] = str(len(lights))
-    if specialize:
-        defines["LIGHT_KINDS"] = str(light_kinds(lights))
+    defines = _wide_defines(model, display_defines, lights, specialize=specialize, cull=cull)
     if cull:
-        defines["CULL_LIGHTS"] = "1"
         mat2 = np.asarray(gb.material_id).reshape(H, W)
         # made on the device, over the kernel's tile grid (padded width)
         lists, counts, mx = tile_light_lists_cl(gb.position, mat2, lights, tiles_x_out=-(-W_pad // TILE))

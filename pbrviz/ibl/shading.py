@@ -230,14 +230,32 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
     return EnvironmentPass(lin.reshape(H, W, 3), bg, stderr, timings, data)
 
 
-def composite(direct_linear, env_pass: EnvironmentPass, gb, scene):
-    """Direct light + environment light, the environment behind, displayed (linear, rgb8)."""
-    from ..render import shade_np
-    from ..render.shading import frame_constants
+def composite(direct_linear, env_pass: EnvironmentPass, gb, scene, *, model: BRDFModel | None = None,
+              backend: str = "numpy"):
+    """Direct light + environment light, the environment behind, displayed (linear, rgb8).
 
-    lin = np.asarray(direct_linear, np.float64) + env_pass.linear
+    ``backend="opencl"`` (with ``model``; scenes without shadows): the sum in float32 and
+    the display by the device's wide display kernel, the fused frame's operations, so the
+    G-buffer path gives the fused path's bytes; else the sum and display in float64.
+    """
+    from ..render import shade_np
+    from ..render.shading import display_defines, frame_constants, light_table
+
     cov = gb.material_id >= 0
     frame = frame_constants(scene, gb.camera_position)
+    if backend == "opencl" and model is not None and not scene.shadows:
+        from ..cl.shade import display_wide_cl
+
+        lin = np.asarray(direct_linear, np.float32) + np.asarray(env_pass.linear, np.float32)
+        if env_pass.background is not None:
+            lin = np.where(cov[..., None], lin, np.asarray(env_pass.background, np.float32))
+        lights = light_table(scene)
+        cull = int(np.sum(lights[:, 10] > 0)) >= 8 if len(lights) else False  # as shade() chose
+        rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights, cull=cull))
+        if env_pass.background is None:
+            rgb8[~cov] = shade_np.quantize8(frame[6:9])
+        return lin, rgb8
+    lin = np.asarray(direct_linear, np.float64) + env_pass.linear
     disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
     rgb8 = shade_np.quantize8(disp)
     if env_pass.background is not None:
@@ -264,7 +282,7 @@ def render_environment(renderer, scene, m, backend, wh, t0, *, ibl=None, samples
     mode = ibl or ("split-sum" if m.kind == "microfacet" else "reference")
     ep = environment_pass(gb, scene, m, mode=mode, backend=backend, samples=samples, batches=batches,
                           seed=seed, irradiance=irradiance)
-    lin, img = composite(lin, ep, gb, scene)
+    lin, img = composite(lin, ep, gb, scene, model=m, backend=backend)
     t2 = time.perf_counter()
     res = RenderResult(lin, img, gb.mask.copy(),
                        {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0,
