@@ -274,44 +274,62 @@ float3 irradiance_texel(global const float* env, int width, int height, global c
 
 /* ---------------------------------------------------------------- the split sum */
 
+/* log and cbrt at every width as PoCL's 16-wide built-ins (as envmap.cl's env_acos:
+ * its scalar and 16-wide forms differ in the last bit) */
+#if PBRVIZ_INLINE_BUILTINS && PBRVIZ_WIDTH == 1
+static inline PBRVIZ_FN float ibl_log(float x) { return log((float16)(x)).s0; }
+static inline PBRVIZ_FN float ibl_cbrt(float x) { return cbrt((float16)(x)).s0; }
+#elif PBRVIZ_INLINE_BUILTINS && PBRVIZ_WIDTH == 8
+static inline PBRVIZ_FN float8 ibl_log(float8 x) { return log((float16)(x, x)).lo; }
+static inline PBRVIZ_FN float8 ibl_cbrt(float8 x) { return cbrt((float16)(x, x)).lo; }
+#else
+#define ibl_log log
+#define ibl_cbrt cbrt
+#endif
+
+/* one (A, B) node of the table per pixel: node i * size + j */
+#if PBRVIZ_WIDTH == 1
+#define TABLE_NODE(t, n, A, B) { float2 ab_ = vload2(n, t); A = ab_.x; B = ab_.y; }
+#else
+#define TABLE_NODE(t, n, A, B) { RINT n2_ = 2 * (n); A = ENV_GATHER(t, n2_, 0); B = ENV_GATHER(t, n2_, 1); }
+#endif
+
+/* The table read at any width (brdf_table_lookup's body, for W pixels at once). */
+static PBRVIZ_FN void table_ab(global const float* table, int size, REAL mu, REAL roughness, REAL* A, REAL* B)
+{
+    REAL r = fmin(fmax(roughness, PBRVIZ_IBL_TABLE_R_MIN), 1.0f);   /* fmax: NaN -> the edge */
+    REAL m = fmin(fmax(mu, PBRVIZ_IBL_MU_MIN), 1.0f);
+    REAL c = PBRVIZ_IBL_TABLE_MU_WARP * r * r;
+    float n1 = (float)(size - 1);
+    REAL x = clamp(ibl_log((m + c) / (PBRVIZ_IBL_MU_MIN + c)) / ibl_log((1.0f + c) / (PBRVIZ_IBL_MU_MIN + c)) * n1,
+                   0.0f, n1);
+    REAL y = clamp(ibl_cbrt((r - PBRVIZ_IBL_TABLE_R_MIN) / (1.0f - PBRVIZ_IBL_TABLE_R_MIN)) * n1, 0.0f, n1);
+    RINT i0 = min(ENV_INT(x), size - 2), j0 = min(ENV_INT(y), size - 2);
+    REAL fx = x - ENV_FLOAT(i0), fy = y - ENV_FLOAT(j0);
+    REAL a00, b00, a10, b10, a01, b01, a11, b11;
+    TABLE_NODE(table, i0 * size + j0, a00, b00);
+    TABLE_NODE(table, (i0 + 1) * size + j0, a10, b10);
+    TABLE_NODE(table, i0 * size + j0 + 1, a01, b01);
+    TABLE_NODE(table, (i0 + 1) * size + j0 + 1, a11, b11);
+    REAL ax = a00 * (1.0f - fx) + a10 * fx, bx = b00 * (1.0f - fx) + b10 * fx;
+    REAL ay = a01 * (1.0f - fx) + a11 * fx, by = b01 * (1.0f - fx) + b11 * fx;
+    *A = ax * (1.0f - fy) + ay * fy;
+    *B = bx * (1.0f - fy) + by * fy;
+}
+
+#if PBRVIZ_WIDTH == 1
 /* Bilinear (A, B) of the BRDF table [mu][roughness][2] (size x size nodes): rows uniform in
  * log((mu + c) / (mu_min + c)), c = WARP r^2, columns uniform in cbrt((r - r_min) / (1 - r_min)),
  * mu and r clamped to the table (pbrviz/ibl/table.py: table_coords, the one layout rule).
- * The one table read of every split-sum path (frame.cl includes this file). */
+ * The one table read of every split-sum path: table_ab above is its body, written once for
+ * every width (frame.cl includes this file at 8 or 16 pixels per work-item). */
 float2 brdf_table_lookup(global const float* table, int size, float mu, float roughness)
 {
-    float r = fmin(fmax(roughness, PBRVIZ_IBL_TABLE_R_MIN), 1.0f);   /* fmax: NaN -> the edge */
-    float m = fmin(fmax(mu, PBRVIZ_IBL_MU_MIN), 1.0f);
-    float c = PBRVIZ_IBL_TABLE_MU_WARP * r * r;
-    float n1 = (float)(size - 1);
-    float x = clamp(log((m + c) / (PBRVIZ_IBL_MU_MIN + c)) / log((1.0f + c) / (PBRVIZ_IBL_MU_MIN + c)) * n1,
-                    0.0f, n1);
-    float y = clamp(cbrt((r - PBRVIZ_IBL_TABLE_R_MIN) / (1.0f - PBRVIZ_IBL_TABLE_R_MIN)) * n1, 0.0f, n1);
-    int i0 = min((int)x, size - 2), j0 = min((int)y, size - 2);
-    float fx = x - (float)i0, fy = y - (float)j0;
-    float2 a = vload2(i0 * size + j0, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0, table) * fx;
-    float2 c2 = vload2(i0 * size + j0 + 1, table) * (1.0f - fx) + vload2((i0 + 1) * size + j0 + 1, table) * fx;
-    return a * (1.0f - fy) + c2 * fy;
+    float A, B;
+    table_ab(table, size, mu, roughness, &A, &B);
+    return (float2)(A, B);
 }
-
-/* (A, B) for each pixel of a W-wide group: brdf_table_lookup lane by lane (the one
- * definition of the table's parametrisation; it has no transcendental to vectorise). */
-static PBRVIZ_FN void table_ab(global const float* table, int size, REAL mu, REAL roughness, REAL* A, REAL* B)
-{
-#if PBRVIZ_WIDTH == 1
-    float2 ab = brdf_table_lookup(table, size, mu, roughness);
-    *A = ab.x; *B = ab.y;
-#else
-    union { REAL v; float s[PBRVIZ_WIDTH]; } m_, r_, a_, b_;
-    m_.v = mu;
-    r_.v = roughness;
-    for (int k = 0; k < PBRVIZ_WIDTH; ++k) {
-        float2 ab = brdf_table_lookup(table, size, m_.s[k], r_.s[k]);
-        a_.s[k] = ab.x; b_.s[k] = ab.y;
-    }
-    *A = a_.v; *B = b_.v;
 #endif
-}
 
 /* the smallest lane of v (v itself per pixel) */
 static PBRVIZ_FN int lanes_min(RINT v)
