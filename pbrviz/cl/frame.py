@@ -178,6 +178,18 @@ class FrameKernel:
             self._small[key] = got
         return got[1]
 
+    def _is_level0(self, E, levels, level_info) -> bool:
+        """Whether prefiltered level 0 holds exactly the map E (its cells are then E's)."""
+        key = ("level0", id(E), id(levels))
+        got = self._small.get(key)
+        if got is None or got[0] is not E or got[1] is not levels:
+            o, w, h = (int(v) for v in np.asarray(level_info)[0])
+            same = (o == 0 and (h, w) == E.shape[:2]
+                    and np.array_equal(np.asarray(levels, np.float32)[:w * h].reshape(h, w, 3), np.asarray(E, np.float32)))
+            got = (E, levels, same)
+            self._small[key] = got
+        return got[2]
+
     def _environment_args(self, env):
         """frame_kernel's ibl_* arguments (placeholders when the frame has no environment);
         the maps go in their cell layout (:func:`bilinear_cells`)."""
@@ -197,7 +209,11 @@ class FrameKernel:
         mode = (i32(env.get("irr_mode", 0)), i32(env.get("ms", 0)))
         if env.get("background"):
             E = env["env"]
-            bg = (self._big_buf(self._cells(E), np.float32), i32(E.shape[1]), i32(E.shape[0]))
+            if env.get("light") and self._is_level0(E, env["levels"], env["level_info"]):
+                # the mirror level is the map itself (no reduction): one copy in the cache, not two
+                bg = (light[0], i32(E.shape[1]), i32(E.shape[0]))
+            else:
+                bg = (self._big_buf(self._cells(E), np.float32), i32(E.shape[1]), i32(E.shape[0]))
         else:
             bg = (z, i32(0), i32(0))
         return (*light, fr, *mode, *bg)

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..constants import REFERENCE_BATCHES
 
-__all__ = ["ibl_paths", "reference_pareto"]
+__all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
 
 
 def _timed(fn, repeat=3):
@@ -39,9 +39,7 @@ def _timed(fn, repeat=3):
 
 
 def ibl_paths(report, quick: bool, repeat: int):
-    import pbrviz
     from ..crosscheck import delta_e_2000
-    from ..scene import load_scene
     from . import cache
     from .envmap import Environment
     from .precompute import prepare
@@ -72,25 +70,7 @@ def ibl_paths(report, quick: bool, repeat: int):
     report.add("ibl precompute + table from the disk cache", "ibl", t_load, None)
     report.ratios["ibl_cache_speedup"] = (t_pre + t_tab) / t_load
 
-    # ---- split-sum frame vs the 4-point-light frame (both as render() draws them: the
-    # fused pass where it applies), and the split sum through the G-buffer path
-    size = 128 if quick else 1024
-    point = load_scene("spheres")
-    envs = load_scene("spheres-studio")
-    got = pbrviz.render(envs, size=size)  # precompute (cached) and compile outside the timing
-    pbrviz.render(envs, size=size, path="gbuffer")
-    t_pt = _timed(lambda: pbrviz.render(point, size=size), repeat=repeat)
-    t_ss = _timed(lambda: pbrviz.render(envs, size=size), repeat=repeat)
-    t_gb = _timed(lambda: pbrviz.render(envs, size=size, path="gbuffer"), repeat=repeat)
-    report.add(f"frame spheres {size}^2: 4 point lights (opencl)", "ibl", t_pt, None,
-               f"{pbrviz.render(point, size=size).path} path")
-    report.add(f"frame spheres-studio {size}^2: split sum (opencl)", "ibl", t_ss, None,
-               f"{got.path} path" + (": ray cast + split sum + background in one kernel"
-                                     if got.path == "fused" else ": environment pass + background + composite"))
-    report.add(f"frame spheres-studio {size}^2: split sum, G-buffer path (opencl)", "ibl", t_gb, None,
-               "G-buffer + environment pass + background + composite")
-    report.ratios["ibl_split_sum_vs_point_lights"] = t_ss / t_pt
-    report.ratios["ibl_split_sum_gbuffer_vs_point_lights"] = t_gb / t_pt
+    split_sum_frame_paths(report, quick, repeat)
 
     # ---- the reference's Pareto curve: error against a 16x longer run
     curve, (gb, sc, m, direct, b, n_long) = reference_pareto(report, quick)
@@ -161,3 +141,40 @@ def reference_pareto(report, quick: bool):
     report.ratios["ibl_reference_samples_for_dE99_below_1"] = None if reached is None else reached[0]
     report.ratios["ibl_reference_seconds_for_dE99_below_1"] = None if reached is None else reached[1]
     return curve, (gb, sc, m, direct, b, n)
+
+
+def split_sum_frame_paths(report, quick: bool, repeat: int):
+    """The split-sum frame of the sphere grid against the 4-point-light frame, both as
+    ``render()`` draws them (the fused pass), and the split sum through the G-buffer path;
+    timed in turn, round by round (a shared machine's load hits all three alike).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport                               # doctest: +SKIP
+    >>> r = BenchReport(); split_sum_frame_paths(r, quick=False, repeat=7)  # doctest: +SKIP
+    >>> r.ratios["ibl_split_sum_vs_point_lights"]                          # doctest: +SKIP
+    """
+    import os
+
+    import pbrviz
+    from ..bench import time_interleaved
+    from ..scene import load_scene
+
+    size = 128 if quick else 1024
+    point = load_scene("spheres")
+    envs = load_scene("spheres-studio")
+    # the precompute (cached) and the compiles stay outside the timing: the warm-up rounds
+    t = time_interleaved({"point": lambda: pbrviz.render(point, size=size),
+                          "fused": lambda: pbrviz.render(envs, size=size),
+                          "gbuffer": lambda: pbrviz.render(envs, size=size, path="gbuffer")},
+                         repeat=max(repeat, 5))
+    p_path, s_path = pbrviz.render(point, size=size).path, pbrviz.render(envs, size=size).path
+    load = f"; load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    report.add(f"frame spheres {size}^2: 4 point lights (opencl)", "ibl", t["point"], None, f"{p_path} path")
+    report.add(f"frame spheres-studio {size}^2: split sum (opencl)", "ibl", t["fused"], None,
+               f"{s_path} path" + (": ray cast + split sum + background in one kernel"
+                                   if s_path == "fused" else ": environment pass + background + composite") + load)
+    report.add(f"frame spheres-studio {size}^2: split sum, G-buffer path (opencl)", "ibl", t["gbuffer"], None,
+               "G-buffer + environment pass + background + composite")
+    report.ratios["ibl_split_sum_vs_point_lights"] = t["fused"] / t["point"]
+    report.ratios["ibl_split_sum_gbuffer_vs_point_lights"] = t["gbuffer"] / t["point"]
