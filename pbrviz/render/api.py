@@ -338,6 +338,7 @@ class Renderer:
         """The fused kernel's environment arrays (FrameKernel.render's ``environment``), kept
         per environment and model: a warm frame neither rebuilds the map nor hashes it."""
         from ..ibl.precompute import prepare
+        from ..ibl.shading import _environment_key
         from ..ibl.table import TABLE_SIZE, brdf_table
 
         env = scene.environment
@@ -407,28 +408,6 @@ def _fused_environment_unsupported(scene, m, mode, irradiance) -> str | None:
     if mode != "off" and m.kind != "microfacet":
         return f"model {m.name!r} has no split sum"   # render_environment says why
     return None
-
-
-def _environment_key(env):
-    """A hashable key of an Environment's values (its map file's size and time, its data's bytes)."""
-    import dataclasses
-    import hashlib
-
-    key = []
-    for f in dataclasses.fields(env):
-        v = getattr(env, f.name)
-        if isinstance(v, np.ndarray):
-            v = (v.shape, v.dtype.str, hashlib.sha1(np.ascontiguousarray(v).tobytes()).hexdigest())
-        elif isinstance(v, list):
-            v = tuple(v)
-        key.append(v)
-    if env.is_file:
-        try:
-            st = os.stat(env.map)
-            key.append((st.st_size, st.st_mtime_ns))
-        except OSError:
-            key.append(None)   # prepare() raises the clear error
-    return tuple(key)
 
 
 _shared: dict = {}
