@@ -19,10 +19,11 @@ Structure (layers; each imports only those before it, ``tests/test_layering.py``
 of the kernel functions) and :mod:`pbrviz.models` (presets, materials);
 :mod:`pbrviz.scene` (dataclasses, file format, loading); :mod:`pbrviz.tiles`
 (host-side tile lists); :mod:`pbrviz.cl` (the OpenCL runtime, the only user of
-pyopencl); :mod:`pbrviz.evaluate`; :mod:`pbrviz.ibl` (environments, precomputation,
-the split sum and the Monte Carlo reference); :mod:`pbrviz.render` (visibility,
-shading, display; ``render.vtk_backend`` renders with VTK, ``render.vtk_ibl``
-reproduces VTK's image-based lighting); :mod:`pbrviz.lobes` and
+pyopencl); :mod:`pbrviz.evaluate`; :mod:`pbrviz.render` (visibility, shading, display;
+``render.vtk_backend`` renders with VTK, ``render.vtk_ibl`` reproduces VTK's
+image-based lighting) with :mod:`pbrviz.ibl` (environments, precomputation, the
+split sum and the Monte Carlo reference; one layer with render: each calls the
+other inside functions); :mod:`pbrviz.lobes` and
 :mod:`pbrviz.plots` (PyVista / matplotlib); and the tools built on all of it:
 :mod:`pbrviz.stress`, :mod:`pbrviz.bench`, :mod:`pbrviz.crosscheck`,
 :mod:`pbrviz.figures`. The command line and the explorer are ``pbrviz_apps``.
