@@ -184,3 +184,24 @@ def test_import_is_cheap():
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res["state"] == [], f"an OpenCL context was made at import: {res['state']}"
     assert res["heavy"] == [], f"import pbrviz pulled in {res['heavy']}"
+
+
+def test_a_scene_drawn_again_is_checked_again_only_when_changed():
+    """pbrviz.render checks a Python Scene as a file is checked; a frame loop drawing
+    the same scene reuses the last check (pbrviz.scene._check.validate_scene_once),
+    and any change to the scene - or to the checked copy handed out - is checked anew."""
+    import math
+
+    from pbrviz.render.api import scene_argument
+    from pbrviz.scene import load_scene
+    from pbrviz.scene.errors import SceneError
+
+    sc = load_scene("phong-vs-pbr")
+    a = scene_argument(sc)
+    assert scene_argument(sc) is a                       # unchanged: the same checked copy
+    a.lights[0].intensity = 123.0                        # someone changed the copy ...
+    b = scene_argument(sc)
+    assert b is not a and b.lights[0].intensity == sc.lights[0].intensity   # ... a fresh check
+    sc.lights[0].intensity = math.nan                    # the scene itself changed
+    with pytest.raises(SceneError, match=r"\[lights.1\] key 'intensity'"):
+        pbrviz.render(sc, size=(16, 16))

@@ -185,11 +185,11 @@ def scene_argument(scene, *, caller: str = "render", progress=None):
     pbrviz.scene.errors.SceneError: crosscheck needs a scene: a pbrviz.scene.Scene, a built-in scene name or a .toml/.gltf/.glb path, got None
     """
     from ..scene import Scene, load_scene
-    from ..scene._check import validate_scene
+    from ..scene._check import validate_scene_once
     from ..scene.errors import SceneError
 
     if isinstance(scene, Scene):
-        return validate_scene(scene)
+        return validate_scene_once(scene)
     if scene is None or not isinstance(scene, (str, os.PathLike)):
         raise SceneError(f"{caller} needs a scene: a pbrviz.scene.Scene, a built-in scene name "
                          f"or a .toml/.gltf/.glb path, got {scene!r}")

@@ -426,6 +426,34 @@ def validate_scene(scene, *, source=None):
     return out
 
 
+_last_checked = None  # the last scene checked: (its pickle, the checked copy, that copy's pickle)
+
+
+def validate_scene_once(scene):
+    """:func:`validate_scene` (scene), or its last result when the scene is the same as then.
+
+    A frame loop draws one scene again and again, and the check reads every value
+    as a file is read (5-7 ms a frame for the 49 spheres of ``spheres``). The scene
+    is the same when its pickle is (exact: floats, arrays, strings; ~0.2 ms); the
+    copy handed out is reused only while its own pickle is unchanged. A scene that
+    cannot be pickled is checked every time.
+    """
+    import pickle
+
+    global _last_checked
+    dump = lambda x: pickle.dumps(x, protocol=pickle.HIGHEST_PROTOCOL)  # noqa: E731
+    try:
+        key = dump(scene)
+    except Exception:  # noqa: BLE001 - anything unpicklable: no memo, just the check
+        return validate_scene(scene)
+    last = _last_checked
+    if last is not None and last[0] == key and dump(last[1]) == last[2]:
+        return last[1]
+    out = validate_scene(scene)
+    _last_checked = (key, out, dump(out))
+    return out
+
+
 #: the Scene fields validate_scene rebuilds from their checked values
 _REBUILT = ("name", "model", "width", "height", "ambient", "background", "shadows", "camera",
             "display", "materials", "lights", "objects")
