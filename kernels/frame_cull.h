@@ -4,7 +4,7 @@
  * points (tiles.cl tile_light_lists), which needs the whole tile's G-buffer
  * first. The fused pass knows its own W points only, so each work-item makes
  * its own list from the box of its covered points: the same keep test as
- * tile_light_lists (the box widened by 8 float32 ulps, lights kept up to
+ * tile_light_lists (light_cull.h: the box widened by 8 float32 ulps, lights kept up to
  * (1 + 2^-12) radius, directional and unwindowed lights always), ascending
  * light order. A light left out has a window of exactly 0 at every point of
  * the box, so it would have added an exact 0 to the sum: the per-work-item
@@ -17,6 +17,7 @@
  */
 #ifndef PBRVIZ_FRAME_CULL_H
 #define PBRVIZ_FRAME_CULL_H
+#include "light_cull.h"          /* the keep test, shared with tiles.cl */
 #if defined(FRAME_CULL) && FRAME_CULL
 #if !CULL_LIGHTS
 #error "FRAME_CULL needs CULL_LIGHTS=1 (shade_point loops over the list)"
@@ -57,21 +58,11 @@ static PBRVIZ_FN int frame_light_list(REAL3 pos, RINT cov, global const float* l
     float3 mn = (float3)(fc_min(pos.x, cov), fc_min(pos.y, cov), fc_min(pos.z, cov));
     float3 mx = (float3)(fc_max(pos.x, cov), fc_max(pos.y, cov), fc_max(pos.z, cov));
     if (!(mn.x <= mx.x)) return 0;                 /* no covered pixel */
-    float3 pad = 8.0f * FLT_EPSILON * fmax(fabs(mn), fabs(mx));
-    mn -= pad;
-    mx += pad;
+    widen_cull_box(&mn, &mx);
     int n = 0;
-    for (int l = 0; l < n_lights; ++l) {
-        global const float* lt = lights + l * 16;
-        float r = lt[10];
-        int keep = ((int)lt[0] == 1) || !(r > 0.0f);
-        if (!keep) {
-            float3 c = vload3(0, lt + 1);
-            float3 d = clamp(c, mn, mx) - c;
-            keep = dot(d, d) < r * r * (1.0f + 0x1p-12f);
-        }
-        if (keep) list[n++] = l;
-    }
+    for (int l = 0; l < n_lights; ++l)
+        if (light_may_reach_box(lights + l * 16, mn, mx))
+            list[n++] = l;
     return n;
 }
 

@@ -2,6 +2,7 @@
  * One work-item per TILE x TILE tile; background pixels are skipped; a tile
  * without a covered pixel gets lo = +inf, hi = -inf. */
 #include "common.h"
+#include "light_cull.h"
 
 #ifndef TILE
 #define TILE 16
@@ -61,20 +62,10 @@ __kernel void tile_light_lists(global const float* position, global const int* m
         }
     }
     if (!(mn.x <= mx.x)) { counts[t] = 0; return; }      /* no covered pixel */
-    float3 pad = 8.0f * FLT_EPSILON * fmax(fabs(mn), fabs(mx));
-    mn -= pad;
-    mx += pad;
+    widen_cull_box(&mn, &mx);
     int n = 0;
-    for (int l = 0; l < n_lights; ++l) {
-        global const float* lt = lights + l * 16;
-        float r = lt[10];
-        int keep = ((int)lt[0] == 1) || !(r > 0.0f);
-        if (!keep) {
-            float3 c = vload3(0, lt + 1);
-            float3 d = clamp(c, mn, mx) - c;
-            keep = dot(d, d) < r * r * (1.0f + 0x1p-12f);
-        }
-        if (keep && n < max_per_tile) lists[t * max_per_tile + n++] = l;
-    }
+    for (int l = 0; l < n_lights; ++l)
+        if (light_may_reach_box(lights + l * 16, mn, mx) && n < max_per_tile)
+            lists[t * max_per_tile + n++] = l;
     counts[t] = n;
 }

@@ -18,15 +18,15 @@ from collections import OrderedDict
 import numpy as np
 
 from .device import get_context, get_queue
-from .program import build_program, get_kernel, inline_builtins
+from .program import LOCAL_2D, build_program, get_kernel, grid_launch, inline_builtins
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
 __all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
 
-#: work-items per work-group (groups of W pixels x rows); every launch pads its
-#: global size to a multiple, so PoCL compiles one work-group function per kernel
-LOCAL_SIZE = (8, 4)
+#: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
+#: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
+LOCAL_SIZE = LOCAL_2D
 
 
 def cull_lights(lights) -> bool:
@@ -246,8 +246,7 @@ class FrameKernel:
         ctx, q = get_context(), get_queue()
         vw = wide_width()
         groups_x = -(-width // vw)
-        lx, ly = LOCAL_SIZE
-        gx, gy = -(-groups_x // lx) * lx, -(-height // ly) * ly
+        launch = grid_launch(groups_x, height, LOCAL_SIZE)
         lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
         fp64 = _has_fp64()
         tiles = (self._sphere_tiles(geo.spheres, camera, width, height)
@@ -296,7 +295,7 @@ class FrameKernel:
             tri_m = self._buf(np.zeros(4), np.int32)
         rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height, rgba)
         i32 = np.int32
-        kern(q, (gx, gy), (lx, ly),
+        kern(q, *launch,
              f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
              i32(width), i32(height), i32(groups_x),
              i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),

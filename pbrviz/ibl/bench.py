@@ -23,19 +23,10 @@ import time
 
 import numpy as np
 
+from ..bench import time_call
 from ..constants import REFERENCE_BATCHES
 
 __all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
-
-
-def _timed(fn, repeat=3):
-    fn()
-    ts = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
 
 
 def ibl_paths(report, quick: bool, repeat: int):
@@ -66,7 +57,7 @@ def ibl_paths(report, quick: bool, repeat: int):
         prepare(env, backend="opencl")
         brdf_table("learnopengl", size=TABLE_SIZE)
 
-    t_load = _timed(load, repeat=repeat)
+    t_load = time_call(load, repeat=repeat)
     report.add("ibl precompute + table from the disk cache", "ibl", t_load, None)
     report.ratios["ibl_cache_speedup"] = (t_pre + t_tab) / t_load
 
@@ -79,7 +70,7 @@ def ibl_paths(report, quick: bool, repeat: int):
     # ---- the split sum's error floor (against the longest reference above)
     ref_img = composite(direct, b, gb, sc)[1]
     for mode in ("split-sum", "split-sum-ms"):
-        t = _timed(lambda mode=mode: environment_pass(gb, sc, m, mode=mode), repeat=repeat)
+        t = time_call(lambda mode=mode: environment_pass(gb, sc, m, mode=mode), repeat=repeat)
         ep = environment_pass(gb, sc, m, mode=mode)
         dE = delta_e_2000(composite(direct, ep, gb, sc)[1], ref_img)[gb.material_id >= 0]
         report.add(f"ibl {mode} {px}^2 (environment pass)", "ibl", t, float(np.percentile(dE, 99)),
