@@ -368,10 +368,8 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     IDX id = mat;
     RINT cov = id >= 0;
     int j = row * groups_x + g;            /* W-pixel group in the padded image */
-    float3 bg = vload3(2, frame);
-    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
-    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
-    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+    UCHARW bx, by, bz;
+    background_u8(frame, &bx, &by, &bz);
     UCHARW msk = mask_u8(cov);
 #if ENV_BACKGROUND
     /* the environment through the background pixels, as background_kernel; displayed with

@@ -93,12 +93,23 @@ static PBRVIZ_FN void store_aos_u8(UCHARW x, UCHARW y, UCHARW z, global uchar* p
 }
 
 
+/* the background colour (frame[6..8]) as displayed, W lanes of each channel:
+ * written once for shade_wide_kernel and frame.cl's frame_kernel */
+static PBRVIZ_FN void background_u8(global const float* frame, UCHARW* bx, UCHARW* by, UCHARW* bz)
+{
+    float3 bg = vload3(2, frame);
+    *bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
+    *by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
+    *bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+}
+
 #if !(defined(FRAME_CULL) && FRAME_CULL)   /* frame.cl culling: shade_point takes private lists there */
-/* One work-item per W-pixel group that has a covered pixel: groups[g] is the
- * group's index in the padded image (row-major, width_pad / W groups per
- * row). Groups of background only are never launched: the host fills their
- * output with the background once, so uncovered pixels cost next to nothing. */
-__kernel void shade_wide_kernel(global const int* groups, int n_active,
+/* One work-item per W-pixel group of the padded image (row-major, width_pad / W
+ * groups per row). A group of background only writes zero radiance and the
+ * background colour as displayed and stops (a uniform branch per work-item: no
+ * lane does shading work there), so uncovered pixels cost next to nothing and
+ * the host needs no list of the covered groups. */
+__kernel void shade_wide_kernel(int n_groups,
                                 global const float* pos, global const float* nrm,
                                 global const int* mat_id, int width_pad,
                                 global const float* frame, global const float* lights, int n_lights,
@@ -107,18 +118,21 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
                                 int max_per_tile,
                                 global float* linear_out, global uchar* rgb8_out)
 {
-    int g = get_global_id(0);
-    if (g >= n_active) return;
-    int i = groups[g];
-    #if PBRVIZ_WIDTH == 8
+    int i = get_global_id(0);
+    if (i >= n_groups) return;
+#if PBRVIZ_WIDTH == 8
     IDX id = vload8(i, mat_id);
 #else
     IDX id = vload16(i, mat_id);
 #endif
-    float3 bg = vload3(2, frame);
-    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
-    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
-    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
+    RINT cov = id >= 0;
+    UCHARW bx, by, bz;
+    background_u8(frame, &bx, &by, &bz);
+    if (!any(cov)) {                   /* background only: nothing to shade */
+        store_aos(r3_splat(0.0f), linear_out, i);
+        store_aos_u8(bx, by, bz, rgb8_out, i);
+        return;
+    }
     MaterialParams m = load_material(materials, id);
     int nl = n_lights;
     global const int* list = tile_lights;
@@ -130,7 +144,6 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
     }
     REAL3 c = shade_point(load_aos(pos, i), load_aos(nrm, i), r3_from(vload3(0, frame)), m,
                           r3_from(vload3(1, frame)), lights, nl, list, (global const uchar*)0);
-    RINT cov = id >= 0;
     c = r3_where(cov, c, r3_splat(0.0f));
     store_aos(c, linear_out, i);
     REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
@@ -139,24 +152,6 @@ __kernel void shade_wide_kernel(global const int* groups, int n_active,
                  select(bz, quantize8(d.z), msk), rgb8_out, i);
 }
 #endif
-
-/* The groups without a covered pixel: zero radiance and the background colour
- * as displayed (a separate, tiny kernel, so the shading kernel's work-items
- * are all real work). */
-__kernel void fill_background_kernel(global const int* groups, int n_groups,
-                                     global const float* frame,
-                                     global float* linear_out, global uchar* rgb8_out)
-{
-    int g = get_global_id(0);
-    if (g >= n_groups) return;
-    int i = groups[g];
-    float3 bg = vload3(2, frame);
-    UCHARW bx = (UCHARW)(convert_uchar_sat_rte(clamp(bg.x, 0.0f, 1.0f) * 255.0f));
-    UCHARW by = (UCHARW)(convert_uchar_sat_rte(clamp(bg.y, 0.0f, 1.0f) * 255.0f));
-    UCHARW bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
-    store_aos(r3_splat(0.0f), linear_out, i);
-    store_aos_u8(bx, by, bz, rgb8_out, i);
-}
 
 /* Linear radiance -> displayed 8-bit pixels, W at a time: shade_wide_kernel's own
  * display_color and quantize8 (the G-buffer path's composite of an environment frame,

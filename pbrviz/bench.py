@@ -240,7 +240,13 @@ def _energy_paths(report: BenchReport, quick: bool, repeat: int):
 
 
 def _culling_paths(report: BenchReport, quick: bool, repeat: int):
-    """256 windowed point lights over the sphere grid: per-tile culling against none."""
+    """256 windowed point lights over the sphere grid: per-tile culling against none.
+
+    Both paths are what ``pbrviz.render.shading.shade(..., cull=...)`` runs on
+    the same G-buffer (the wide kernel, light count and types compiled in
+    without culling, light types with it), writing into the same persistent
+    output arrays (as an interactive loop does), timed interleaved.
+    """
     import pbrviz
     from .cl.shade import shade_wide_cl
     from .tiles import tile_light_lists
@@ -257,9 +263,13 @@ def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     gb = gbuffer(scene, backend="opencl", width=w, height=h)
     m = pbrviz.model("learnopengl")
     table, lights, frame, dd = _shade_inputs(scene, gb, m)
-    t_off = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False), repeat=repeat)
-    t_on = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd, cull=True), repeat=repeat)
-    a, ia = shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False)
+    outs = {k: (np.empty((w * h, 3), np.float32), np.empty((w * h, 3), np.uint8)) for k in ("off", "on")}
+    times = time_interleaved({
+        "off": lambda: shade_wide_cl(gb, table, lights, frame, m, dd, out=outs["off"]),
+        "on": lambda: shade_wide_cl(gb, table, lights, frame, m, dd, cull=True, out=outs["on"])},
+        repeat=max(repeat, 5 if quick else 11))
+    t_off, t_on = times["off"], times["on"]
+    a, ia = shade_wide_cl(gb, table, lights, frame, m, dd)
     b, ib = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
     _, counts, mx = tile_light_lists(gb.position, gb.mask, lights)
     diff = float(np.abs(a - b).max())
@@ -573,8 +583,9 @@ def roofline_points(report: BenchReport) -> list[dict]:
     shade = (FLOPS_PER_PIXEL_LIGHT * nl + DISPLAY_FLOPS) * st["shaded"]
     model = {"frame_kernel": (vis + shade, 4 * px),
              "raycast": (vis, 32 * px),
-             "shade_wide_kernel": (shade, (28 + 15) * st["shaded"]),
-             "fill_background_kernel": (0.0, 15 * (px - st["shaded"]))}
+             # shaded groups read the G-buffer and write both outputs; background-only groups
+             # read their ids and write both outputs
+             "shade_wide_kernel": (shade, (28 + 15) * st["shaded"] + (4 + 15) * (px - st["shaded"]))}
     out = []
     for path, ks in (("fused", fp["kernels"]["fused"]), ("gbuffer", fp["kernels"]["gbuffer"])):
         for k, t in ks.items():

@@ -57,7 +57,7 @@ def binary_call_counts(*, inline: bool, timeout: float = 600.0) -> dict | None:
     """Per kernel name, the calls in its compiled binary (largest over local sizes).
 
     Renders ``spheres`` and ``knot`` at 64x48 (G-buffer path: raycast,
-    shade_wide, fill_background; then the fused frame kernel) in a
+    shade_wide; then the fused frame kernel) in a
     subprocess whose PoCL kernel cache is a new temporary folder.
 
     Returns

@@ -93,22 +93,28 @@ def tile_bounds_cl(position, material, tile: int = TILE):
     return lo.astype(np.float64), hi.astype(np.float64), ~np.isfinite(lo[:, 0])
 
 
-def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None = None, tile: int = TILE):
-    """Per-tile light lists made on the device (kernels/tiles.cl ``tile_light_lists``).
+def _scratch(name: str, nbytes: int):
+    """A device buffer for a launch's intermediate data (the tile light lists), kept
+    between calls: one per name, replaced when the size or the context changes.
+    A fresh buffer each frame costs page faults on a CPU device (about 1 ms for the
+    4 MiB lists of 256 lights at 1024^2); the lists never reach the host."""
+    import pyopencl as cl
 
-    The same lists as :func:`pbrviz.tiles.tile_light_lists` (every light a
-    host list holds; a light right at a window's edge may be kept where the
-    float64 host test drops it: its contribution there is 0 either way), over
-    ``tiles_x_out`` tile columns (the shading kernel's grid over padded rows;
-    default: the image's). Returns (lists (n_tiles, n_lights) int32, counts
-    (n_tiles,) int32, n_lights): tile t's lights are lists[t, :counts[t]].
+    ctx = get_context()
+    have = _SCRATCH.get(name)
+    if have is None or have[0] is not ctx or have[1] != nbytes:
+        have = (ctx, nbytes, cl.Buffer(ctx, cl.mem_flags.READ_WRITE, max(int(nbytes), 4)))
+        _SCRATCH[name] = have
+    return have[2]
 
-    Examples
-    --------
-    >>> lists, counts, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)   # doctest: +SKIP
-    >>> lists[0, :counts[0]]                                                         # doctest: +SKIP
-    array([ 3, 17, 40], dtype=int32)
-    """
+
+_SCRATCH: dict = {}
+
+
+def _enqueue_tile_light_lists(position, material, lights, *, tiles_x_out=None, tile: int = TILE):
+    """Enqueue kernels/tiles.cl ``tile_light_lists`` into scratch buffers (no wait):
+    returns (lists buffer (n_tiles, n_lights) int32, counts buffer (n_tiles,) int32,
+    n_tiles, n_lights); the shading kernel reads them where they are."""
     import pyopencl as cl
 
     H, W = material.shape
@@ -122,20 +128,42 @@ def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None =
     mf = cl.mem_flags
     pos = np.ascontiguousarray(position, np.float32).reshape(-1)
     mat = np.ascontiguousarray(material, np.int32).reshape(-1)
-    lists = np.empty((n_t, n_l), np.int32)
-    counts = np.empty(n_t, np.int32)
-    use = mf.USE_HOST_PTR
-    bufs = [cl.Buffer(ctx, mf.READ_ONLY | use, hostbuf=a) for a in (pos, mat, lights if lights.size else
-                                                                    np.zeros(16, np.float32))]
-    b_l, b_c = (cl.Buffer(ctx, mf.WRITE_ONLY | use, hostbuf=a) for a in (lists, counts))
+    use = mf.READ_ONLY | mf.USE_HOST_PTR
+    bufs = [cl.Buffer(ctx, use, hostbuf=a) for a in (pos, mat, lights if lights.size else
+                                                     np.zeros(16, np.float32))]
+    b_l, b_c = _scratch("tile_lists", 4 * n_t * n_l), _scratch("tile_counts", 4 * n_t)
     get_kernel(prg, "tile_light_lists")(q, *linear_launch(n_t), bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
                                         np.int32(th), np.int32(two), bufs[2], np.int32(lights.size // 16),
                                         np.int32(n_l), b_l, b_c)
-    for b, a in ((b_l, lists), (b_c, counts)):
-        view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
-        if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
-            a[...] = view
-        view.base.release(q)
+    return b_l, b_c, n_t, n_l, (pos, mat, lights)
+
+
+def tile_light_lists_cl(position, material, lights, *, tiles_x_out: int | None = None, tile: int = TILE):
+    """Per-tile light lists made on the device (kernels/tiles.cl ``tile_light_lists``).
+
+    The same lists as :func:`pbrviz.tiles.tile_light_lists` (every light a
+    host list holds; a light right at a window's edge may be kept where the
+    float64 host test drops it: its contribution there is 0 either way), over
+    ``tiles_x_out`` tile columns (the shading kernel's grid over padded rows;
+    default: the image's). Returns (lists (n_tiles, n_lights) int32, counts
+    (n_tiles,) int32, n_lights): tile t's lights are lists[t, :counts[t]]
+    (the entries past counts[t] are unspecified).
+
+    Examples
+    --------
+    >>> lists, counts, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)   # doctest: +SKIP
+    >>> lists[0, :counts[0]]                                                         # doctest: +SKIP
+    array([ 3, 17, 40], dtype=int32)
+    """
+    import pyopencl as cl
+
+    b_l, b_c, n_t, n_l, _keep = _enqueue_tile_light_lists(position, material, lights, tiles_x_out=tiles_x_out,
+                                                          tile=tile)
+    q = get_queue()
+    lists = np.empty((n_t, n_l), np.int32)
+    counts = np.empty(n_t, np.int32)
+    cl.enqueue_copy(q, lists, b_l)
+    cl.enqueue_copy(q, counts, b_c)
     q.finish()
     return lists, counts, n_l
 
@@ -215,14 +243,17 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     n_groups = n_pix // vw
     lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
     defines = _wide_defines(model, display_defines, lights, specialize=specialize, cull=cull)
+    keep = []  # host arrays the device uses in place (USE_HOST_PTR: no copies on a CPU device)
     if cull:
         mat2 = np.asarray(gb.material_id).reshape(H, W)
-        # made on the device, over the kernel's tile grid (padded width)
-        lists, counts, mx = tile_light_lists_cl(gb.position, mat2, lights, tiles_x_out=-(-W_pad // TILE))
+        # made on the device, over the kernel's tile grid (padded width); read there, never copied back
+        b_lists, b_counts, _, mx, kept = _enqueue_tile_light_lists(gb.position, mat2, lights,
+                                                                   tiles_x_out=-(-W_pad // TILE))
+        keep.append(kept)
     else:
-        lists, counts, mx = np.zeros(1, np.int32), np.zeros(1, np.int32), 1
+        b_lists = b_counts = None
+        mx = 1
     prg = build_program("shade_wide.cl", defines, tuple(options))
-    keep = []  # host arrays the device uses in place (USE_HOST_PTR: no copies on a CPU device)
 
     def buf(a, dtype=np.float32, flags=mf.READ_ONLY):
         a = np.ascontiguousarray(a, dtype=dtype).reshape(-1)
@@ -231,10 +262,8 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         keep.append(a)
         return cl.Buffer(ctx, flags | mf.USE_HOST_PTR, hostbuf=a)
 
-    # only groups with a covered pixel are shaded; the others get the background from a tiny kernel
-    covered = (ids.reshape(n_groups, vw) >= 0).any(axis=1)
-    active = np.flatnonzero(covered).astype(np.int32)
-    idle = np.flatnonzero(~covered).astype(np.int32)
+    if b_lists is None:
+        b_lists = b_counts = buf(np.zeros(1, np.int32), np.int32)
     if out is not None and W_pad == W:
         lin, rgb8 = out
         if lin.shape != (n_pix, 3) or lin.dtype != np.float32 or rgb8.shape != (n_pix, 3) or rgb8.dtype != np.uint8:
@@ -244,15 +273,11 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         rgb8 = np.empty((n_pix, 3), np.uint8)
     b_lin = buf(lin, flags=mf.READ_WRITE)
     b_rgb = buf(rgb8, np.uint8, flags=mf.READ_WRITE)
-    b_frame = buf(frame)
-    if len(idle):
-        get_kernel(prg, "fill_background_kernel")(q, *linear_launch(len(idle)), buf(idle, np.int32),
-                                                   np.int32(len(idle)), b_frame, b_lin, b_rgb)
-    if len(active):
-        get_kernel(prg, "shade_wide_kernel")(
-            q, *linear_launch(len(active)), buf(active, np.int32), np.int32(len(active)), buf(pos), buf(nrm),
-            buf(ids, np.int32), np.int32(W_pad), b_frame, buf(lights), np.int32(len(lights)), buf(table),
-            buf(lists, np.int32), buf(counts, np.int32), np.int32(mx), b_lin, b_rgb)
+    # one work-item per W-pixel group; a group of background only writes the background and stops
+    get_kernel(prg, "shade_wide_kernel")(
+        q, *linear_launch(n_groups), np.int32(n_groups), buf(pos), buf(nrm),
+        buf(ids, np.int32), np.int32(W_pad), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
+        b_lists, b_counts, np.int32(mx), b_lin, b_rgb)
     # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
     for b, a in ((b_lin, lin), (b_rgb, rgb8)):
         view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
