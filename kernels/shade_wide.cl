@@ -7,8 +7,8 @@
  * Inputs stay AoS (x y z per pixel, as the ray caster writes them) and are
  * de-interleaved with shuffles; outputs are interleaved back the same way.
  * With CULL_LIGHTS=1 each 16x16 tile has its own list of light indices
- * (tile_lights[tile * max_per_tile ...], tile_count[tile]), made on the host
- * from the lights' radius windows and the tile's bounding box.
+ * (tile_lights[tile * max_per_tile ...], tile_count[tile]), made on the device
+ * (tiles.cl) from the lights' radius windows and the tile's bounding box.
  */
 #if PBRVIZ_WIDTH != 8 && PBRVIZ_WIDTH != 16
 #error "shade_wide.cl is compiled with -DPBRVIZ_WIDTH=8 or 16"
@@ -20,28 +20,7 @@
 
 #define TILE 16
 
-/* shuffle2 with a constant mask: a compile-time shuffle where the built-in
- * would be an out-of-line call (PoCL, inline.h); the same lanes either way */
-#if PBRVIZ_INLINE_BUILTINS
-#define SHUF_F8(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
-#define SHUF_U8(a, b, ...) __builtin_shufflevector(a, b, __VA_ARGS__)
-#else
-#define SHUF_F8(a, b, ...) shuffle2(a, b, (uint8)(__VA_ARGS__))
-#define SHUF_U8(a, b, ...) shuffle2(a, b, (uchar8)(__VA_ARGS__))
-#endif
-
-/* 8 float3 (24 floats at p + 24 i) -> (x, y, z) as three float8 */
-static PBRVIZ_FN void load_aos8(global const float* p, int i, float8* ox, float8* oy, float8* oz)
-{
-    float8 a = vload8(3 * i, p), b = vload8(3 * i + 1, p), c = vload8(3 * i + 2, p);
-    float8 x = SHUF_F8(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
-    float8 y = SHUF_F8(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
-    float8 z = SHUF_F8(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
-    x = SHUF_F8(x, c, 0, 1, 2, 3, 4, 5, 10, 13);
-    y = SHUF_F8(y, c, 0, 1, 2, 3, 4, 8, 11, 14);
-    z = SHUF_F8(z, c, 0, 1, 2, 3, 4, 9, 12, 15);
-    *ox = x; *oy = y; *oz = z;
-}
+#include "aos.h"                 /* SHUF_F8 / SHUF_U8, load_aos8 */
 
 /* 8 (x, y, z) -> 24 interleaved values at p + 24 i, for linear radiance
  * (float) and 8-bit colour (uchar): one shuffle pattern, two element types */

@@ -131,9 +131,12 @@ def _enqueue_tile_light_lists(position, material, lights, *, tiles_x_out=None, t
     use = mf.READ_ONLY | mf.USE_HOST_PTR
     bufs = [cl.Buffer(ctx, use, hostbuf=a) for a in (pos, mat, lights if lights.size else
                                                      np.zeros(16, np.float32))]
+    n_real, n_pad = lights.size // 16, -(-n_l // 16) * 16
+    b_table = _scratch("cull_table", 4 * 5 * n_pad)   # the lights' culling columns, 16 lights a chunk
+    get_kernel(prg, "cull_light_table")(q, *linear_launch(n_pad), bufs[2], np.int32(n_real), np.int32(n_pad), b_table)
     b_l, b_c = _scratch("tile_lists", 4 * n_t * n_l), _scratch("tile_counts", 4 * n_t)
     get_kernel(prg, "tile_light_lists")(q, *linear_launch(n_t), bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
-                                        np.int32(th), np.int32(two), bufs[2], np.int32(lights.size // 16),
+                                        np.int32(th), np.int32(two), b_table, np.int32(n_real), np.int32(n_pad),
                                         np.int32(n_l), b_l, b_c)
     return b_l, b_c, n_t, n_l, (pos, mat, lights)
 
