@@ -227,6 +227,7 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                            global const float* frame, global const float* lights, int n_lights,
                            global const float* materials,
                            global const int* tile_lights, global const int* tile_lcount, int max_lights,
+                           global const float* cull_table, int cull_n_pad,
                            global uchar* rgb8_out, global uchar* mask_out,
                            global const float* ibl_levels, global const int* ibl_level_info, int ibl_n_levels,
                            global const float* ibl_table, int ibl_table_size, global const float* ibl_irr,
@@ -395,7 +396,7 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     MaterialParams m = load_material(materials, id);
 #if defined(FRAME_CULL) && FRAME_CULL
     int list[FRAME_MAX_LIGHTS];
-    int nl = frame_light_list(pos, cov, lights, n_lights, list);
+    int nl = frame_light_list(pos, cov, cull_table, n_lights, cull_n_pad, list);
 #else
     int nl = n_lights;
     global const int* list = tile_lights;

@@ -5,8 +5,8 @@
  * first. The fused pass knows its own W points only, so each work-item makes
  * its own list from the box of its covered points: the same keep test as
  * tile_light_lists (light_cull.h: the box widened by 8 float32 ulps, lights kept up to
- * (1 + 2^-12) radius, directional and unwindowed lights always), ascending
- * light order. A light left out has a window of exactly 0 at every point of
+ * (1 + 2^-12) radius, directional and unwindowed lights always; 16 lights at a
+ * time from cull_light_table's columns), ascending light order. A light left out has a window of exactly 0 at every point of
  * the box, so it would have added an exact 0 to the sum: the per-work-item
  * list, the per-tile lists and no culling give the same bytes (the bench's
  * culling entry checks the last two; tests/test_frame.py the fused one).
@@ -51,19 +51,16 @@ static PBRVIZ_FN float fc_max(REAL v, RINT cov)
 }
 
 /* The lights that may reach this work-item's covered points, into list;
- * returns how many. */
-static PBRVIZ_FN int frame_light_list(REAL3 pos, RINT cov, global const float* lights, int n_lights,
-                                      private int* list)
+ * returns how many. The lights are tested 16 at a time from the columns of
+ * tiles.cl's cull_light_table (n_pad lights a column), as tile_light_lists. */
+static PBRVIZ_FN int frame_light_list(REAL3 pos, RINT cov, global const float* cull_table, int n_lights,
+                                      int n_pad, private int* list)
 {
     float3 mn = (float3)(fc_min(pos.x, cov), fc_min(pos.y, cov), fc_min(pos.z, cov));
     float3 mx = (float3)(fc_max(pos.x, cov), fc_max(pos.y, cov), fc_max(pos.z, cov));
     if (!(mn.x <= mx.x)) return 0;                 /* no covered pixel */
     widen_cull_box(&mn, &mx);
-    int n = 0;
-    for (int l = 0; l < n_lights; ++l)
-        if (light_may_reach_box(lights + l * 16, mn, mx))
-            list[n++] = l;
-    return n;
+    return box_light_list_private(cull_table, n_lights, n_pad, mn, mx, list, n_lights);
 }
 
 #endif

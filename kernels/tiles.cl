@@ -103,17 +103,6 @@ __kernel void tile_light_lists(global const float* position, global const int* m
     covered_box(position, material, width, x0, min(x0 + TILE, width), y0, min(y0 + TILE, height), &mn, &mx);
     if (!(mn.x <= mx.x)) { counts[t] = 0; return; }      /* no covered pixel */
     widen_cull_box(&mn, &mx);
-    int n = 0;
-    for (int l0 = 0; l0 < n_pad; l0 += 16) {
-        union { int16 v; int a[16]; } keep;
-        keep.v = (vload16(0, cull_table + 4 * n_pad + l0) != 0.0f)
-               | window_reaches_box16(vload16(0, cull_table + l0), vload16(0, cull_table + n_pad + l0),
-                                      vload16(0, cull_table + 2 * n_pad + l0),
-                                      vload16(0, cull_table + 3 * n_pad + l0), mn, mx);
-        if (!any(keep.v)) continue;
-        for (int k = 0; k < 16; ++k)
-            if (keep.a[k] && l0 + k < n_lights && n < max_per_tile)
-                lists[t * max_per_tile + n++] = l0 + k;
-    }
+    int n = box_light_list_global(cull_table, n_lights, n_pad, mn, mx, lists + t * max_per_tile, max_per_tile);
     counts[t] = n;
 }

@@ -41,6 +41,47 @@ def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
     assert np.array_equal(ia, ib) and np.array_equal(a, b)
 
 
+def test_mixed_lights_always_kept_and_unpadded_counts():
+    """37 lights (not a multiple of the 16 the keep test takes at a time): 2
+    directional and 3 unwindowed point lights are in every covered tile's device
+    list (tiles.cl cull_light_table's always-kept column), the windowed ones as the
+    host lists have them; culled, unculled and the fused pass give the same bytes."""
+    from pbrviz.bench import _shade_inputs
+    from pbrviz.cl.frame import cull_lights
+    from pbrviz.cl.shade import shade_wide_cl, tile_light_lists_cl
+    from pbrviz.render.visibility import gbuffer
+    from pbrviz.scene.types import DirectionalLight
+    from pbrviz.tiles import tile_light_lists
+
+    scene = load_scene("spheres")
+    rng = np.random.default_rng(11)
+    win = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
+           for x, y in rng.uniform(-8.5, 8.5, (32, 2))]
+    always = [DirectionalLight((0.3, 0.2, -1.0), (1.0, 1.0, 1.0), 0.4),
+              PointLight((0.0, -3.0, 5.0), (1.0, 1.0, 1.0), 4.0),
+              PointLight((4.0, 2.0, 4.0), (0.5, 0.6, 1.0), 3.0),
+              DirectionalLight((-0.5, 0.1, -1.0), (1.0, 0.8, 0.6), 0.2),
+              PointLight((-4.0, 1.0, 3.0), (1.0, 1.0, 1.0), 2.0)]
+    scene.lights = win[:20] + always[:2] + win[20:] + always[2:]      # always-kept ones at 20, 21, 34..36
+    keep_idx = {20, 21, 34, 35, 36}
+    gb = gbuffer(scene, width=96, height=64)
+    m = pbrviz.model("learnopengl")
+    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    assert len(lights) == 37 and cull_lights(lights)
+    hl, hc, _ = tile_light_lists(gb.position, gb.mask, lights)
+    dl, dc, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)
+    covered = hc > 0
+    for t in np.flatnonzero(covered):
+        got = set(dl[t, :dc[t]])
+        assert keep_idx <= got and set(hl[t, :hc[t]]) <= got, t
+    a, ia = shade_wide_cl(gb, table, lights, frame, m, dd)
+    b, ib = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
+    assert np.array_equal(ia, ib) and np.array_equal(a, b)
+    g = pbrviz.render(scene, size=(96, 64), path="gbuffer")
+    f = pbrviz.render(scene, size=(96, 64))
+    assert f.path == "fused" and np.array_equal(g.image, f.image) and np.array_equal(g.mask, f.mask)
+
+
 def _shiny_meshes():
     trimesh = pytest.importorskip("trimesh")
     from pbrviz.models import Material

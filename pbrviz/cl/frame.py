@@ -119,6 +119,20 @@ class FrameKernel:
             self._small.move_to_end(key)
         return b
 
+    def _cull_table(self, lights, cull: bool):
+        """The culled pass's light columns (kernels/tiles.cl cull_light_table, made on
+        the device once per light table) and their padded count; a dummy when not culling."""
+        if not cull:
+            return self._buf(np.zeros(4, np.float32), np.float32), np.int32(16)
+        from .shade import cull_table_cl
+
+        key = ("cull", lights.tobytes())
+        got = self._small.get(key)
+        if got is None:
+            got = cull_table_cl(self._buf(lights, np.float32), len(lights), keep=True)
+            self._small[key] = got
+        return got[0], np.int32(got[1])
+
     def _big_buf(self, a, dtype):
         """A read-only device buffer for a large array that is never changed in place (the
         environment's maps): keyed by the array object, kept alive with it, no hashing of bytes."""
@@ -306,6 +320,7 @@ class FrameKernel:
              self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
              self._buf(table, np.float32),
              self._buf(np.zeros(1, np.int32), np.int32), self._buf(np.zeros(1, np.int32), np.int32), i32(1),
+             *self._cull_table(lights, defines.get("FRAME_CULL") == "1"),
              b_rgb, b_mask, *self._environment_args(env))
         # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
         for b, a in ((b_rgb, rgb), (b_mask, mask)):

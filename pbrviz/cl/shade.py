@@ -111,6 +111,25 @@ def _scratch(name: str, nbytes: int):
 _SCRATCH: dict = {}
 
 
+def cull_table_cl(b_lights, n_lights: int, *, tile: int = TILE, keep: bool = False):
+    """Enqueue kernels/tiles.cl ``cull_light_table`` (no wait): the lights' culling
+    columns (centre x, y, z, window radius, always-kept flag; n_pad = n_lights
+    rounded up to 16 per column) in a scratch buffer, for the 16-lights-at-a-time
+    keep tests of tile_light_lists and the fused pass (kernels/frame_cull.h).
+    ``b_lights``: a device buffer of the (n_lights, 16) light table; ``keep``: a
+    buffer of its own (a renderer caches it per light table) instead of the
+    reused scratch one. Returns (buffer, n_pad)."""
+    import pyopencl as cl
+
+    n_pad = max(-(-int(n_lights) // 16) * 16, 16)
+    prg = build_program("tiles.cl", {"TILE": str(tile)})
+    b_table = (cl.Buffer(get_context(), cl.mem_flags.READ_WRITE, 4 * 5 * n_pad) if keep
+               else _scratch("cull_table", 4 * 5 * n_pad))
+    get_kernel(prg, "cull_light_table")(get_queue(), *linear_launch(n_pad), b_lights, np.int32(n_lights),
+                                        np.int32(n_pad), b_table)
+    return b_table, n_pad
+
+
 def _enqueue_tile_light_lists(position, material, lights, *, tiles_x_out=None, tile: int = TILE):
     """Enqueue kernels/tiles.cl ``tile_light_lists`` into scratch buffers (no wait):
     returns (lists buffer (n_tiles, n_lights) int32, counts buffer (n_tiles,) int32,
@@ -131,9 +150,8 @@ def _enqueue_tile_light_lists(position, material, lights, *, tiles_x_out=None, t
     use = mf.READ_ONLY | mf.USE_HOST_PTR
     bufs = [cl.Buffer(ctx, use, hostbuf=a) for a in (pos, mat, lights if lights.size else
                                                      np.zeros(16, np.float32))]
-    n_real, n_pad = lights.size // 16, -(-n_l // 16) * 16
-    b_table = _scratch("cull_table", 4 * 5 * n_pad)   # the lights' culling columns, 16 lights a chunk
-    get_kernel(prg, "cull_light_table")(q, *linear_launch(n_pad), bufs[2], np.int32(n_real), np.int32(n_pad), b_table)
+    n_real = lights.size // 16
+    b_table, n_pad = cull_table_cl(bufs[2], n_real, tile=tile)
     b_l, b_c = _scratch("tile_lists", 4 * n_t * n_l), _scratch("tile_counts", 4 * n_t)
     get_kernel(prg, "tile_light_lists")(q, *linear_launch(n_t), bufs[0], bufs[1], np.int32(W), np.int32(H), np.int32(tw),
                                         np.int32(th), np.int32(two), b_table, np.int32(n_real), np.int32(n_pad),
