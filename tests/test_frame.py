@@ -93,6 +93,32 @@ def test_renderer_reuses_its_buffers_between_frames():
     assert np.array_equal(f2, ref) and not np.array_equal(first, ref)  # and the new material is drawn
 
 
+@needs_fused
+def test_renderer_draws_changed_lights_and_objects():
+    """The Renderer keeps the light table and the geometry arrays of the last checked
+    scene (an unchanged scene is handed out as the same checked copy): a moved light, a
+    moved sphere, a light added in place are each drawn (expected: the G-buffer path's
+    render of the changed scene, which keeps nothing)."""
+    from pbrviz.render.api import Renderer
+    from pbrviz.scene.types import PointLight
+
+    r = Renderer()
+    scene = load_scene("spheres")
+    size = (64, 48)
+    base = r.render(scene, size=size).image
+    assert np.array_equal(r.render(scene, size=size).image, base)      # unchanged: the same bytes
+    changes = [lambda s: setattr(s, "lights", [dataclasses.replace(s.lights[0], position=(2.0, -3.0, 6.0))]
+                                 + list(s.lights[1:])),
+               lambda s: s.lights.append(PointLight((0.0, -2.0, 3.0), (1.0, 0.2, 0.2), 8.0)),
+               lambda s: s.objects.__setitem__(0, dataclasses.replace(s.objects[0], center=(0.3, 0.1, 0.5)))]
+    for change in changes:
+        change(scene)
+        got = r.render(scene, size=size).image
+        assert np.array_equal(got, pbrviz.render(scene, size=size, path="gbuffer").image)
+        assert not np.array_equal(got, base)
+        base = got
+
+
 def _shiny_meshes(position=(0.5, -6, 3)):
     """The issue's glTF scene of icosphere, box and torus (shiny Phong; as test_perf_paths)."""
     trimesh = pytest.importorskip("trimesh")

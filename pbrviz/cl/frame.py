@@ -35,7 +35,7 @@ def cull_lights(lights) -> bool:
     return bool(len(lights)) and int(np.sum(np.asarray(lights).reshape(-1, 16)[:, 10] > 0)) >= 8
 
 
-def fused_unsupported(geo, scene, n_windowed_lights: int) -> str | None:
+def fused_unsupported(geo, scene) -> str | None:
     """Why the fused kernel cannot draw this frame byte-identically (None: it can)."""
     if not inline_builtins():
         return "the fused kernel's bit-identity needs the inlined built-ins (PoCL CPU devices)"

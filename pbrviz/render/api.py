@@ -216,6 +216,8 @@ class Renderer:
 
     def __init__(self):
         self._frame_kernel = None
+        self._lights_memo = None
+        self._geometry_memo = None
         self._tables: dict = {}
         self._environments: dict = {}
 
@@ -234,6 +236,20 @@ class Renderer:
             if len(self._tables) > 64:
                 self._tables.clear()
             self._tables[key] = t
+        return t
+
+    def _light_table(self, scene):
+        """light_table(scene), reused while the checked scene's list of lights is the same
+        object: scene_argument hands out the same checked copy for an unchanged scene (and
+        checks that copy is unchanged), so a frame loop builds the table once (0.5 ms a
+        frame for 256 lights)."""
+        from .shading import light_table
+
+        last = self._lights_memo
+        if last is not None and last[0] is scene.lights:
+            return last[1]
+        t = light_table(scene)
+        self._lights_memo = (scene.lights, t)
         return t
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
@@ -326,13 +342,17 @@ class Renderer:
 
     def _fused_check(self, scene):
         from ..cl.frame import fused_unsupported
-        from .shading import light_table
         from .visibility import scene_geometry
 
-        geo = scene_geometry(scene)
-        lights = light_table(scene)
-        n_win = int(np.sum(lights[:, 10] > 0)) if len(lights) else 0
-        return fused_unsupported(geo, scene, n_win), geo
+        # the checked scene object is handed out again only while unchanged (scene_argument):
+        # its geometry arrays are reused with it (0.7 ms a frame for the 49 spheres of spheres)
+        last = self._geometry_memo
+        if last is not None and last[0] is scene:
+            geo = last[1]
+        else:
+            geo = scene_geometry(scene)
+            self._geometry_memo = (scene, geo)
+        return fused_unsupported(geo, scene), geo
 
     def _fused_environment(self, scene, m, mode, irradiance):
         """The fused kernel's environment arrays (FrameKernel.render's ``environment``), kept
@@ -360,7 +380,7 @@ class Renderer:
 
     def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, environment=None, env_args=None):
         from ..cl.frame import FrameKernel
-        from .shading import display_defines, frame_constants, light_table
+        from .shading import display_defines, frame_constants
 
         if self._frame_kernel is None:
             self._frame_kernel = FrameKernel()
@@ -371,7 +391,7 @@ class Renderer:
             raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
                              "be parallel to the view direction")
         img, mask = self._frame_kernel.render(
-            geo, scene.camera, w, h, table=self._material_table(scene, m), lights=light_table(scene),
+            geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
             frame=frame_constants(scene, scene.camera.position), model=m,
             display_defines=display_defines(scene), copy=copy, rgba=rgba, environment=environment)
         t1 = time.perf_counter()
