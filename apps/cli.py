@@ -50,8 +50,8 @@ def _cmd_scenes(args):
               f"{sc.width}x{sc.height}, model {sc.model}")
 
 
-def _save_result(res, out: Path):
-    res.save(out)
+def _save_result(res, out: Path, *, alpha: bool = False):
+    res.save(out, alpha=alpha)
     print(f"wrote {out}  ({res.image.shape[1]}x{res.image.shape[0]}, model {res.model}, "
           f"backend {res.backend}, {res.timings['total'] * 1e3:.0f} ms: visibility "
           f"{res.timings['visibility'] * 1e3:.0f} ms, shading {res.timings['shading'] * 1e3:.0f} ms)")
@@ -104,15 +104,18 @@ def _cmd_render(args):
     import pbrviz
 
     out = check_output_path(args.output, exts=(".png", ".npy", ".exr"))
+    if args.rgba and out.suffix.lower() != ".png":
+        raise UsageError(f"--rgba writes a PNG with an alpha channel; {out.name} is {out.suffix} "
+                         "(.npy and .exr keep linear radiance): use a .png output")
     from .ibl_args import ibl_kwargs, scene_with_environment
     from .tables_cmd import multiscatter_model
 
     model = multiscatter_model(args.model, args.multiscatter, args.scene)
     with _slow_progress() as bar:
         res = pbrviz.render(scene_with_environment(args.scene, args), model=model,
-                            backend=args.backend, size=args.size, progress=bar,
+                            backend=args.backend, size=args.size, progress=bar, rgba=args.rgba,
                             **ibl_kwargs(args))
-    _save_result(res, out)
+    _save_result(res, out, alpha=args.rgba)
 
 
 def _compare_image(scene, models, backend, size, **ibl):
@@ -221,6 +224,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default=None, help="BRDF model preset (see 'pbrviz models'; default: the scene's)")
     tables_cmd.add_multiscatter_arg(p)
     p.add_argument("-o", "--output", default="out/render.png", help="output file (.png, .npy or .exr)")
+    p.add_argument("--rgba", action="store_true",
+                   help="write a PNG with an alpha channel: opaque on the scene, transparent on the "
+                        "background (the fused pass writes it as one RGBA8 stream)")
     p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser("compare", help="render several models side by side",

@@ -68,3 +68,24 @@ def test_usage_errors_exit_2_without_traceback():
     assert "Traceback" not in r.stderr
     err = [ln for ln in r.stderr.splitlines() if "error:" in ln]
     assert len(err) == 1 and "invalid choice: 'nosuchcommand'" in err[0]
+
+
+def test_render_rgba_writes_alpha_from_coverage(tmp_path):
+    """--rgba: a PNG whose alpha is the coverage (255 on the scene, 0 on the background)
+    and whose colours are the plain render's (expected: pbrviz.render's image and mask)."""
+    pytest.importorskip("pyopencl")
+    from PIL import Image
+
+    import numpy as np
+
+    out = tmp_path / "s.png"
+    r = _run("render", "spheres", "--size", "64x48", "--rgba", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    im = np.asarray(Image.open(out))
+    ref = pbrviz.render("spheres", size=(64, 48))
+    assert im.shape == (48, 64, 4)
+    assert np.array_equal(im[..., :3], ref.image)
+    assert np.array_equal(im[..., 3], np.where(ref.mask, 255, 0))
+    bad = _run("render", "spheres", "--size", "64x48", "--rgba", "-o", str(tmp_path / "s.npy"))
+    assert bad.returncode == 2 and "--rgba" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "s.npy").exists()

@@ -93,15 +93,25 @@ class RenderResult:
         return (f"RenderResult({self.scene_name!r}, {w}x{h}, model={self.model!r}, backend={self.backend!r}, "
                 f"path={self.path!r})")
 
-    def save(self, path) -> Path:
+    def save(self, path, *, alpha: bool = False) -> Path:
         """Save by extension: ``.png`` (8-bit, as displayed), ``.npy`` / ``.exr`` (linear).
 
-        The file is written whole or not at all (through a temporary file).
+        ``alpha``: a PNG with an alpha channel (:attr:`rgba`: 255 on the scene, 0 on
+        the background), e.g. to lay a render over a slide. The file is written
+        whole or not at all (through a temporary file).
+
+        Examples
+        --------
+        >>> res = pbrviz.render("spheres", size=256, rgba=True)        # doctest: +SKIP
+        >>> res.save("spheres.png", alpha=True)                       # doctest: +SKIP
         """
         path = Path(path)
         ext = path.suffix.lower()
         if ext not in (".png", ".npy", ".exr"):
             raise ValueError(f"cannot save {path.name}: the extension must be .png, .npy or .exr")
+        if alpha and ext != ".png":
+            raise ValueError(f"cannot save {path.name} with alpha: only .png has an alpha channel here "
+                             "(.npy and .exr keep linear radiance)")
         from ..atomic import write_atomic
 
         def write(tmp):
@@ -112,7 +122,7 @@ class RenderResult:
                 for k, v in {"scene": self.scene_name, "model": self.model, "backend": self.backend,
                              **{k: str(v) for k, v in self.metadata.items()}}.items():
                     info.add_text(k, str(v))
-                Image.fromarray(self.image).save(tmp, format="PNG", pnginfo=info)
+                Image.fromarray(self.rgba if alpha else self.image).save(tmp, format="PNG", pnginfo=info)
             elif ext == ".npy":
                 with open(tmp, "wb") as fh:
                     np.save(fh, self.linear)
