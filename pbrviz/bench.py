@@ -633,15 +633,17 @@ def plot_roofline(report: BenchReport):
         x = np.logspace(-2, 4, 200)
         ax.plot(x, np.minimum(peak, bw * x) / 1e9, color="0.3", lw=1.5,
                 label=f"roofline: {peak / 1e9:.0f} GFLOP/s, {bw / 1e9:.1f} GB/s (this run)")
+    # each point numbered beside its marker, described in the legend (labels beside the
+    # points overlapped where two kernels reach similar rates)
+    pts = [p for p in pts if p["flops"] > 0]
     for i, p in enumerate(pts):
-        if p["flops"] <= 0:
-            continue
         ai = p["flops"] / p["bytes"]
         ax.scatter(ai, p["flop_per_s"] / 1e9, s=60, zorder=3, color="C3" if p["path"] == "fused" else "C0",
-                   marker="o" if p["path"] == "fused" else "s")
-        ax.annotate(f"{p['kernel']} ({p['path']})\n{p['seconds'] * 1e3:.1f} ms, {p['bytes_per_s'] / 1e9:.2f} GB/s",
-                    (ai, p["flop_per_s"] / 1e9), fontsize=8, xytext=(8, 10 if i % 2 else -26),
-                    textcoords="offset points", arrowprops=dict(arrowstyle="-", color="0.6", lw=0.5))
+                   marker="o" if p["path"] == "fused" else "s",
+                   label=f"{i + 1}: {p['kernel']} ({p['path']}), {p['seconds'] * 1e3:.1f} ms, "
+                         f"{p['flop_per_s'] / 1e9:.0f} GFLOP/s, {p['bytes_per_s'] / 1e9:.2f} GB/s")
+        ax.annotate(str(i + 1), (ai, p["flop_per_s"] / 1e9), fontsize=9, fontweight="bold",
+                    xytext=(6, 4), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("arithmetic intensity [flop / DRAM byte] (hand-counted flops)")
