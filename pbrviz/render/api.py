@@ -96,14 +96,9 @@ class RenderResult:
     def save(self, path, *, alpha: bool = False) -> Path:
         """Save by extension: ``.png`` (8-bit, as displayed), ``.npy`` / ``.exr`` (linear).
 
-        ``alpha``: a PNG with an alpha channel (:attr:`rgba`: 255 on the scene, 0 on
-        the background), e.g. to lay a render over a slide. The file is written
-        whole or not at all (through a temporary file).
-
-        Examples
-        --------
-        >>> res = pbrviz.render("spheres", size=256, rgba=True)        # doctest: +SKIP
-        >>> res.save("spheres.png", alpha=True)                       # doctest: +SKIP
+        ``alpha``: a PNG with :attr:`rgba` (alpha 255 on the scene, 0 on the background),
+        e.g. ``pbrviz.render("spheres", rgba=True).save("s.png", alpha=True)``. The file is
+        written whole or not at all (through a temporary file).
         """
         path = Path(path)
         ext = path.suffix.lower()
@@ -249,18 +244,12 @@ class Renderer:
         return t
 
     def _light_table(self, scene):
-        """light_table(scene), reused while the checked scene's list of lights is the same
-        object: scene_argument hands out the same checked copy for an unchanged scene (and
-        checks that copy is unchanged), so a frame loop builds the table once (0.5 ms a
-        frame for 256 lights)."""
+        """light_table(scene), kept with the checked scene's light list (see _fused_check)."""
         from .shading import light_table
 
-        last = self._lights_memo
-        if last is not None and last[0] is scene.lights:
-            return last[1]
-        t = light_table(scene)
-        self._lights_memo = (scene.lights, t)
-        return t
+        if self._lights_memo is None or self._lights_memo[0] is not scene.lights:
+            self._lights_memo = (scene.lights, light_table(scene))
+        return self._lights_memo[1]
 
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
                copy: bool = True, ibl=None, ibl_samples: int = REFERENCE_SAMPLES,
@@ -354,14 +343,11 @@ class Renderer:
         from ..cl.frame import fused_unsupported
         from .visibility import scene_geometry
 
-        # the checked scene object is handed out again only while unchanged (scene_argument):
-        # its geometry arrays are reused with it (0.7 ms a frame for the 49 spheres of spheres)
-        last = self._geometry_memo
-        if last is not None and last[0] is scene:
-            geo = last[1]
-        else:
-            geo = scene_geometry(scene)
-            self._geometry_memo = (scene, geo)
+        # scene_argument hands out the same checked copy only while the scene is unchanged:
+        # its geometry (0.7 ms a frame for spheres) and light table are kept with it
+        if self._geometry_memo is None or self._geometry_memo[0] is not scene:
+            self._geometry_memo = (scene, scene_geometry(scene))
+        geo = self._geometry_memo[1]
         return fused_unsupported(geo, scene), geo
 
     def _fused_environment(self, scene, m, mode, irradiance):
