@@ -111,8 +111,10 @@ static PBRVIZ_FN REAL pk_triangle(const pk_ray* r, float3 v0, float3 v1, float3 
     return select(t, (REAL)(INFINITY), miss);
 }
 
-/* box_entry for W lanes: whether any lane's [0, t_max] reaches the box */
-static PBRVIZ_FN int pk_box(const pk_ray* r, float4 a, float4 b, REAL t_max)
+/* box_entry for W lanes: whether any lane's [0, t_max] reaches the box; *near
+ * (when not null): the smallest entry of the lanes that reach it, to visit the
+ * nearer child first (order only: the winner does not depend on it) */
+static PBRVIZ_FN int pk_box(const pk_ray* r, float4 a, float4 b, REAL t_max, float* near)
 {
     REAL3 t0 = r3_mul(r3_sub(r3_from(a.xyz), r->ro), r->inv);
     REAL3 t1 = r3_mul(r3_sub(r3_from(b.xyz), r->ro), r->inv);
@@ -126,23 +128,19 @@ static PBRVIZ_FN int pk_box(const pk_ray* r, float4 a, float4 b, REAL t_max)
     lz = select(lz, (REAL)(-INFINITY), oz); hz = select(hz, (REAL)(INFINITY), oz);
     REAL tn = fmax(fmax(lx, ly), fmax(lz, (REAL)(0.0f)));
     REAL tf = fmin(fmin(hx, hy), fmin(hz, t_max)) * PBRVIZ_BVH_TFAR_SCALE;
-    return any(tn <= tf);
-}
-
-/* the smallest lane's box entry, to visit the nearer child first (order only) */
-static PBRVIZ_FN float pk_near(const pk_ray* r, float4 a, float4 b)
-{
-    REAL3 t0 = r3_mul(r3_sub(r3_from(a.xyz), r->ro), r->inv);
-    REAL3 t1 = r3_mul(r3_sub(r3_from(b.xyz), r->ro), r->inv);
-    REAL tn = fmax(fmax(fmin(t0.x, t1.x), fmin(t0.y, t1.y)), fmin(t0.z, t1.z));
+    RINT reach = tn <= tf;
+    if (near) {
+        REAL e = select((REAL)(INFINITY), tn, reach);
 #if PBRVIZ_WIDTH == 16
-    float8 m8 = fmin(tn.lo, tn.hi);
+        float8 m8 = fmin(e.lo, e.hi);
 #else
-    float8 m8 = tn;
+        float8 m8 = e;
 #endif
-    float4 m4 = fmin(m8.lo, m8.hi);
-    float2 m2 = fmin(m4.lo, m4.hi);
-    return fmin(m2.x, m2.y);
+        float4 m4 = fmin(m8.lo, m8.hi);
+        float2 m2 = fmin(m4.lo, m4.hi);
+        *near = fmin(m2.x, m2.y);
+    }
+    return any(reach);
 }
 
 /* Nearest triangle of every lane closer than its *t_best (ties: lower index);
@@ -156,7 +154,7 @@ static PBRVIZ_FN void trace_bvh_packet(REAL3 ro, REAL3 rd, global const float4* 
     RINT hk = (RINT)(-1);
     int stack[BVH_STACK_SIZE];
     int sp = 0;
-    if (pk_box(&r, nodes[0], nodes[1], tb)) {
+    if (pk_box(&r, nodes[0], nodes[1], tb, 0)) {
         int node = 0;
         for (;;) {
             float4 a = nodes[2 * node], b = nodes[2 * node + 1];
@@ -172,9 +170,10 @@ static PBRVIZ_FN void trace_bvh_packet(REAL3 ro, REAL3 rd, global const float4* 
             } else {
                 int c0 = first, c1 = first + 1;
                 float4 a0 = nodes[2 * c0], b0 = nodes[2 * c0 + 1], a1 = nodes[2 * c1], b1 = nodes[2 * c1 + 1];
-                int h0 = pk_box(&r, a0, b0, tb), h1 = pk_box(&r, a1, b1, tb);
+                float n0, n1;
+                int h0 = pk_box(&r, a0, b0, tb, &n0), h1 = pk_box(&r, a1, b1, tb, &n1);
                 if (h0 && h1) {
-                    if (pk_near(&r, a1, b1) < pk_near(&r, a0, b0)) { int ci = c0; c0 = c1; c1 = ci; }
+                    if (n1 < n0) { int ci = c0; c0 = c1; c1 = ci; }
                     stack[sp++] = c1;
                     node = c0;
                     continue;
@@ -185,7 +184,7 @@ static PBRVIZ_FN void trace_bvh_packet(REAL3 ro, REAL3 rd, global const float4* 
             int found = 0;
             while (sp > 0) {
                 node = stack[--sp];
-                if (pk_box(&r, nodes[2 * node], nodes[2 * node + 1], tb)) { found = 1; break; }
+                if (pk_box(&r, nodes[2 * node], nodes[2 * node + 1], tb, 0)) { found = 1; break; }
             }
             if (!found) break;
         }
