@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from ._pyvista import pyvista
+from ._pyvista import pyvista, vtk
 from .lobes import _check_wi, lobe, mirror_direction
 from .models import Material
 
 _HALF_PI = 0.5 * math.pi
 
 __all__ = ["font_file", "incident_arrow", "mirror_arrow", "surface_disc", "hemisphere_grid",
-           "angle_labels", "add_context", "add_lobe", "plot_lobe"]
+           "angle_labels", "AngleLabels", "add_context", "add_lobe", "plot_lobe"]
 
 
 # --------------------------------------------------------------------------- context geometry
@@ -124,8 +124,8 @@ def angle_labels(radius: float = 1.0, *, theta_step: float = 30.0, phi_step: flo
 def add_context(plotter, wi, *, radius: float = 1.0, labels: bool = True, font_size: int = 12):
     """Add the surface disc, the hemisphere grid, the incident and mirror arrows.
 
-    Returns a dict of the actors (``disc``, ``grid``, ``incident``, ``mirror``,
-    ``labels``), none of them pickable. To follow a new ``wi``, copy
+    Returns a dict of the actors (``disc``, ``grid``, ``incident``, ``mirror``) and
+    the angle labels (``labels``, an :class:`AngleLabels`), none of them pickable. To follow a new ``wi``, copy
     :func:`incident_arrow` / :func:`mirror_arrow` into the arrows' datasets
     (``actors["incident"].mapper.dataset.copy_from(...)``).
     """
@@ -140,11 +140,132 @@ def add_context(plotter, wi, *, radius: float = 1.0, labels: bool = True, font_s
                                      pickable=False, name="ctx-mirror")
     if labels:
         pts, text = angle_labels(radius)
-        out["labels"] = plotter.add_point_labels(pts, text, font_size=font_size, text_color="#dde3ea",
-                                                 shape=None, show_points=False, always_visible=True,
-                                                 name="ctx-labels", pickable=False,
-                                                 font_file=font_file())
+        out["labels"] = AngleLabels(plotter, pts, text, font_size=font_size, color="#dde3ea",
+                                    name="ctx-labels")
     return out
+
+
+class AngleLabels:
+    """Text labels at 3D points, drawn on top of everything and facing the viewer.
+
+    What ``plotter.add_point_labels(points, texts, shape=None, show_points=False,
+    always_visible=True)`` draws (the same pixels: a ``vtkTextMapper`` per label at
+    the display position of its point, placed in order and left out where it would
+    overlap a label already placed, as ``vtkLabelPlacementMapper`` does), at a
+    fraction of its cost: the placement mapper lays out and rasterises every label
+    again on every render (~4 ms idle, ~10 ms while other text changes, on
+    llvmpipe); here each label is rasterised once and only its position and
+    visibility are updated, in the renderer's ``StartEvent``, so the labels
+    follow the camera when the view is rotated.
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter
+        Its current renderer gets the labels.
+    points : (K, 3) array_like
+    texts : list of str
+    font_size : int, default 12
+    color : ColorLike, default "#dde3ea"
+    name : str, default "labels"
+        Prefix of the actors' names in the plotter.
+
+    Examples
+    --------
+    >>> import pyvista as pv                                           # doctest: +SKIP
+    >>> p = pv.Plotter(off_screen=True)                                # doctest: +SKIP
+    >>> labels = AngleLabels(p, *angle_labels(1.0))                    # doctest: +SKIP
+    >>> p.render(); labels.placed                                      # doctest: +SKIP
+    """
+
+    def __init__(self, plotter, points, texts, *, font_size: int = 12, color="#dde3ea",
+                 name: str = "labels"):
+        pv = pyvista()
+        v = vtk()
+
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        self.texts = [str(t) for t in texts]
+        if len(self.texts) != len(self.points):
+            raise ValueError(f"AngleLabels needs one text per point, got {len(self.texts)} texts "
+                             f"for {len(self.points)} points")
+        self.renderer = plotter.renderer
+        # the text property add_point_labels builds (bold, left/bottom at the point)
+        self.prop = pv.TextProperty(italic=False, bold=True, font_size=font_size,
+                                    font_file=font_file(), color=color, shadow=False)
+        self.actors = []
+        for i, t in enumerate(self.texts):
+            mapper = v.vtkTextMapper()
+            mapper.SetInput(t)
+            mapper.SetTextProperty(self.prop)
+            actor = v.vtkActor2D()
+            actor.SetMapper(mapper)
+            actor.GetPositionCoordinate().SetCoordinateSystemToDisplay()
+            actor.SetPickable(False)
+            plotter.add_actor(actor, reset_camera=False, name=f"{name}-{i}", pickable=False,
+                              render=False)
+            self.actors.append(actor)
+        self._anchor = v.vtkCoordinate()
+        self._anchor.SetCoordinateSystemToWorld()
+        self._bounds = None            # each label's box around its anchor (pixels), once
+        self._strategy = v.vtkFreeTypeLabelRenderStrategy()
+        self.visible = True
+        self.placed: list[int] = []    # the labels drawn by the last render
+        self._observer = self.renderer.AddObserver("StartEvent", self._on_start)
+
+    def _label_bounds(self, renderer):
+        """Each label's box relative to its anchor, as the placement mapper computes it."""
+        if self._bounds is None:
+            self._strategy.SetRenderer(renderer)
+            out = []
+            for t in self.texts:
+                b = [0.0, 0.0, 0.0, 0.0]
+                self._strategy.ComputeLabelBounds(self.prop, t, b)
+                out.append(tuple(b))
+            self._strategy.SetRenderer(None)
+            self._bounds = out
+        return self._bounds
+
+    def place(self, renderer=None) -> list:
+        """Position the labels for the renderer's camera; returns the indices drawn.
+
+        vtkLabelPlacementMapper's rules: labels behind the camera or off the
+        viewport are left out; the others are placed in order, each only if
+        its box does not overlap a box placed before it.
+        """
+        ren = renderer or self.renderer
+        cam = ren.GetActiveCamera()
+        if not self.visible or cam is None:
+            for a in self.actors:
+                a.SetVisibility(False)
+            self.placed = []
+            return self.placed
+        eye = np.array(cam.GetPosition())
+        vpn = np.array(cam.GetViewPlaneNormal())
+        w, h = ren.GetSize()
+        x0, y0 = ren.GetOrigin()
+        kd = (x0, x0 + w, y0, y0 + h)
+        boxes, placed = [], []
+        for i, (x, b) in enumerate(zip(self.points, self._label_bounds(ren))):
+            actor = self.actors[i]
+            show = False
+            if (x - eye) @ vpn <= 0.0:                     # not behind the camera
+                self._anchor.SetValue(*x)
+                ox, oy = self._anchor.GetComputedDisplayValue(ren)
+                lx, ly = int(ox + b[0]), int(oy + b[2])    # C++ casts: towards zero
+                ux, uy = lx + abs(b[1] - b[0]), ly + abs(b[3] - b[2])
+                on_frame = not (ly > kd[3] or uy < kd[2] or lx > kd[1] or uy < kd[0])
+                box = (lx, ux, ly, uy)
+                if on_frame and not any(box[0] < q[1] and q[0] < box[1] and box[2] < q[3]
+                                        and q[2] < box[3] for q in boxes):
+                    boxes.append(box)
+                    actor.SetPosition(ox, oy)
+                    show = True
+                    placed.append(i)
+            actor.SetVisibility(show)
+        self.placed = placed
+        return placed
+
+    def _on_start(self, renderer, _event):
+        self.place(renderer)
 
 
 def add_lobe(plotter, mesh, *, cmap: str = "inferno", clim=None, scalar_bar: bool = True,

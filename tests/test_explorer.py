@@ -223,6 +223,99 @@ def test_screenshot_has_the_panes(app, tmp_path):
     assert np.array_equal(quads["pbr"][20:-20, 20:-20], app.images["pbr"][20:-20, 20:-20])
 
 
+def _framebuffer(a):
+    """The window's pixels as they are now (no render first), row 0 at the top."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+    f = vtkWindowToImageFilter()
+    f.SetInput(a.plotter.render_window)
+    f.SetShouldRerender(False)
+    f.ReadFrontBufferOff()
+    f.SetInputBufferTypeToRGB()
+    f.Update()
+    img = f.GetOutput()
+    w, h, _ = img.GetDimensions()
+    return vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)[::-1].copy()
+
+
+def test_a_control_change_leaves_the_new_pixels_in_the_window(app):
+    """The timed step (set -> fast panes recomputed -> window rendered, only changed panes
+    drawn) leaves in the framebuffer what a full render of every pane then draws."""
+    P = PANE
+    quads = {"lobe": np.s_[:P, :P], "pbr": np.s_[:P, P:2 * P], "phong": np.s_[P:, :P],
+             "controls": np.s_[:, 2 * P:]}
+    app.set("roughness", 0.6)
+    app.flush_vtk()
+    app.set("roughness", 0.5)                            # the VTK readout: "updating…"
+    before = _framebuffer(app)
+    app.set("roughness", 0.35)
+    assert app.timings["drawn"] == 3                     # lobe, pbrviz, Phong (not VTK)
+    step = _framebuffer(app)
+    np.testing.assert_array_equal(step[P:, P:2 * P], before[P:, P:2 * P])   # VTK: waits
+    np.testing.assert_array_equal(step[:P, P:2 * P][20:-20, 20:-20],
+                                  app.images["pbr"][20:-20, 20:-20])
+    app._render(full=True)
+    full = _framebuffer(app)
+    for name, q in quads.items():
+        assert np.any(step[q] != before[q]), f"{name}: the step drew nothing new"
+        np.testing.assert_array_equal(step[q], full[q], err_msg=name)
+
+
+def test_readouts_are_corner_texts_at_the_pane_corners(app):
+    from pbrviz_apps.explorer.corner_text import CornerText
+
+    assert set(app._texts) == {f"{p}_{k}" for p in ex.PANES for k in ("title", "info")}
+    for name, r in app._texts.items():
+        assert isinstance(r, CornerText)
+        assert r.renderer is app._renderers[name.split("_")[0]]
+        assert r.mapper.GetInput() == (app.readouts[name] or " ")
+        upper = name.endswith("_title")
+        assert tuple(r.actor.GetPosition()) == ((5.0, PANE - 5.0) if upper else (5.0, 5.0))
+        tp = r.mapper.GetTextProperty()
+        assert tp.GetVerticalJustificationAsString() == ("Top" if upper else "Bottom")
+        assert tp.GetLineSpacing() == pytest.approx(1.3) and r.actor.GetVisibility()
+    app.set("roughness", 0.45)
+    assert "r=0.45" in app._texts["lobe_title"].mapper.GetInput()
+
+
+@pytest.mark.parametrize("position", ["upper_left", "lower_left"])
+def test_corner_text_draws_what_a_corner_annotation_draws(position):
+    """CornerText against ``add_text(position=<corner>)`` (a vtkCornerAnnotation): the
+    same pixels for a short text (drawn large), two lines, and one long enough to be
+    shrunk to fit, each set after another (the size search starts from the last fit)."""
+    from pbrviz.lobes import font_file
+    from pbrviz_apps.explorer.corner_text import CornerText
+
+    p = pv.Plotter(off_screen=True, window_size=(200, 160))
+    try:
+        p.set_background("black")
+        ann = p.add_text(" ", position=position, font_size=12, color="white",
+                         font_file=font_file(), render=False)
+        ann.GetTextProperty().SetLineSpacing(1.3)
+        prop = pv.TextProperty(color="white", font_file=font_file(), shadow=False)
+        prop.SetLineSpacing(1.3)
+        ours = CornerText(p.renderer, position, 12, prop)
+        p.show(auto_close=False)
+        sizes = []
+        for text in ("updating…", "r=0.30 m=1.00\n(max 12.04)",
+                     "vs pbrviz [learnopengl] (VTK: its own model): mean abs. difference 2.24"):
+            ann.SetText({"upper_left": 2, "lower_left": 0}[position], text)
+            ours.set(text)
+            shots = []
+            for use_ours in (False, True):
+                ann.SetVisibility(not use_ours)
+                ours.actor.SetVisibility(use_ours)
+                p.render_window.Render()
+                shots.append(np.asarray(p.screenshot(None, return_img=True)).astype(int))
+            assert shots[0].max() > 100, text                 # something is drawn ...
+            np.testing.assert_array_equal(shots[0], shots[1], err_msg=text)   # ... alike
+            sizes.append(ours.font_size)
+        assert sizes[0] > sizes[1] > sizes[2]     # the annotation's rule: longer text, smaller
+    finally:
+        p.close()
+
+
 def test_cli_screenshot_writes_png(tmp_path, capsys):
     out = tmp_path / "explore.png"
     rc = main(["explore", "--screenshot", str(out), "--set", "roughness=0.3", "--set", "term=D",

@@ -360,6 +360,49 @@ def test_context_geometry():
         p.close()
 
 
+def test_angle_labels_draw_what_the_label_placement_mapper_draws():
+    """AngleLabels (a text mapper per label, placed in Python before each render) against
+    what it replaced: ``add_point_labels(..., shape=None, always_visible=True)`` (a
+    vtkLabelPlacementMapper). The same pixels from three views, overlapping labels left
+    out alike (from the default view "φ 90°" sits on "θ 90°"), and the labels follow the
+    camera."""
+    from pbrviz.lobe_plot import font_file
+
+    p = pv.Plotter(off_screen=True, window_size=(256, 256), lighting="light kit")
+    try:
+        p.disable_anti_aliasing()
+        p.set_background("black")
+        ctx = add_context(p, incident_direction(45.0), labels=True, font_size=11)
+        new = ctx["labels"]
+        pts, text = angle_labels(1.0)
+        old = p.add_point_labels(pts, text, font_size=11, text_color="#dde3ea", shape=None,
+                                 show_points=False, always_visible=True, name="old",
+                                 pickable=False, font_file=font_file())
+        p.show(auto_close=False)
+
+        def frame(old_on, new_on):
+            old.SetVisibility(old_on)
+            new.visible = new_on
+            p.render_window.Render()
+            return np.asarray(p.screenshot(None, return_img=True)).astype(int)
+
+        p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
+        placed = []
+        for azimuth in (0.0, 70.0, -150.0):
+            p.camera.Azimuth(azimuth)
+            p.renderer.ResetCameraClippingRange()
+            a, b, none = frame(True, False), frame(False, True), frame(False, False)
+            assert np.abs(a - none).max() > 100                 # the labels are drawn ...
+            np.testing.assert_array_equal(a, b)                  # ... and drawn alike
+            frame(False, True)
+            placed.append({i: tuple(new.actors[i].GetPosition()) for i in new.placed})
+        assert 4 not in placed[0] and 2 in placed[0]             # φ 90° left out, θ 90° kept
+        assert placed[0] != placed[1] != placed[2]               # they follow the camera
+        assert all(not a.GetPickable() for a in new.actors)
+    finally:
+        p.close()
+
+
 def test_bad_input_is_reported():
     wi = incident_direction(30.0)
     with pytest.raises(ValueError, match="term must be one of D, G1, G, F, f_r"):

@@ -95,6 +95,7 @@ class Explorer:
         self._pick_dir = None
         self.lobe_mesh = None
         self.lobe_actor = None
+        self._arrows_wi = None            # the incident direction the arrows show
         self._timer_running = False
         self._shown = False
         self._closed = False
@@ -185,25 +186,28 @@ class Explorer:
         self._text(f"{name}_title", "", (row, col), "upper_left", 12)
         self._text(f"{name}_info", "", (row, col), "lower_left", 10)
 
-    _CORNERS = {"lower_left": 0, "lower_right": 1, "upper_left": 2, "upper_right": 3}
-
     def _text(self, name, text, where, position, size, color=_TEXT):
-        """A corner readout of a pane (a vtkCornerAnnotation), updated by :meth:`_set_text`."""
+        """A corner readout of a pane (:class:`~.corner_text.CornerText`: what
+        ``add_text(position=<corner>)`` draws), updated by :meth:`_set_text`."""
+        import pyvista as pv
+
+        from .corner_text import CornerText
+
         p = self.plotter
         p.subplot(*where)
-        actor = p.add_text(text or " ", position=position, font_size=size, color=color, name=name,
-                           render=False, font_file=self._font)
+        prop = pv.TextProperty(color=color, font_file=self._font, shadow=False)
+        prop.SetLineSpacing(1.3)
+        readout = CornerText(p.renderer, position, size, prop)
+        readout.set(text)
         self.readouts[name] = text
-        self._texts[name] = (actor, self._CORNERS[position])
-        actor.GetTextProperty().SetLineSpacing(1.3)
-        return actor
+        self._texts[name] = readout
+        return readout
 
     def _set_text(self, name, text):
         if self.readouts.get(name) != text:
             self._stale.add(name.split("_")[0])
         self.readouts[name] = text
-        actor, corner = self._texts[name]
-        actor.SetText(corner, text or " ")
+        self._texts[name].set(text)
         self._needs_render = True
 
     # ------------------------------------------------------------------ controls
@@ -438,8 +442,11 @@ class Explorer:
         self.lobe_actor.mapper.scalar_range = (0.0, top if top > 0 else 1.0)
         fit = 1.0 / top if top > 0 else 1.0
         self.lobe_actor.scale = (fit, fit, fit)
-        self.context["incident"].mapper.dataset.copy_from(incident_arrow(res.wi, length=1.25))
-        self.context["mirror"].mapper.dataset.copy_from(mirror_arrow(res.wi, length=1.25))
+        wi = tuple(float(x) for x in res.wi)
+        if wi != self._arrows_wi:   # the arrows follow the light only (most changes leave it)
+            self.context["incident"].mapper.dataset.copy_from(incident_arrow(res.wi, length=1.25))
+            self.context["mirror"].mapper.dataset.copy_from(mirror_arrow(res.wi, length=1.25))
+            self._arrows_wi = wi
         self._set_text("lobe_title", res.title)
         if self._pick_dir is not None:
             self.pick_direction(self._pick_dir)
