@@ -24,7 +24,7 @@ from .models import Material
 _HALF_PI = 0.5 * math.pi
 
 __all__ = ["font_file", "incident_arrow", "mirror_arrow", "surface_disc", "hemisphere_grid",
-           "angle_labels", "AngleLabels", "add_context", "add_lobe", "plot_lobe"]
+           "angle_labels", "AngleLabels", "FlatLitColour", "add_context", "add_lobe", "plot_lobe"]
 
 
 # --------------------------------------------------------------------------- context geometry
@@ -266,6 +266,94 @@ class AngleLabels:
 
     def _on_start(self, renderer, _event):
         self.place(renderer)
+
+
+class FlatLitColour:
+    """Draw a flat, opaque, unlit polygon in the colour VTK's lighting gives it.
+
+    Under directional lights (a light kit) with no specular term, a plane
+    facing the viewer is one colour all over: ambient + diffuse x the sum over
+    the lights of max(0, n . -l) x intensity x light colour (VTK's fragment
+    shader, its normal turned to the viewer as two-sided lighting does). Lit,
+    llvmpipe evaluates that for every pixel (~2 ms for the lobe pane's disc);
+    unlit with the colour computed here, before each render of its renderer
+    (the camera's lights move with the camera), it draws the same pixels.
+
+    Parameters
+    ----------
+    actor : vtkActor
+        The polygon's actor; its property's colour, ambient and diffuse are the
+        material (kept), it is switched to unlit.
+    renderer : vtkRenderer
+    normal : (3,) array_like
+        The plane's normal (world coordinates).
+
+    Examples
+    --------
+    >>> ctx = add_context(p, wi)                                       # doctest: +SKIP
+    >>> flat = FlatLitColour(ctx["disc"], p.renderer, (0.0, 0.0, 1.0))  # doctest: +SKIP
+    """
+
+    def __init__(self, actor, renderer, normal):
+        prop = actor.GetProperty()
+        self.actor, self.renderer = actor, renderer
+        self.normal = np.asarray(normal, dtype=np.float64) / np.linalg.norm(normal)
+        self.ambient = prop.GetAmbient() * np.asarray(prop.GetAmbientColor())
+        self.diffuse = prop.GetDiffuse() * np.asarray(prop.GetDiffuseColor())
+        if prop.GetSpecular() != 0.0:
+            raise ValueError("FlatLitColour needs a property without specular reflection")
+        prop.LightingOff()            # unlit: VTK draws ambient x colour + diffuse x colour
+        prop.SetAmbient(0.0)
+        prop.SetDiffuse(1.0)
+        self.colour = None
+        self._observer = renderer.AddObserver("StartEvent", self._on_start)
+
+    def lit_colour(self) -> np.ndarray:
+        """The colour VTK's lighting would give the polygon from the current camera."""
+        ren = self.renderer
+        cam = ren.GetActiveCamera()
+        n = self.normal
+        if cam.GetParallelProjection():
+            towards = -np.asarray(cam.GetDirectionOfProjection())
+        else:
+            towards = np.asarray(cam.GetPosition()) - np.asarray(cam.GetFocalPoint())
+        if towards @ n < 0.0:
+            n = -n                   # two-sided lighting: the side the camera sees
+        total = np.zeros(3)
+        lights = ren.GetLights()
+        for i in range(lights.GetNumberOfItems()):
+            light = lights.GetItemAsObject(i)
+            if not light.GetSwitch():
+                continue
+            if light.GetPositional():
+                raise ValueError("FlatLitColour handles directional lights only")
+            d = self._direction(light, cam)
+            total += max(0.0, float(n @ -d)) * light.GetIntensity() * np.asarray(light.GetDiffuseColor())
+        return np.clip(self.ambient + self.diffuse * total, 0.0, 1.0)
+
+    @staticmethod
+    def _direction(light, cam) -> np.ndarray:
+        """The light's direction for this camera: at StartEvent the renderer has not yet
+        moved its camera lights (vtkRenderer::UpdateLightsGeometryToFollowCamera), so
+        this does it as that does."""
+        if light.LightTypeIsHeadlight():
+            fp, pos = np.asarray(cam.GetFocalPoint()), np.asarray(cam.GetPosition())
+        elif light.LightTypeIsCameraLight():
+            m = cam.GetCameraLightTransformMatrix()
+            fp = np.asarray(m.MultiplyPoint((*light.GetFocalPoint(), 1.0)))
+            pos = np.asarray(m.MultiplyPoint((*light.GetPosition(), 1.0)))
+            fp, pos = fp[:3] / fp[3], pos[:3] / pos[3]
+        else:
+            fp = np.asarray(light.GetTransformedFocalPoint())
+            pos = np.asarray(light.GetTransformedPosition())
+        d = fp - pos
+        return d / np.linalg.norm(d)
+
+    def _on_start(self, renderer, _event):
+        c = tuple(self.lit_colour())
+        if c != self.colour:
+            self.colour = c
+            self.actor.GetProperty().SetDiffuseColor(c)
 
 
 def add_lobe(plotter, mesh, *, cmap: str = "inferno", clim=None, scalar_bar: bool = True,

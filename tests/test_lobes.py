@@ -403,6 +403,42 @@ def test_angle_labels_draw_what_the_label_placement_mapper_draws():
         p.close()
 
 
+def test_flat_lit_colour_draws_what_the_lights_draw():
+    """The disc unlit in FlatLitColour's colour against the disc lit by the light kit (VTK's
+    per-pixel lighting): the same pixels from above, from a turned camera and from below
+    (two-sided lighting); the colour changes with the view as the lit one does."""
+    from pbrviz.lobe_plot import FlatLitColour
+
+    p = pv.Plotter(off_screen=True, window_size=(160, 160), lighting="light kit")
+    try:
+        p.disable_anti_aliasing()
+        disc = add_context(p, incident_direction(45.0), labels=False)["disc"]
+        disc.prop.opacity = 1.0
+        p.show(auto_close=False)
+        p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
+        a0, c0 = disc.prop.ambient, disc.prop.color
+        flat = FlatLitColour(disc, p.renderer, (0.0, 0.0, 1.0))
+        colours = []
+        for azimuth, elevation in ((0.0, 0.0), (80.0, 25.0), (-120.0, -70.0)):
+            p.camera.Azimuth(azimuth)                 # moved, then drawn unlit at once
+            p.camera.Elevation(elevation)
+            p.renderer.ResetCameraClippingRange()
+            p.render_window.Render()
+            ours = np.asarray(p.screenshot(None, return_img=True)).astype(int)
+            assert not disc.prop.lighting
+            p.renderer.RemoveObserver(flat._observer)   # the same view lit, for reference
+            disc.prop.lighting, disc.prop.ambient, disc.prop.color = True, a0, c0
+            p.render_window.Render()
+            lit = np.asarray(p.screenshot(None, return_img=True)).astype(int)
+            np.testing.assert_array_equal(lit, ours)
+            colours.append(flat.colour)
+            disc.prop.lighting, disc.prop.ambient, disc.prop.color = False, 0.0, flat.colour
+            flat._observer = p.renderer.AddObserver("StartEvent", flat._on_start)
+        assert len(set(colours)) == 3
+    finally:
+        p.close()
+
+
 def test_bad_input_is_reported():
     wi = incident_direction(30.0)
     with pytest.raises(ValueError, match="term must be one of D, G1, G, F, f_r"):

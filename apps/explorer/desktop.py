@@ -147,6 +147,10 @@ class Explorer:
         self._renderers = {"lobe": p.renderer}
         p.set_background(_BG)
         self.context = lobe_context(p, self.state.wi(), labels=True, font_size=11)
+        from pbrviz.lobe_plot import FlatLitColour
+
+        # the disc unlit, in the colour the light kit gives it (the same pixels, ~2 ms less)
+        self._disc = FlatLitColour(self.context["disc"], p.renderer, (0.0, 0.0, 1.0))
         if "EGL" not in p.render_window.GetClassName() and "OSMesa" not in p.render_window.GetClassName():
             p.renderer.enable_anti_aliasing("fxaa")  # a real window; EGL would fall back to slow SSAA
         self._text("lobe_title", "", (0, 0), "upper_left", 13)
@@ -401,14 +405,15 @@ class Explorer:
 
         The window renders into VTK's own framebuffer, which keeps the pixels of
         a renderer that is not drawn (``SetDraw(False)``), so an unchanged pane
-        costs nothing; every other render (the interactor's, on expose or when
+        costs nothing (nor does PyVista's empty overlay layer); every other render (the interactor's, on expose or when
         the lobe is rotated) draws every pane as usual.
         """
         if not self._shown or self._closed:
             return
         t0 = time.perf_counter()
-        skip = [] if full or not self.partial else \
+        panes = [] if full or not self.partial else \
             [self._renderers[n] for n in PANES if n not in self._stale]
+        skip = panes + ([] if full or not self.partial else self._empty_layers())
         for ren in skip:
             ren.SetDraw(False)
         try:
@@ -419,7 +424,18 @@ class Explorer:
         self._stale = set()
         self._needs_render = False
         self.timings["render"] = time.perf_counter() - t0
-        self.timings["drawn"] = len(PANES) - len(skip)
+        self.timings["drawn"] = len(PANES) - len(panes)
+
+    def _empty_layers(self) -> list:
+        """The window's renderers above layer 0 that hold nothing (PyVista's overlay
+        renderer): drawing one only clears depth after everything else is drawn, ~1 ms."""
+        rens = self.plotter.render_window.GetRenderers()
+        out = []
+        for i in range(rens.GetNumberOfItems()):
+            ren = rens.GetItemAsObject(i)
+            if ren.GetLayer() > 0 and ren.GetViewProps().GetNumberOfItems() == 0:
+                out.append(ren)
+        return out
 
     def _show_lobe(self, res):
         from pbrviz.lobes import add_lobe, incident_arrow, mirror_arrow
