@@ -46,6 +46,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -270,8 +271,13 @@ def lobe_values(model, material: Material, term: str, wi, directions, *, cosine:
 
 # --------------------------------------------------------------------------- meshes
 
+@functools.lru_cache(maxsize=64)
 def _faces(nt_rows: int, nphi: int) -> np.ndarray:
-    """Triangles of the pole fan and the quads between rows, outward facing."""
+    """Triangles of the pole fan and the quads between rows, outward facing.
+
+    Cached (read-only): the explorer rebuilds a lobe of the same grid size on
+    most control changes, and building the connectivity is ~1 ms of each.
+    """
     j = np.arange(nphi)
     jn = (j + 1) % nphi
     fan = np.stack([np.zeros(nphi, int), 1 + j, 1 + jn], -1)
@@ -283,7 +289,9 @@ def _faces(nt_rows: int, nphi: int) -> np.ndarray:
     quads = np.concatenate([np.stack([a, d, c], -1).reshape(-1, 3),
                             np.stack([a, c, b], -1).reshape(-1, 3)])
     tris = np.concatenate([fan, quads])
-    return np.hstack([np.full((len(tris), 1), 3), tris]).ravel()
+    out = np.hstack([np.full((len(tris), 1), 3), tris]).ravel()
+    out.flags.writeable = False
+    return out
 
 
 def lobe(model, material: Material, term: str, wi, *, resolution=(90, 180), refine: bool = True,

@@ -96,6 +96,7 @@ class Explorer:
         self.lobe_mesh = None
         self.lobe_actor = None
         self._arrows_wi = None            # the incident direction the arrows show
+        self._normals_filter = None
         self._timer_running = False
         self._shown = False
         self._closed = False
@@ -437,6 +438,31 @@ class Explorer:
                 out.append(ren)
         return out
 
+    def _lobe_normals(self, mesh):
+        """``mesh`` with point normals: ``compute_normals(cell_normals=False,
+        split_vertices=False, consistent_normals=False, auto_orient_normals=False)``,
+        through one vtkPolyDataNormals kept for the window (PyVista's wrapper
+        builds and wraps a filter per call)."""
+        import pyvista as pv
+
+        f = self._normals_filter
+        if f is None:
+            from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+
+            f = self._normals_filter = vtkPolyDataNormals()
+            f.SetComputePointNormals(True)
+            f.SetComputeCellNormals(False)
+            f.SetSplitting(False)
+            f.SetConsistency(False)
+            f.SetAutoOrientNormals(False)
+            f.SetNonManifoldTraversal(True)
+        f.SetInputData(mesh)
+        f.Update()
+        out = pv.PolyData()
+        out.shallow_copy(f.GetOutput())
+        f.SetInputData(None)
+        return out
+
     def _show_lobe(self, res):
         from pbrviz.lobes import add_lobe, incident_arrow, mirror_arrow
 
@@ -444,14 +470,13 @@ class Explorer:
         s = self.state
         p = self.plotter
         p.subplot(0, 0)
-        mesh = res.mesh.compute_normals(cell_normals=False, split_vertices=False,
-                                        consistent_normals=False, auto_orient_normals=False)
+        mesh = self._lobe_normals(res.mesh)
         top = res.top
         if self.lobe_actor is None:
             self.lobe_mesh = mesh
             self.lobe_actor = add_lobe(p, mesh, scalar_bar=True, pickable=True)
         else:
-            self.lobe_mesh.copy_from(mesh)
+            self.lobe_mesh.shallow_copy(mesh)   # the arrays are this step's own: no copy
             for sb in p.scalar_bars.values():
                 sb.SetTitle(f"{s.term}\n")
         self._stale.add("lobe")
