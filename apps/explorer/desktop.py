@@ -475,6 +475,10 @@ class Explorer:
         if self.lobe_actor is None:
             self.lobe_mesh = mesh
             self.lobe_actor = add_lobe(p, mesh, scalar_bar=True, pickable=True)
+            # the shown mesh straight into the mapper: it has its normals and active scalars
+            # already, which PyVista's two Python pipeline stages (smooth shading, active
+            # scalars) would otherwise re-check on every change (~1.5 ms)
+            self.lobe_actor.mapper.SetInputData(self.lobe_mesh)
         else:
             self.lobe_mesh.shallow_copy(mesh)   # the arrays are this step's own: no copy
             for sb in p.scalar_bars.values():
