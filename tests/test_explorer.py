@@ -262,6 +262,41 @@ def test_a_control_change_leaves_the_new_pixels_in_the_window(app):
         np.testing.assert_array_equal(step[q], full[q], err_msg=name)
 
 
+def test_slider_rows_have_renderers_of_their_own(monkeypatch):
+    """At window heights where a slider row fits a band of its own (440² panes and up), a
+    roughness step draws the roughness row only, not the whole control column; the column
+    looks as it does drawn as one renderer (ROW_SPLIT_PX beyond reach), pixel for pixel at
+    the default 512² panes (rows on whole pixels; at other sizes a slider's tube edge may
+    differ by a pixel)."""
+    P = 512
+    apps = {}
+    try:
+        for split in (True, False):
+            if not split:
+                monkeypatch.setattr(ex.Explorer, "ROW_SPLIT_PX", 1e9)
+            a = apps[split] = ex.Explorer(ex.ExplorerState(), pane_size=P, off_screen=True)
+            a.render()
+            a.set("roughness", 0.6)
+        a = apps[True]
+        rows = [n for n in a._renderers if n.startswith("controls:")]
+        assert len(rows) == len(a._rows) == 8 and "controls:roughness" in rows
+        assert not any(n.startswith("controls:") for n in apps[False]._renderers)
+        shots = {k: np.asarray(v.screenshot())[:, 2 * P:] for k, v in apps.items()}
+        np.testing.assert_array_equal(shots[True], shots[False])
+        drawn = []
+        for name in ("controls", "controls:roughness", "controls:theta"):
+            a._renderers[name].AddObserver("StartEvent", lambda *_, n=name: drawn.append(n))
+        a.set("roughness", 0.3)
+        assert drawn == ["controls:roughness"]
+        step = _framebuffer(a)[:, 2 * P:]
+        a._render(full=True)
+        np.testing.assert_array_equal(step, _framebuffer(a)[:, 2 * P:])
+        assert "0.30" in a._widgets["roughness"][1].GetInput()
+    finally:
+        for v in apps.values():
+            v.close()
+
+
 def test_readouts_are_corner_texts_at_the_pane_corners(app):
     from pbrviz_apps.explorer.corner_text import CornerText
 

@@ -101,11 +101,12 @@ class Explorer:
         self._shown = False
         self._closed = False
         self._needs_render = False
-        self._stale: set = set(PANES)     # panes whose pixels changed since the last window render
+        self._stale: set = set(PANES)     # renderers (panes, control rows) changed since the last render
         self.partial = True               # window renders draw only the stale panes (and controls)
         self._font = font_file()
         self._texts: dict = {}
         self._widgets: dict = {}
+        self._rows: dict = {}             # slider key -> its row's height in the column (pixels)
         self._choices: dict = {}
         self._radio: dict = {}
         self._checks: dict = {}
@@ -123,6 +124,7 @@ class Explorer:
         for name in ("pbr", "phong", "vtk"):
             self._build_image_pane(name, *_WHERE[name])
         self._build_controls()
+        self._stale = set(self._renderers)
         self.ctl.listen(self._on_event)
         self.update(render=False)
 
@@ -223,6 +225,7 @@ class Explorer:
         p.subplot(0, 2)
         bg = (0.12, 0.13, 0.15)
         p.set_background(bg)
+        self._renderers["controls"] = p.renderer
         Wwin, Hwin = p.window_size
         f = Hwin / 1024.0
         self._panel = (Wwin, Hwin)
@@ -242,7 +245,9 @@ class Explorer:
                              "%.2f" if s.step < 1 else "%.0f", y)
             else:
                 self._choice_slider(s.key, s.label, list(s.choices), self.state.get(s.key), y)
+            self._rows[s.key] = y
             y -= step
+        self._split_rows(step)
         y += step - 62 * f
         p.add_text("lobe term", position=(18, y), font_size=11, color=_DIM, **font)
         y -= 40 * f
@@ -267,6 +272,55 @@ class Explorer:
         p.add_text("Drag the lobe to rotate it.\nP over the lobe: its value there.\n"
                    "The VTK pane catches up\nwhen the controls pause.", position=(18, 14),
                    font_size=8, color=_DIM, **font)
+
+    #: a slider row gets its own renderer when rows are at least this many pixels apart
+    #: (its label, ~24 px of text 16 px above the slider, must fit in its band)
+    ROW_SPLIT_PX = 60.0
+
+    def _split_rows(self, step):
+        """Give each slider row (slider and its label) a renderer of its own over the column.
+
+        A control change then redraws one band of ~70 x 340 pixels instead of the whole
+        column (~1.5 instead of ~5 ms on llvmpipe). The same pixels at 512² panes: the
+        band has the column's background, the label keeps its pixel position, and the
+        slider's widths (fractions of its renderer's height) are rescaled to the band's
+        height (where rows fall between pixels, e.g. 440² panes, a tube's edge row may
+        differ by one pixel). Only when the rows are far enough apart for a band to hold
+        one (:attr:`ROW_SPLIT_PX`); smaller windows keep one column renderer. A
+        render of the whole column draws its bands again (it clears them).
+        """
+        if step < self.ROW_SPLIT_PX or not self._rows:
+            return
+        from vtkmodules.vtkRenderingCore import vtkRenderer
+
+        Wwin, Hwin = self._panel
+        column = self._renderers["controls"]
+        x0 = column.GetViewport()[0]
+        for key, y in self._rows.items():
+            w, label, _ = self._widgets[key]
+            b0, b1 = math.floor(y - 0.35 * step), math.floor(y + 0.65 * step)   # whole pixels
+            band = vtkRenderer()
+            band.SetViewport(x0, b0 / Hwin, 1.0, b1 / Hwin)
+            band.SetBackground(column.GetBackground())
+            band.SetLayer(column.GetLayer())
+            self.plotter.render_window.AddRenderer(band)
+            column.RemoveViewProp(label)
+            band.AddViewProp(label)
+            lx, ly = label.GetPosition()
+            label.SetPosition(lx, ly - b0)
+            rep = w.GetRepresentation()
+            w.Off()
+            w.SetCurrentRenderer(band)
+            w.SetDefaultRenderer(band)
+            for c in (rep.GetPoint1Coordinate(), rep.GetPoint2Coordinate()):
+                vx, vy, vz = c.GetValue()
+                c.SetValue(vx, vy - b0 / Hwin, vz)   # counted from its renderer's origin
+            k = Hwin / (b1 - b0)
+            rep.SetTubeWidth(rep.GetTubeWidth() * k)
+            rep.SetSliderWidth(rep.GetSliderWidth() * k)
+            rep.SetEndCapWidth(rep.GetEndCapWidth() * k)
+            w.On()
+            self._renderers[f"controls:{key}"] = band
 
     def _place(self, widget, y_px, height=0.02):
         Wwin, Hwin = self._panel
@@ -338,6 +392,8 @@ class Explorer:
     def _sync_widget(self, key):
         """Show the state's value on its widget (and the slider's label)."""
         v = self.state.get(key)
+        band = f"controls:{key}"
+        self._stale.add(band if band in self._renderers else "controls")
         if key in self._widgets:
             w, label, fmt = self._widgets[key]
             rep = w.GetRepresentation()
@@ -412,9 +468,13 @@ class Explorer:
         if not self._shown or self._closed:
             return
         t0 = time.perf_counter()
-        panes = [] if full or not self.partial else \
-            [self._renderers[n] for n in PANES if n not in self._stale]
-        skip = panes + ([] if full or not self.partial else self._empty_layers())
+        skip, panes = [], []
+        if not full and self.partial:
+            stale = set(self._stale)
+            if "controls" in stale:     # the column clears its bands: they are drawn again too
+                stale.update(n for n in self._renderers if n.startswith("controls:"))
+            panes = [n for n in PANES if n not in stale]
+            skip = [r for n, r in self._renderers.items() if n not in stale] + self._empty_layers()
         for ren in skip:
             ren.SetDraw(False)
         try:
