@@ -39,7 +39,7 @@ def _cmd_bench(args):
                    f"median of a 40-step roughness sweep (p90 {lat['fast_p90_ms']:.0f}, max "
                    f"{lat['fast_max_ms']:.0f} ms): lobe {lat['lobe_ms']:.0f} ms, PBR "
                    f"{lat['pbr_ms']:.0f} ms, Phong {lat['phong_ms']:.0f} ms, window render "
-                   f"{lat['render_ms']:.0f} ms (changed panes only; all panes "
+                   f"{lat['render_ms']:.0f} ms (changed panes and slider row only; all "
                    f"{lat['full_render_ms']:.0f} ms); kernels compiled during the sweep: "
                    f"{lat['new_binaries']}")
         report.add("explorer: control change -> VTK pane caught up (512^2)", "latency",

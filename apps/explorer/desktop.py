@@ -462,7 +462,9 @@ class Explorer:
 
         The window renders into VTK's own framebuffer, which keeps the pixels of
         a renderer that is not drawn (``SetDraw(False)``), so an unchanged pane
-        costs nothing (nor does PyVista's empty overlay layer); every other render (the interactor's, on expose or when
+        or control row costs nothing (nor does PyVista's empty overlay layer);
+        the control column itself is drawn only when a control outside the
+        slider rows changed (its bands with it); every other render (the interactor's, on expose or when
         the lobe is rotated) draws every pane as usual.
         """
         if not self._shown or self._closed:
@@ -726,10 +728,12 @@ def measure_latency(size: int = 512, n: int = 40, *, vtk_every: int = 8) -> dict
     median, 90th percentile and maximum). Every ``vtk_every`` steps the VTK
     pane is then made to catch up (``vtk_ms``: its own render_vtk plus the
     window render). The parts (medians): ``lobe_ms`` (lobe computed and
-    shown), ``lobe_eval_ms`` (:func:`pbrviz.lobes.lobe` alone), ``pbr_ms`` /
-    ``phong_ms`` (shading into the pane), ``render_ms`` (the window render,
-    only the changed panes drawn) and ``full_render_ms`` (every pane drawn, as
-    before). ``new_binaries`` counts the kernel binaries PoCL compiled during
+    shown, normals included), ``lobe_eval_ms`` (:func:`pbrviz.lobes.lobe`
+    alone), ``pbr_ms`` / ``phong_ms`` (shading into the pane), ``render_ms``
+    (the window render: only the changed panes and the changed slider row
+    drawn, and the step ends with their new pixels in the window's
+    framebuffer) and ``full_render_ms`` (every pane and the whole control
+    column drawn). ``new_binaries`` counts the kernel binaries PoCL compiled during
     the sweep (a new local size compiles the kernel again): 0 means no step
     recompiled anything.
     """
