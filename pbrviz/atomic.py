@@ -84,17 +84,20 @@ def _tmp_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.partial{path.suffix}")
 
 
-def write_atomic(path, write) -> Path:
+def write_atomic(path, write, *, now: bool = False) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to
     ``path``; if ``write`` fails, nothing is left behind. Returns ``path``.
 
     Inside an :func:`output_set` block the rename waits for the end of the
-    block (all files of the set appear together, or none).
+    block (all files of the set appear together, or none); ``now``: renamed at
+    once all the same — for caches, which are not a command's outputs and which
+    the rest of the same command reads back (``pbrviz bench`` times loading the
+    IBL cache it has just written: inside the set every load recomputed).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = _tmp_name(path)
-    tx = _current.get()
+    tx = None if now else _current.get()
     try:
         write(tmp)
         if tx is None:

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pbrviz_apps.cli import main
@@ -137,6 +138,30 @@ def test_output_set_all_or_nothing(tmp_path):
         assert not (tmp_path / "a.json").exists()  # appears with the rest of the set
         write_atomic(tmp_path / "b.png", lambda p: p.write_bytes(b"png"))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.png"]
+
+
+def test_cache_writes_appear_at_once_inside_an_output_set(tmp_path, monkeypatch):
+    """A cache entry is not a command's output: inside a command's output set it is
+    on disk at once, so the rest of the command reads it back (pbrviz bench timed
+    IBL cache loads that each recomputed), and it stays when the command fails."""
+    from pbrviz.ibl import cache
+
+    monkeypatch.setenv("PBRVIZ_CACHE_DIR", str(tmp_path / "cache"))
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"x": np.arange(3.0)}
+
+    with pytest.raises(RuntimeError):
+        with output_set():
+            cache.cached("test-entry", {"n": 3}, (), compute, memory=False)
+            cache.cached("test-entry", {"n": 3}, (), compute, memory=False)   # read back from disk
+            write_atomic(tmp_path / "out.png", lambda p: p.write_bytes(b"png"))
+            raise RuntimeError("the command failed after its cache was written")
+    assert len(calls) == 1
+    assert not (tmp_path / "out.png").exists()                                # the output: rolled back
+    assert len(list((tmp_path / "cache" / "ibl").glob("test-entry-*.npz"))) == 1   # the cache: kept
 
 
 def test_failed_writer_leaves_nothing(tmp_path):

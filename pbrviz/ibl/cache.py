@@ -82,7 +82,7 @@ def cached(kind: str, params: dict, arrays, compute, *, use_cache: bool = True,
     if out is None:
         out = compute()
         try:
-            write_atomic(path, lambda tmp: np.savez(tmp, **out))
+            write_atomic(path, lambda tmp: np.savez(tmp, **out), now=True)
         except OSError:  # a read-only cache folder only costs the next run time
             pass
     if memory:

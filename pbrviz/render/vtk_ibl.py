@@ -618,7 +618,7 @@ def _disk_cached(key, compute):
         root.mkdir(parents=True, exist_ok=True)
         arrays = {"sh": sh, "levels": np.array(len(pre))}
         arrays.update({f"level{k}": a for k, a in enumerate(pre)})
-        write_atomic(path, lambda p: np.savez(p, **arrays))
+        write_atomic(path, lambda p: np.savez(p, **arrays), now=True)
     except OSError:
         pass  # a read-only cache only costs the recomputation
     return sh, pre
