@@ -119,6 +119,36 @@ def test_renderer_draws_changed_lights_and_objects():
         base = got
 
 
+@needs_fused
+def test_copied_frames_are_the_callers_and_dropped_ones_are_reused():
+    """copy=True hands out arrays the caller owns: results held at once keep their own
+    pixels (expected: the G-buffer path's render of each scene); the memory of a result
+    nothing refers to any more (no result, no view) is reused by a later frame."""
+    from pbrviz.render.api import Renderer
+
+    r = Renderer()
+    scene = load_scene("spheres")
+    size = (64, 48)
+    name = scene.material_names()[0]
+    held, refs = [], []
+    for rough in (0.1, 0.5, 0.9):
+        scene.materials[name] = dataclasses.replace(scene.materials[name], roughness=rough)
+        held.append(r.render(scene, size=size))
+        refs.append(pbrviz.render(scene, size=size, path="gbuffer"))
+    view = held[1].image[10:20]                       # a view keeps its array from reuse
+    addrs = {h.image.__array_interface__["data"][0] for h in held}
+    assert len(addrs) == 3
+    for h, ref in zip(held, refs):
+        assert np.array_equal(h.image, ref.image) and np.array_equal(h.mask, ref.mask)
+    a0 = held[0].image.__array_interface__["data"][0]
+    del held[0]                                       # nothing refers to the first any more
+    new = r.render(scene, size=size)
+    assert new.image.__array_interface__["data"][0] == a0     # its memory, reused
+    assert np.array_equal(new.image, refs[2].image)
+    assert np.array_equal(held[0].image, refs[1].image) and np.array_equal(view, refs[1].image[10:20])
+    assert np.array_equal(held[1].image, refs[2].image)
+
+
 def _shiny_meshes(position=(0.5, -6, 3)):
     """The issue's glTF scene of icosphere, box and torus (shiny Phong; as test_perf_paths)."""
     trimesh = pytest.importorskip("trimesh")

@@ -5,7 +5,9 @@
 zero-copy on a CPU device, so a frame neither allocates nor page-faults),
 the small per-scene tables as device buffers keyed by their bytes, the
 per-tile sphere lists keyed by geometry, camera and size, and the kernel
-objects keyed by their defines (a dict hit per frame, no source hashing).
+objects keyed by their defines (a dict hit per frame, no source hashing),
+and the arrays ``copy=True`` frames were copied into, reused once nothing
+refers to them (a fresh array page-faults as the copy first touches it).
 Launches use a fixed local size over a padded global size, so a new image
 size never recompiles the kernel and never drops to local size 1.
 """
@@ -95,6 +97,7 @@ class FrameKernel:
 
     def __init__(self, *, max_cached: int = 64):
         self._outputs: dict = {}
+        self._copies: OrderedDict = OrderedDict()   # (shape, dtype) -> arrays handed out by copy=True
         self._small: OrderedDict = OrderedDict()
         self._tiles: OrderedDict = OrderedDict()
         self._max = max_cached
@@ -333,9 +336,32 @@ class FrameKernel:
         if rgba:
             img = rgb[:, :width]
             if copy or groups_x * vw != width:
-                img = img.copy() if copy else np.ascontiguousarray(img)
+                img = self._copy_out(img) if copy else np.ascontiguousarray(img)
             return img, img[..., 3] != 0
         img, cov = rgb[:, :width], mask[:, :width]
         if copy or groups_x * vw != width:
-            return np.ascontiguousarray(img) if not copy else img.copy(), cov.astype(bool)
+            return (np.ascontiguousarray(img) if not copy else self._copy_out(img)), \
+                self._copy_out(cov.view(bool))
         return img, cov.view(bool)
+
+    def _copy_out(self, src):
+        """A copy of ``src`` that the caller owns (``copy=True``): into an array this
+        renderer handed out before and that nothing refers to any more (no result, no
+        view of it: its only reference is this list), else into a new one. A new array
+        costs page faults as the copy first touches it (~0.4 ms per MiB here: 1.5-5 ms
+        of a 1024^2 frame); a frame loop that drops its results reuses two or three."""
+        import sys
+
+        key = (src.shape, src.dtype.str)
+        pool = self._copies.setdefault(key, [])
+        self._copies.move_to_end(key)
+        for i in range(len(pool)):
+            if sys.getrefcount(pool[i]) == 2:      # the list's reference and getrefcount's own
+                np.copyto(pool[i], src)
+                return pool[i]
+        out = np.array(src, copy=True, order="C")
+        if len(pool) < 4:
+            pool.append(out)
+        while len(self._copies) > 8:                # a few sizes at a time
+            self._copies.popitem(last=False)
+        return out
