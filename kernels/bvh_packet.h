@@ -129,17 +129,7 @@ static PBRVIZ_FN int pk_box(const pk_ray* r, float4 a, float4 b, REAL t_max, flo
     REAL tn = fmax(fmax(lx, ly), fmax(lz, (REAL)(0.0f)));
     REAL tf = fmin(fmin(hx, hy), fmin(hz, t_max)) * PBRVIZ_BVH_TFAR_SCALE;
     RINT reach = tn <= tf;
-    if (near) {
-        REAL e = select((REAL)(INFINITY), tn, reach);
-#if PBRVIZ_WIDTH == 16
-        float8 m8 = fmin(e.lo, e.hi);
-#else
-        float8 m8 = e;
-#endif
-        float4 m4 = fmin(m8.lo, m8.hi);
-        float2 m2 = fmin(m4.lo, m4.hi);
-        *near = fmin(m2.x, m2.y);
-    }
+    if (near) *near = lanes_min_where(tn, reach);
     return any(reach);
 }
 

@@ -70,6 +70,28 @@ static inline PBRVIZ_FN REAL sin2_from_cos(REAL c) { return fmax((1.0f - c) * (1
 /* c ? a : b per pixel */
 static inline PBRVIZ_FN REAL where(RINT c, REAL a, REAL b) { return select(b, a, c); }
 
+#if PBRVIZ_WIDTH > 1
+/* the smallest / largest of the lanes where keep is set (+inf / -inf when none):
+ * the fused pass's per-work-item light box and the packet BVH's visit order */
+static inline PBRVIZ_FN float lanes_min_where(REAL v, RINT keep)
+{
+    v = select((REAL)(INFINITY), v, keep);
+#if PBRVIZ_WIDTH == 16
+    float8 m8 = fmin(v.lo, v.hi);
+#else
+    float8 m8 = v;
+#endif
+    float4 m4 = fmin(m8.lo, m8.hi);
+    float2 m2 = fmin(m4.lo, m4.hi);
+    return fmin(m2.x, m2.y);
+}
+
+static inline PBRVIZ_FN float lanes_max_where(REAL v, RINT keep)
+{
+    return -lanes_min_where(-v, keep);
+}
+#endif
+
 /* ---- REAL3: the same few operations for float3 and for three float8 ---- */
 static inline PBRVIZ_FN REAL3 r3(REAL x, REAL y, REAL z) { REAL3 v; v.x = x; v.y = y; v.z = z; return v; }
 static inline PBRVIZ_FN REAL3 r3_splat(REAL s) { return r3(s, s, s); }

@@ -23,41 +23,14 @@
 #error "FRAME_CULL needs CULL_LIGHTS=1 (shade_point loops over the list)"
 #endif
 
-/* smallest / largest lane of the covered ones (+inf / -inf when none) */
-static PBRVIZ_FN float fc_min(REAL v, RINT cov)
-{
-    v = select((REAL)(INFINITY), v, cov);
-#if PBRVIZ_WIDTH == 16
-    float8 m8 = fmin(v.lo, v.hi);
-#else
-    float8 m8 = v;
-#endif
-    float4 m4 = fmin(m8.lo, m8.hi);
-    float2 m2 = fmin(m4.lo, m4.hi);
-    return fmin(m2.x, m2.y);
-}
-
-static PBRVIZ_FN float fc_max(REAL v, RINT cov)
-{
-    v = select((REAL)(-INFINITY), v, cov);
-#if PBRVIZ_WIDTH == 16
-    float8 m8 = fmax(v.lo, v.hi);
-#else
-    float8 m8 = v;
-#endif
-    float4 m4 = fmax(m8.lo, m8.hi);
-    float2 m2 = fmax(m4.lo, m4.hi);
-    return fmax(m2.x, m2.y);
-}
-
 /* The lights that may reach this work-item's covered points, into list;
  * returns how many. The lights are tested 16 at a time from the columns of
  * tiles.cl's cull_light_table (n_pad lights a column), as tile_light_lists. */
 static PBRVIZ_FN int frame_light_list(REAL3 pos, RINT cov, global const float* cull_table, int n_lights,
                                       int n_pad, private int* list)
 {
-    float3 mn = (float3)(fc_min(pos.x, cov), fc_min(pos.y, cov), fc_min(pos.z, cov));
-    float3 mx = (float3)(fc_max(pos.x, cov), fc_max(pos.y, cov), fc_max(pos.z, cov));
+    float3 mn = (float3)(lanes_min_where(pos.x, cov), lanes_min_where(pos.y, cov), lanes_min_where(pos.z, cov));
+    float3 mx = (float3)(lanes_max_where(pos.x, cov), lanes_max_where(pos.y, cov), lanes_max_where(pos.z, cov));
     if (!(mn.x <= mx.x)) return 0;                 /* no covered pixel */
     widen_cull_box(&mn, &mx);
     return box_light_list_private(cull_table, n_lights, n_pad, mn, mx, list, n_lights);

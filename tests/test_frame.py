@@ -19,6 +19,7 @@ pytest.importorskip("pyopencl")
 import pbrviz  # noqa: E402
 from pbrviz.models import MODELS  # noqa: E402
 from pbrviz.scene import BUILTIN_SCENES, load_scene  # noqa: E402
+from _scenes import shiny_meshes  # noqa: E402
 
 
 def _fused_available() -> bool:
@@ -149,26 +150,6 @@ def test_copied_frames_are_the_callers_and_dropped_ones_are_reused():
     assert np.array_equal(held[1].image, refs[2].image)
 
 
-def _shiny_meshes(position=(0.5, -6, 3)):
-    """The issue's glTF scene of icosphere, box and torus (shiny Phong; as test_perf_paths)."""
-    trimesh = pytest.importorskip("trimesh")
-    from pbrviz.models import Material
-    from pbrviz.scene import Camera, Mesh, PointLight, Scene
-
-    def mesh(tm, off):
-        return Mesh(vertices=np.asarray(tm.vertices) + off, faces=np.asarray(tm.faces),
-                    normals=np.asarray(tm.vertex_normals), material="shiny")
-
-    objs = [mesh(trimesh.creation.icosphere(subdivisions=3), (-2.2, 0, 0)),
-            mesh(trimesh.creation.box(extents=(1.4, 1.4, 1.4)), (0, 0, 0)),
-            mesh(trimesh.creation.torus(major_radius=0.8, minor_radius=0.3), (2.2, 0, 0))]
-    return Scene(camera=Camera(position=position, focal_point=(0, 0, 0)), objects=objs,
-                 lights=[PointLight((3, -4, 6), (1, 1, 1), 60.0), PointLight((-4, -3, 2), (1, 1, 1), 30.0)],
-                 materials={"shiny": Material(name="shiny", base_color=(0.7, 0.3, 0.2), roughness=0.05,
-                                              shininess=256.0)},
-                 width=128, height=96, model="phong")
-
-
 def _mixed_packets(scene, w, h, width=16) -> int:
     """How many W-pixel groups hold rays of different watertight permutations (kz, flip)."""
     _, d = scene.camera.rays(w, h)
@@ -189,7 +170,7 @@ def test_fused_meshes_bytes_equal_gbuffer_path():
     usual view, a parallel projection, and row padding (an odd width)."""
     for position, parallel, size in (((6, -6, 1.0), False, (96, 64)), ((0.5, -6, 3), False, (37, 23)),
                                      ((0.5, -6, 3), True, (96, 64))):
-        scene = _shiny_meshes(position)
+        scene = shiny_meshes(position)
         scene.camera.parallel_projection = parallel
         scene.camera.parallel_scale = 2.5
         if position[0] == 6:

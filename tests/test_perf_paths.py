@@ -14,7 +14,8 @@ pytest.importorskip("pyopencl")
 
 import pbrviz  # noqa: E402
 from pbrviz.scene import load_scene  # noqa: E402
-from pbrviz.scene.types import Camera, Mesh, PointLight, Scene  # noqa: E402
+from pbrviz.scene.types import PointLight  # noqa: E402
+from _scenes import shiny_meshes  # noqa: E402
 
 
 def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
@@ -82,30 +83,12 @@ def test_mixed_lights_always_kept_and_unpadded_counts():
     assert f.path == "fused" and np.array_equal(g.image, f.image) and np.array_equal(g.mask, f.mask)
 
 
-def _shiny_meshes():
-    trimesh = pytest.importorskip("trimesh")
-    from pbrviz.models import Material
-
-    def mesh(tm, off):
-        return Mesh(vertices=np.asarray(tm.vertices) + off, faces=np.asarray(tm.faces),
-                    normals=np.asarray(tm.vertex_normals), material="shiny")
-
-    objs = [mesh(trimesh.creation.icosphere(subdivisions=3), (-2.2, 0, 0)),
-            mesh(trimesh.creation.box(extents=(1.4, 1.4, 1.4)), (0, 0, 0)),
-            mesh(trimesh.creation.torus(major_radius=0.8, minor_radius=0.3), (2.2, 0, 0))]
-    return Scene(camera=Camera(position=(0.5, -6, 3), focal_point=(0, 0, 0)), objects=objs,
-                 lights=[PointLight((3, -4, 6), (1, 1, 1), 60.0), PointLight((-4, -3, 2), (1, 1, 1), 30.0)],
-                 materials={"shiny": Material(name="shiny", base_color=(0.7, 0.3, 0.2), roughness=0.05,
-                                              shininess=256.0)},
-                 width=128, height=96, model="phong")
-
-
 def test_mesh_hits_refined_in_fp64_meet_the_render_bound():
     from pbrviz.cl.raycast import _has_fp64
 
     if not _has_fp64():
         pytest.skip("the device has no fp64: mesh hits stay float32")
-    scene = _shiny_meshes()
+    scene = shiny_meshes()
     # before the refinement 0.07 % of these pixels were outside the bound (max 5e-4 relative)
     a = pbrviz.render(scene)
     b = pbrviz.render(scene, backend="numpy")
