@@ -44,11 +44,13 @@ typedef float3 REAL3;
 typedef float8 REAL;
 typedef int8 RINT;
 typedef int8 IDX;            /* one material id per pixel */
+typedef uchar8 UCHARW;       /* one 8-bit value per pixel */
 typedef struct { float8 x, y, z; } REAL3;
 #elif PBRVIZ_WIDTH == 16
 typedef float16 REAL;
 typedef int16 RINT;
 typedef int16 IDX;
+typedef uchar16 UCHARW;
 typedef struct { float16 x, y, z; } REAL3;
 #else
 #error "PBRVIZ_WIDTH must be 1, 8 or 16"

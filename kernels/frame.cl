@@ -233,7 +233,8 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                            global const float* ibl_table, int ibl_table_size, global const float* ibl_irr,
                            int ibl_irr_w, int ibl_irr_h, global const float* ibl_sh,
                            global const float* ibl_frame, int ibl_irr_mode, int ibl_ms,
-                           global const float* ibl_env, int ibl_env_w, int ibl_env_h)
+                           global const float* ibl_env, int ibl_env_w, int ibl_env_h,
+                           global const uint* display_lut)
 {
     int g = get_global_id(0), row = get_global_id(1);
     if (g >= groups_x || row >= height) return;
@@ -378,8 +379,9 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
     REAL3 env_bg = r3_splat(0.0f);
     if (!all(cov)) env_bg = env_lookup(ibl_env, ibl_env_w, ibl_env_h, ibl_frame, rd);
     if (!any(cov)) {
-        REAL3 e = display_color(env_bg, (REAL)(frame[9]), (REAL)(frame[10]));
-        frame_store(quantize8(e.x), quantize8(e.y), quantize8(e.z), msk, rgb8_out, mask_out, j);
+        UCHARW er, eg, eb;
+        display_u8(env_bg, (REAL)(frame[9]), (REAL)(frame[10]), display_lut, &er, &eg, &eb);
+        frame_store(er, eg, eb, msk, rgb8_out, mask_out, j);
         return;
     }
 #endif
@@ -416,12 +418,13 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                                 ibl_irr, ibl_irr_w, ibl_irr_h, ibl_sh, ibl_frame, ibl_irr_mode, ibl_ms));
 #endif
 #if ENV_BACKGROUND
-    REAL3 d = display_color(r3_where(cov, c, env_bg), (REAL)(frame[9]), (REAL)(frame[10]));
-    frame_store(quantize8(d.x), quantize8(d.y), quantize8(d.z), msk, rgb8_out, mask_out, j);
+    UCHARW dr, dg, db;
+    display_u8(r3_where(cov, c, env_bg), (REAL)(frame[9]), (REAL)(frame[10]), display_lut, &dr, &dg, &db);
+    frame_store(dr, dg, db, msk, rgb8_out, mask_out, j);
 #else
     c = r3_where(cov, c, r3_splat(0.0f));
-    REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
-    frame_store(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
-                select(bz, quantize8(d.z), msk), msk, rgb8_out, mask_out, j);
+    UCHARW dr, dg, db;
+    display_u8(c, (REAL)(frame[9]), (REAL)(frame[10]), display_lut, &dr, &dg, &db);
+    frame_store(select(bx, dr, msk), select(by, dg, msk), select(bz, db, msk), msk, rgb8_out, mask_out, j);
 #endif
 }

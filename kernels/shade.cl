@@ -89,12 +89,19 @@ PBRVIZ_FN REAL3 shade_point(REAL3 P, REAL3 N, REAL3 cam, MaterialParams m, REAL3
     return r3_add(Lo, r3_scale(r3_mul(ambient, m.albedo), amb));
 }
 
-/* Tone map + encode one linear colour, as compiled. */
-PBRVIZ_FN REAL3 display_color(REAL3 c, REAL exposure, REAL inv_gamma)
+/* Exposure and tone map, as compiled: display_color before its encode. */
+static inline PBRVIZ_FN REAL3 display_tonemap(REAL3 c, REAL exposure)
 {
     REAL3 x = r3_scale(c, exposure);
     if (TONEMAP == TONEMAP_REINHARD) x = tonemap_reinhard(x);
     else if (TONEMAP == TONEMAP_ACES) x = tonemap_aces(x);
+    return x;
+}
+
+/* Tone map + encode one linear colour, as compiled. */
+PBRVIZ_FN REAL3 display_color(REAL3 c, REAL exposure, REAL inv_gamma)
+{
+    REAL3 x = display_tonemap(c, exposure);
     return (ENCODING == ENCODING_SRGB) ? encode_srgb(x) : encode_gamma(x, inv_gamma);
 }
 

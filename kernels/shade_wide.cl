@@ -21,6 +21,11 @@
 #define TILE 16
 
 #include "aos.h"                 /* SHUF_F8 / SHUF_U8, load_aos8 */
+#include "display_lut.h"         /* DISPLAY_LUT: the displayed bytes looked up */
+
+#ifndef DISPLAY_LUT
+#define DISPLAY_LUT 0
+#endif
 
 /* 8 (x, y, z) -> 24 interleaved values at p + 24 i, for linear radiance
  * (float) and 8-bit colour (uchar): one shuffle pattern, two element types */
@@ -40,7 +45,6 @@ DEFINE_STORE_AOS8(store_aos8_u8, uchar, uchar8, SHUF_U8)
 
 /* W pixels: one 8-pixel block (W = 8) or two (W = 16); j counts W-pixel groups */
 #if PBRVIZ_WIDTH == 8
-typedef uchar8 UCHARW;
 static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
 {
     REAL3 v; load_aos8(p, j, &v.x, &v.y, &v.z); return v;
@@ -48,7 +52,6 @@ static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
 #define STORE_AOS_W(STORE8, x, y, z, p, j) STORE8(x, y, z, p, j)
 static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar8(convert_char8(c)); }
 #else
-typedef uchar16 UCHARW;
 static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
 {
     float8 x0, y0, z0, x1, y1, z1;
@@ -82,6 +85,25 @@ static PBRVIZ_FN void background_u8(global const float* frame, UCHARW* bx, UCHAR
     *bz = (UCHARW)(convert_uchar_sat_rte(clamp(bg.z, 0.0f, 1.0f) * 255.0f));
 }
 
+/* display_color + quantize8: the displayed bytes of linear c, W pixels; with
+ * DISPLAY_LUT each channel's encode is looked up in lut (display_lut.h), the
+ * same bytes (lut unused otherwise) */
+static inline PBRVIZ_FN void display_u8(REAL3 c, REAL exposure, REAL inv_gamma, global const uint* lut,
+                                        UCHARW* r, UCHARW* g, UCHARW* b)
+{
+#if DISPLAY_LUT
+    REAL3 x = display_tonemap(c, exposure);
+    *r = encode_u8_lut(x.x, inv_gamma, lut);
+    *g = encode_u8_lut(x.y, inv_gamma, lut);
+    *b = encode_u8_lut(x.z, inv_gamma, lut);
+#else
+    REAL3 d = display_color(c, exposure, inv_gamma);
+    *r = quantize8(d.x);
+    *g = quantize8(d.y);
+    *b = quantize8(d.z);
+#endif
+}
+
 #if !(defined(FRAME_CULL) && FRAME_CULL)   /* frame.cl culling: shade_point takes private lists there */
 /* One work-item per W-pixel group of the padded image (row-major, width_pad / W
  * groups per row). A group of background only writes zero radiance and the
@@ -95,7 +117,8 @@ __kernel void shade_wide_kernel(int n_groups,
                                 global const float* materials,
                                 global const int* tile_lights, global const int* tile_count,
                                 int max_per_tile,
-                                global float* linear_out, global uchar* rgb8_out)
+                                global float* linear_out, global uchar* rgb8_out,
+                                global const uint* display_lut)
 {
     int i = get_global_id(0);
     if (i >= n_groups) return;
@@ -125,21 +148,22 @@ __kernel void shade_wide_kernel(int n_groups,
                           r3_from(vload3(1, frame)), lights, nl, list, (global const uchar*)0);
     c = r3_where(cov, c, r3_splat(0.0f));
     store_aos(c, linear_out, i);
-    REAL3 d = display_color(c, (REAL)(frame[9]), (REAL)(frame[10]));
+    UCHARW r, g, b;
+    display_u8(c, (REAL)(frame[9]), (REAL)(frame[10]), display_lut, &r, &g, &b);
     UCHARW msk = mask_u8(cov);
-    store_aos_u8(select(bx, quantize8(d.x), msk), select(by, quantize8(d.y), msk),
-                 select(bz, quantize8(d.z), msk), rgb8_out, i);
+    store_aos_u8(select(bx, r, msk), select(by, g, msk), select(bz, b, msk), rgb8_out, i);
 }
 #endif
 
 /* Linear radiance -> displayed 8-bit pixels, W at a time: shade_wide_kernel's own
- * display_color and quantize8 (the G-buffer path's composite of an environment frame,
+ * display_u8 (the G-buffer path's composite of an environment frame,
  * pbrviz.ibl.shading.composite, gets the fused frame's bytes). */
 __kernel void display_wide_kernel(global const float* linear, int n_groups, global const float* frame,
-                                  global uchar* rgb8_out)
+                                  global uchar* rgb8_out, global const uint* display_lut)
 {
     int i = get_global_id(0);
     if (i >= n_groups) return;
-    REAL3 d = display_color(load_aos(linear, i), (REAL)(frame[9]), (REAL)(frame[10]));
-    store_aos_u8(quantize8(d.x), quantize8(d.y), quantize8(d.z), rgb8_out, i);
+    UCHARW r, g, b;
+    display_u8(load_aos(linear, i), (REAL)(frame[9]), (REAL)(frame[10]), display_lut, &r, &g, &b);
+    store_aos_u8(r, g, b, rgb8_out, i);
 }

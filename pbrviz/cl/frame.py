@@ -20,6 +20,7 @@ from collections import OrderedDict
 import numpy as np
 
 from .device import get_context, get_queue
+from .display_lut import display_lut_args
 from .program import LOCAL_2D, build_program, get_kernel, grid_launch, inline_builtins
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
@@ -288,6 +289,8 @@ class FrameKernel:
             defines["ENV_LIGHT"] = "1"
         if env.get("background"):
             defines["ENV_BACKGROUND"] = "1"
+        lut_defines, lut = display_lut_args(display_defines, frame)
+        defines.update(lut_defines)
         defines.update(extra_defines or {})
         kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
 
@@ -324,7 +327,7 @@ class FrameKernel:
              self._buf(table, np.float32),
              self._buf(np.zeros(1, np.int32), np.int32), self._buf(np.zeros(1, np.int32), np.int32), i32(1),
              *self._cull_table(lights, defines.get("FRAME_CULL") == "1"),
-             b_rgb, b_mask, *self._environment_args(env))
+             b_rgb, b_mask, *self._environment_args(env), self._buf(lut, np.uint32))
         # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
         for b, a in ((b_rgb, rgb), (b_mask, mask)):
             view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)

@@ -7,6 +7,7 @@ import os
 import numpy as np
 
 from .device import get_context, get_queue
+from .display_lut import display_lut_args
 from ..tiles import TILE, tile_light_lists
 from .program import build_program, get_kernel, linear_launch
 
@@ -221,7 +222,8 @@ def display_wide_cl(linear, frame, model, display_defines, lights, *, cull: bool
         lin = np.pad(lin, ((0, 0), (0, W_pad - W), (0, 0)))
     lin = np.ascontiguousarray(lin).reshape(-1)
     lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
-    prg = build_program("shade_wide.cl", _wide_defines(model, display_defines, lights, cull=cull))
+    lut_defines, lut = display_lut_args(display_defines, frame)
+    prg = build_program("shade_wide.cl", {**_wide_defines(model, display_defines, lights, cull=cull), **lut_defines})
     n_groups = H * W_pad // vw
     rgb8 = np.empty((H * W_pad, 3), np.uint8)
     mf = cl.mem_flags
@@ -229,7 +231,7 @@ def display_wide_cl(linear, frame, model, display_defines, lights, *, cull: bool
     get_kernel(prg, "display_wide_kernel")(
         q, *linear_launch(n_groups), cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=lin),
         np.int32(n_groups), cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=fr),
-        b := cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes))
+        b := cl.Buffer(ctx, mf.WRITE_ONLY, rgb8.nbytes), cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=lut))
     cl.enqueue_copy(q, rgb8, b)
     return rgb8.reshape(H, W_pad, 3)[:, :W]
 
@@ -264,6 +266,8 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     n_groups = n_pix // vw
     lights = np.ascontiguousarray(lights, np.float32).reshape(-1, 16)
     defines = _wide_defines(model, display_defines, lights, specialize=specialize, cull=cull)
+    lut_defines, lut = display_lut_args(display_defines, frame)
+    defines.update(lut_defines)
     keep = []  # host arrays the device uses in place (USE_HOST_PTR: no copies on a CPU device)
     if cull:
         mat2 = np.asarray(gb.material_id).reshape(H, W)
@@ -298,7 +302,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     get_kernel(prg, "shade_wide_kernel")(
         q, *linear_launch(n_groups), np.int32(n_groups), buf(pos), buf(nrm),
         buf(ids, np.int32), np.int32(W_pad), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
-        b_lists, b_counts, np.int32(mx), b_lin, b_rgb)
+        b_lists, b_counts, np.int32(mx), b_lin, b_rgb, buf(lut, np.uint32))
     # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
     for b, a in ((b_lin, lin), (b_rgb, rgb8)):
         view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)

@@ -182,6 +182,15 @@ class StressReport:
 
             L.append("")
             L += summary_lines(ie)
+        dl = self.approximations.get("display_lut")
+        if dl:
+            L.append("")
+            L.append("display tables (kernels/display_lut.h): looked-up bytes vs computed, on the device")
+            for r in dl:
+                what = "every float32 (2^32)" if "floats" not in r else f"{r['floats']} floats around the steps"
+                L.append(f"  {r['encoding']:5s} 1/gamma={r['inv_gamma']:.6g}: " + (
+                    f"{r['mismatches']} of {what} differ (band {r['band_ulps']} ulps)" if r["table"]
+                    else "no table (the kernels compute)"))
         L.append("")
         L.append("energy: max directional albedo E(mu) with F = 1, no diffuse (white furnace)")
         for name, rec in self.energy.items():
@@ -304,6 +313,10 @@ def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None 
     from ..ibl.stress import ibl_edges  # the split-sum table and prefilter at their edges
 
     approx["ibl_edges"] = ibl_edges(quick=quick)
+    report(0.97, "display tables")
+    from ..cl.display_lut import display_lut_checks  # looked-up display bytes = computed ones
+
+    approx["display_lut"] = display_lut_checks(quick=quick)
     report(1.0, "done")
     from ..cl.device import get_context
 
