@@ -292,8 +292,9 @@ def _culling_paths(report: BenchReport, quick: bool, repeat: int):
 def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     """Whole frames of `spheres`: the fused pass, the G-buffer path, NumPy, VTK's PBR render.
 
-    Paths are timed interleaved (one frame of each in turn, medians), so a
-    busy machine slows them alike.
+    Paths are timed interleaved (one frame of each in turn, medians), VTK's
+    render among them, so a busy machine slows them alike and the ratio to VTK
+    compares frames of the same rounds.
     """
     import pbrviz
     from .render.api import Renderer
@@ -307,7 +308,8 @@ def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     keep = Renderer()
     paths = {"fused": lambda: pbrviz.render(vscene, model=m, size=size),
              "renderer": lambda: keep.render(vscene, model=m, size=size, copy=False),
-             "gbuffer": lambda: pbrviz.render(vscene, model=m, size=size, path="gbuffer")}
+             "gbuffer": lambda: pbrviz.render(vscene, model=m, size=size, path="gbuffer"),
+             "vtk": lambda: render_vtk(vscene, size=(size, size), surface=False)}
     times = time_interleaved(paths, repeat=max(repeat, 7 if quick else 15))
     ref = pbrviz.render(vscene, model=m, size=size, backend="numpy")
     t_np = time_call(lambda: pbrviz.render(vscene, model=m, size=size, backend="numpy"), repeat=1, warmup=0)
@@ -324,9 +326,9 @@ def _frame_paths(report: BenchReport, quick: bool, repeat: int):
     report.add(f"frame spheres {size}^2: pbrviz opencl, G-buffer path", "frame", times["gbuffer"], err,
                "ray cast -> G-buffer -> shade + encode")
     report.add(f"frame spheres {size}^2: pbrviz numpy", "frame", t_np, 0.0)
-    t_vtk = time_call(lambda: render_vtk(vscene, size=(size, size), surface=False), repeat=max(2, repeat // 2))
+    t_vtk = times["vtk"]
     report.add(f"frame spheres {size}^2: VTK PBR (offscreen, llvmpipe)", "frame", t_vtk, None,
-               "plotter build + render + read back")
+               "plotter build + render + read back; timed in the same rounds as the OpenCL paths")
     report.ratios["opencl_vs_vtk_frame"] = t_vtk / times["fused"]
     report.ratios["gbuffer_path_vs_vtk_frame"] = t_vtk / times["gbuffer"]
     report.ratios["fused_vs_gbuffer_frame"] = times["gbuffer"] / times["fused"]

@@ -9,6 +9,7 @@ after minutes. The per-pixel figures are in :mod:`pbrviz.constants`.
 from __future__ import annotations
 
 import os
+import time
 
 __all__ = ["available_bytes", "check_memory", "MemoryLimitError"]
 
@@ -45,6 +46,9 @@ def _gib(n: float) -> str:
     return f"{n / 2**30:.1f} GiB" if n >= 2**30 else f"{n / 2**20:.0f} MiB"
 
 
+_last_reading = (0.0, None, None)   # (monotonic time, available bytes, the function that read it)
+
+
 def check_memory(nbytes: float, what: str, *, hint: str = "") -> None:
     """Raise :class:`MemoryLimitError` when ``nbytes`` exceeds :func:`available_bytes`.
 
@@ -56,7 +60,14 @@ def check_memory(nbytes: float, what: str, *, hint: str = "") -> None:
     ...
     pbrviz.memory.MemoryLimitError: render 10^9 x 10^9 needs about ... of memory, more than the ... available on this machine
     """
-    avail = available_bytes()
+    global _last_reading
+    now = time.monotonic()
+    t, avail, reader = _last_reading
+    # a frame loop asks for a few MiB against GiBs: /proc/meminfo read again once a
+    # second (0.15 ms a read), or at once for a request above a quarter of the last reading
+    if reader is not available_bytes or now - t > 1.0 or avail is None or nbytes > avail / 4:
+        avail = available_bytes()
+        _last_reading = (now, avail, available_bytes)
     if avail is not None and nbytes > avail:
         raise MemoryLimitError(f"{what} needs about {_gib(nbytes)} of memory, more than the "
                                f"{_gib(avail)} available on this machine{hint}")

@@ -69,3 +69,44 @@ def test_every_launch_has_a_fixed_local_size():
     assert not offenders, offenders
     # the pattern does find a driver-chosen launch (microbench keeps them on purpose)
     assert driver_choice.search((root / "microbench.py").read_text())
+
+
+def test_enqueue_kept_sets_what_changed_and_only_that():
+    # expected: out = a * x + y element-wise, for whatever a, x, y the last launch named
+    import pyopencl as cl
+
+    from pbrviz.cl.device import get_context, get_queue
+    from pbrviz.cl.program import enqueue_kept, get_kernel, linear_launch
+
+    src = ("__kernel void axpy(float a, global const float* x, global const float* y, global float* out)"
+           "{ int i = get_global_id(0); out[i] = a * x[i] + y[i]; }")
+    k = get_kernel(build_program(src, from_text=True), "axpy")
+    ctx, q = get_context(), get_queue()
+    mf = cl.mem_flags
+    n = 64
+    xs = [np.arange(n, dtype=np.float32), np.full(n, 2.0, np.float32)]
+    bx = [cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=v) for v in xs]
+    y = np.ones(n, np.float32)
+    by = cl.Buffer(ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=y)
+    out = np.empty(n, np.float32)
+    bo = cl.Buffer(ctx, mf.WRITE_ONLY, out.nbytes)
+    set_calls = []
+    orig = cl.Kernel.set_arg
+
+    def spy(self, i, v):
+        set_calls.append(i)
+        return orig(self, i, v)
+
+    cl.Kernel.set_arg = spy
+    try:
+        # (a, which x, the arguments set then): the first launch sets all of them (set_args)
+        for a, xi, want in ((2.0, 0, None), (2.0, 0, []), (3.0, 0, [0]), (3.0, 1, [1]),
+                            (float("nan"), 1, [0]), (float("nan"), 1, [])):   # NaN: the same bytes
+            set_calls.clear()
+            enqueue_kept(k, q, *linear_launch(n), (np.float32(a), bx[xi], by, bo))
+            cl.enqueue_copy(q, out, bo)
+            np.testing.assert_array_equal(out, np.float32(a) * xs[xi] + y)
+            if want is not None:
+                assert set_calls == want, (a, xi)
+    finally:
+        cl.Kernel.set_arg = orig

@@ -21,7 +21,7 @@ import numpy as np
 
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
-from .program import LOCAL_2D, build_program, get_kernel, grid_launch, inline_builtins
+from .program import LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
@@ -103,6 +103,7 @@ class FrameKernel:
         self._tiles: OrderedDict = OrderedDict()
         self._max = max_cached
         self.frames = 0
+        self._dummies = None
 
     # ---- caches ---------------------------------------------------------------
     def _buf(self, a, dtype):
@@ -123,11 +124,17 @@ class FrameKernel:
             self._small.move_to_end(key)
         return b
 
+    def _dummy(self, dtype):
+        """A 4-element zero buffer for an argument the frame does not read (one per dtype)."""
+        if self._dummies is None:
+            self._dummies = {d: self._buf(np.zeros(4, d), d) for d in (np.float32, np.int32)}
+        return self._dummies[dtype]
+
     def _cull_table(self, lights, cull: bool):
         """The culled pass's light columns (kernels/tiles.cl cull_light_table, made on
         the device once per light table) and their padded count; a dummy when not culling."""
         if not cull:
-            return self._buf(np.zeros(4, np.float32), np.float32), np.int32(16)
+            return self._dummy(np.float32), np.int32(16)
         from .shade import cull_table_cl
 
         key = ("cull", lights.tobytes())
@@ -212,8 +219,7 @@ class FrameKernel:
         """frame_kernel's ibl_* arguments (placeholders when the frame has no environment);
         the maps go in their cell layout (:func:`bilinear_cells`)."""
         i32 = np.int32
-        z = self._buf(np.zeros(4, np.float32), np.float32)
-        zi = self._buf(np.zeros(4, np.int32), np.int32)
+        z, zi = self._dummy(np.float32), self._dummy(np.int32)
         if env.get("light"):
             T, irr = env["brdf_table"], env["irradiance"]
             lv, li = self._cells(env["levels"], env["level_info"])
@@ -239,7 +245,7 @@ class FrameKernel:
     # ---- a frame --------------------------------------------------------------
     def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
                copy: bool = True, extra_defines: dict | None = None, rgba: bool = False,
-               environment: dict | None = None):
+               environment: dict | None = None, basis=None):
         """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
 
         ``rgba=True``: the kernel writes one RGBA8 stream (kernels/frame_out.h;
@@ -257,6 +263,7 @@ class FrameKernel:
 
         ``copy=False`` returns views of the persistent output arrays, valid
         until the next frame of the same size (what an interactive loop wants).
+        ``basis``: ``camera.basis()`` when the caller has it.
         """
         import pyopencl as cl
         from pyopencl import cltypes
@@ -294,7 +301,7 @@ class FrameKernel:
         defines.update(extra_defines or {})
         kern = get_kernel(build_program("frame.cl", defines), "frame_kernel")
 
-        fwd, right, up = camera.basis()
+        fwd, right, up = camera.basis() if basis is None else basis
         parallel = bool(camera.parallel_projection)
         scale = float(camera.parallel_scale) if parallel else math.tan(math.radians(camera.view_angle) / 2.0)
         cam_d = np.concatenate([np.asarray(camera.position, np.float64).reshape(3), fwd, right, up,
@@ -307,27 +314,29 @@ class FrameKernel:
         if tiles is not None:
             t_list, t_count, t_max, t_x = tiles
         else:
-            t_list, t_count, t_max, t_x = np.zeros(1, np.int32), np.zeros(1, np.int32), 1, 1
+            t_list = t_count = None
+            t_max, t_x = 1, 1
         if geo.mesh is not None:
             nodes, tris, tri_n, tri_m = _mesh_buffers(cl, ctx, geo.mesh)  # uploaded once per mesh
         else:
-            nodes = tris = tri_n = self._buf(np.zeros(4), np.float32)
-            tri_m = self._buf(np.zeros(4), np.int32)
+            nodes = tris = tri_n = self._dummy(np.float32)
+            tri_m = self._dummy(np.int32)
         rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height, rgba)
         i32 = np.int32
-        kern(q, *launch,
+        enqueue_kept(kern, q, *launch, (
              f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
              i32(width), i32(height), i32(groups_x),
              i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),
              i32(len(geo.planes)), self._buf(geo.planes, np.float32), self._buf(geo.plane_material, np.int32),
              nodes, tris, tri_n, tri_m,
              self._buf(cam_d, np.float64 if fp64 else np.float32),
-             self._buf(t_list, np.int32), self._buf(t_count, np.int32), i32(t_max), i32(t_x),
+             *((self._buf(t_list, np.int32), self._buf(t_count, np.int32)) if t_list is not None
+               else (self._dummy(np.int32),) * 2), i32(t_max), i32(t_x),
              self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
              self._buf(table, np.float32),
-             self._buf(np.zeros(1, np.int32), np.int32), self._buf(np.zeros(1, np.int32), np.int32), i32(1),
+             self._dummy(np.int32), self._dummy(np.int32), i32(1),
              *self._cull_table(lights, defines.get("FRAME_CULL") == "1"),
-             b_rgb, b_mask, *self._environment_args(env), self._buf(lut, np.uint32))
+             b_rgb, b_mask, *self._environment_args(env), self._buf(lut, np.uint32)))
         # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
         for b, a in ((b_rgb, rgb), (b_mask, mask)):
             view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)

@@ -115,7 +115,7 @@ def kernel_times(fn, *, repeat: int = 5) -> dict[str, float]:
 
     import pyopencl as cl
 
-    from . import device
+    from . import device, program
 
     get_context()
     old_q = device._state["queue"]
@@ -128,8 +128,12 @@ def kernel_times(fn, *, repeat: int = 5) -> dict[str, float]:
         events.append((self.function_name, ev))
         return ev
 
+    def observe(kernel, ev):  # launches through program.enqueue_kept
+        events.append((kernel.function_name, ev))
+
     device._state["queue"] = q
     cl.Kernel.__call__ = call
+    program.launch_observers.append(observe)
     per: dict[str, list] = {}
     try:
         fn()
@@ -148,5 +152,6 @@ def kernel_times(fn, *, repeat: int = 5) -> dict[str, float]:
                 per.setdefault(name, []).append(t)
     finally:
         cl.Kernel.__call__ = orig
+        program.launch_observers.remove(observe)
         device._state["queue"] = old_q
     return {k: statistics.median(v) for k, v in per.items()}

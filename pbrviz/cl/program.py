@@ -193,6 +193,47 @@ def get_kernel(program, name: str):
     return k
 
 
+def _same_arg(a, b) -> bool:
+    """Whether kernel argument ``a`` is what ``b`` was: the same buffer object, or a
+    NumPy scalar of the same type and bytes (bytes: a NaN equals itself)."""
+    if a is b:
+        return True
+    return isinstance(a, np.generic) and type(a) is type(b) and a.tobytes() == b.tobytes()
+
+
+def enqueue_kept(kernel, queue, global_size, local_size, args):
+    """``kernel(queue, global_size, local_size, *args)``, setting only the arguments
+    that changed since this kernel object's last launch through here.
+
+    A kernel keeps its arguments between launches (OpenCL), and PyOpenCL's call
+    sets every one of them each time: 0.35 ms for the fused frame's 55, a frame
+    that moves nothing. A kernel launched here must not be launched any other
+    way (its kept arguments would be stale); launches hold one lock, so two
+    threads cannot set each other's arguments between set and enqueue.
+    Returns the launch's event.
+    """
+    import pyopencl as cl
+
+    with _lock:
+        last = _kept_args.get(id(kernel))
+        if last is None or last[0] is not kernel or len(last[1]) != len(args):
+            kernel.set_args(*args)
+        else:
+            for i, (a, b) in enumerate(zip(args, last[1])):
+                if not _same_arg(a, b):
+                    kernel.set_arg(i, a)
+        _kept_args[id(kernel)] = (kernel, tuple(args))
+        ev = cl.enqueue_nd_range_kernel(queue, kernel, global_size, local_size)
+    for observe in launch_observers:
+        observe(kernel, ev)
+    return ev
+
+
+_kept_args: dict = {}
+#: callables (kernel, event) told of each enqueue_kept launch (microbench.kernel_times)
+launch_observers: list = []
+
+
 _ARG = {"float": ("global const float* a{i}", "float x{i} = a{i}[i];"),
         "float3": ("global const float* a{i}", "float3 x{i} = vload3(i, a{i});")}
 

@@ -1,4 +1,8 @@
-"""``pbrviz.render``: visibility, then shading, then display, on one backend."""
+"""``pbrviz.render``: visibility, then shading, then display, on one backend.
+
+Length: the render API in one place -- RenderResult, the scene argument's check,
+Renderer's per-frame memos beside the fused / G-buffer path choice they feed.
+"""
 
 from __future__ import annotations
 
@@ -223,12 +227,15 @@ class Renderer:
         self._frame_kernel = None
         self._lights_memo = None
         self._geometry_memo = None
+        self._table_memo = (None, None, None)
         self._tables: dict = {}
         self._environments: dict = {}
 
     def _material_table(self, scene, m):
         from ..models import material_table
 
+        if self._table_memo[0] is scene and self._table_memo[1] is m:  # unchanged (scene_argument)
+            return self._table_memo[2]
         mats = [scene.materials[n] for n in scene.material_names()]
         try:
             key = (m, tuple(mats))            # frozen dataclasses: hashable, equal by value
@@ -241,6 +248,7 @@ class Renderer:
             if len(self._tables) > 64:
                 self._tables.clear()
             self._tables[key] = t
+        self._table_memo = (scene, m, t)
         return t
 
     def _light_table(self, scene):
@@ -346,7 +354,8 @@ class Renderer:
         # scene_argument hands out the same checked copy only while the scene is unchanged:
         # its geometry (0.7 ms a frame for spheres) and light table are kept with it
         if self._geometry_memo is None or self._geometry_memo[0] is not scene:
-            self._geometry_memo = (scene, scene_geometry(scene))
+            with np.errstate(invalid="ignore", divide="ignore"):  # checked in _render_fused
+                self._geometry_memo = (scene, scene_geometry(scene), scene.camera.basis())
         geo = self._geometry_memo[1]
         return fused_unsupported(geo, scene), geo
 
@@ -381,15 +390,15 @@ class Renderer:
         if self._frame_kernel is None:
             self._frame_kernel = FrameKernel()
         w, h = wh
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fwd, right, _ = scene.camera.basis()
+        basis = self._geometry_memo[2]        # _fused_check's, of this scene
+        fwd, right, _ = basis
         if not (np.all(np.isfinite(fwd)) and np.all(np.isfinite(right))):
             raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
                              "be parallel to the view direction")
         img, mask = self._frame_kernel.render(
             geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
             frame=frame_constants(scene, scene.camera.position), model=m,
-            display_defines=display_defines(scene), copy=copy, rgba=rgba, environment=environment)
+            display_defines=display_defines(scene), copy=copy, rgba=rgba, environment=environment, basis=basis)
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
