@@ -253,6 +253,11 @@ BUILTIN_DISPLAYS = (("gamma", 1 / 2.2), ("srgb", 1 / 2.2))
 
 def display_lut_checks(*, quick: bool = False, progress=None) -> list[dict]:
     """``pbrviz stress``'s check of the display tables: every float32 (2^32) for each
-    built-in display choice (~10 s each), or around every threshold when ``quick``."""
-    return [check_thresholds(e, g) if quick else check_exhaustive(e, g, progress=progress)
-            for e, g in BUILTIN_DISPLAYS]
+    built-in display choice (~20 s each), or around every threshold when ``quick``.
+    ``progress(fraction)`` is told as the exhaustive checks advance."""
+    out = []
+    for i, (e, g) in enumerate(BUILTIN_DISPLAYS):
+        tell = None if progress is None else (
+            lambda done, i=i: progress((i + done / 2**32) / len(BUILTIN_DISPLAYS)))
+        out.append(check_thresholds(e, g) if quick else check_exhaustive(e, g, progress=tell))
+    return out

@@ -188,7 +188,8 @@ class StressReport:
             L.append("display tables (kernels/display_lut.h): looked-up bytes vs computed, on the device")
             for r in dl:
                 what = "every float32 (2^32)" if "floats" not in r else f"{r['floats']} floats around the steps"
-                L.append(f"  {r['encoding']:5s} 1/gamma={r['inv_gamma']:.6g}: " + (
+                choice = "srgb" if r["encoding"] == "srgb" else f"gamma, 1/gamma={r['inv_gamma']:.6g}"
+                L.append(f"  {choice}: " + (
                     f"{r['mismatches']} of {what} differ (band {r['band_ulps']} ulps)" if r["table"]
                     else "no table (the kernels compute)"))
         L.append("")
@@ -316,7 +317,8 @@ def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None 
     report(0.97, "display tables")
     from ..cl.display_lut import display_lut_checks  # looked-up display bytes = computed ones
 
-    approx["display_lut"] = display_lut_checks(quick=quick)
+    approx["display_lut"] = display_lut_checks(quick=quick, progress=lambda f: report(0.97 + 0.03 * f,
+                                                                                     "display tables"))
     report(1.0, "done")
     from ..cl.device import get_context
 
