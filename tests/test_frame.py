@@ -121,7 +121,8 @@ def test_renderer_draws_changed_lights_and_objects():
 
 
 @needs_fused
-def test_copied_frames_are_the_callers_and_dropped_ones_are_reused():
+@pytest.mark.parametrize("size", [(64, 48), (61, 48)])   # the kernel's arrays handed out; a cropped copy
+def test_copied_frames_are_the_callers_and_dropped_ones_are_reused(size):
     """copy=True hands out arrays the caller owns: results held at once keep their own
     pixels (expected: the G-buffer path's render of each scene); the memory of a result
     nothing refers to any more (no result, no view) is reused by a later frame."""
@@ -129,7 +130,6 @@ def test_copied_frames_are_the_callers_and_dropped_ones_are_reused():
 
     r = Renderer()
     scene = load_scene("spheres")
-    size = (64, 48)
     name = scene.material_names()[0]
     held, refs = [], []
     for rough in (0.1, 0.5, 0.9):
@@ -148,6 +148,12 @@ def test_copied_frames_are_the_callers_and_dropped_ones_are_reused():
     assert np.array_equal(new.image, refs[2].image)
     assert np.array_equal(held[0].image, refs[1].image) and np.array_equal(view, refs[1].image[10:20])
     assert np.array_equal(held[1].image, refs[2].image)
+    # a result's mask alone keeps its frame's arrays from reuse (new and view hold the others)
+    kept_mask = held[1].mask
+    del held[1], h                                    # (h: the loop's name for it above)
+    for _ in range(3):
+        other = r.render(scene, size=size)
+        assert not np.shares_memory(other.mask, kept_mask) and not np.shares_memory(other.image, view)
 
 
 def _mixed_packets(scene, w, h, width=16) -> int:

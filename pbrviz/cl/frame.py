@@ -6,8 +6,9 @@ zero-copy on a CPU device, so a frame neither allocates nor page-faults),
 the small per-scene tables as device buffers keyed by their bytes, the
 per-tile sphere lists keyed by geometry, camera and size, and the kernel
 objects keyed by their defines (a dict hit per frame, no source hashing),
-and the arrays ``copy=True`` frames were copied into, reused once nothing
-refers to them (a fresh array page-faults as the copy first touches it).
+and the output arrays ``copy=True`` frames handed out (the kernel wrote them,
+the result owns them: no copy), reused once nothing refers to them (a fresh
+array page-faults as the kernel first touches it).
 Launches use a fixed local size over a padded global size, so a new image
 size never recompiles the kernel and never drops to local size 1.
 """
@@ -30,6 +31,17 @@ __all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "bilinear_cells", 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
 #: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
 LOCAL_SIZE = LOCAL_2D
+
+
+def _new_outputs(width_pad: int, height: int, rgba: bool) -> list:
+    """[rgb (H, width_pad, 3 or 4) uint8, mask, their USE_HOST_PTR device buffers]: the
+    device writes the host arrays in place (zero-copy on a CPU device)."""
+    import pyopencl as cl
+
+    rgb = np.zeros((height, width_pad, 4 if rgba else 3), np.uint8)
+    mask = np.zeros(4 if rgba else (height, width_pad), np.uint8)
+    f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
+    return [rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask)]
 
 
 def cull_lights(lights) -> bool:
@@ -99,6 +111,7 @@ class FrameKernel:
     def __init__(self, *, max_cached: int = 64):
         self._outputs: dict = {}
         self._copies: OrderedDict = OrderedDict()   # (shape, dtype) -> arrays handed out by copy=True
+        self._handed: OrderedDict = OrderedDict()   # size -> output sets handed out by copy=True
         self._small: OrderedDict = OrderedDict()
         self._tiles: OrderedDict = OrderedDict()
         self._max = max_cached
@@ -171,14 +184,33 @@ class FrameKernel:
         key = (id(get_context()), width_pad, height, bool(rgba))
         got = self._outputs.get(key)
         if got is None:
-            rgb = np.zeros((height, width_pad, 4 if rgba else 3), np.uint8)
-            mask = np.zeros(4 if rgba else (height, width_pad), np.uint8)
-            f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
-            got = (rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask))
+            got = tuple(_new_outputs(width_pad, height, rgba))
             self._outputs[key] = got
             if len(self._outputs) > 8:  # an interactive session sees a few sizes
                 self._outputs.pop(next(iter(self._outputs)))
         return got
+
+    def _handoff(self, width_pad: int, height: int, rgba: bool):
+        """Output arrays a ``copy=True`` frame hands out as they are (no copy): one of
+        this size that nothing refers to any more (no result, no view: only this pool
+        and its device buffer do), else new ones (pooled up to 4 a size). A copy cost
+        1-2 ms of a 1024^2 frame; a frame loop that drops its results reuses two or three."""
+        import sys
+
+        key = (id(get_context()), width_pad, height, bool(rgba))
+        pool = self._handed.setdefault(key, [])
+        self._handed.move_to_end(key)
+        for e in pool:
+            if sys.getrefcount(e[0]) == e[4] and sys.getrefcount(e[1]) == e[5]:
+                return e[:4]
+        entry = _new_outputs(width_pad, height, rgba)
+        # the references a free entry's arrays have: this list, their buffers', getrefcount's
+        entry += [sys.getrefcount(entry[0]), sys.getrefcount(entry[1])]
+        if len(pool) < 4:
+            pool.append(entry)
+        while len(self._handed) > 8:                # a few sizes at a time
+            self._handed.popitem(last=False)
+        return entry[:4]
 
     def _sphere_tiles(self, spheres, camera, width, height):
         cam = (tuple(np.asarray(camera.position, float).ravel()), tuple(np.asarray(camera.focal_point, float).ravel()),
@@ -321,7 +353,8 @@ class FrameKernel:
         else:
             nodes = tris = tri_n = self._dummy(np.float32)
             tri_m = self._dummy(np.int32)
-        rgb, mask, b_rgb, b_mask = self.outputs(groups_x * vw, height, rgba)
+        handoff = copy and groups_x * vw == width     # no row padding to crop: hand the arrays out
+        rgb, mask, b_rgb, b_mask = (self._handoff if handoff else self.outputs)(groups_x * vw, height, rgba)
         i32 = np.int32
         enqueue_kept(kern, q, *launch, (
              f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
@@ -345,6 +378,8 @@ class FrameKernel:
             view.base.release(q)
         q.finish()
         self.frames += 1
+        if handoff:
+            return rgb, (rgb[..., 3] != 0 if rgba else mask.view(bool))
         if rgba:
             img = rgb[:, :width]
             if copy or groups_x * vw != width:
