@@ -94,3 +94,27 @@ def test_frames_same_bytes_with_and_without_tables(monkeypatch, name, model, dis
     b = pbrviz.render(scene, **kw)
     assert a.path == b.path
     assert np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask)
+
+
+def test_tables_kept_on_disk(monkeypatch, tmp_path):
+    # expected: the table read back is the one made; a damaged file is made again
+    monkeypatch.setenv("PBRVIZ_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(dl, "_tables", {})
+    made = dl.display_lut("gamma", 1 / 1.8)
+    files = list((tmp_path / "display").glob("lut-*.npy"))
+    assert len(files) == 1 and np.array_equal(np.load(files[0]), made)
+    calls = []
+    monkeypatch.setattr(dl, "_build", lambda *a: calls.append(a) or made)
+    monkeypatch.setattr(dl, "_tables", {})
+    assert np.array_equal(dl.display_lut("gamma", 1 / 1.8), made) and calls == []   # read, not made
+    files[0].write_bytes(b"not an array")
+    monkeypatch.setattr(dl, "_tables", {})
+    assert np.array_equal(dl.display_lut("gamma", 1 / 1.8), made) and len(calls) == 1
+    assert np.array_equal(np.load(files[0]), made)
+    # no table for the choice: stored as such, read back as None
+    monkeypatch.setattr(dl, "_build", lambda *a: None)
+    monkeypatch.setattr(dl, "_tables", {})
+    assert dl.display_lut("gamma", 10.0) is None
+    monkeypatch.setattr(dl, "_build", lambda *a: 1 / 0)
+    monkeypatch.setattr(dl, "_tables", {})
+    assert dl.display_lut("gamma", 10.0) is None

@@ -137,8 +137,45 @@ def display_lut(encoding: str, inv_gamma: float) -> np.ndarray | None:
     g = float(np.float32(inv_gamma))
     key = (id(get_context()), wide_width(), inline_builtins(), encoding, g if encoding == "gamma" else 0.0)
     if key not in _tables:
-        _tables[key] = _build(encoding, g)
+        _tables[key] = _stored(encoding, g)
     return _tables[key]
+
+
+def _stored(encoding: str, inv_gamma: float) -> np.ndarray | None:
+    """_build's table, kept on disk (``$PBRVIZ_CACHE_DIR/display``): a fresh process
+    reads it (1 ms) instead of loading the program and making it (~0.1 s of a first
+    frame). The key covers what the bytes depend on: the device and its driver
+    version, the program text with its includes, its build options and the choice."""
+    import hashlib
+
+    from ..atomic import write_atomic
+    from ..kernel_source import read_source
+    from .program import _options, cache_dir
+    from .shade import wide_width
+
+    dev = get_context().devices[0]
+    defines = {"PBRVIZ_WIDTH": str(wide_width()), "ENCODING": "ENCODING_SRGB" if encoding == "srgb" else
+               "ENCODING_GAMMA"}
+    h = hashlib.sha256()
+    for part in (_FORMAT, dev.name, dev.platform.version, dev.driver_version, read_source("display_lut.cl"),
+                 " ".join(_options(defines, ())), encoding, np.float32(inv_gamma).tobytes().hex(), WINDOW_ULPS):
+        h.update(f"{part}\n".encode())
+    path = cache_dir().parent / "display" / f"lut-{h.hexdigest()[:24]}.npy"
+    try:
+        got = np.load(path)
+        return got if got.size else None                 # stored empty: no table
+    except (OSError, ValueError):                        # none yet, or damaged: made again
+        pass
+    lut = _build(encoding, inv_gamma)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_atomic(path, lambda tmp: np.save(tmp, np.zeros(0, np.uint32) if lut is None else lut), now=True)
+    except OSError:                                      # a read-only cache costs the next process time
+        pass
+    return lut
+
+
+_FORMAT = "display-lut 1"
 
 
 def _build(encoding: str, inv_gamma: float) -> np.ndarray | None:
