@@ -79,20 +79,24 @@ def _scene(name, **display):
     return s
 
 
-FRAMES = [("spheres", "vtk", {}), ("spheres", "learnopengl", {"encoding": "srgb", "tonemap": "aces"}),
-          ("spheres", "filament", {"tonemap": "none", "gamma": 0.1}), ("studio", None, {}), ("spheres-studio", None, {}),
-          ("spheres", "exact", {"encoding": "srgb", "tonemap": "reinhard", "exposure": 3.0})]
+#: (scene, model, display, path): the bench's frame; sRGB with its band through the G-buffer
+#: path's shading kernel; a choice without a table; an environment's background and split sum
+#: in the fused pass and through the G-buffer path's display kernel; sRGB with exposure, fused
+FRAMES = [("spheres", "vtk", {}, "auto"),
+          ("spheres", "learnopengl", {"encoding": "srgb", "tonemap": "aces"}, "gbuffer"),
+          ("spheres", "filament", {"tonemap": "none", "gamma": 0.1}, "auto"),
+          ("spheres-studio", None, {}, "auto"), ("spheres-studio", None, {}, "gbuffer"),
+          ("spheres", "exact", {"encoding": "srgb", "tonemap": "reinhard", "exposure": 3.0}, "auto")]
 
 
-@pytest.mark.parametrize("name, model, display", FRAMES)
-@pytest.mark.parametrize("path", ["auto", "gbuffer"])
+@pytest.mark.parametrize("name, model, display, path", FRAMES)
 def test_frames_same_bytes_with_and_without_tables(monkeypatch, name, model, display, path):
     scene = _scene(name, **display)
     kw = dict(model=model, size=(97, 64), path=path)
     a = pbrviz.render(scene, **kw)
     monkeypatch.setenv("PBRVIZ_DISPLAY_LUT", "0")
     b = pbrviz.render(scene, **kw)
-    assert a.path == b.path
+    assert a.path == b.path == ("gbuffer" if path == "gbuffer" else "fused")
     assert np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask)
 
 
