@@ -411,6 +411,32 @@ def test_panes_are_the_librarys_renders():
     assert np.array_equal(ctl.image("vtk"), vtk)
 
 
+def test_sphere_panes_shade_a_float32_gbuffer_to_the_same_bytes():
+    """The OpenCL sphere panes are shaded from the G-buffer rounded to float32 once
+    (PaneCache.shading_gbuffer): the bytes of shading the float64 G-buffer itself (which
+    the OpenCL kernels round to float32 on every call); numpy shading keeps float64."""
+    from pbrviz import model as get_model
+    from pbrviz.render.shading import shade
+
+    ctl = Controller(ExplorerState(roughness=0.45, theta=30.0, phi=60.0), pane_size=96)
+    ctl.refresh()
+    scene = ctl.scene()
+    gb = ctl.cache.gbuffer(scene)
+    g32 = ctl.cache.shading_gbuffer(scene, "opencl")
+    assert g32 is ctl.cache.shading_gbuffer(scene, "opencl")      # rounded once
+    assert ctl.cache.shading_gbuffer(scene, "numpy") is gb
+    assert g32.position.dtype == g32.normal.dtype == np.float32 and g32.material_id.dtype == np.int32
+    np.testing.assert_array_equal(g32.position, gb.position.astype(np.float32))
+    np.testing.assert_array_equal(g32.normal, gb.normal.astype(np.float32))
+    assert not g32.position.flags.writeable and gb.position.dtype == np.float64
+    for name, m in (("pbr", ctl.state.brdf_model()), ("phong", get_model("phong"))):
+        lin64, rgb64 = shade(gb, scene, m, backend="opencl")
+        lin32, rgb32 = shade(g32, scene, m, backend="opencl")
+        np.testing.assert_array_equal(lin32, lin64)
+        np.testing.assert_array_equal(rgb32, rgb64)
+        np.testing.assert_array_equal(ctl.image(name), rgb64)
+
+
 def test_model_options_become_settings_by_themselves():
     """A BRDFModel choice field listed as a model option gets a validated setting that redraws
     the lobe and pbrviz panes (here the F field stands in for multiscatter)."""

@@ -59,6 +59,7 @@ class LobePane:
 
 
 _GBUFFERS: dict = {}   # pane size -> G-buffer: the camera and the sphere never change
+_GBUFFERS32: dict = {}  # pane size -> the same G-buffer as the OpenCL shading kernels read it
 
 
 class PaneCache:
@@ -81,6 +82,32 @@ class PaneCache:
             gb = _GBUFFERS[self.size] = gbuffer(scene, backend="numpy", width=self.size,
                                                 height=self.size)
         return gb
+
+    def shading_gbuffer(self, scene, backend: str = "opencl"):
+        """The G-buffer handed to :func:`pbrviz.render.shading.shade`.
+
+        For OpenCL, :meth:`gbuffer` with its positions and normals rounded to
+        float32 once (the kernels read float32: ``shade_wide_cl`` would round
+        the same float64 arrays to the same values on every call, ~2.4 ms per
+        512² pane); the shaded pixels are the same bytes. For the numpy
+        backend (float64 shading), :meth:`gbuffer` itself.
+        """
+        gb = self.gbuffer(scene)
+        if backend != "opencl":
+            return gb
+        g32 = _GBUFFERS32.get(self.size)
+        if g32 is None:
+            import dataclasses
+
+            def rounded(a, dtype):
+                a = np.ascontiguousarray(a, dtype=dtype)
+                a.flags.writeable = False
+                return a
+
+            g32 = _GBUFFERS32[self.size] = dataclasses.replace(
+                gb, position=rounded(gb.position, np.float32), normal=rounded(gb.normal, np.float32),
+                material_id=rounded(gb.material_id, np.int32))
+        return g32
 
     def interior(self, scene) -> np.ndarray:
         """Sphere pixels whose four neighbours are sphere pixels too (no silhouette).
@@ -126,7 +153,7 @@ def _shaded(ctl, name) -> ImagePane:
     gb = ctl.cache.gbuffer(scene)
     m = s.brdf_model() if name == "pbr" else get_model("phong")
     t0 = time.perf_counter()
-    lin, rgb8 = shade(gb, scene, m, backend=ctl.backend)
+    lin, rgb8 = shade(ctl.cache.shading_gbuffer(scene, ctl.backend), scene, m, backend=ctl.backend)
     env_note = []
     if name == "pbr" and scene.environment is not None:
         if m.kind == "microfacet":   # precomputed maps and tables are cached on disk
