@@ -73,11 +73,13 @@ def normalize_directions(a) -> np.ndarray:
            [0.6, 0. , 0.8]])
     """
     a = np.asarray(a, dtype=np.float64)
+    unit = np.abs(np.linalg.norm(a, axis=-1, keepdims=True) - 1.0) <= 1e-6
+    if unit.all():    # every row is kept as it is (a lobe grid's directions): no scaling
+        return a.copy()
     m = np.max(np.abs(a), axis=-1, keepdims=True)
     b = np.divide(a, m, out=np.zeros_like(a), where=m > 0)
     n = np.linalg.norm(b, axis=-1, keepdims=True)
     out = np.divide(b, n, out=np.zeros_like(b), where=n > 0)
-    unit = np.abs(np.linalg.norm(a, axis=-1, keepdims=True) - 1.0) <= 1e-6
     return np.where(unit, a, out)
 
 

@@ -123,3 +123,27 @@ def test_nonfinite_directions_are_refused():
             pbrviz.eval_brdf("exact", pbrviz.Material(), [[bad, 0, 1]], [[0, 0, 1]])
     with pytest.raises(ValueError, match=r"wo must have shape \(N, 3\)"):
         pbrviz.eval_brdf("exact", pbrviz.Material(), [[0, 0, 1]], [[0, 1]])
+
+
+def test_normalize_directions_keeps_unit_rows_and_scales_the_others():
+    """normalize_directions' rule: rows of unit length to 1e-6 come back bit for bit (a float32
+    kernel and its float64 twin then see the same inputs), in a new array, whether every row
+    is unit (a lobe grid: rows from sin/cos) or only some; other rows are scaled by the
+    largest component, then by the length (the docstring's 3e-200 row gives 0.6, 0, 0.8
+    exactly: 3/5 and 4/5 rounded); zero rows stay zero."""
+    from pbrviz.evaluate import normalize_directions
+    from pbrviz.lobes import lobe_directions
+
+    grid = lobe_directions(np.linspace(0.0, np.pi / 2, 31), np.linspace(0.0, 2 * np.pi, 60,
+                                                                          endpoint=False))
+    for unit in (grid, grid + 1e-7 * (grid == 1.0), np.array([[0.0, 0.0, 1.0]]), np.zeros((0, 3))):
+        out = normalize_directions(unit)
+        assert out is not unit and not np.shares_memory(out, unit)
+        assert out.shape == unit.shape and out.dtype == np.float64
+        np.testing.assert_array_equal(out, unit)
+    mixed = np.concatenate([grid[:5], [[0.0, 0.0, 2.0], [0.0, 0.0, 0.0], [3e-200, 0.0, 4e-200],
+                                       [1e200, 0.0, 0.0]]])
+    out = normalize_directions(mixed)
+    np.testing.assert_array_equal(out[:5], grid[:5])
+    np.testing.assert_array_equal(out[5:], [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [0.6, 0.0, 0.8],
+                                            [1.0, 0.0, 0.0]])
