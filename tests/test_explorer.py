@@ -183,6 +183,23 @@ def test_extreme_settings_stay_finite(app, values):
         assert app.images[name].dtype == np.uint8
 
 
+def test_lobe_normals_are_the_normals_filters(app):
+    """The shown lobe's point normals are what PyVista's compute_normals (vtkPolyDataNormals,
+    splitting, consistency and orientation off) gives the lobe mesh, bit for bit, for lobes of
+    several grid sizes; the controller's mesh itself gets no normals."""
+    for key, value in (("roughness", 0.05), ("term", "D"), ("theta", 80.0), ("roughness", 0.9)):
+        app.set(key, value)
+        mesh = app.ctl.results["lobe"].mesh
+        ref = mesh.compute_normals(cell_normals=False, split_vertices=False,
+                                   consistent_normals=False, auto_orient_normals=False)
+        shown = app.lobe_mesh.point_data
+        assert shown.GetNormals().GetName() == "Normals" and "Normals" not in mesh.point_data
+        np.testing.assert_array_equal(shown["Normals"], ref.point_data["Normals"])
+        assert shown["Normals"].dtype == ref.point_data["Normals"].dtype == np.float32
+        assert list(shown.keys()) == list(ref.point_data.keys())
+        np.testing.assert_array_equal(app.lobe_mesh.points, ref.points)
+
+
 def test_pick_reads_the_lobe_value(app):
     from pbrviz.lobes import lobe_values, mirror_direction
 

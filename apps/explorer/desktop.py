@@ -96,7 +96,6 @@ class Explorer:
         self.lobe_mesh = None
         self.lobe_actor = None
         self._arrows_wi = None            # the incident direction the arrows show
-        self._normals_filter = None
         self._timer_running = False
         self._shown = False
         self._closed = False
@@ -501,28 +500,22 @@ class Explorer:
         return out
 
     def _lobe_normals(self, mesh):
-        """``mesh`` with point normals: ``compute_normals(cell_normals=False,
-        split_vertices=False, consistent_normals=False, auto_orient_normals=False)``,
-        through one vtkPolyDataNormals kept for the window (PyVista's wrapper
-        builds and wraps a filter per call)."""
+        """``mesh`` (shallow-copied) with point normals: ``compute_normals(cell_normals=False,
+        split_vertices=False, consistent_normals=False, auto_orient_normals=False)``.
+
+        With splitting, consistency and orientation off, vtkPolyDataNormals computes
+        them with two functions of its own, ``GetCellNormals`` then
+        ``GetPointNormals`` (the same arrays, bit for bit: tested); called directly,
+        without the filter's pipeline pass and its two copies of the mesh
+        (~1 ms less per change).
+        """
         import pyvista as pv
+        from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 
-        f = self._normals_filter
-        if f is None:
-            from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
-
-            f = self._normals_filter = vtkPolyDataNormals()
-            f.SetComputePointNormals(True)
-            f.SetComputeCellNormals(False)
-            f.SetSplitting(False)
-            f.SetConsistency(False)
-            f.SetAutoOrientNormals(False)
-            f.SetNonManifoldTraversal(True)
-        f.SetInputData(mesh)
-        f.Update()
         out = pv.PolyData()
-        out.shallow_copy(f.GetOutput())
-        f.SetInputData(None)
+        out.shallow_copy(mesh)
+        cells = vtkPolyDataNormals.GetCellNormals(out)
+        out.GetPointData().SetNormals(vtkPolyDataNormals.GetPointNormals(out, cells, 1.0))
         return out
 
     def _show_lobe(self, res):
