@@ -368,6 +368,71 @@ def test_corner_text_draws_what_a_corner_annotation_draws(position):
         p.close()
 
 
+def test_corner_text_size_search_lays_each_size_out_once():
+    """annotation_font_size steps up from its start while the text fits, then back down: the
+    size it steps back onto was measured already and is not laid out again (a changed readout
+    costs two layouts, not three); the sizes found are those of the plain search (every step
+    measured), for starts below, at and above the fit."""
+    from pbrviz.lobes import font_file
+    from pbrviz_apps.explorer.corner_text import annotation_font_size
+
+    class Counting:
+        """A vtkTextMapper that counts its layouts (GetSize calls) per font size."""
+
+        def __init__(self, mapper):
+            self.mapper, self.calls = mapper, []
+
+        def GetTextProperty(self):
+            return self.mapper.GetTextProperty()
+
+        def GetSize(self, viewport, wh):
+            self.calls.append(self.mapper.GetTextProperty().GetFontSize())
+            return self.mapper.GetSize(viewport, wh)
+
+    def plain(mapper, viewport, text, start):     # the rule, every step laid out
+        tp, (vw, vh) = mapper.GetTextProperty(), viewport.GetSize()
+        tx, ty, wh = int(0.9 * vw), int(0.9 * vh), [0, 0]
+        line_max = vh * (text.count("\n") + 1)
+
+        def ext(s):
+            tp.SetFontSize(s)
+            mapper.GetSize(viewport, wh)
+            return tuple(wh)
+
+        s = start
+        w, h = ext(s)
+        while h < ty and w < tx and h < line_max and s < 100:
+            s += 1
+            w, h = ext(s)
+        while (h > ty or w > tx or h > line_max) and s > 0:
+            s -= 1
+            w, h = ext(s)
+        return s
+
+    from vtkmodules.vtkRenderingCore import vtkTextMapper
+
+    p = pv.Plotter(off_screen=True, window_size=(226, 160))   # fits strictly (w < 0.9 x 226)
+    try:
+        p.show(auto_close=False)
+        m = vtkTextMapper()
+        m.SetTextProperty(pv.TextProperty(font_file=font_file(), shadow=False))
+        for text in ("updating…", "r=0.30 m=1.00\n(max 12.04)"):
+            m.SetInput(text)
+            fit = plain(m, p.renderer, text, 12)
+            assert 6 < fit < 100
+            for start in (fit - 3, fit, fit + 1, fit + 4):
+                c = Counting(m)
+                size, got = annotation_font_size(c, p.renderer, text, 6, start=start)
+                assert got == plain(m, p.renderer, text, start) == fit
+                assert size == int(fit ** 0.35 * 6)
+                assert len(c.calls) == len(set(c.calls)), (start, c.calls)
+                assert set(c.calls) == set(range(min(start, fit), max(start, fit + 1) + 1))
+                if start == fit:
+                    assert c.calls == [fit, fit + 1]      # the plain search: fit, fit + 1, fit
+    finally:
+        p.close()
+
+
 def test_cli_screenshot_writes_png(tmp_path, capsys):
     out = tmp_path / "explore.png"
     rc = main(["explore", "--screenshot", str(out), "--set", "roughness=0.3", "--set", "term=D",

@@ -11,7 +11,7 @@ about 6 ms on llvmpipe, and a roughness step changes four readouts.
 
 :class:`CornerText` draws the same pixels (a ``vtkTextMapper`` on a
 ``vtkActor2D`` at 5 pixels from the corner, the same size rule) but starts the
-search from the size the rule gave last time, which is one to three layouts
+search from the size the rule gave last time, which is one or two layouts
 for a text that changed a few digits; it refits when the viewport changes size.
 """
 
@@ -39,11 +39,14 @@ def annotation_font_size(mapper, viewport, text: str, linear: float, start: int 
     lines = text.count("\n") + 1 if text else 0
     line_max = int(vh * 1.0) * (lines or 1)      # MaximumLineHeight 1.0
     wh = [0, 0]
+    seen = {}      # size -> extent: the search steps back onto a size it measured (one layout less)
 
     def extent(s):
-        tp.SetFontSize(s)
-        mapper.GetSize(viewport, wh)
-        return wh[0], wh[1]
+        if s not in seen:
+            tp.SetFontSize(s)
+            mapper.GetSize(viewport, wh)
+            seen[s] = (wh[0], wh[1])
+        return seen[s]
 
     s = max(int(start), 0)
     w, h = extent(s)
