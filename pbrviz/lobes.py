@@ -276,20 +276,25 @@ def _faces(nt_rows: int, nphi: int) -> np.ndarray:
     """Triangles of the pole fan and the quads between rows, outward facing.
 
     Cached (read-only): the explorer rebuilds a lobe of the same grid size on
-    most control changes, and building the connectivity is ~1 ms of each.
+    most control changes, and a roughness sweep meets a new grid size every few steps
+    (filled in place: ~1 ms per new size).
     """
     j = np.arange(nphi)
     jn = (j + 1) % nphi
-    fan = np.stack([np.zeros(nphi, int), 1 + j, 1 + jn], -1)
-    r = np.arange(nt_rows - 1)[:, None]
+    rows = nt_rows - 1
+    out = np.empty((nphi + 2 * rows * nphi, 4), np.int64)   # (3, i, j, k) per triangle
+    out[:, 0] = 3
+    out[:nphi, 1], out[:nphi, 2], out[:nphi, 3] = 0, 1 + j, 1 + jn      # the pole fan
+    r = np.arange(rows)[:, None]
     a = 1 + r * nphi + j
     b = 1 + r * nphi + jn
-    c = 1 + (r + 1) * nphi + jn
-    d = 1 + (r + 1) * nphi + j
-    quads = np.concatenate([np.stack([a, d, c], -1).reshape(-1, 3),
-                            np.stack([a, c, b], -1).reshape(-1, 3)])
-    tris = np.concatenate([fan, quads])
-    out = np.hstack([np.full((len(tris), 1), 3), tris]).ravel()
+    c = b + nphi
+    d = a + nphi
+    # each quad of rows r, r + 1 as (a, d, c) and (a, c, b): first every (a, d, c), then (a, c, b)
+    for k, tri in enumerate(((a, d, c), (a, c, b))):
+        q = out[nphi + k * rows * nphi: nphi + (k + 1) * rows * nphi].reshape(rows, nphi, 4)
+        q[..., 1], q[..., 2], q[..., 3] = tri
+    out = out.ravel()
     out.flags.writeable = False
     return out
 

@@ -459,3 +459,32 @@ def test_import_pbrviz_does_not_import_pyvista():
     code = ("import sys, pbrviz, pbrviz.lobes, pbrviz.plots; "
             "assert 'pyvista' not in sys.modules and 'vtk' not in sys.modules, 'pyvista imported'")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_lobe_faces_are_the_fan_and_the_quads_between_rows():
+    """The lobe's connectivity (pbrviz.lobes._faces, cached per grid size): the pole fan
+    (0, 1 + j, 1 + (j + 1) % n_phi), then for the quad of rows r, r + 1 at column j every
+    (a, d, c) triangle, then every (a, c, b), a/b = row r at j / j + 1, d/c = row r + 1: the
+    legacy cell array written here with NumPy's stacking, byte for byte, read-only."""
+    from pbrviz.lobes import _faces
+
+    def written_out(nt_rows, nphi):
+        j = np.arange(nphi)
+        jn = (j + 1) % nphi
+        fan = np.stack([np.zeros(nphi, int), 1 + j, 1 + jn], -1)
+        r = np.arange(nt_rows - 1)[:, None]
+        a, b = 1 + r * nphi + j, 1 + r * nphi + jn
+        c, d = 1 + (r + 1) * nphi + jn, 1 + (r + 1) * nphi + j
+        quads = np.concatenate([np.stack([a, d, c], -1).reshape(-1, 3),
+                                np.stack([a, c, b], -1).reshape(-1, 3)])
+        tris = np.concatenate([fan, quads])
+        return np.hstack([np.full((len(tris), 1), 3), tris]).ravel()
+
+    for nt_rows, nphi in ((1, 4), (2, 4), (3, 6), (91, 180), (117, 250)):
+        got = _faces.__wrapped__(nt_rows, nphi)
+        ref = written_out(nt_rows, nphi)
+        assert got.dtype == ref.dtype == np.int64 and not got.flags.writeable
+        np.testing.assert_array_equal(got, ref)
+    mesh = lobe("learnopengl", pbrviz.Material(roughness=0.3), "f_r", incident_direction(40.0))
+    n_theta, n_phi = len(mesh.field_data["theta_axis"]), len(mesh.field_data["phi_axis"])
+    np.testing.assert_array_equal(mesh.faces, written_out(n_theta - 1, n_phi))
