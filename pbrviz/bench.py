@@ -534,15 +534,22 @@ def _binary_paths(report: BenchReport):
 
 
 def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2) -> dict:
-    """Median seconds of each callable in ``paths``, one call of each in turn per round."""
+    """Median seconds of each callable in ``paths``, one call of each in turn per round.
+
+    Each round starts one path further on (round r runs the paths from the r-th,
+    wrapping), so no path always follows the same one: the call after a heavy one
+    (VTK's render leaves the caches cold and its render threads winding down) costs
+    each path alike, in some rounds, and the medians leave it out.
+    """
     for _ in range(warmup):
         for fn in paths.values():
             fn()
+    keys = list(paths)
     ts: dict = {k: [] for k in paths}
-    for _ in range(repeat):
-        for k, fn in paths.items():
+    for r in range(repeat):
+        for k in keys[r % len(keys):] + keys[:r % len(keys)]:
             t0 = time.perf_counter()
-            fn()
+            paths[k]()
             ts[k].append(time.perf_counter() - t0)
     return {k: statistics.median(v) for k, v in ts.items()}
 

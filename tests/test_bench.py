@@ -287,3 +287,14 @@ def test_mesh_culled_and_rgba_frames_recomputed_from_the_images(report):
         ratio("G-buffer path, per-tile device lists", "fused pass, a light list per work-item"), rel=1e-12)
     assert report.ratios["rgba8_vs_rgb8_frame"] == pytest.approx(ratio("RGBA8 (rgba=True)", "RGB8 + coverage"),
                                                                  rel=1e-12)
+
+
+def test_time_interleaved_rotates_the_order():
+    # expected: 2 warm-up rounds in order, then round r starts at path r mod 3
+    from pbrviz.bench import time_interleaved
+
+    calls = []
+    paths = {k: (lambda k=k: calls.append(k)) for k in "abc"}
+    t = time_interleaved(paths, repeat=4, warmup=2)
+    assert set(t) == set("abc") and all(v >= 0 for v in t.values())
+    assert "".join(calls) == "abc" * 2 + "abc" + "bca" + "cab" + "abc"
