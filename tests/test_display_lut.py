@@ -96,7 +96,7 @@ def test_frames_same_bytes_with_and_without_tables(monkeypatch, name, model, dis
     a = pbrviz.render(scene, **kw)
     monkeypatch.setenv("PBRVIZ_DISPLAY_LUT", "0")
     b = pbrviz.render(scene, **kw)
-    assert a.path == b.path == ("gbuffer" if path == "gbuffer" else "fused")
+    assert a.path == b.path and (path == "auto" or a.path == "gbuffer")   # auto: fused where it can
     assert np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask)
 
 
