@@ -73,6 +73,13 @@ static inline PBRVIZ_FN REAL sin2_from_cos(REAL c) { return fmax((1.0f - c) * (1
 static inline PBRVIZ_FN REAL where(RINT c, REAL a, REAL b) { return select(b, a, c); }
 
 #if PBRVIZ_WIDTH > 1
+/* 0xff on the lanes where c is set, 0 elsewhere: a per-pixel byte mask */
+#if PBRVIZ_WIDTH == 8
+static inline PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar8(convert_char8(c)); }
+#else
+static inline PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar16(convert_char16(c)); }
+#endif
+
 /* the smallest / largest of the lanes where keep is set (+inf / -inf when none):
  * the fused pass's per-work-item light box and the packet BVH's visit order */
 static inline PBRVIZ_FN float lanes_min_where(REAL v, RINT keep)

@@ -45,12 +45,13 @@ PBRVIZ_FN REAL3 encode_srgb(REAL3 c)
     return r3(srgb1(c.x), srgb1(c.y), srgb1(c.z));
 }
 
+static inline PBRVIZ_FN REAL gamma1(REAL c, REAL inv_gamma) { return pow01(clamp(c, 0.0f, 1.0f), inv_gamma); }
+
 /* Pure gamma c^(1/gamma) (the seed and VTK use gamma = 2.2), clamped to [0, 1].
  * Takes 1/gamma, rounded once on the host, as GLSL folds the constant 1.0/2.2. */
 PBRVIZ_FN REAL3 encode_gamma(REAL3 c, REAL inv_gamma)
 {
-    return r3(pow01(clamp(c.x, 0.0f, 1.0f), inv_gamma), pow01(clamp(c.y, 0.0f, 1.0f), inv_gamma),
-              pow01(clamp(c.z, 0.0f, 1.0f), inv_gamma));
+    return r3(gamma1(c.x, inv_gamma), gamma1(c.y, inv_gamma), gamma1(c.z, inv_gamma));
 }
 
 #if PBRVIZ_WIDTH == 1

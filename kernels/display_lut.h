@@ -16,7 +16,7 @@
  * not correctly rounded: sRGB has one such float of 2^32 here), the host
  * records the widest such band in ulps and values inside one go through
  * encode_u8 itself. Every float gives encode_u8's byte: checked over all 2^32
- * by `pbrviz stress --only display-lut`, around every threshold in the tests.
+ * by `pbrviz stress`, around every threshold in the tests.
  *
  * Table, uint: [0] first bucket, [1] n buckets, [2] band (ulps, 0 when the
  * encode is monotone), [3] unused, then n + 1 bucket words; the last is a
@@ -34,21 +34,17 @@
 #if PBRVIZ_WIDTH == 8
 #define LUT_AS_INT(x) as_int8(x)
 #define LUT_CONVERT_U8(x) convert_uchar8(x)
-#define LUT_MASK(c) as_uchar8(convert_char8(c))
 #define LUT_GATHER(t, r) ((uint8)(t[r.s0], t[r.s1], t[r.s2], t[r.s3], t[r.s4], t[r.s5], t[r.s6], t[r.s7]))
 typedef uint8 LUT_UINTW;
 #define AS_LUT_UINTW(x) as_uint8(x)
-#define CONVERT_LUT_UINTW(x) convert_uint8(x)
 #define LUT_AS_REAL(x) as_float8(x)
 #else
 #define LUT_AS_INT(x) as_int16(x)
 #define LUT_CONVERT_U8(x) convert_uchar16(x)
-#define LUT_MASK(c) as_uchar16(convert_char16(c))
 #define LUT_GATHER(t, r) ((uint16)(t[r.s0], t[r.s1], t[r.s2], t[r.s3], t[r.s4], t[r.s5], t[r.s6], t[r.s7], \
                                    t[r.s8], t[r.s9], t[r.sa], t[r.sb], t[r.sc], t[r.sd], t[r.se], t[r.sf]))
 typedef uint16 LUT_UINTW;
 #define AS_LUT_UINTW(x) as_uint16(x)
-#define CONVERT_LUT_UINTW(x) convert_uint16(x)
 #define LUT_AS_REAL(x) as_float16(x)
 #endif
 
@@ -58,7 +54,7 @@ static inline PBRVIZ_FN REAL encode1(REAL x, REAL inv_gamma)
 #if ENCODING == ENCODING_SRGB
     return srgb1(x);
 #else
-    return pow01(clamp(x, 0.0f, 1.0f), inv_gamma);
+    return gamma1(x, inv_gamma);
 #endif
 }
 
@@ -79,7 +75,7 @@ static inline PBRVIZ_FN UCHARW encode_u8_lut(REAL c, REAL inv_gamma, global cons
     UCHARW b = LUT_CONVERT_U8((w >> 16) - (rel >= off));    /* a true comparison is -1 */
     if (band > 0) {                                         /* a uniform branch: the table's own */
         RINT amb = AS_LUT_UINTW(rel - off) < (LUT_UINTW)((uint)band);   /* 0 <= rel - off < band */
-        if (any(amb)) b = select(b, encode_u8(c, inv_gamma), LUT_MASK(amb));
+        if (any(amb)) b = select(b, encode_u8(c, inv_gamma), mask_u8(amb));
     }
     return b;
 }

@@ -50,7 +50,6 @@ static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
     REAL3 v; load_aos8(p, j, &v.x, &v.y, &v.z); return v;
 }
 #define STORE_AOS_W(STORE8, x, y, z, p, j) STORE8(x, y, z, p, j)
-static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar8(convert_char8(c)); }
 #else
 static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
 {
@@ -64,7 +63,6 @@ static PBRVIZ_FN REAL3 load_aos(global const float* p, int j)
         STORE8((x).lo, (y).lo, (z).lo, p, 2 * (j));                            \
         STORE8((x).hi, (y).hi, (z).hi, p, 2 * (j) + 1);                        \
     } while (0)
-static PBRVIZ_FN UCHARW mask_u8(RINT c) { return as_uchar16(convert_char16(c)); }
 #endif
 
 /* the W-pixel group j's linear radiance (float) and 8-bit colour (uchar) */

@@ -17,7 +17,7 @@ with the kernels' own ``encode_u8`` (so the table is of this device's
   threshold; the byte at each bucket's start must equal the count of the
   thresholds below it (evaluated); where either check fails there is no table
   and the kernels compute (``None``);
-* ``pbrviz stress --only display-lut`` compares every one of the 2^32 floats
+* ``pbrviz stress`` compares every one of the 2^32 floats
   (:func:`check_exhaustive`); the tests compare the floats around every
   threshold and the frames' bytes with and without the tables.
 
@@ -131,7 +131,8 @@ def display_lut(encoding: str, inv_gamma: float) -> np.ndarray | None:
     """The display table (uint32, kernels/display_lut.h's layout) of ``encoding``
     ("srgb" or "gamma") with ``inv_gamma`` (as float32, frame constant 10) on
     this device, or None where no table gives encode_u8's bytes (the kernels
-    compute then). Made once per process and choice (~5 ms)."""
+    compute then). Made once per process and choice (~5 ms), or read from the disk;
+    the array is shared (the frames' device buffer is keyed by it): never change it in place."""
     from .shade import wide_width
 
     g = float(np.float32(inv_gamma))

@@ -159,7 +159,7 @@ class FrameKernel:
 
     def _big_buf(self, a, dtype):
         """A read-only device buffer for a large array that is never changed in place (the
-        environment's maps): keyed by the array object, kept alive with it, no hashing of bytes."""
+        environment's maps, the display tables): keyed by the array object, kept alive with it, no hashing of bytes."""
         import pyopencl as cl
 
         key = ("obj", id(a), dtype)
@@ -369,7 +369,7 @@ class FrameKernel:
              self._buf(table, np.float32),
              self._dummy(np.int32), self._dummy(np.int32), i32(1),
              *self._cull_table(lights, defines.get("FRAME_CULL") == "1"),
-             b_rgb, b_mask, *self._environment_args(env), self._buf(lut, np.uint32)))
+             b_rgb, b_mask, *self._environment_args(env), self._big_buf(lut, np.uint32)))
         # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
         for b, a in ((b_rgb, rgb), (b_mask, mask)):
             view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
