@@ -121,6 +121,57 @@ def test_renderer_draws_changed_lights_and_objects():
 
 
 @needs_fused
+def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(monkeypatch):
+    """A warm frame of an unchanged scene is launched from the kept plan
+    (FrameKernel.prepare is not called again); a new plan is made for another
+    size, model, scene, rgba, a changed scene, a changed build knob (an environment
+    variable the build reads, here PBRVIZ_DISPLAY_LUT) and after clear_program_cache.
+    Expected bytes: the G-buffer path's render (which keeps no plan), or the first
+    frame's where only the knob changed (the display tables give the computed bytes).
+    Kernel variants as test_display_lut's and the rgba test's (no new binaries)."""
+    from pbrviz.cl import frame as cf
+    from pbrviz.cl.program import clear_program_cache
+    from pbrviz.render.api import Renderer
+
+    made = []
+    prepare = cf.FrameKernel.prepare
+    monkeypatch.setattr(cf.FrameKernel, "prepare", lambda self, *a, **k: made.append(1) or prepare(self, *a, **k))
+    r = Renderer()
+    scene, other = load_scene("spheres"), load_scene("phong-vs-pbr")
+    size, kw = (64, 48), dict(model="vtk")
+    ref = pbrviz.render(scene, size=size, path="gbuffer", **kw).image
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 1
+    for _ in range(2):
+        assert np.array_equal(r.render(scene, size=size, **kw).image, ref)
+        assert np.array_equal(r.render(scene, size=size, copy=False, **kw).image, ref)   # copy: the launch's
+    assert len(made) == 1, "an unchanged frame made its plan again"
+    gb = lambda sc, **k: pbrviz.render(sc, path="gbuffer", **k).image   # noqa: E731
+    steps = [("size", lambda: r.render(scene, size=(61, 48), **kw).image, lambda: gb(scene, size=(61, 48), **kw)),
+             ("model", lambda: r.render(scene, size=size).image, lambda: gb(scene, size=size)),
+             ("scene", lambda: r.render(other, size=size).image, lambda: gb(other, size=size)),
+             ("rgba", lambda: r.render(other, size=size, rgba=True).image, lambda: gb(other, size=size)),
+             ("back", lambda: r.render(scene, size=size, **kw).image, lambda: ref)]
+    for what, got, want in steps:
+        n = len(made)
+        assert np.array_equal(got(), want()), what
+        assert len(made) == n + 1, f"{what}: no new plan"
+    monkeypatch.setenv("PBRVIZ_DISPLAY_LUT", "0")
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 7, "a knob changed"
+    monkeypatch.delenv("PBRVIZ_DISPLAY_LUT")
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 8, "the knob back"
+    clear_program_cache()
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 9, "programs cleared"
+    scene.camera = dataclasses.replace(scene.camera, position=tuple(np.add(scene.camera.position, (0.5, 0, 0))))
+    got = r.render(scene, size=size, **kw).image
+    assert len(made) == 10 and np.array_equal(got, gb(scene, size=size, **kw)) and not np.array_equal(got, ref)
+    # an environment: the plan is kept per environment part (the split sum, or the background alone)
+    studio = load_scene("spheres-studio")
+    for ibl in (None, None, "off", "off", None):
+        assert np.array_equal(r.render(studio, size=size, ibl=ibl).image, gb(studio, size=size, ibl=ibl)), ibl
+    assert len(made) == 13, "environment frames: one plan per environment part"
+
+
+@needs_fused
 @pytest.mark.parametrize("size", [(64, 48), (61, 48)])   # the kernel's arrays handed out; a cropped copy
 def test_copied_frames_are_the_callers_and_dropped_ones_are_reused(size):
     """copy=True hands out arrays the caller owns: results held at once keep their own

@@ -22,11 +22,12 @@ import numpy as np
 
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
-from .program import LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins
+from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins,
+                      program_generation)
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
 #: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
@@ -42,6 +43,32 @@ def _new_outputs(width_pad: int, height: int, rgba: bool) -> list:
     mask = np.zeros(4 if rgba else (height, width_pad), np.uint8)
     f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
     return [rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask)]
+
+
+class FramePlan:
+    """A frame's launch but its output buffers (:meth:`FrameKernel.prepare`): the kernel, its
+    (global, local) size, the arguments before and after the two outputs, the image size,
+    its padded width, ``rgba``, and the :func:`frame_knobs` it was made under."""
+
+    __slots__ = ("kernel", "launch", "args", "after", "width", "height", "width_pad", "rgba", "knobs")
+
+    def __init__(self, kernel, launch, args, after, width, height, width_pad, rgba, knobs):
+        self.kernel, self.launch, self.args, self.after = kernel, launch, args, after
+        self.width, self.height, self.width_pad, self.rgba, self.knobs = width, height, width_pad, rgba, knobs
+
+
+#: the environment variables a frame's build or arguments read (pbrviz.cl.program, shade,
+#: raycast, display_lut): a plan made under other values is stale
+_KNOB_VARS = ("PBRVIZ_INLINE_BUILTINS", "PBRVIZ_WIDE_WIDTH", "PBRVIZ_NO_FP64", "PBRVIZ_DISPLAY_LUT")
+
+
+def frame_knobs() -> tuple:
+    """What a :class:`FramePlan` depends on beside its inputs: the context (a new device), the
+    environment variables the build reads (tests and tools set them at run time) and the
+    program cache's generation (:func:`pbrviz.cl.program.clear_program_cache` after an edit)."""
+    import os
+
+    return (id(get_context()), program_generation(), *(os.environ.get(k) for k in _KNOB_VARS))
 
 
 def cull_lights(lights) -> bool:
@@ -296,11 +323,31 @@ class FrameKernel:
         ``copy=False`` returns views of the persistent output arrays, valid
         until the next frame of the same size (what an interactive loop wants).
         ``basis``: ``camera.basis()`` when the caller has it.
+
+        ``render(...)`` is ``launch(prepare(...), copy=copy)``: a caller that draws
+        the same frame again keeps the plan and launches it (see :meth:`prepare`).
         """
-        import pyopencl as cl
+        return self.launch(self.prepare(geo, camera, width, height, table=table, lights=lights, frame=frame,
+                                        model=model, display_defines=display_defines,
+                                        extra_defines=extra_defines, rgba=rgba, environment=environment,
+                                        basis=basis), copy=copy)
+
+    def prepare(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
+                extra_defines: dict | None = None, rgba: bool = False, environment: dict | None = None,
+                basis=None) -> FramePlan:
+        """Everything a frame's launch needs but its output buffers, arguments as :meth:`render`.
+
+        The kernel (built or looked up by its defines), its launch size and its
+        arguments, with the device buffers of the tables made or found by their
+        bytes. A plan is valid while its inputs hold the same values and
+        :func:`frame_knobs` is what :attr:`FramePlan.knobs` says (the device and
+        the environment variables the build reads); :meth:`launch` draws it.
+        pbrviz.render.Renderer keeps one per checked scene: a warm frame of an
+        unchanged scene costs a launch (~0.15 ms of host work instead of ~1.2).
+        """
         from pyopencl import cltypes
 
-        ctx, q = get_context(), get_queue()
+        knobs = frame_knobs()
         vw = wide_width()
         groups_x = -(-width // vw)
         launch = grid_launch(groups_x, height, LOCAL_SIZE)
@@ -349,31 +396,44 @@ class FrameKernel:
             t_list = t_count = None
             t_max, t_x = 1, 1
         if geo.mesh is not None:
-            nodes, tris, tri_n, tri_m = _mesh_buffers(cl, ctx, geo.mesh)  # uploaded once per mesh
+            import pyopencl as cl
+
+            nodes, tris, tri_n, tri_m = _mesh_buffers(cl, get_context(), geo.mesh)  # uploaded once per mesh
         else:
             nodes = tris = tri_n = self._dummy(np.float32)
             tri_m = self._dummy(np.int32)
-        handoff = copy and groups_x * vw == width     # no row padding to crop: hand the arrays out
-        rgb, mask, b_rgb, b_mask = (self._handoff if handoff else self.outputs)(groups_x * vw, height, rgba)
         i32 = np.int32
-        enqueue_kept(kern, q, *launch, (
-             f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
-             i32(width), i32(height), i32(groups_x),
-             i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),
-             i32(len(geo.planes)), self._buf(geo.planes, np.float32), self._buf(geo.plane_material, np.int32),
-             nodes, tris, tri_n, tri_m,
-             self._buf(cam_d, np.float64 if fp64 else np.float32),
-             *((self._buf(t_list, np.int32), self._buf(t_count, np.int32)) if t_list is not None
-               else (self._dummy(np.int32),) * 2), i32(t_max), i32(t_x),
-             self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
-             self._buf(table, np.float32),
-             self._dummy(np.int32), self._dummy(np.int32), i32(1),
-             *self._cull_table(lights, defines.get("FRAME_CULL") == "1"),
-             b_rgb, b_mask, *self._environment_args(env), self._big_buf(lut, np.uint32)))
-        # map: makes the device's writes visible in the host arrays (no copy on a CPU device)
-        for b, a in ((b_rgb, rgb), (b_mask, mask)):
-            view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
+        args = (f4(camera.position), f4(fwd), f4(right), f4(up), np.float32(scale), i32(parallel),
+                i32(width), i32(height), i32(groups_x),
+                i32(len(geo.spheres)), self._buf(geo.spheres, np.float32), self._buf(geo.sphere_material, np.int32),
+                i32(len(geo.planes)), self._buf(geo.planes, np.float32), self._buf(geo.plane_material, np.int32),
+                nodes, tris, tri_n, tri_m,
+                self._buf(cam_d, np.float64 if fp64 else np.float32),
+                *((self._buf(t_list, np.int32), self._buf(t_count, np.int32)) if t_list is not None
+                  else (self._dummy(np.int32),) * 2), i32(t_max), i32(t_x),
+                self._buf(frame, np.float32), self._buf(lights, np.float32), i32(len(lights)),
+                self._buf(table, np.float32),
+                self._dummy(np.int32), self._dummy(np.int32), i32(1),
+                *self._cull_table(lights, defines.get("FRAME_CULL") == "1"))
+        after = (*self._environment_args(env), self._big_buf(lut, np.uint32))
+        return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba), knobs)
+
+    def launch(self, plan: FramePlan, *, copy: bool = True):
+        """Draw a :meth:`prepare` d frame: (rgb8 or rgba8, mask) as :meth:`render` returns them."""
+        import pyopencl as cl
+
+        q = get_queue()
+        width, height, width_pad, rgba = plan.width, plan.height, plan.width_pad, plan.rgba
+        handoff = copy and width_pad == width     # no row padding to crop: hand the arrays out
+        rgb, mask, b_rgb, b_mask = (self._handoff if handoff else self.outputs)(width_pad, height, rgba)
+        enqueue_kept(plan.kernel, q, *plan.launch, (*plan.args, b_rgb, b_mask, *plan.after))
+        # map: makes the device's writes visible in the host arrays (no copy on a CPU device, where
+        # the mapped pointer is the array's own: then unmapped at once, one wait for all four commands)
+        maps = [(cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False)[0], a)
+                for b, a in ((b_rgb, rgb), (b_mask, mask))]
+        for view, a in maps:
             if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
+                q.finish()
                 a[...] = view  # a device with its own memory: copy back
             view.base.release(q)
         q.finish()
@@ -382,11 +442,11 @@ class FrameKernel:
             return rgb, (rgb[..., 3] != 0 if rgba else mask.view(bool))
         if rgba:
             img = rgb[:, :width]
-            if copy or groups_x * vw != width:
+            if copy or width_pad != width:
                 img = self._copy_out(img) if copy else np.ascontiguousarray(img)
             return img, img[..., 3] != 0
         img, cov = rgb[:, :width], mask[:, :width]
-        if copy or groups_x * vw != width:
+        if copy or width_pad != width:
             return (np.ascontiguousarray(img) if not copy else self._copy_out(img)), \
                 self._copy_out(cov.view(bool))
         return img, cov.view(bool)

@@ -142,10 +142,21 @@ _fast: dict = {}
 
 def clear_program_cache() -> None:
     """Forget the in-process programs (after editing files in ``kernels/``)."""
+    global _generation
     with _lock:
         _fast.clear()
         _programs.clear()
         _kernels.clear()
+        _generation += 1
+
+
+_generation = 0
+
+
+def program_generation() -> int:
+    """How many times :func:`clear_program_cache` ran: a kernel kept beside a frame's
+    arguments (pbrviz.cl.frame.FramePlan) is stale once this moves."""
+    return _generation
 
 
 _kernels: dict = {}

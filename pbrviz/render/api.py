@@ -230,6 +230,8 @@ class Renderer:
         self._table_memo = (None, None, None)
         self._tables: dict = {}
         self._environments: dict = {}
+        self._scene_memo = None      # (the input scene's pickle, its checked copy, that copy's warnings)
+        self._plan_memo = None       # (checked scene, model, size, rgba, environment, knobs, FramePlan)
 
     def _material_table(self, scene, m):
         from ..models import material_table
@@ -272,7 +274,6 @@ class Renderer:
 
         from ..constants import RENDER_BYTES_PER_PIXEL
         from ..memory import check_memory
-        from ..scene._check import scene_warnings
         from ..scene.errors import SceneWarning
 
         # the cheap checks first: backend, path and size, before any scene file is read
@@ -284,8 +285,8 @@ class Renderer:
         step = progress or (lambda fraction, label: None)
         # built in Python: the checks (and messages) a scene file gets, once per frame; the
         # checked copy is drawn (its values normalised: floats, tuples, ints)
-        scene = scene_argument(scene, caller="render", progress=step)
-        for w in scene_warnings(scene):  # renders, but almost surely not as meant
+        scene, warned = self._checked_scene(scene, step)
+        for w in warned:  # renders, but almost surely not as meant
             warnings.warn(w, SceneWarning, stacklevel=3)
         m = get_model(model if model is not None else scene.model)
         wh = override or (int(scene.width), int(scene.height))
@@ -336,6 +337,34 @@ class Renderer:
                                                        "total": t2 - t0},
                             gb, m.name, backend, scene.name)
 
+    def _checked_scene(self, scene, step):
+        """(the checked scene, its warnings): :func:`scene_argument`'s, kept while the Scene
+        given is the same as last time (the same pickle: exact, ~0.1 ms for ``spheres``).
+
+        The checked copy stays inside this renderer (a result carries only the scene's
+        name), so unlike :func:`~pbrviz.scene._check.validate_scene_once` it needs no second
+        pickle to know nobody changed it. Names and paths are read every call.
+        """
+        import pickle
+
+        from ..scene import Scene
+        from ..scene._check import scene_warnings, validate_scene
+
+        if not isinstance(scene, Scene):
+            scene = scene_argument(scene, caller="render", progress=step)
+            return scene, scene_warnings(scene)
+        try:
+            key = pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception:  # noqa: BLE001 - anything unpicklable: no memo, just the check
+            checked = validate_scene(scene)
+            return checked, scene_warnings(checked)
+        memo = self._scene_memo
+        if memo is not None and memo[0] == key:
+            return memo[1], memo[2]
+        checked = validate_scene(scene)
+        self._scene_memo = (key, checked, scene_warnings(checked))
+        return self._scene_memo[1], self._scene_memo[2]
+
     def _render_gbuffer(self, scene, m, backend, wh, t0, step=None):
         from .shading import shade
         from .visibility import gbuffer
@@ -380,25 +409,39 @@ class Renderer:
             if len(self._environments) > 8:
                 self._environments.clear()
             self._environments[key] = got
-        return dict(got, background=bool(env.background), irr_mode=1 if irradiance == "sh" else 0,
-                    ms=1 if mode == "split-sum-ms" else 0)
+        flags = dict(background=bool(env.background), irr_mode=1 if irradiance == "sh" else 0,
+                     ms=1 if mode == "split-sum-ms" else 0)
+        out = got.get("_with")                # the same dict object for the same flags: a kept
+        if out is None or any(out[k] != v for k, v in flags.items()):   # frame plan knows it by identity
+            out = got["_with"] = dict({k: v for k, v in got.items() if k != "_with"}, **flags)
+        return out
 
     def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, environment=None, env_args=None):
-        from ..cl.frame import FrameKernel
+        from ..cl.frame import FrameKernel, frame_knobs
         from .shading import display_defines, frame_constants
 
         if self._frame_kernel is None:
             self._frame_kernel = FrameKernel()
         w, h = wh
-        basis = self._geometry_memo[2]        # _fused_check's, of this scene
-        fwd, right, _ = basis
-        if not (np.all(np.isfinite(fwd)) and np.all(np.isfinite(right))):
-            raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
-                             "be parallel to the view direction")
-        img, mask = self._frame_kernel.render(
-            geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
-            frame=frame_constants(scene, scene.camera.position), model=m,
-            display_defines=display_defines(scene), copy=copy, rgba=rgba, environment=environment, basis=basis)
+        # the launch, kept with the checked scene (the same object only while the scene is
+        # unchanged: _checked_scene), the model, size, environment and the build's knobs
+        knobs = frame_knobs()
+        memo = self._plan_memo
+        if (memo is not None and memo[0] is scene and memo[1] is m and memo[2] == wh and memo[3] == rgba
+                and memo[4] is environment and memo[5] == knobs):
+            plan = memo[6]
+        else:
+            basis = self._geometry_memo[2]        # _fused_check's, of this scene
+            fwd, right, _ = basis
+            if not (np.all(np.isfinite(fwd)) and np.all(np.isfinite(right))):
+                raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
+                                 "be parallel to the view direction")
+            plan = self._frame_kernel.prepare(
+                geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
+                frame=frame_constants(scene, scene.camera.position), model=m,
+                display_defines=display_defines(scene), rgba=rgba, environment=environment, basis=basis)
+            self._plan_memo = (scene, m, wh, rgba, environment, knobs, plan)
+        img, mask = self._frame_kernel.launch(plan, copy=copy)
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
