@@ -23,7 +23,7 @@ import numpy as np
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
 from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins,
-                      program_generation)
+                      program_generation, read_back)
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
@@ -419,24 +419,13 @@ class FrameKernel:
         return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba), knobs)
 
     def launch(self, plan: FramePlan, *, copy: bool = True):
-        """Draw a :meth:`prepare` d frame: (rgb8 or rgba8, mask) as :meth:`render` returns them."""
-        import pyopencl as cl
-
+        """Draw a frame :meth:`prepare` made: (rgb8 or rgba8, mask) as :meth:`render` returns them."""
         q = get_queue()
         width, height, width_pad, rgba = plan.width, plan.height, plan.width_pad, plan.rgba
         handoff = copy and width_pad == width     # no row padding to crop: hand the arrays out
         rgb, mask, b_rgb, b_mask = (self._handoff if handoff else self.outputs)(width_pad, height, rgba)
         enqueue_kept(plan.kernel, q, *plan.launch, (*plan.args, b_rgb, b_mask, *plan.after))
-        # map: makes the device's writes visible in the host arrays (no copy on a CPU device, where
-        # the mapped pointer is the array's own: then unmapped at once, one wait for all four commands)
-        maps = [(cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False)[0], a)
-                for b, a in ((b_rgb, rgb), (b_mask, mask))]
-        for view, a in maps:
-            if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
-                q.finish()
-                a[...] = view  # a device with its own memory: copy back
-            view.base.release(q)
-        q.finish()
+        read_back(q, ((b_rgb, rgb), (b_mask, mask)))   # visible in the host arrays (no copy on a CPU)
         self.frames += 1
         if handoff:
             return rgb, (rgb[..., 3] != 0 if rgba else mask.view(bool))

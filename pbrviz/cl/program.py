@@ -240,6 +240,26 @@ def enqueue_kept(kernel, queue, global_size, local_size, args):
     return ev
 
 
+def read_back(queue, pairs) -> None:
+    """Make the device's writes to ``USE_HOST_PTR`` buffers visible in their host arrays,
+    for ``(buffer, array)`` pairs, and wait for the queue.
+
+    Each buffer is mapped without blocking; where the mapped pointer is the array's
+    own (a CPU device: zero-copy) it is unmapped at once, so the kernel, the maps and
+    the unmaps cost one wait (a blocking map per buffer cost ~0.15 ms more a frame);
+    a device with its own memory is waited for and copied back.
+    """
+    import pyopencl as cl
+
+    for b, a in pairs:
+        view, _ = cl.enqueue_map_buffer(queue, b, cl.map_flags.READ, 0, a.shape, a.dtype, is_blocking=False)
+        if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
+            queue.finish()
+            a[...] = view  # a device with its own memory: copy back
+        view.base.release(queue)
+    queue.finish()
+
+
 _kept_args: dict = {}
 #: callables (kernel, event) told of each enqueue_kept launch (microbench.kernel_times)
 launch_observers: list = []

@@ -9,7 +9,7 @@ import numpy as np
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
 from ..tiles import TILE, tile_light_lists
-from .program import build_program, get_kernel, linear_launch
+from .program import build_program, get_kernel, linear_launch, read_back
 
 __all__ = ["shade_cl", "display_wide_cl"]
 
@@ -303,13 +303,7 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         q, *linear_launch(n_groups), np.int32(n_groups), buf(pos), buf(nrm),
         buf(ids, np.int32), np.int32(W_pad), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
         b_lists, b_counts, np.int32(mx), b_lin, b_rgb, buf(lut, np.uint32))
-    # map the outputs: makes the device's writes visible in lin / rgb8 (no copy on a CPU device)
-    for b, a in ((b_lin, lin), (b_rgb, rgb8)):
-        view, _ = cl.enqueue_map_buffer(q, b, cl.map_flags.READ, 0, a.shape, a.dtype)
-        if view.__array_interface__["data"][0] != a.__array_interface__["data"][0]:
-            a[...] = view  # a device with its own memory: copy back
-        view.base.release(q)
-    q.finish()
+    read_back(q, ((b_lin, lin), (b_rgb, rgb8)))   # visible in lin / rgb8 (no copy on a CPU device)
     if W_pad != W:
         lin = lin.reshape(H, W_pad, 3)[:, :W].reshape(-1, 3)
         rgb8 = rgb8.reshape(H, W_pad, 3)[:, :W].reshape(-1, 3)
