@@ -16,7 +16,7 @@ import numpy as np
 from .device import get_context, get_queue
 from ..constants import BVH_TFAR_SCALE_F32
 from ..tiles import sphere_tiles
-from .program import build_program, grid_launch, linear_launch
+from .program import build_program, grid_launch, linear_launch, read_back
 
 __all__ = ["raycast_cl", "BVH_STACK_SIZE"]
 
@@ -97,14 +97,14 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
     cam_d = np.concatenate([np.asarray(camera.position, np.float64).reshape(3), fwd, right, up,
                             [scale, aspect]])
     cam_d = cl.Buffer(ctx, ro, hostbuf=cam_d if _has_fp64() else cam_d.astype(np.float32))
-    n = width * height
     position = np.empty((height, width, 3), np.float32)
     normal = np.empty((height, width, 3), np.float32)
     material = np.empty((height, width), np.int32)
     depth = np.empty((height, width), np.float32)
-    wo = cl.mem_flags.WRITE_ONLY
-    b_pos, b_nrm = cl.Buffer(ctx, wo, 12 * n), cl.Buffer(ctx, wo, 12 * n)
-    b_mat, b_dep = cl.Buffer(ctx, wo, 4 * n), cl.Buffer(ctx, wo, 4 * n)
+    # the kernel writes the returned arrays in place (USE_HOST_PTR: zero-copy on a CPU device;
+    # four copies out of device buffers were ~5 ms of a 1024^2 G-buffer)
+    wo = cl.mem_flags.WRITE_ONLY | cl.mem_flags.USE_HOST_PTR
+    b_pos, b_nrm, b_mat, b_dep = (cl.Buffer(ctx, wo, hostbuf=a) for a in (position, normal, material, depth))
     kern = _kernels.get(id(prg))
     if kern is None:
         kern = _kernels[id(prg)] = cl.Kernel(prg, "raycast")
@@ -125,10 +125,7 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
          np.int32(len(geo.planes)), buf(geo.planes, np.float32), buf(geo.plane_material, np.int32),
          nodes, tris, tri_n, tri_m, b_pos, b_nrm, b_mat, b_dep, cam_d,
          buf(t_list, np.int32), buf(t_count, np.int32), np.int32(t_max), np.int32(t_x))
-    cl.enqueue_copy(q, position, b_pos)
-    cl.enqueue_copy(q, normal, b_nrm)
-    cl.enqueue_copy(q, material, b_mat)
-    cl.enqueue_copy(q, depth, b_dep, is_blocking=True)
+    read_back(q, ((b_pos, position), (b_nrm, normal), (b_mat, material), (b_dep, depth)))
     return dict(position=position, normal=normal, material=material, depth=depth)
 
 

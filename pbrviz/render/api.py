@@ -373,7 +373,7 @@ class Renderer:
         t1 = time.perf_counter()
         if step is not None:
             step(0.5, "shading")
-        lin, img = shade(gb, scene, m, backend=backend)
+        lin, img = shade(gb, scene, m, backend=backend, table=self._material_table(scene, m))
         return lin, img, gb, t1
 
     def _fused_check(self, scene):

@@ -70,7 +70,7 @@ def display_defines(scene: Scene) -> dict[str, str]:
 
 
 def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl",
-          kernel: str = "auto", cull: bool | None = None):
+          kernel: str = "auto", cull: bool | None = None, table: np.ndarray | None = None):
     """Linear radiance (H, W, 3) float32 and displayed bytes (H, W, 3) uint8.
 
     Parameters
@@ -85,9 +85,14 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     cull : bool, optional
         Per-tile light lists from the lights' radius windows (wide kernel).
         Default: on when at least 8 lights have a window.
+    table : (M, MAT_STRIDE) array, optional
+        ``material_table(model, materials)`` of the scene's materials in
+        ``scene.material_names()`` order, when the caller keeps it
+        (:class:`pbrviz.render.Renderer` does: ~3 ms for the 49 of ``spheres``);
+        made here by default.
     """
-    mats = [scene.materials[n] for n in scene.material_names()]
-    table = material_table(model, mats)
+    if table is None:
+        table = material_table(model, [scene.materials[n] for n in scene.material_names()])
     lights = light_table(scene)
     frame = frame_constants(scene, gb.camera_position)
     H, W = gb.shape
