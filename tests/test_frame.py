@@ -125,7 +125,8 @@ def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(mo
     """A warm frame of an unchanged scene is launched from the kept plan
     (FrameKernel.prepare is not called again); a new plan is made for another
     size, model, scene, rgba, a changed scene, a changed build knob (an environment
-    variable the build reads, here PBRVIZ_DISPLAY_LUT) and after clear_program_cache.
+    variable the build reads, here PBRVIZ_DISPLAY_LUT) and after clear_program_cache;
+    the last few plans are kept (a frame drawn before is launched again as it was).
     Expected bytes: the G-buffer path's render (which keeps no plan), or the first
     frame's where only the knob changed (the display tables give the computed bytes).
     Kernel variants as test_display_lut's and the rgba test's (no new binaries)."""
@@ -149,26 +150,28 @@ def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(mo
     steps = [("size", lambda: r.render(scene, size=(61, 48), **kw).image, lambda: gb(scene, size=(61, 48), **kw)),
              ("model", lambda: r.render(scene, size=size).image, lambda: gb(scene, size=size)),
              ("scene", lambda: r.render(other, size=size).image, lambda: gb(other, size=size)),
-             ("rgba", lambda: r.render(other, size=size, rgba=True).image, lambda: gb(other, size=size)),
-             ("back", lambda: r.render(scene, size=size, **kw).image, lambda: ref)]
+             ("rgba", lambda: r.render(other, size=size, rgba=True).image, lambda: gb(other, size=size))]
     for what, got, want in steps:
         n = len(made)
         assert np.array_equal(got(), want()), what
         assert len(made) == n + 1, f"{what}: no new plan"
+    for what, got, want in steps:                        # each drawn again: the plans were kept
+        assert np.array_equal(got(), want()), what
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 5, "kept plans"
     monkeypatch.setenv("PBRVIZ_DISPLAY_LUT", "0")
-    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 7, "a knob changed"
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 6, "a knob changed"
     monkeypatch.delenv("PBRVIZ_DISPLAY_LUT")
-    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 8, "the knob back"
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 6, "the knob back"
     clear_program_cache()
-    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 9, "programs cleared"
+    assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 7, "programs cleared"
     scene.camera = dataclasses.replace(scene.camera, position=tuple(np.add(scene.camera.position, (0.5, 0, 0))))
     got = r.render(scene, size=size, **kw).image
-    assert len(made) == 10 and np.array_equal(got, gb(scene, size=size, **kw)) and not np.array_equal(got, ref)
+    assert len(made) == 8 and np.array_equal(got, gb(scene, size=size, **kw)) and not np.array_equal(got, ref)
     # an environment: the plan is kept per environment part (the split sum, or the background alone)
     studio = load_scene("spheres-studio")
     for ibl in (None, None, "off", "off", None):
         assert np.array_equal(r.render(studio, size=size, ibl=ibl).image, gb(studio, size=size, ibl=ibl)), ibl
-    assert len(made) == 13, "environment frames: one plan per environment part"
+    assert len(made) == 10, "environment frames: one plan per environment part"
 
 
 @needs_fused

@@ -230,8 +230,8 @@ class Renderer:
         self._table_memo = (None, None, None)
         self._tables: dict = {}
         self._environments: dict = {}
-        self._scene_memo = None      # (the input scene's pickle, its checked copy, that copy's warnings)
-        self._plan_memo = None       # (checked scene, model, size, rgba, environment, knobs, FramePlan)
+        self._checked: dict = {}     # the input scene's pickle -> (its checked copy, that copy's warnings)
+        self._plans: dict = {}       # the last few frames' launches (see _render_fused)
 
     def _material_table(self, scene, m):
         from ..models import material_table
@@ -338,8 +338,8 @@ class Renderer:
                             gb, m.name, backend, scene.name)
 
     def _checked_scene(self, scene, step):
-        """(the checked scene, its warnings): :func:`scene_argument`'s, kept while the Scene
-        given is the same as last time (the same pickle: exact, ~0.1 ms for ``spheres``).
+        """(the checked scene, its warnings): :func:`scene_argument`'s, kept for a Scene given
+        as it was before (the same pickle: exact, ~0.1 ms for ``spheres``; the last few scenes).
 
         The checked copy stays inside this renderer (a result carries only the scene's
         name), so unlike :func:`~pbrviz.scene._check.validate_scene_once` it needs no second
@@ -358,12 +358,14 @@ class Renderer:
         except Exception:  # noqa: BLE001 - anything unpicklable: no memo, just the check
             checked = validate_scene(scene)
             return checked, scene_warnings(checked)
-        memo = self._scene_memo
-        if memo is not None and memo[0] == key:
-            return memo[1], memo[2]
-        checked = validate_scene(scene)
-        self._scene_memo = (key, checked, scene_warnings(checked))
-        return self._scene_memo[1], self._scene_memo[2]
+        got = self._checked.get(key)
+        if got is None:
+            checked = validate_scene(scene)
+            got = (checked, scene_warnings(checked))
+            if len(self._checked) >= 8:
+                self._checked.pop(next(iter(self._checked)))
+            self._checked[key] = got
+        return got
 
     def _render_gbuffer(self, scene, m, backend, wh, t0, step=None):
         from .shading import shade
@@ -424,12 +426,12 @@ class Renderer:
             self._frame_kernel = FrameKernel()
         w, h = wh
         # the launch, kept with the checked scene (the same object only while the scene is
-        # unchanged: _checked_scene), the model, size, environment and the build's knobs
-        knobs = frame_knobs()
-        memo = self._plan_memo
-        if (memo is not None and memo[0] is scene and memo[1] is m and memo[2] == wh and memo[3] == rgba
-                and memo[4] is environment and memo[5] == knobs):
-            plan = memo[6]
+        # unchanged: _checked_scene), the model, size, rgba, environment and the build's knobs;
+        # a few at a time (a loop may alternate sizes or rgba), each holding what its key names
+        key = (id(scene), id(m), wh, bool(rgba), id(environment), frame_knobs())
+        memo = self._plans.get(key)
+        if memo is not None and memo[0] is scene and memo[1] is m and memo[2] is environment:
+            plan = memo[3]
         else:
             basis = self._geometry_memo[2]        # _fused_check's, of this scene
             fwd, right, _ = basis
@@ -440,7 +442,9 @@ class Renderer:
                 geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
                 frame=frame_constants(scene, scene.camera.position), model=m,
                 display_defines=display_defines(scene), rgba=rgba, environment=environment, basis=basis)
-            self._plan_memo = (scene, m, wh, rgba, environment, knobs, plan)
+            if len(self._plans) >= 8:
+                self._plans.pop(next(iter(self._plans)))
+            self._plans[key] = (scene, m, environment, plan)
         img, mask = self._frame_kernel.launch(plan, copy=copy)
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
