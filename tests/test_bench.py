@@ -289,12 +289,26 @@ def test_mesh_culled_and_rgba_frames_recomputed_from_the_images(report):
                                                                  rel=1e-12)
 
 
-def test_time_interleaved_rotates_the_order():
-    # expected: 2 warm-up rounds in order, then round r starts at path r mod 3
-    from pbrviz.bench import time_interleaved
+def test_time_interleaved_puts_each_path_after_every_other_alike():
+    """Expected: 2 warm-up rounds in order, then the rounds of balanced_orders, in which
+    (within a full cycle of rounds) each path comes right after each other path
+    equally often - for an even and an odd number of paths (counted by hand from the
+    calls made, not from balanced_orders)."""
+    from collections import Counter
 
-    calls = []
-    paths = {k: (lambda k=k: calls.append(k)) for k in "abc"}
-    t = time_interleaved(paths, repeat=4, warmup=2)
-    assert set(t) == set("abc") and all(v >= 0 for v in t.values())
-    assert "".join(calls) == "abc" * 2 + "abc" + "bca" + "cab" + "abc"
+    from pbrviz.bench import balanced_orders, time_interleaved
+
+    for names in ("abcd", "abc", "abcdef"):
+        calls = []
+        paths = {k: (lambda k=k: calls.append(k)) for k in names}
+        n = len(names)
+        cycle = n if n % 2 == 0 else 2 * n
+        t = time_interleaved(paths, repeat=cycle, warmup=2)
+        assert set(t) == set(names) and all(v >= 0 for v in t.values())
+        assert "".join(calls[:2 * n]) == names * 2
+        rounds = ["".join(calls[2 * n + r * n: 2 * n + (r + 1) * n]) for r in range(cycle)]
+        assert all(sorted(r) == sorted(names) for r in rounds)        # each path once a round
+        pairs = Counter((r[i], r[i + 1]) for r in rounds for i in range(n - 1))
+        assert set(pairs) == {(a, b) for a in names for b in names if a != b}, names
+        assert len(set(pairs.values())) == 1, (names, pairs)          # every ordered pair alike
+    assert balanced_orders(1) == [[0], [0]] and balanced_orders(2) == [[0, 1], [1, 0]]
