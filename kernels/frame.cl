@@ -27,6 +27,12 @@
  *
  * Layout: work-item (g, row) shades pixels [g W, g W + W) of `row`; the
  * output rows are padded to groups_x W pixels (padding is background).
+ *
+ * FRAME_GBUFFER=1: no shading; the work-item writes raycast.cl's G-buffer of
+ * its W pixels instead (gb_position, gb_normal, gb_material, gb_depth over
+ * row-padded images; pbrviz.cl.frame.gbuffer_wide_cl): the values the frame
+ * shades are the ones the scalar ray caster stores (tests/test_frame.py
+ * compares them exactly), W pixels a work-item.
  */
 #if PBRVIZ_WIDTH != 8 && PBRVIZ_WIDTH != 16
 #error "frame.cl is compiled with -DPBRVIZ_WIDTH=8 or 16"
@@ -56,6 +62,7 @@
 #define CONVERT_DREAL convert_double8
 #define CONVERT_DINT convert_long8
 #define VSTOREW_U8 vstore8
+#define VSTOREW_F vstore8
 #define LANES ((int8)(0, 1, 2, 3, 4, 5, 6, 7))
 typedef double8 DREAL;
 typedef long8 DINT;
@@ -70,6 +77,7 @@ typedef long8 DINT;
 #define CONVERT_DREAL convert_double16
 #define CONVERT_DINT convert_long16
 #define VSTOREW_U8 vstore16
+#define VSTOREW_F vstore16
 #define LANES ((int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
 typedef double16 DREAL;
 typedef long16 DINT;
@@ -234,7 +242,9 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
                            int ibl_irr_w, int ibl_irr_h, global const float* ibl_sh,
                            global const float* ibl_frame, int ibl_irr_mode, int ibl_ms,
                            global const float* ibl_env, int ibl_env_w, int ibl_env_h,
-                           global const uint* display_lut)
+                           global const uint* display_lut,
+                           global float* gb_position, global float* gb_normal, global int* gb_material,
+                           global float* gb_depth)
 {
     int g = get_global_id(0), row = get_global_id(1);
     if (g >= groups_x || row >= height) return;
@@ -365,6 +375,16 @@ __kernel void frame_kernel(float4 cam_pos, float4 cam_fwd, float4 cam_right, flo
 #endif
     pos = r3_where(hit, pos, r3_splat(0.0f));
     n = r3_where(hit, n, r3_splat(0.0f));
+#if defined(FRAME_GBUFFER) && FRAME_GBUFFER
+    {   /* raycast.cl's outputs: the point, the normal turned to the camera, the id, t */
+        int jg = row * groups_x + g;
+        store_aos(pos, gb_position, jg);
+        store_aos(n, gb_normal, jg);
+        VSTOREW_F(AS_REAL(select((RINT)(-1), mat, hit)), jg, (global float*)gb_material);   /* the bits */
+        VSTOREW_F(t_best, jg, gb_depth);
+        return;
+    }
+#endif
 
     /* shading and display: shade_wide_kernel on these values */
     IDX id = mat;

@@ -618,13 +618,17 @@ def roofline_points(report: BenchReport) -> list[dict]:
     px, cov, sph, tests, nl = st["pixels"], st["covered"], st["sphere_hits"], st["sphere_tests"], st["lights"]
     vis = RAY_FLOPS * px + SPHERE_TEST_FLOPS * tests + FP64_REFINE_FLOPS * sph
     shade = (FLOPS_PER_PIXEL_LIGHT * nl + DISPLAY_FLOPS) * st["shaded"]
-    model = {"frame_kernel": (vis + shade, 4 * px),
-             "raycast": (vis, 32 * px),
-             # shaded groups read the G-buffer and write both outputs; background-only groups
-             # read their ids and write both outputs
-             "shade_wide_kernel": (shade, (28 + 15) * st["shaded"] + (4 + 15) * (px - st["shaded"]))}
+    # shaded groups read the G-buffer and write both outputs; background-only groups
+    # read their ids and write both outputs
+    shade_wide = (shade, (28 + 15) * st["shaded"] + (4 + 15) * (px - st["shaded"]))
+    models = {"fused": {"frame_kernel": (vis + shade, 4 * px)},
+              # the G-buffer's ray cast: frame.cl with FRAME_GBUFFER=1 (W pixels a work-item) where
+              # the fused kernel's bit-identity holds, else raycast.cl; 32 B/pixel out either way
+              "gbuffer": {"frame_kernel": (vis, 32 * px), "raycast": (vis, 32 * px),
+                          "shade_wide_kernel": shade_wide}}
     out = []
     for path, ks in (("fused", fp["kernels"]["fused"]), ("gbuffer", fp["kernels"]["gbuffer"])):
+        model = models[path]
         for k, t in ks.items():
             if k not in model or t <= 0:
                 continue

@@ -130,7 +130,8 @@ def test_frame_parts_add_up(report):
     dev = sum(k["gbuffer"].values())
     assert parts["gbuffer"] == pytest.approx(
         {**{f"kernel {n}": t for n, t in k["gbuffer"].items()}, "host (copies, tables, launch)": max(tot["gbuffer"] - dev, 0.0)})
-    assert set(k["gbuffer"]) >= {"raycast", "shade_wide_kernel"}
+    # the G-buffer's ray cast: frame.cl's FRAME_GBUFFER variant on PoCL CPU devices, else raycast.cl
+    assert "shade_wide_kernel" in k["gbuffer"] and {"frame_kernel", "raycast"} & set(k["gbuffer"])
     if tot["fused"] >= k["fused"]["frame_kernel"] >= vis:  # no part clamped: they sum to the wall time
         assert sum(parts["fused"].values()) == pytest.approx(tot["fused"], rel=1e-12)
 
@@ -142,7 +143,8 @@ def test_roofline_points_are_the_measured_kernels(report):
     if report.meta["frame_size"] == size:  # the frames group drew the same frame
         assert st["covered"] == int(report.outputs["frame"]["fused"]["mask"].sum())
     pts = report.meta["roofline"]
-    assert {("frame_kernel", "fused"), ("raycast", "gbuffer")} <= {(p["kernel"], p["path"]) for p in pts}
+    got = {(p["kernel"], p["path"]) for p in pts}
+    assert ("frame_kernel", "fused") in got and {("frame_kernel", "gbuffer"), ("raycast", "gbuffer")} & got
     for p in pts:
         key = "fused" if p["path"] == "fused" else "gbuffer"
         assert p["seconds"] == fp["kernels"][key][p["kernel"]]

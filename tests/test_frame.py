@@ -134,10 +134,16 @@ def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(mo
     from pbrviz.cl.program import clear_program_cache
     from pbrviz.render.api import Renderer
 
-    made = []
+    calls = []
     prepare = cf.FrameKernel.prepare
-    monkeypatch.setattr(cf.FrameKernel, "prepare", lambda self, *a, **k: made.append(1) or prepare(self, *a, **k))
+    monkeypatch.setattr(cf.FrameKernel, "prepare", lambda self, *a, **k: calls.append(self) or prepare(self, *a, **k))
     r = Renderer()
+
+    class Made:  # the plans r's own FrameKernel made (the G-buffer references use another)
+        def __len__(self):
+            return sum(c is r._frame_kernel for c in calls)
+
+    made = Made()
     scene, other = load_scene("spheres"), load_scene("phong-vs-pbr")
     size, kw = (64, 48), dict(model="vtk")
     ref = pbrviz.render(scene, size=size, path="gbuffer", **kw).image
@@ -172,6 +178,54 @@ def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(mo
     for ibl in (None, None, "off", "off", None):
         assert np.array_equal(r.render(studio, size=size, ibl=ibl).image, gb(studio, size=size, ibl=ibl)), ibl
     assert len(made) == 10, "environment frames: one plan per environment part"
+
+
+@needs_fused
+@pytest.mark.parametrize("scene_name", BUILTIN_SCENES)
+def test_wide_gbuffer_equals_the_scalar_ray_caster(scene_name):
+    """pbrviz.render's G-buffer (frame.cl with FRAME_GBUFFER=1, W pixels a work-item)
+    holds exactly what raycast.cl's one-pixel kernel writes (expected: raycast_cl's
+    arrays, compared bit for bit: position, normal, material id, depth), perspective
+    and parallel, at a size with row padding and one without."""
+    from pbrviz.cl.frame import gbuffer_wide_cl
+    from pbrviz.cl.raycast import raycast_cl
+    from pbrviz.render.visibility import scene_geometry
+
+    scene = load_scene(scene_name)
+    geo = scene_geometry(scene)
+    for size in [(96, 64), (37, 23)]:
+        for parallel in (False, True):
+            cam = dataclasses.replace(scene.camera, parallel_projection=parallel, parallel_scale=4.0)
+            a, b = raycast_cl(geo, cam, *size), gbuffer_wide_cl(geo, cam, *size)
+            assert set(a) == set(b)
+            for k in a:
+                assert a[k].dtype == b[k].dtype and a[k].shape == b[k].shape, (k, size, parallel)
+                assert np.array_equal(a[k].view(np.uint32), b[k].view(np.uint32)), (k, size, parallel)
+            assert (a["material"] >= 0).any(), "the view sees the scene"
+
+
+@needs_fused
+def test_wide_gbuffer_arrays_are_the_callers():
+    """The G-buffer arrays come from a pool: a result (or a view of it) still held is
+    never written by a later G-buffer; dropped ones are reused (expected: the first
+    G-buffer's values, copied before the later calls)."""
+    from pbrviz.cl.frame import gbuffer_wide_cl
+    from pbrviz.render.visibility import scene_geometry
+
+    scene = load_scene("spheres")
+    geo, size = scene_geometry(scene), (64, 48)
+    first = gbuffer_wide_cl(geo, scene.camera, *size)
+    kept = {k: v.copy() for k, v in first.items()}
+    view = first["normal"][10:20]
+    del first
+    moved = dataclasses.replace(scene.camera, position=tuple(np.add(scene.camera.position, (3.0, 0, 0))))
+    other = gbuffer_wide_cl(geo, moved, *size)
+    assert not np.array_equal(other["normal"], kept["normal"])         # a different view ...
+    assert np.array_equal(view, kept["normal"][10:20])                 # ... not written over the held one
+    ids = [id(other["position"])]
+    del other
+    again = gbuffer_wide_cl(geo, moved, *size)
+    assert id(again["position"]) in ids                                 # dropped: reused
 
 
 @needs_fused

@@ -27,7 +27,7 @@ from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_la
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
 #: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
@@ -167,7 +167,7 @@ class FrameKernel:
     def _dummy(self, dtype):
         """A 4-element zero buffer for an argument the frame does not read (one per dtype)."""
         if self._dummies is None:
-            self._dummies = {d: self._buf(np.zeros(4, d), d) for d in (np.float32, np.int32)}
+            self._dummies = {d: self._buf(np.zeros(4, d), d) for d in (np.float32, np.int32, np.uint8)}
         return self._dummies[dtype]
 
     def _cull_table(self, lights, cull: bool):
@@ -415,7 +415,8 @@ class FrameKernel:
                 self._buf(table, np.float32),
                 self._dummy(np.int32), self._dummy(np.int32), i32(1),
                 *self._cull_table(lights, defines.get("FRAME_CULL") == "1"))
-        after = (*self._environment_args(env), self._big_buf(lut, np.uint32))
+        z = self._dummy(np.float32)   # FRAME_GBUFFER's outputs (gbuffer_launch passes its own)
+        after = (*self._environment_args(env), self._big_buf(lut, np.uint32), z, z, self._dummy(np.int32), z)
         return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba), knobs)
 
     def launch(self, plan: FramePlan, *, copy: bool = True):
@@ -440,6 +441,44 @@ class FrameKernel:
                 self._copy_out(cov.view(bool))
         return img, cov.view(bool)
 
+    def gbuffer_launch(self, plan: FramePlan) -> dict:
+        """raycast.cl's G-buffer from a plan :meth:`prepare` made with
+        ``FRAME_GBUFFER=1``: position, normal (H, W, 3) float32, material (H, W)
+        int32 (-1 background) and depth (H, W) float32 (inf background), as
+        :func:`pbrviz.cl.raycast.raycast_cl` returns them, written in place.
+        The caller owns the arrays: they come from a pool per size and are
+        written again only once nothing refers to them (fresh ones cost ~13 ms
+        of page faults at 1024^2); cropped sizes are copies."""
+        import sys
+
+        import pyopencl as cl
+
+        q = get_queue()
+        h, w, wp = plan.height, plan.width, plan.width_pad
+        key = ("gbuffer", id(get_context()), wp, h)
+        pool = self._handed.setdefault(key, [])
+        self._handed.move_to_end(key)
+        refs = lambda d: [sys.getrefcount(a) for a in d.values()]  # noqa: E731 - one way to count, both times
+        entry = next((e for e in pool if refs(e[0]) == e[2]), None)
+        if entry is None:
+            out = dict(position=np.empty((h, wp, 3), np.float32), normal=np.empty((h, wp, 3), np.float32),
+                       material=np.empty((h, wp), np.int32), depth=np.empty((h, wp), np.float32))
+            f = cl.mem_flags.WRITE_ONLY | cl.mem_flags.USE_HOST_PTR
+            entry = [out, [cl.Buffer(get_context(), f, hostbuf=a) for a in out.values()]]
+            # the references a free entry's arrays have: its dict, their buffers', getrefcount's
+            entry.append(refs(out))
+            if len(pool) < 4:
+                pool.append(entry)
+            while len(self._handed) > 8:
+                self._handed.popitem(last=False)
+        out, bufs = entry[0], entry[1]
+        u8 = self._dummy(np.uint8)
+        enqueue_kept(plan.kernel, q, *plan.launch, (*plan.args, u8, u8, *plan.after[:-4], *bufs))
+        read_back(q, zip(bufs, out.values()))
+        if wp != w:                                  # the row padding cropped
+            return {k: np.ascontiguousarray(a[:, :w]) for k, a in out.items()}
+        return dict(out)
+
     def _copy_out(self, src):
         """A copy of ``src`` that the caller owns (``copy=True``): into an array this
         renderer handed out before and that nothing refers to any more (no result, no
@@ -461,3 +500,37 @@ class FrameKernel:
         while len(self._copies) > 8:                # a few sizes at a time
             self._copies.popitem(last=False)
         return out
+
+
+#: the model and display a G-buffer launch is built with: frame.cl needs one to
+#: compile, FRAME_GBUFFER stops before shading (one binary per geometry, not per model)
+_GBUFFER_MODEL = "learnopengl"
+_GBUFFER_DISPLAY = {"TONEMAP": "TONEMAP_NONE", "ENCODING": "ENCODING_GAMMA"}
+_gbuffer_kernels: dict = {}
+
+
+def gbuffer_wide_cl(geo, camera, width: int, height: int, *, basis=None) -> dict:
+    """:func:`pbrviz.cl.raycast.raycast_cl`'s G-buffer (same dict, same values, bit for
+    bit) from the fused kernel's visibility, W pixels a work-item (frame.cl with
+    ``FRAME_GBUFFER=1``): the scalar ray caster took ~21 ms for a 1024^2 spheres frame.
+
+    Where :func:`fused_unsupported` would refuse (the bit-identity needs the
+    inlined built-ins) the caller uses raycast_cl.
+
+    Examples
+    --------
+    >>> out = gbuffer_wide_cl(scene_geometry(scene), scene.camera, 64, 48)   # doctest: +SKIP
+    >>> out["position"].shape, out["material"].dtype
+    ((48, 64, 3), dtype('int32'))
+    """
+    from ..models import model as get_model
+
+    fk = _gbuffer_kernels.get("fk")
+    if fk is None:
+        fk = _gbuffer_kernels["fk"] = FrameKernel()
+    frame = np.zeros(11, np.float32)
+    frame[9], frame[10] = 1.0, 1.0 / 2.2
+    plan = fk.prepare(geo, camera, width, height, table=np.zeros((1, 1), np.float32),
+                      lights=np.zeros((0, 16), np.float32), frame=frame, model=get_model(_GBUFFER_MODEL),
+                      display_defines=_GBUFFER_DISPLAY, extra_defines={"FRAME_GBUFFER": "1"}, basis=basis)
+    return fk.gbuffer_launch(plan)

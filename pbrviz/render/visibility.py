@@ -322,9 +322,13 @@ def gbuffer(scene, *, backend: str = "opencl", width: int | None = None,
     geo = scene_geometry(scene)
     if backend == "numpy":
         return _gbuffer_numpy(geo, scene.camera, w, h)
+    from ..cl.frame import gbuffer_wide_cl
+    from ..cl.program import inline_builtins
     from ..cl.raycast import raycast_cl
 
-    out = raycast_cl(geo, scene.camera, w, h)
+    # W pixels a work-item where the fused kernel's bit-identity holds (PoCL CPU), else one
+    out = (gbuffer_wide_cl(geo, scene.camera, w, h, basis=(fwd, right, up)) if inline_builtins()
+           else raycast_cl(geo, scene.camera, w, h))
     mat = out["material"]
     return GBuffer(position=out["position"], normal=out["normal"], material_id=mat, mask=mat >= 0,
                    depth=out["depth"],
