@@ -11,6 +11,13 @@ the result owns them: no copy), reused once nothing refers to them (a fresh
 array page-faults as the kernel first touches it).
 Launches use a fixed local size over a padded global size, so a new image
 size never recompiles the kernel and never drops to local size 1.
+A frame is :meth:`FrameKernel.prepare` (kernel, launch size, arguments: a
+:class:`FramePlan` a caller may keep) then :meth:`FrameKernel.launch`; the
+same kernel with ``FRAME_GBUFFER=1`` writes the G-buffer instead
+(:func:`gbuffer_wide_cl`).
+
+Length: one kernel's host side in one place -- its plan, its launch, the
+G-buffer variant, and the buffer, output and table caches both share.
 """
 
 from __future__ import annotations
