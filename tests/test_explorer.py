@@ -279,6 +279,75 @@ def test_a_control_change_leaves_the_new_pixels_in_the_window(app):
         np.testing.assert_array_equal(step[q], full[q], err_msg=name)
 
 
+def _zbuffer(a, pane):
+    """The window's depth over one pane's viewport (no render first)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkCommonCore import vtkFloatArray
+
+    r = a._renderers[pane]
+    (x0, y0), (w, h) = r.GetOrigin(), r.GetSize()
+    z = vtkFloatArray()
+    a.plotter.render_window.GetZbufferData(x0, y0, x0 + w - 1, y0 + h - 1, z)
+    return vtk_to_numpy(z)
+
+
+def test_sphere_panes_copied_into_the_framebuffer_draw_the_quads_pixels(app):
+    """The sphere panes' images are copied into the framebuffer (ImageBlit) where their
+    viewport is the image's size: the window then holds, pixel for pixel, what the
+    textured quads draw (blits disabled), after a fast step and a full render; the pane's
+    depth is what the renderer's clear leaves (1), not the quad's."""
+    P = PANE
+    quads = {"pbr": np.s_[:P, P:2 * P], "phong": np.s_[P:, :P], "vtk": np.s_[P:, P:2 * P]}
+    # depth first (GetZbufferData reads 1 everywhere once the VTK pane's own window has rendered)
+    for copy in (True, False, True):
+        for b in app._blits.values():
+            b.enabled = copy
+        app._render(full=True)
+        for n in quads:
+            z = _zbuffer(app, n)
+            if copy:      # 1 where the picture is, 0 under the readouts
+                assert set(np.unique(z)) <= {0.0, 1.0} and np.mean(z == 1.0) > 0.9, n
+            else:         # the quad's own depth
+                assert 0.0 < np.median(z) < 1.0, n
+    app.set("phi", 60.0)            # light off the horizontal plane: the images are not symmetric
+    app.set("roughness", 0.6)
+    app.flush_vtk()
+    assert np.any(app.images["pbr"] != app.images["pbr"][::-1])
+    shots = {}
+    for copy in (False, True):
+        for b in app._blits.values():
+            b.enabled = copy
+        app._render(full=True)
+        assert all(b.copied is copy for b in app._blits.values())
+        assert all(b.quad.GetVisibility() is not copy for b in app._blits.values())
+        app.set("roughness", 0.35 if copy else 0.45)       # a fast step: pbrviz and Phong drawn
+        app.set("roughness", 0.4)
+        shots[copy] = (_framebuffer(app), app.images["pbr"].copy())
+        app._render(full=True)
+        np.testing.assert_array_equal(_framebuffer(app), shots[copy][0])
+    np.testing.assert_array_equal(shots[True][1], shots[False][1])
+    for name, q in quads.items():
+        np.testing.assert_array_equal(shots[True][0][q], shots[False][0][q], err_msg=name)
+    np.testing.assert_array_equal(shots[True][0][:P, P:2 * P][20:-20, 20:-20],
+                                  app.images["pbr"][20:-20, 20:-20])
+
+
+def test_image_blit_falls_back_to_the_quad_off_its_size(app):
+    """A viewport of another size than the image (a resized window) draws the quad, with
+    the newest image in its texture; a wrong image is refused."""
+    from pbrviz_apps.explorer.image_blit import ImageBlit
+
+    b = app._blits["pbr"]
+    assert isinstance(b, ImageBlit) and b.copied
+    app.plotter.window_size = (2 * PANE + ex.PANEL_PX + 40, 2 * PANE + 40)
+    app.set("roughness", 0.55)
+    assert not b.copied and b.quad.GetVisibility() and app.pbr_renderer.GetErase()
+    shown = np.asarray(app.pbr_image.point_data["rgb"]).reshape(PANE, PANE, 3)[::-1]
+    np.testing.assert_array_equal(shown, app.images["pbr"])
+    with pytest.raises(ValueError, match=r"\(160, 160, 3\) uint8"):
+        b.set(np.zeros((PANE, PANE, 4), np.uint8))
+
+
 def test_slider_rows_have_renderers_of_their_own(monkeypatch):
     """At window heights where a slider row fits a band of its own (440² panes and up), a
     roughness step draws the roughness row only, not the whole control column; the column

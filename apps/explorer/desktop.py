@@ -109,6 +109,7 @@ class Explorer:
         self._choices: dict = {}
         self._radio: dict = {}
         self._checks: dict = {}
+        self._blits: dict = {}            # sphere pane -> its ImageBlit
         self.callbacks = {k: self._make_callback(k) for k in self.ctl.table}
 
         W, H = 2 * self.pane + PANEL_PX, 2 * self.pane
@@ -176,8 +177,8 @@ class Explorer:
                         i_resolution=1, j_resolution=1)
         quad.texture_map_to_plane(origin=(0, 0, 0), point_u=(n, 0, 0), point_v=(0, n, 0),
                                   inplace=True)
-        p.add_mesh(quad, texture=tex, lighting=False, show_scalar_bar=False, pickable=False,
-                   name=f"{name}-image", color="white")
+        actor = p.add_mesh(quad, texture=tex, lighting=False, show_scalar_bar=False,
+                           pickable=False, name=f"{name}-image", color="white")
         cam = p.camera
         cam.parallel_projection = True
         cam.focal_point = (n / 2.0, n / 2.0, 0.0)
@@ -186,6 +187,10 @@ class Explorer:
         cam.parallel_scale = n / 2.0
         p.renderer.ResetCameraClippingRange()
         p.renderer.SetInteractive(False)  # a picture, not a scene: no rotating it by accident
+        from .image_blit import ImageBlit
+
+        # the image copied into the framebuffer where that gives the quad's pixels (~2 ms less)
+        self._blits[name] = ImageBlit(p.renderer, n, actor, img)
         setattr(self, f"{name}_image", img)
         setattr(self, f"{name}_renderer", p.renderer)
         self._renderers[name] = p.renderer
@@ -556,9 +561,7 @@ class Explorer:
         self.timings["lobe"] = self.ctl.timings.get("lobe", 0.0) + time.perf_counter() - t0
 
     def _show_image(self, name, res):
-        img = getattr(self, f"{name}_image")
-        img.point_data["rgb"] = np.ascontiguousarray(res.image[::-1].reshape(-1, 3))  # VTK rows: bottom first
-        img.Modified()
+        self._blits[name].set(res.image)
         self._stale.add(name)
         self._set_text(f"{name}_title", res.title)
         if name != "vtk":
@@ -684,6 +687,8 @@ class Explorer:
             return
         self._closed = True
         self._timer_running = False
+        for blit in self._blits.values():
+            blit.release()
         self.plotter.close()
 
 
