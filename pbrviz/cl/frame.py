@@ -34,7 +34,8 @@ from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_la
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported", "cull_lights", "bilinear_cells", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported", "cull_lights",
+           "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
 #: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
