@@ -269,6 +269,15 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
     lut_defines, lut = display_lut_args(display_defines, frame)
     defines.update(lut_defines)
     keep = []  # host arrays the device uses in place (USE_HOST_PTR: no copies on a CPU device)
+    if cull:
+        mat2 = np.asarray(gb.material_id).reshape(H, W)
+        # made on the device, over the kernel's tile grid (padded width); read there, never copied back
+        b_lists, b_counts, _, mx, kept = _enqueue_tile_light_lists(gb.position, mat2, lights,
+                                                                   tiles_x_out=-(-W_pad // TILE))
+        keep.append(kept)
+    else:
+        b_lists = b_counts = None
+        mx = 1
     prg = build_program("shade_wide.cl", defines, tuple(options))
 
     def buf(a, dtype=np.float32, flags=mf.READ_ONLY):
@@ -278,6 +287,8 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         keep.append(a)
         return cl.Buffer(ctx, flags | mf.USE_HOST_PTR, hostbuf=a)
 
+    if b_lists is None:
+        b_lists = b_counts = buf(np.zeros(1, np.int32), np.int32)
     if out is not None and W_pad == W:
         lin, rgb8 = out
         if lin.shape != (n_pix, 3) or lin.dtype != np.float32 or rgb8.shape != (n_pix, 3) or rgb8.dtype != np.uint8:
@@ -287,22 +298,11 @@ def shade_wide_cl(gb, table, lights, frame, model, display_defines, *, specializ
         rgb8 = np.empty((n_pix, 3), np.uint8)
     b_lin = buf(lin, flags=mf.READ_WRITE)
     b_rgb = buf(rgb8, np.uint8, flags=mf.READ_WRITE)
-    args = (np.int32(n_groups), buf(pos), buf(nrm), buf(ids, np.int32), np.int32(W_pad), buf(frame), buf(lights),
-            np.int32(len(lights)), buf(table))
-    kern = get_kernel(prg, "shade_wide_kernel")
-    # the host's work done before the first launch: once the device's threads run, this
-    # thread shares the two cores with them (its steps between launches waited ~0.3 ms)
-    if cull:
-        mat2 = np.asarray(gb.material_id).reshape(H, W)
-        # made on the device, over the kernel's tile grid (padded width); read there, never copied back
-        b_lists, b_counts, _, mx, kept = _enqueue_tile_light_lists(gb.position, mat2, lights,
-                                                                   tiles_x_out=-(-W_pad // TILE))
-        keep.append(kept)
-    else:
-        b_lists = b_counts = buf(np.zeros(1, np.int32), np.int32)
-        mx = 1
     # one work-item per W-pixel group; a group of background only writes the background and stops
-    kern(q, *linear_launch(n_groups), *args, b_lists, b_counts, np.int32(mx), b_lin, b_rgb, buf(lut, np.uint32))
+    get_kernel(prg, "shade_wide_kernel")(
+        q, *linear_launch(n_groups), np.int32(n_groups), buf(pos), buf(nrm),
+        buf(ids, np.int32), np.int32(W_pad), buf(frame), buf(lights), np.int32(len(lights)), buf(table),
+        b_lists, b_counts, np.int32(mx), b_lin, b_rgb, buf(lut, np.uint32))
     read_back(q, ((b_lin, lin), (b_rgb, rgb8)))   # visible in lin / rgb8 (no copy on a CPU device)
     if W_pad != W:
         lin = lin.reshape(H, W_pad, 3)[:, :W].reshape(-1, 3)
