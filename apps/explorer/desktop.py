@@ -15,7 +15,8 @@ bottom right: VTK PBR      the same scene rendered by VTK's PBR mode
 What each pane shows is computed in :mod:`.panes`; which panes a change
 redraws is decided in :mod:`.state` (:class:`~.state.Controller`). This
 module only displays: the three sphere panes are images shown pixel for pixel
-(textured quads, nearest texels), the lobe is a mesh. Every control (slider,
+(copied into the window's framebuffer, :mod:`.image_blit`; textured quads with
+nearest texels where a copy cannot stand for them), the lobe is a mesh. Every control (slider,
 radio button, checkbox, ``--set``, :meth:`Explorer.set`) goes through the
 controller; the VTK pane catches up when the controls pause (a timer in a
 real window, :meth:`Explorer.flush_vtk` otherwise).
@@ -160,7 +161,8 @@ class Explorer:
         self._text("lobe_info", "", (0, 0), "lower_left", 11)
 
     def _build_image_pane(self, name, row, col):
-        """A pane showing an image pixel for pixel: a textured quad, parallel camera, nearest texels."""
+        """A pane showing an image pixel for pixel: copied into the framebuffer
+        (:class:`~.image_blit.ImageBlit`), else a textured quad (parallel camera, nearest texels)."""
         import pyvista as pv
 
         p = self.plotter
