@@ -293,15 +293,20 @@ def _zbuffer(a, pane):
 
 def test_sphere_panes_copied_into_the_framebuffer_draw_the_quads_pixels(app):
     """The sphere panes' images are copied into the framebuffer (ImageBlit) where their
-    viewport is the image's size: the window then holds, pixel for pixel, what the
-    textured quads draw (blits disabled), after a fast step and a full render; the pane's
-    depth is what the renderer's clear leaves (1), not the quad's."""
+    viewport is the image's size: a fast step leaves in the window, pixel for pixel, what
+    the textured quads (blits disabled) then draw for the same panes and readouts (no
+    recompute in between: the pbrviz readout holds the shading time); the pane's depth is
+    what the renderer's clear leaves (1), not the quad's."""
     P = PANE
     quads = {"pbr": np.s_[:P, P:2 * P], "phong": np.s_[P:, :P], "vtk": np.s_[P:, P:2 * P]}
-    # depth first (GetZbufferData reads 1 everywhere once the VTK pane's own window has rendered)
-    for copy in (True, False, True):
+
+    def blits(copy):
         for b in app._blits.values():
             b.enabled = copy
+
+    # depth first (GetZbufferData reads 1 everywhere once the VTK pane's own window has rendered)
+    for copy in (True, False, True):
+        blits(copy)
         app._render(full=True)
         for n in quads:
             z = _zbuffer(app, n)
@@ -313,22 +318,21 @@ def test_sphere_panes_copied_into_the_framebuffer_draw_the_quads_pixels(app):
     app.set("roughness", 0.6)
     app.flush_vtk()
     assert np.any(app.images["pbr"] != app.images["pbr"][::-1])
-    shots = {}
-    for copy in (False, True):
-        for b in app._blits.values():
-            b.enabled = copy
-        app._render(full=True)
-        assert all(b.copied is copy for b in app._blits.values())
-        assert all(b.quad.GetVisibility() is not copy for b in app._blits.values())
-        app.set("roughness", 0.35 if copy else 0.45)       # a fast step: pbrviz and Phong drawn
-        app.set("roughness", 0.4)
-        shots[copy] = (_framebuffer(app), app.images["pbr"].copy())
-        app._render(full=True)
-        np.testing.assert_array_equal(_framebuffer(app), shots[copy][0])
-    np.testing.assert_array_equal(shots[True][1], shots[False][1])
+    app.set("roughness", 0.5)       # the VTK readout: "updating…"
+    app.set("roughness", 0.4)       # a fast step: pbrviz and Phong copied
+    assert app.timings["drawn"] == 3 and app._blits["pbr"].copied and app._blits["phong"].copied
+    step = _framebuffer(app)
+    blits(False)
+    app._render(full=True)          # every pane drawn, the sphere panes as quads
+    assert not any(b.copied or not b.quad.GetVisibility() for b in app._blits.values())
+    quad = _framebuffer(app)
     for name, q in quads.items():
-        np.testing.assert_array_equal(shots[True][0][q], shots[False][0][q], err_msg=name)
-    np.testing.assert_array_equal(shots[True][0][:P, P:2 * P][20:-20, 20:-20],
+        np.testing.assert_array_equal(step[q], quad[q], err_msg=name)
+    blits(True)
+    app._render(full=True)          # every pane drawn, the sphere panes copied
+    assert all(b.copied and not b.quad.GetVisibility() for b in app._blits.values())
+    np.testing.assert_array_equal(_framebuffer(app), quad)
+    np.testing.assert_array_equal(step[:P, P:2 * P][20:-20, 20:-20],
                                   app.images["pbr"][20:-20, 20:-20])
 
 
