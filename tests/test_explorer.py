@@ -304,9 +304,14 @@ def test_sphere_panes_copied_into_the_framebuffer_draw_the_quads_pixels(app):
         for b in app._blits.values():
             b.enabled = copy
 
-    # depth first (GetZbufferData reads 1 everywhere once the VTK pane's own window has rendered)
-    for copy in (True, False, True):
-        blits(copy)
+    # depth first (GetZbufferData reads 1 everywhere once the VTK pane's own window has rendered),
+    # copied with the colour, or set by a scissored clear (each after the quad's)
+    for copy in (True, False, "clear", False, True):
+        blits(bool(copy))
+        for b in app._blits.values():
+            if b.copy_depth != (copy != "clear"):
+                b.release()
+                b.copy_depth = copy != "clear"
         app._render(full=True)
         for n in quads:
             z = _zbuffer(app, n)
@@ -331,6 +336,13 @@ def test_sphere_panes_copied_into_the_framebuffer_draw_the_quads_pixels(app):
     blits(True)
     app._render(full=True)          # every pane drawn, the sphere panes copied
     assert all(b.copied and not b.quad.GetVisibility() for b in app._blits.values())
+    np.testing.assert_array_equal(_framebuffer(app), quad)
+    b = app._blits["pbr"]           # depth copied with the colour (else a scissored clear)
+    assert b._depth is not None
+    b.release()
+    b.copy_depth = False
+    app._render(full=True)
+    assert b.copied and b._depth is None
     np.testing.assert_array_equal(_framebuffer(app), quad)
     np.testing.assert_array_equal(step[:P, P:2 * P][20:-20, 20:-20],
                                   app.images["pbr"][20:-20, 20:-20])

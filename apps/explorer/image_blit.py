@@ -12,9 +12,11 @@ draws what lies over the image (the corner readouts) as before.
 
 The same pixels: where the viewport is exactly the image's size, the quad's
 nearest texels are the image's pixels, and the framebuffer's alpha is 1 under
-both (the quad is opaque). Depth is cleared to 1 over the viewport, as the
+both (the quad is opaque). Depth is set to 1 over the viewport, as the
 renderer's clear does (the quad left its own depth there; nothing in a
-picture pane reads it). Where the copy cannot stand for the quad (a viewport of
+picture pane reads it): copied in the same blit from a depth texture of the
+framebuffer's format cleared once (llvmpipe draws a scissored clear as a quad
+and waits for it, ~1.3 ms), else by that clear. Where the copy cannot stand for the quad (a viewport of
 another size, e.g. a resized window, or a multisampled or flipped framebuffer)
 the quad is drawn as before.
 """
@@ -27,11 +29,15 @@ __all__ = ["ImageBlit"]
 
 # OpenGL enums (GL/glext.h)
 _GL_READ_FRAMEBUFFER = 0x8CA8
+_GL_FRAMEBUFFER = 0x8D40
 _GL_SCISSOR_TEST = 0x0C11
 _GL_COLOR_BUFFER_BIT = 0x4000
 _GL_DEPTH_BUFFER_BIT = 0x0100
 _GL_NEAREST = 0x2600
 _VTK_UNSIGNED_CHAR = 3
+#: GL depth formats -> vtkTextureObject's depth format enum (Fixed16, Fixed24, Fixed32, Float32);
+#: the texture's own format is checked after allocation
+_DEPTH_FORMATS = {0x81A5: 2, 0x81A6: 3, 0x81A7: 4, 0x8CAC: 5}
 
 
 class ImageBlit:
@@ -66,7 +72,8 @@ class ImageBlit:
         self._image = None                  # the image as given (row 0 at the top)
         self._uploaded = False              # the texture holds _rgba
         self._quad_stale = True             # the quad's texture image lags the image
-        self._texture = self._fbo = None
+        self._texture = self._fbo = self._depth = None
+        self.copy_depth = True              # False: depth by a scissored clear (tests compare)
         renderer.AddObserver("StartEvent", self._on_start)
 
     def set(self, image):
@@ -115,33 +122,60 @@ class ImageBlit:
             self._texture.SetContext(rw)
             self._fbo = vtkOpenGLFramebufferObject()
             self._fbo.SetContext(rw)
+            self._depth = self._depth_source(rw, vtkTextureObject)
         if not self._uploaded:
             self._texture.Create2DFromRaw(n, n, 4, _VTK_UNSIGNED_CHAR, self._rgba)
-            state.PushReadFramebufferBinding()
-            self._fbo.Bind(_GL_READ_FRAMEBUFFER)
+            state.PushFramebufferBindings()
+            self._fbo.Bind(_GL_FRAMEBUFFER)
             self._fbo.AddColorAttachment(0, self._texture)
-            state.PopReadFramebufferBinding()
+            if self._depth is not None:
+                self._fbo.AddDepthAttachment(self._depth)
+                state.vtkglDisable(_GL_SCISSOR_TEST)      # the whole of it: a plain fill
+                state.vtkglClearDepth(1.0)
+                state.vtkglDepthMask(True)
+                state.vtkglClear(_GL_DEPTH_BUFFER_BIT)
+            state.PopFramebufferBindings()
             self._uploaded = True
         x0, y0 = renderer.GetOrigin()
-        # what the renderer's clear does to depth, then the image for its colour
         state.vtkglEnable(_GL_SCISSOR_TEST)
         state.vtkglScissor(x0, y0, n, n)
-        state.vtkglClearDepth(1.0)
-        state.vtkglDepthMask(True)
-        state.vtkglColorMask(True, True, True, True)
-        state.vtkglClear(_GL_DEPTH_BUFFER_BIT)
+        bits = _GL_COLOR_BUFFER_BIT
+        if self._depth is not None:
+            bits |= _GL_DEPTH_BUFFER_BIT     # depth 1, as the renderer's clear leaves it
+        else:
+            # what the renderer's clear does to depth (llvmpipe draws a scissored clear)
+            state.vtkglClearDepth(1.0)
+            state.vtkglDepthMask(True)
+            state.vtkglColorMask(True, True, True, True)
+            state.vtkglClear(_GL_DEPTH_BUFFER_BIT)
         state.PushReadFramebufferBinding()
         self._fbo.Bind(_GL_READ_FRAMEBUFFER)
         self._fbo.ActivateReadBuffer(0)
-        state.vtkglBlitFramebuffer(0, 0, n, n, x0, y0, x0 + n, y0 + n, _GL_COLOR_BUFFER_BIT,
-                                   _GL_NEAREST)
+        state.vtkglBlitFramebuffer(0, 0, n, n, x0, y0, x0 + n, y0 + n, bits, _GL_NEAREST)
         state.PopReadFramebufferBinding()
+
+    def _depth_source(self, rw, vtkTextureObject):
+        """A depth texture of the render framebuffer's own format, cleared to 1 once: the
+        copy then sets the pane's depth too (a plain copy, where llvmpipe draws a
+        scissored clear, ~1.3 ms); None where the formats cannot be matched."""
+        target = rw.GetRenderFramebuffer().GetDepthAttachmentAsTextureObject()
+        if target is None or not self.copy_depth:
+            return None
+        fmt = target.GetInternalFormat(target.GetVTKDataType(), 1, False)
+        depth = vtkTextureObject()
+        depth.SetContext(rw)
+        depth.AllocateDepth(self.size, self.size, _DEPTH_FORMATS.get(fmt, -1))
+        if _DEPTH_FORMATS.get(fmt) is None or depth.GetInternalFormat(
+                depth.GetVTKDataType(), 1, False) != fmt:
+            depth.ReleaseGraphicsResources(rw)
+            return None
+        return depth
 
     def release(self):
         """Free the GL objects (before the window closes)."""
         rw = self.renderer.GetRenderWindow()
-        for o in (self._fbo, self._texture):
+        for o in (self._fbo, self._texture, self._depth):
             if o is not None and rw is not None:
                 o.ReleaseGraphicsResources(rw)
-        self._texture = self._fbo = None
+        self._texture = self._fbo = self._depth = None
         self._uploaded = False
