@@ -559,13 +559,17 @@ def balanced_orders(n: int) -> list[list[int]]:
     return rows if n % 2 == 0 else rows + [r[::-1] for r in rows]
 
 
-def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2) -> dict:
+def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2, settle: bool = True) -> dict:
     """Median seconds of each callable in ``paths``, one call of each in turn per round.
 
-    The rounds go through :func:`balanced_orders`: each path follows every other
-    path in as many rounds, so the call after a heavy one (VTK's render leaves the
-    caches cold and its render threads winding down) costs each path alike, in a
-    minority of its rounds, and the medians leave it out.
+    The rounds go through :func:`balanced_orders` (each path follows every other
+    path in as many rounds), and with ``settle`` each timed call comes right after
+    an untimed call of the same path: what a loop drawing that path pays, not what
+    the path before left behind (VTK's render leaves the caches cold and its render
+    threads winding down; the G-buffer path leaves fresh pages: the Renderer's
+    frame read 11.2-12.9 ms beside render()'s 9.4-10.3 ms for the same frame without
+    it, in the rounds' order the boundaries between rounds still repeat). Slow drift
+    of the machine still reaches every path alike through the interleaving.
     """
     for _ in range(warmup):
         for fn in paths.values():
@@ -576,6 +580,8 @@ def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2) -> dict:
     for r in range(repeat):
         for i in orders[r % len(orders)]:
             k = keys[i]
+            if settle:
+                paths[k]()
             t0 = time.perf_counter()
             paths[k]()
             ts[k].append(time.perf_counter() - t0)

@@ -305,7 +305,7 @@ def test_time_interleaved_puts_each_path_after_every_other_alike():
         paths = {k: (lambda k=k: calls.append(k)) for k in names}
         n = len(names)
         cycle = n if n % 2 == 0 else 2 * n
-        t = time_interleaved(paths, repeat=cycle, warmup=2)
+        t = time_interleaved(paths, repeat=cycle, warmup=2, settle=False)
         assert set(t) == set(names) and all(v >= 0 for v in t.values())
         assert "".join(calls[:2 * n]) == names * 2
         rounds = ["".join(calls[2 * n + r * n: 2 * n + (r + 1) * n]) for r in range(cycle)]
@@ -314,3 +314,8 @@ def test_time_interleaved_puts_each_path_after_every_other_alike():
         assert set(pairs) == {(a, b) for a in names for b in names if a != b}, names
         assert len(set(pairs.values())) == 1, (names, pairs)          # every ordered pair alike
     assert balanced_orders(1) == [[0], [0]] and balanced_orders(2) == [[0, 1], [1, 0]]
+    # settle (the default): each timed call right after an untimed call of the same path
+    calls = []
+    time_interleaved({k: (lambda k=k: calls.append(k)) for k in "abcd"}, repeat=4, warmup=1)
+    assert "".join(calls) == "abcd" + "".join(
+        "".join(2 * "abcd"[i] for i in row) for row in balanced_orders(4))
