@@ -14,6 +14,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import statistics
@@ -948,6 +949,7 @@ def pareto_front(points):
 def plot_report(report: BenchReport):
     """Run time against error per group, Pareto front marked (matplotlib Figure)."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     groups = [g for g in dict.fromkeys(p.group for p in report.paths)
               if any(q.group == g and q.error is not None for q in report.paths)]
@@ -970,6 +972,13 @@ def plot_report(report: BenchReport):
             ax.legend(fontsize=8, loc="lower left")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        for vals, setlim in (([t for t, _ in pts], ax.set_xlim), ([e for _, e in pts], ax.set_ylim)):
+            lo, hi = min(vals), max(vals)
+            if hi < 10 * lo:  # under a decade: matplotlib labels the minor ticks, which crowd
+                mid = math.sqrt(lo * hi)
+                setlim(mid / 4, mid * 4)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("median time per call [s]")
         ax.set_ylabel("max relative error vs float64 (1e-17: the reference)")
         ax.set_title(g, fontsize=10)
