@@ -427,8 +427,13 @@ class FrameKernel:
         after = (*self._environment_args(env), self._big_buf(lut, np.uint32), z, z, self._dummy(np.int32), z)
         return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba), knobs)
 
-    def launch(self, plan: FramePlan, *, copy: bool = True):
-        """Draw a frame :meth:`prepare` made: (rgb8 or rgba8, mask) as :meth:`render` returns them."""
+    def launch(self, plan: FramePlan, *, copy: bool = True, alpha_mask: bool = True):
+        """Draw a frame :meth:`prepare` made: (rgb8 or rgba8, mask) as :meth:`render` returns them.
+
+        ``alpha_mask=False``: an RGBA8 frame comes with None for its mask (reading it
+        from the alpha channel is ~0.6 ms at 1024^2; a caller that may not need it
+        reads ``rgba[..., 3] != 0`` itself, as :class:`pbrviz.render.RenderResult` does).
+        """
         q = get_queue()
         width, height, width_pad, rgba = plan.width, plan.height, plan.width_pad, plan.rgba
         handoff = copy and width_pad == width     # no row padding to crop: hand the arrays out
@@ -437,12 +442,12 @@ class FrameKernel:
         read_back(q, ((b_rgb, rgb), (b_mask, mask)))   # visible in the host arrays (no copy on a CPU)
         self.frames += 1
         if handoff:
-            return rgb, (rgb[..., 3] != 0 if rgba else mask.view(bool))
+            return rgb, ((rgb[..., 3] != 0 if alpha_mask else None) if rgba else mask.view(bool))
         if rgba:
             img = rgb[:, :width]
             if copy or width_pad != width:
                 img = self._copy_out(img) if copy else np.ascontiguousarray(img)
-            return img, img[..., 3] != 0
+            return img, (img[..., 3] != 0 if alpha_mask else None)
         img, cov = rgb[:, :width], mask[:, :width]
         if copy or width_pad != width:
             return (np.ascontiguousarray(img) if not copy else self._copy_out(img)), \

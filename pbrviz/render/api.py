@@ -49,7 +49,7 @@ class RenderResult:
                  *, path: str = "gbuffer", complete=None):
         self._linear = linear
         self.image = image
-        self.mask = mask
+        self._mask = mask              # None with an RGBA8 frame: read from its alpha when asked
         self.timings = timings
         self._gbuffer = gbuffer
         self.model = model
@@ -60,6 +60,16 @@ class RenderResult:
         self._complete = complete
         self.stderr = None  # per-pixel standard error (the IBL Monte Carlo reference)
         self._rgba = None
+
+    @property
+    def mask(self):
+        if self._mask is None and self._rgba is not None:
+            self._mask = self._rgba[..., 3] != 0
+        return self._mask
+
+    @mask.setter
+    def mask(self, value):
+        self._mask = value
 
     @property
     def rgba(self):
@@ -445,7 +455,7 @@ class Renderer:
             if len(self._plans) >= 8:
                 self._plans.pop(next(iter(self._plans)))
             self._plans[key] = (scene, m, environment, plan)
-        img, mask = self._frame_kernel.launch(plan, copy=copy)
+        img, mask = self._frame_kernel.launch(plan, copy=copy, alpha_mask=False)   # RGBA8: from alpha if read
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
