@@ -56,13 +56,13 @@ def _new_outputs(width_pad: int, height: int, rgba: bool) -> list:
 class FramePlan:
     """A frame's launch but its output buffers (:meth:`FrameKernel.prepare`): the kernel, its
     (global, local) size, the arguments before and after the two outputs, the image size,
-    its padded width, ``rgba``, and the :func:`frame_knobs` it was made under."""
+    its padded width and ``rgba``. Valid while :func:`frame_knobs` is what it was when made."""
 
-    __slots__ = ("kernel", "launch", "args", "after", "width", "height", "width_pad", "rgba", "knobs")
+    __slots__ = ("kernel", "launch", "args", "after", "width", "height", "width_pad", "rgba")
 
-    def __init__(self, kernel, launch, args, after, width, height, width_pad, rgba, knobs):
+    def __init__(self, kernel, launch, args, after, width, height, width_pad, rgba):
         self.kernel, self.launch, self.args, self.after = kernel, launch, args, after
-        self.width, self.height, self.width_pad, self.rgba, self.knobs = width, height, width_pad, rgba, knobs
+        self.width, self.height, self.width_pad, self.rgba = width, height, width_pad, rgba
 
 
 #: the environment variables a frame's build or arguments read (pbrviz.cl.program, shade,
@@ -225,27 +225,35 @@ class FrameKernel:
                 self._outputs.pop(next(iter(self._outputs)))
         return got
 
-    def _handoff(self, width_pad: int, height: int, rgba: bool):
-        """Output arrays a ``copy=True`` frame hands out as they are (no copy): one of
-        this size that nothing refers to any more (no result, no view: only this pool
-        and its device buffer do), else new ones (pooled up to 4 a size). A copy cost
-        1-2 ms of a 1024^2 frame; a frame loop that drops its results reuses two or three."""
+    def _pooled(self, key, make):
+        """An output set of pool ``key`` whose arrays nothing outside the pool refers to
+        any more (no result, no view: only the pool and their device buffers do), else
+        ``make()``'s, pooled up to 4 a key, 8 keys. ``make()`` returns (arrays, payload):
+        the arrays whose references are counted, and what the caller gets (the arrays
+        and their buffers). A frame loop that drops its results reuses two or three."""
         import sys
 
-        key = (id(get_context()), width_pad, height, bool(rgba))
+        refs = lambda arrays: [sys.getrefcount(a) for a in arrays]  # noqa: E731 - one count, both times
         pool = self._handed.setdefault(key, [])
         self._handed.move_to_end(key)
-        for e in pool:
-            if sys.getrefcount(e[0]) == e[4] and sys.getrefcount(e[1]) == e[5]:
-                return e[:4]
-        entry = _new_outputs(width_pad, height, rgba)
-        # the references a free entry's arrays have: this list, their buffers', getrefcount's
-        entry += [sys.getrefcount(entry[0]), sys.getrefcount(entry[1])]
+        for arrays, payload, n in pool:
+            if refs(arrays) == n:
+                return payload
+        arrays, payload = make()
         if len(pool) < 4:
-            pool.append(entry)
+            pool.append((arrays, payload, refs(arrays)))
         while len(self._handed) > 8:                # a few sizes at a time
             self._handed.popitem(last=False)
-        return entry[:4]
+        return payload
+
+    def _handoff(self, width_pad: int, height: int, rgba: bool):
+        """Output arrays a ``copy=True`` frame hands out as they are (no copy), from
+        :meth:`_pooled` (a copy cost 1-2 ms of a 1024^2 frame)."""
+        def make():
+            entry = _new_outputs(width_pad, height, rgba)
+            return (entry[0], entry[1]), entry
+
+        return self._pooled((id(get_context()), width_pad, height, bool(rgba)), make)
 
     def _sphere_tiles(self, spheres, camera, width, height):
         cam = (tuple(np.asarray(camera.position, float).ravel()), tuple(np.asarray(camera.focal_point, float).ravel()),
@@ -348,14 +356,13 @@ class FrameKernel:
         The kernel (built or looked up by its defines), its launch size and its
         arguments, with the device buffers of the tables made or found by their
         bytes. A plan is valid while its inputs hold the same values and
-        :func:`frame_knobs` is what :attr:`FramePlan.knobs` says (the device and
+        :func:`frame_knobs` is what it was then (the device, the program cache and
         the environment variables the build reads); :meth:`launch` draws it.
-        pbrviz.render.Renderer keeps one per checked scene: a warm frame of an
+        pbrviz.render.Renderer keeps them per checked scene: a warm frame of an
         unchanged scene costs a launch (~0.15 ms of host work instead of ~1.2).
         """
         from pyopencl import cltypes
 
-        knobs = frame_knobs()
         vw = wide_width()
         groups_x = -(-width // vw)
         launch = grid_launch(groups_x, height, LOCAL_SIZE)
@@ -425,7 +432,7 @@ class FrameKernel:
                 *self._cull_table(lights, defines.get("FRAME_CULL") == "1"))
         z = self._dummy(np.float32)   # FRAME_GBUFFER's outputs (gbuffer_launch passes its own)
         after = (*self._environment_args(env), self._big_buf(lut, np.uint32), z, z, self._dummy(np.int32), z)
-        return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba), knobs)
+        return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba))
 
     def launch(self, plan: FramePlan, *, copy: bool = True, alpha_mask: bool = True):
         """Draw a frame :meth:`prepare` made: (rgb8 or rgba8, mask) as :meth:`render` returns them.
@@ -462,29 +469,18 @@ class FrameKernel:
         The caller owns the arrays: they come from a pool per size and are
         written again only once nothing refers to them (fresh ones cost ~13 ms
         of page faults at 1024^2); cropped sizes are copies."""
-        import sys
-
         import pyopencl as cl
 
         q = get_queue()
         h, w, wp = plan.height, plan.width, plan.width_pad
-        key = ("gbuffer", id(get_context()), wp, h)
-        pool = self._handed.setdefault(key, [])
-        self._handed.move_to_end(key)
-        refs = lambda d: [sys.getrefcount(a) for a in d.values()]  # noqa: E731 - one way to count, both times
-        entry = next((e for e in pool if refs(e[0]) == e[2]), None)
-        if entry is None:
+
+        def make():
             out = dict(position=np.empty((h, wp, 3), np.float32), normal=np.empty((h, wp, 3), np.float32),
                        material=np.empty((h, wp), np.int32), depth=np.empty((h, wp), np.float32))
             f = cl.mem_flags.WRITE_ONLY | cl.mem_flags.USE_HOST_PTR
-            entry = [out, [cl.Buffer(get_context(), f, hostbuf=a) for a in out.values()]]
-            # the references a free entry's arrays have: its dict, their buffers', getrefcount's
-            entry.append(refs(out))
-            if len(pool) < 4:
-                pool.append(entry)
-            while len(self._handed) > 8:
-                self._handed.popitem(last=False)
-        out, bufs = entry[0], entry[1]
+            return tuple(out.values()), (out, [cl.Buffer(get_context(), f, hostbuf=a) for a in out.values()])
+
+        out, bufs = self._pooled(("gbuffer", id(get_context()), wp, h), make)
         u8 = self._dummy(np.uint8)
         enqueue_kept(plan.kernel, q, *plan.launch, (*plan.args, u8, u8, *plan.after[:-4], *bufs))
         read_back(q, zip(bufs, out.values()))
