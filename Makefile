@@ -5,6 +5,12 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# the exact versions a fresh clone installs (pip constraints; apps/tools/lock.py,
+# CONTRIBUTING.md): a registry release cannot break the two commands above.
+# `make upgrade` re-resolves the newest versions and rewrites it when the tests pass.
+LOCK   := requirements.lock
+EXTRAS := test,web,docs
+PIP_INSTALL = -m pip install --quiet --disable-pip-version-check
 export PBRVIZ_CACHE_DIR ?= $(CURDIR)/.cache
 export POCL_CACHE_DIR ?= $(CURDIR)/.cache/pocl
 # VTK renders offscreen through EGL (llvmpipe); no display is needed.
@@ -14,14 +20,27 @@ export PYVISTA_OFF_SCREEN := true
 TEST_JOBS ?= auto
 TEST_FLAGS := -q -p no:cacheprovider -n $(TEST_JOBS) --dist loadfile
 
-.PHONY: demo test test-all venv clean xvfb chromium
+.PHONY: demo test test-all venv clean xvfb chromium upgrade
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e ".[test,web]"
+	$(PY) $(PIP_INSTALL) -c $(LOCK) -e ".[$(EXTRAS)]"
 	touch $(STAMP)
+
+# Re-resolve every dependency to its newest release in a scratch environment, run the
+# quick suite there, and rewrite the lock only when it passes (then `make test`
+# reinstalls .venv from the new lock). The scratch environment is removed either way.
+UPGRADE_VENV := .venv-upgrade
+upgrade: xvfb chromium
+	rm -rf $(UPGRADE_VENV)
+	$(PYTHON) -m venv $(UPGRADE_VENV)
+	$(UPGRADE_VENV)/bin/python $(PIP_INSTALL) --upgrade -e ".[$(EXTRAS)]"
+	PBRVIZ_UNLOCKED=1 $(UPGRADE_VENV)/bin/python -m pytest $(TEST_FLAGS) -m "not slow" \
+	  || { rm -rf $(UPGRADE_VENV); echo "upgrade: the tests failed with the newest versions; lock unchanged"; exit 1; }
+	$(UPGRADE_VENV)/bin/python apps/tools/lock.py write --python $(UPGRADE_VENV)/bin/python
+	rm -rf $(UPGRADE_VENV)
 
 # the real-window GUI test needs Xvfb; install it only when missing
 xvfb:
@@ -47,4 +66,4 @@ test-all: $(STAMP) xvfb chromium
 	$(PY) -m pytest $(TEST_FLAGS)
 
 clean:
-	rm -rf $(VENV) out .cache build *.egg-info
+	rm -rf $(VENV) $(UPGRADE_VENV) out .cache build *.egg-info

@@ -609,6 +609,29 @@ def test_shipped_mesh_is_small_and_reproducible():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+def test_mesh_check_tolerates_last_bits_but_not_changes():
+    # the check compares coordinates to make_mesh.CHECK_TOLERANCE (four float32 ulps
+    # near |x| = 4): one ulp of a maths library passes, a moved vertex or face fails
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_mesh", ROOT / "apps" / "tools" / "make_mesh.py")
+    mm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mm)
+    v, f = mm.knot_tube(**mm.DEFAULTS)
+    data = (data_dir() / "knot.ply").read_bytes()
+    assert mm.compare_ply(data, v, f) is None
+    one_ulp = v.astype(np.float32)
+    one_ulp[7] = np.nextafter(one_ulp[7], np.float32(np.inf))
+    assert mm.compare_ply(data, one_ulp.astype(np.float64), f) is None
+    moved = v.copy()
+    moved[7, 1] += 1e-4
+    assert "vertex coordinates differ" in mm.compare_ply(data, moved, f)
+    flipped = f.copy()
+    flipped[3] = flipped[3, [0, 2, 1]]
+    assert mm.compare_ply(data, v, flipped) == "the faces differ"
+    assert "header" in mm.compare_ply(data, v[:-1], f)
+
+
 def test_every_data_file_is_packaged_and_sourced():
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
     patterns = cfg["tool"]["setuptools"]["package-data"]["pbrviz.data"]
