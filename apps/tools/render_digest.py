@@ -28,6 +28,14 @@ def _digest(res) -> str:
     return h.hexdigest()[:16]
 
 
+def _render_digest(pbrviz, name, **kw) -> str:
+    # a combination the library refuses is part of its behaviour too: its message is the digest
+    try:
+        return _digest(pbrviz.render(name, **kw))
+    except ValueError as e:
+        return f"refused: {e}"
+
+
 def digests(size: int = 64, numpy_size: int = 24) -> dict[str, str]:
     """``{"scene|model|backend|path|ibl": digest}`` for the whole matrix."""
     import pbrviz
@@ -45,11 +53,11 @@ def digests(size: int = 64, numpy_size: int = 24) -> dict[str, str]:
                 paths = ("gbuffer",) if ibl == "reference" else ("fused", "gbuffer")
                 for path in paths:
                     key = f"{name}|{model}|opencl|{path}|{ibl}"
-                    res = pbrviz.render(name, size=size, path=path, **kw)
-                    out[key] = _digest(res)
+                    out[key] = _render_digest(pbrviz, name, size=size, path=path, **kw)
                 if ibl in (None, "split-sum"):
-                    res = pbrviz.render(name, size=numpy_size, backend="numpy", **kw)
-                    out[f"{name}|{model}|numpy|gbuffer|{ibl}"] = _digest(res)
+                    out[f"{name}|{model}|numpy|gbuffer|{ibl}"] = _render_digest(
+                        pbrviz, name, size=numpy_size, backend="numpy", **kw)
+            print(f"{name} {model}: {len(out)} digests", file=sys.stderr, flush=True)
     return out
 
 
