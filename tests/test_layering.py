@@ -36,7 +36,7 @@ ALLOWED = {
     "vtkmodules": ("pbrviz/_pyvista.py", "apps/"),
     "pbrviz._pyvista": ("pbrviz/render/vtk_backend/", "pbrviz/render/vtk_ibl.py", "pbrviz/lobes.py",
                         "pbrviz/lobe_plot.py", "pbrviz/figures/"),
-    "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench.py",
+    "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench/report.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
     "PIL": ("pbrviz/figures/common.py", "pbrviz/render/api.py", "pbrviz/render/montage.py", "apps/"),
 }
@@ -45,7 +45,6 @@ MAX_LINES = 500
 LONG_PENDING = {
     "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work (issue 16)",
     "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
-    "pbrviz/bench.py": "grew past 500 lines with the explorer-latency paths (issue 13); split or reason pending",
     "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
 }
 

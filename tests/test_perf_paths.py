@@ -19,7 +19,7 @@ from _scenes import shiny_meshes  # noqa: E402
 
 
 def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
-    from pbrviz.bench import _shade_inputs
+    from pbrviz.bench import shade_inputs
     from pbrviz.cl.shade import shade_wide_cl, tile_light_lists_cl
     from pbrviz.render.visibility import gbuffer
     from pbrviz.tiles import tile_light_lists
@@ -30,7 +30,7 @@ def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
                     for x, y in rng.uniform(-8.5, 8.5, (48, 2))]
     gb = gbuffer(scene, width=150, height=96)          # 150: rows padded to the wide kernel's groups
     m = pbrviz.model("learnopengl")
-    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    table, lights, frame, dd = shade_inputs(scene, gb, m)
     hl, hc, _ = tile_light_lists(gb.position, gb.mask, lights)
     dl, dc, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)
     for t in range(len(hc)):
@@ -47,7 +47,7 @@ def test_mixed_lights_always_kept_and_unpadded_counts():
     directional and 3 unwindowed point lights are in every covered tile's device
     list (tiles.cl cull_light_table's always-kept column), the windowed ones as the
     host lists have them; culled, unculled and the fused pass give the same bytes."""
-    from pbrviz.bench import _shade_inputs
+    from pbrviz.bench import shade_inputs
     from pbrviz.cl.frame import cull_lights
     from pbrviz.cl.shade import shade_wide_cl, tile_light_lists_cl
     from pbrviz.render.visibility import gbuffer
@@ -67,7 +67,7 @@ def test_mixed_lights_always_kept_and_unpadded_counts():
     keep_idx = {20, 21, 34, 35, 36}
     gb = gbuffer(scene, width=96, height=64)
     m = pbrviz.model("learnopengl")
-    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    table, lights, frame, dd = shade_inputs(scene, gb, m)
     assert len(lights) == 37 and cull_lights(lights)
     hl, hc, _ = tile_light_lists(gb.position, gb.mask, lights)
     dl, dc, _ = tile_light_lists_cl(gb.position, gb.material_id, lights)

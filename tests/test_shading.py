@@ -164,7 +164,7 @@ def test_tile_culling_and_wide_kernel_change_nothing(name):
     padding): the wide kernel with per-tile culling, without it, and the
     per-pixel generic kernel give the same bytes; linear radiance differs only
     where a culled light's window is 0 anyway (here: not at all)."""
-    from pbrviz.bench import _shade_inputs
+    from pbrviz.bench import shade_inputs
     from pbrviz.cl.shade import shade_cl, shade_wide_cl
     from pbrviz.render.visibility import gbuffer
     from pbrviz.scene import load_scene
@@ -175,7 +175,7 @@ def test_tile_culling_and_wide_kernel_change_nothing(name):
                                               radius=float(rng.uniform(0.5, 4))) for _ in range(40)]
     gb = gbuffer(scene, backend="opencl", width=301, height=207)
     m = pbrviz.model(scene.model)
-    table, lights, frame, dd = _shade_inputs(scene, gb, m)
+    table, lights, frame, dd = shade_inputs(scene, gb, m)
     a = shade_wide_cl(gb, table, lights, frame, m, dd, specialize=False)
     b = shade_wide_cl(gb, table, lights, frame, m, dd, cull=True)
     g = shade_cl(gb, table, lights, frame, m, dd)

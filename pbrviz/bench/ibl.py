@@ -1,4 +1,4 @@
-"""The image-based-lighting part of ``pbrviz bench`` (one step of :func:`pbrviz.bench.run_bench`).
+"""The image-based-lighting part of ``pbrviz bench`` (step ``ibl`` of :func:`pbrviz.bench.run_bench`).
 
 Paths, all timed in the same run:
 
@@ -23,19 +23,20 @@ import time
 
 import numpy as np
 
-from ..bench import time_call
 from ..constants import REFERENCE_BATCHES
+from .results import BenchReport
+from .timing import time_call, time_interleaved
 
 __all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
 
 
-def ibl_paths(report, quick: bool, repeat: int):
+def ibl_paths(report: BenchReport, quick: bool, repeat: int):
     from ..crosscheck import delta_e_2000
-    from . import cache
-    from .envmap import Environment
-    from .precompute import prepare
-    from .shading import composite, environment_pass
-    from .table import TABLE_SIZE, brdf_table
+    from ..ibl import cache
+    from ..ibl.envmap import Environment
+    from ..ibl.precompute import prepare
+    from ..ibl.shading import composite, environment_pass
+    from ..ibl.table import TABLE_SIZE, brdf_table
 
     # ---- precomputation (1024 x 512), then the cache
     rows = 64 if quick else 512
@@ -79,7 +80,7 @@ def ibl_paths(report, quick: bool, repeat: int):
     return curve
 
 
-def reference_pareto(report, quick: bool):
+def reference_pareto(report: BenchReport, quick: bool):
     """The reference's error against a 16x longer run, per sample count (the Pareto curve).
 
     spheres-studio without its point lights (the environment alone), 96² (4156 sphere pixels;
@@ -101,8 +102,8 @@ def reference_pareto(report, quick: bool):
     from ..crosscheck import delta_e_2000
     from ..render.shading import shade
     from ..render.visibility import gbuffer
+    from ..ibl.shading import composite, environment_pass
     from ..scene import load_scene
-    from .shading import composite, environment_pass
 
     px = 24 if quick else 96
     sc = dataclasses.replace(load_scene("spheres-studio"), lights=[])
@@ -134,7 +135,7 @@ def reference_pareto(report, quick: bool):
     return curve, (gb, sc, m, direct, b, n)
 
 
-def split_sum_frame_paths(report, quick: bool, repeat: int):
+def split_sum_frame_paths(report: BenchReport, quick: bool, repeat: int):
     """The split-sum frame of the sphere grid against the 4-point-light frame, both as
     ``render()`` draws them (the fused pass), and the split sum through the G-buffer path;
     timed in turn, round by round (a shared machine's load hits all three alike).
@@ -148,7 +149,6 @@ def split_sum_frame_paths(report, quick: bool, repeat: int):
     import os
 
     import pbrviz
-    from ..bench import time_interleaved
     from ..scene import load_scene
 
     size = 128 if quick else 1024
