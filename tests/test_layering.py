@@ -43,8 +43,6 @@ ALLOWED = {
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
 LONG_PENDING = {
-    "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work (issue 16)",
-    "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
     "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
 }
 

@@ -4,7 +4,9 @@
 ``state``      settings, their validation (the library's validators), the state,
                and the controller that knows what each change recomputes
 ``panes``      what each pane shows, computed by the library (lobes, render, VTK)
-``desktop``    the PyVista window (``pbrviz explore``)
+``lobe_view``  the lobe pane's scene (context, camera, fit), shared by both views
+``desktop``    the PyVista window (``pbrviz explore``); ``layout``: its control column
+``latency``    the window's latency, a timed roughness sweep (``pbrviz bench``)
 ``web``        the same as a trame page (``pbrviz explore --web``; :func:`explorer`
                in a notebook)
 ``browser``    driving that page from headless Chromium (tests, ``pbrviz bench``)
@@ -16,7 +18,9 @@ the one controller computes; none of them computes anything itself.
 
 from __future__ import annotations
 
-from .desktop import PANEL_PX, Explorer, measure_latency, screenshot
+from .desktop import Explorer, screenshot
+from .latency import measure_latency
+from .layout import PANEL_PX
 from .state import (FAST_PANES, PANES, Controller, ExplorerState, parse_setting, parse_settings,
                     parse_value, settings)
 from .web import explorer, serve  # trame is imported only when a page is built

@@ -21,49 +21,28 @@ radio button, checkbox, ``--set``, :meth:`Explorer.set`) goes through the
 controller; the VTK pane catches up when the controls pause (a timer in a
 real window, :meth:`Explorer.flush_vtk` otherwise).
 
-Length: one window class; its length is the VTK widget layout (sliders, radio
-buttons, checkboxes placed in pixels) and the latency measurement beside it.
+The control column (its widgets, placed in pixels) is :mod:`.layout`; the
+lobe pane's scene, shared with the web page, :mod:`.lobe_view`; the latency
+measurement that drives this window, :mod:`.latency`.
 """
 
 from __future__ import annotations
 
 import math
-import statistics
 import time
 
 import numpy as np
 
+from .layout import PANEL_PX, TEXT, ControlColumn
+from .lobe_view import BACKGROUND, fit_lobe, lobe_context, point_arrows
 from .state import FAST_PANES, PANES, Controller, ExplorerState, canonical_key
 
-__all__ = ["Explorer", "screenshot", "measure_latency", "PANEL_PX"]
+__all__ = ["Explorer", "screenshot", "PANEL_PX"]
 
-_BG = (0.09, 0.10, 0.12)          # window background
-
-
-def lobe_context(p, wi, *, labels: bool, **kw) -> dict:
-    """The lobe pane's context (surface disc, angle grid, arrows) and camera, for the
-    window and the web page alike: :func:`pbrviz.lobes.add_context`, made opaque
-    (the translucent disc and grid pre-blended over the background they are seen
-    against, so the pane has no translucent geometry to sort or peel)."""
-    from pbrviz.lobes import add_context
-
-    context = add_context(p, wi, labels=labels, **kw)
-    for key in ("disc", "grid"):
-        prop = context[key].prop
-        a = float(prop.opacity)
-        c = np.asarray(prop.color.float_rgb, dtype=np.float64)
-        prop.color = tuple(a * c + (1.0 - a) * np.asarray(_BG))
-        prop.opacity = 1.0
-    p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
-    p.camera.view_angle = 30.0
-    return context
-_TEXT = "#e6eaef"
-_DIM = "#9aa3ad"
-PANEL_PX = 340                    # width of the control column
 _WHERE = {"lobe": (0, 0), "pbr": (0, 1), "phong": (1, 0), "vtk": (1, 1)}
 
 
-class Explorer:
+class Explorer(ControlColumn):
     """The explorer window over a :class:`~.state.Controller` (tests drive it through :meth:`set`).
 
     Parameters
@@ -105,11 +84,6 @@ class Explorer:
         self.partial = True               # window renders draw only the stale panes (and controls)
         self._font = font_file()
         self._texts: dict = {}
-        self._widgets: dict = {}
-        self._rows: dict = {}             # slider key -> its row's height in the column (pixels)
-        self._choices: dict = {}
-        self._radio: dict = {}
-        self._checks: dict = {}
         self._blits: dict = {}            # sphere pane -> its ImageBlit
         self.callbacks = {k: self._make_callback(k) for k in self.ctl.table}
 
@@ -120,7 +94,7 @@ class Explorer:
                                       window_size=(W, H), border=False, lighting="light kit",
                                       title="pbrviz explorer")
         p.disable_anti_aliasing()  # the sphere panes are images: no filtering of their pixels
-        p.set_background(_BG)
+        p.set_background(BACKGROUND)
         self._build_lobe_pane()
         for name in ("pbr", "phong", "vtk"):
             self._build_image_pane(name, *_WHERE[name])
@@ -149,7 +123,7 @@ class Explorer:
         p.subplot(0, 0)
         self.lobe_renderer = p.renderer
         self._renderers = {"lobe": p.renderer}
-        p.set_background(_BG)
+        p.set_background(BACKGROUND)
         self.context = lobe_context(p, self.state.wi(), labels=True, font_size=11)
         from pbrviz.lobe_plot import FlatLitColour
 
@@ -167,7 +141,7 @@ class Explorer:
 
         p = self.plotter
         p.subplot(row, col)
-        p.set_background(_BG)
+        p.set_background(BACKGROUND)
         n = self.pane
         img = pv.ImageData(dimensions=(n, n, 1))
         img.point_data["rgb"] = np.zeros((n * n, 3), np.uint8)
@@ -199,7 +173,7 @@ class Explorer:
         self._text(f"{name}_title", "", (row, col), "upper_left", 12)
         self._text(f"{name}_info", "", (row, col), "lower_left", 10)
 
-    def _text(self, name, text, where, position, size, color=_TEXT):
+    def _text(self, name, text, where, position, size, color=TEXT):
         """A corner readout of a pane (:class:`~.corner_text.CornerText`: what
         ``add_text(position=<corner>)`` draws), updated by :meth:`_set_text`."""
         import pyvista as pv
@@ -222,199 +196,6 @@ class Explorer:
         self.readouts[name] = text
         self._texts[name].set(text)
         self._needs_render = True
-
-    # ------------------------------------------------------------------ controls
-    def _build_controls(self):
-        """The control column, generic over the settings: numbers and long choices as sliders,
-        the lobe term as radio buttons, flags as checkboxes (positions in its pixels)."""
-        p = self.plotter
-        p.subplot(0, 2)
-        bg = (0.12, 0.13, 0.15)
-        p.set_background(bg)
-        self._renderers["controls"] = p.renderer
-        Wwin, Hwin = p.window_size
-        f = Hwin / 1024.0
-        self._panel = (Wwin, Hwin)
-        font = dict(render=False, font_file=self._font)
-        p.add_text("pbrviz explorer", position=(18, Hwin - 46 * f), font_size=16, color=_TEXT,
-                   **font)
-        p.add_text("BRDF lobes · OpenCL vs VTK", position=(18, Hwin - 70 * f), font_size=9,
-                   color=_DIM, **font)
-        table = self.ctl.table
-        sliders = [s for s in table.values() if s.kind == "number" or
-                   (s.kind == "choice" and s.key != "term")]
-        step = min(70.0, 560.0 / max(len(sliders), 1)) * f
-        y = Hwin - 128 * f
-        for s in sliders:
-            if s.kind == "number":
-                self._slider(s.key, s.label, (s.lo, s.hi), self.state.get(s.key),
-                             "%.2f" if s.step < 1 else "%.0f", y)
-            else:
-                self._choice_slider(s.key, s.label, list(s.choices), self.state.get(s.key), y)
-            self._rows[s.key] = y
-            y -= step
-        self._split_rows(step)
-        y += step - 62 * f
-        p.add_text("lobe term", position=(18, y), font_size=11, color=_DIM, **font)
-        y -= 40 * f
-        for i, t in enumerate(table["term"].choices):
-            bx = 22 + (i % 3) * 104
-            by = y - (i // 3) * 40 * f
-            w = p.add_radio_button_widget(self._radio_callback(t), "term",
-                                          value=(t == self.state.term), position=(bx, by), size=24,
-                                          border_size=4, color_on="#ffb000", color_off="#4a515a",
-                                          background_color=bg)
-            self._radio[t] = w
-            p.add_text(t, position=(bx + 32, by + 2), font_size=11, color=_TEXT, **font)
-        y -= 2 * 40 * f + 14 * f
-        for s in (s for s in table.values() if s.kind == "flag"):
-            w = p.add_checkbox_button_widget(self._check_callback(s.key),
-                                             value=bool(self.state.get(s.key)), position=(22, y),
-                                             size=24, border_size=3, color_on="#ffb000",
-                                             color_off="#4a515a", background_color=bg)
-            self._checks[s.key] = w
-            p.add_text(s.label, position=(54, y + 2), font_size=10, color=_TEXT, **font)
-            y -= 38 * f
-        p.add_text("Drag the lobe to rotate it.\nP over the lobe: its value there.\n"
-                   "The VTK pane catches up\nwhen the controls pause.", position=(18, 14),
-                   font_size=8, color=_DIM, **font)
-
-    #: a slider row gets its own renderer when rows are at least this many pixels apart
-    #: (its label, ~24 px of text 16 px above the slider, must fit in its band)
-    ROW_SPLIT_PX = 60.0
-
-    def _split_rows(self, step):
-        """Give each slider row (slider and its label) a renderer of its own over the column.
-
-        A control change then redraws one band of ~70 x 340 pixels instead of the whole
-        column (~1.5 instead of ~5 ms on llvmpipe). The same pixels at 512² panes: the
-        band has the column's background, the label keeps its pixel position, and the
-        slider's widths (fractions of its renderer's height) are rescaled to the band's
-        height (where rows fall between pixels, e.g. 440² panes, a tube's edge row may
-        differ by one pixel). Only when the rows are far enough apart for a band to hold
-        one (:attr:`ROW_SPLIT_PX`); smaller windows keep one column renderer. A
-        render of the whole column draws its bands again (it clears them).
-        """
-        if step < self.ROW_SPLIT_PX or not self._rows:
-            return
-        from vtkmodules.vtkRenderingCore import vtkRenderer
-
-        Wwin, Hwin = self._panel
-        column = self._renderers["controls"]
-        x0 = column.GetViewport()[0]
-        for key, y in self._rows.items():
-            w, label, _ = self._widgets[key]
-            b0, b1 = math.floor(y - 0.35 * step), math.floor(y + 0.65 * step)   # whole pixels
-            band = vtkRenderer()
-            band.SetViewport(x0, b0 / Hwin, 1.0, b1 / Hwin)
-            band.SetBackground(column.GetBackground())
-            band.SetLayer(column.GetLayer())
-            self.plotter.render_window.AddRenderer(band)
-            column.RemoveViewProp(label)
-            band.AddViewProp(label)
-            lx, ly = label.GetPosition()
-            label.SetPosition(lx, ly - b0)
-            rep = w.GetRepresentation()
-            w.Off()
-            w.SetCurrentRenderer(band)
-            w.SetDefaultRenderer(band)
-            for c in (rep.GetPoint1Coordinate(), rep.GetPoint2Coordinate()):
-                vx, vy, vz = c.GetValue()
-                c.SetValue(vx, vy - b0 / Hwin, vz)   # counted from its renderer's origin
-            k = Hwin / (b1 - b0)
-            rep.SetTubeWidth(rep.GetTubeWidth() * k)
-            rep.SetSliderWidth(rep.GetSliderWidth() * k)
-            rep.SetEndCapWidth(rep.GetEndCapWidth() * k)
-            w.On()
-            self._renderers[f"controls:{key}"] = band
-
-    def _place(self, widget, y_px, height=0.02):
-        Wwin, Hwin = self._panel
-        rep = widget.GetRepresentation()
-        # vtkSliderRepresentation2D: normalized display coordinates counted from the
-        # origin of the widget's renderer (the control column), in units of the window
-        rep.GetPoint1Coordinate().SetCoordinateSystemToNormalizedDisplay()
-        rep.GetPoint1Coordinate().SetValue(30 / Wwin, y_px / Hwin)
-        rep.GetPoint2Coordinate().SetCoordinateSystemToNormalizedDisplay()
-        rep.GetPoint2Coordinate().SetValue((PANEL_PX - 30) / Wwin, y_px / Hwin)
-        rep.SetTitleHeight(height)
-        rep.SetLabelHeight(0.017)
-        rep.SetSliderLength(0.018)
-        rep.SetSliderWidth(0.022)
-        rep.SetTubeWidth(0.005)
-        rep.SetEndCapLength(0.004)
-        rep.SetEndCapWidth(0.018)
-        rep.GetSliderProperty().SetColor(1.0, 0.69, 0.0)
-        rep.GetTubeProperty().SetColor(0.42, 0.46, 0.52)
-        rep.GetCapProperty().SetColor(0.42, 0.46, 0.52)
-        if self._font:
-            for tp in (rep.GetTitleProperty(), rep.GetLabelProperty()):
-                tp.SetFontFamily(4)  # VTK_FONT_FILE
-                tp.SetFontFile(self._font)
-                tp.BoldOff()
-                tp.ShadowOff()
-
-    def _slider(self, key, title, rng, value, fmt, y_px):
-        cb = self.callbacks[key]
-        w = self.plotter.add_slider_widget(lambda v: cb(float(v)), rng, value=value, title="",
-                                           color=_TEXT, interaction_event="always",
-                                           pass_widget=False)
-        w.GetRepresentation().ShowSliderLabelOff()
-        self._place(w, y_px)
-        label = self.plotter.add_text(" ", position=(18, y_px + 16 * self._panel[1] / 1024.0),
-                                      font_size=10, color=_TEXT, render=False,
-                                      font_file=self._font)
-        self._widgets[key] = (w, label, lambda v: f"{title}   {fmt % v}")
-        self._sync_widget(key)
-
-    def _choice_slider(self, key, title, names, value, y_px):
-        cb = self.callbacks[key]
-
-        def on_slide(v, widget):
-            i = int(round(float(v)))
-            widget.GetRepresentation().SetValue(i)  # snap to the item
-            cb(names[i])
-
-        w = self.plotter.add_slider_widget(on_slide, (0, len(names) - 1), value=names.index(value),
-                                           title="", color=_TEXT, interaction_event="always",
-                                           pass_widget=True)
-        w.GetRepresentation().ShowSliderLabelOff()
-        self._place(w, y_px)
-        label = self.plotter.add_text(" ", position=(18, y_px + 16 * self._panel[1] / 1024.0),
-                                      font_size=10, color=_TEXT, render=False,
-                                      font_file=self._font)
-        self._widgets[key] = (w, label, lambda v: f"{title}   {v}")
-        self._choices[key] = names
-        self._sync_widget(key)
-
-    def _radio_callback(self, term):
-        cb = self.callbacks["term"]
-        return lambda: cb(term)
-
-    def _check_callback(self, key):
-        cb = self.callbacks[key]
-        return lambda v: cb(bool(v))
-
-    def _sync_widget(self, key):
-        """Show the state's value on its widget (and the slider's label)."""
-        v = self.state.get(key)
-        band = f"controls:{key}"
-        self._stale.add(band if band in self._renderers else "controls")
-        if key in self._widgets:
-            w, label, fmt = self._widgets[key]
-            rep = w.GetRepresentation()
-            if key in self._choices:
-                rep.SetValue(self._choices[key].index(v))
-                label.SetInput(fmt(v))
-            else:
-                if abs(rep.GetValue() - float(v)) > 1e-9:
-                    rep.SetValue(float(v))
-                label.SetInput(fmt(float(v)))
-        elif key == "term" and self._radio:
-            for t, w in self._radio.items():
-                w.GetRepresentation().SetState(int(t == v))
-        elif key in self._checks:
-            self._checks[key].GetRepresentation().SetState(int(bool(v)))
 
     # ------------------------------------------------------------------ changes
     def _make_callback(self, key):
@@ -526,7 +307,7 @@ class Explorer:
         return out
 
     def _show_lobe(self, res):
-        from pbrviz.lobes import add_lobe, incident_arrow, mirror_arrow
+        from pbrviz.lobes import add_lobe
 
         t0 = time.perf_counter()
         s = self.state
@@ -546,13 +327,10 @@ class Explorer:
             for sb in p.scalar_bars.values():
                 sb.SetTitle(f"{s.term}\n")
         self._stale.add("lobe")
-        self.lobe_actor.mapper.scalar_range = (0.0, top if top > 0 else 1.0)
-        fit = 1.0 / top if top > 0 else 1.0
-        self.lobe_actor.scale = (fit, fit, fit)
+        fit_lobe(self.lobe_actor, top)
         wi = tuple(float(x) for x in res.wi)
         if wi != self._arrows_wi:   # the arrows follow the light only (most changes leave it)
-            self.context["incident"].mapper.dataset.copy_from(incident_arrow(res.wi, length=1.25))
-            self.context["mirror"].mapper.dataset.copy_from(mirror_arrow(res.wi, length=1.25))
+            point_arrows(self.context, res.wi)
             self._arrows_wi = wi
         self._set_text("lobe_title", res.title)
         if self._pick_dir is not None:
@@ -704,74 +482,5 @@ def screenshot(path, settings: dict | None = None, *, pane_size: int = 512) -> n
         # one frame for print: supersample the lobe pane only (the sphere panes are images)
         app.lobe_renderer.enable_anti_aliasing("ssaa")
         return app.screenshot(path)
-    finally:
-        app.close()
-
-
-def _pocl_binaries() -> int:
-    """How many kernel binaries PoCL has compiled into its cache (one per kernel and local
-    size; None when the cache folder is unknown)."""
-    import os
-    from pathlib import Path
-
-    root = os.environ.get("POCL_CACHE_DIR")
-    if not root or not Path(root).is_dir():
-        return None
-    return sum(1 for _ in Path(root).rglob("*.so"))
-
-
-def measure_latency(size: int = 512, n: int = 40, *, vtk_every: int = 8) -> dict:
-    """Time a roughness sweep of ``n`` steps through the explorer at ``size`` × ``size`` panes.
-
-    Each step is one control change, timed to the lobe and both OpenCL panes
-    redrawn and the window rendered (``fast_ms``: what a user sees at once;
-    median, 90th percentile and maximum). Every ``vtk_every`` steps the VTK
-    pane is then made to catch up (``vtk_ms``: its own render_vtk plus the
-    window render). The parts (medians): ``lobe_ms`` (lobe computed and
-    shown, normals included), ``lobe_eval_ms`` (:func:`pbrviz.lobes.lobe`
-    alone), ``pbr_ms`` / ``phong_ms`` (shading into the pane), ``render_ms``
-    (the window render: only the changed panes and the changed slider row
-    drawn, and the step ends with their new pixels in the window's
-    framebuffer) and ``full_render_ms`` (every pane and the whole control
-    column drawn). ``new_binaries`` counts the kernel binaries PoCL compiled during
-    the sweep (a new local size compiles the kernel again): 0 means no step
-    recompiled anything.
-    """
-    app = Explorer(ExplorerState(), pane_size=size, off_screen=True)
-    try:
-        app.render()
-        for v in (0.2, 0.4):  # warm-up: kernel builds, first renders
-            app.set("roughness", v)
-            app.flush_vtk()
-        full = []
-        for _ in range(3):
-            t0 = time.perf_counter()
-            app._render(full=True)
-            full.append(1e3 * (time.perf_counter() - t0))
-        bins0 = _pocl_binaries()
-        rec = {k: [] for k in ("fast_ms", "lobe_ms", "lobe_eval_ms", "pbr_ms", "phong_ms",
-                               "render_ms")}
-        vtk = []
-        for i in range(int(n)):
-            v = round(0.05 + 0.9 * i / max(int(n) - 1, 1), 4)
-            t0 = time.perf_counter()
-            app.set("roughness", v)
-            rec["fast_ms"].append(1e3 * (time.perf_counter() - t0))
-            for k in ("lobe", "lobe_eval", "pbr", "phong", "render"):
-                rec[f"{k}_ms"].append(1e3 * app.timings.get(k, float("nan")))
-            if vtk_every and i % int(vtk_every) == 0:
-                t1 = time.perf_counter()
-                app.flush_vtk()
-                vtk.append(1e3 * (time.perf_counter() - t1))
-        bins1 = _pocl_binaries()
-        fast = sorted(rec["fast_ms"])
-        out = {k: statistics.median(v) for k, v in rec.items()}
-        out.update(fast_p90_ms=fast[min(len(fast) - 1, int(0.9 * len(fast)))], fast_max_ms=fast[-1],
-                   vtk_ms=statistics.median(vtk) if vtk else float("nan"),
-                   full_render_ms=statistics.median(full),
-                   new_binaries=None if bins0 is None else bins1 - bins0,
-                   size=size, n=int(n), window=tuple(app.plotter.window_size),
-                   lobe_points=int(app.lobe_mesh.n_points), diff_levels=app.diff)
-        return out
     finally:
         app.close()

@@ -100,17 +100,19 @@ class WebExplorer:
     def _build_lobe_plotter(self):
         import pyvista as pv
 
-        from .desktop import _BG, lobe_context
+        from .lobe_view import BACKGROUND, lobe_context
 
         n = self.ctl.pane
         self.plotter = p = pv.Plotter(off_screen=True, window_size=(n, n), lighting="light kit")
-        p.set_background(_BG)
+        p.set_background(BACKGROUND)
         self.context = lobe_context(p, self.ctl.state.wi(), labels=False)
         self.lobe_mesh = None
         self.lobe_actor = None
 
     def _show_lobe(self, res):
-        from pbrviz.lobes import add_lobe, incident_arrow, mirror_arrow
+        from pbrviz.lobes import add_lobe
+
+        from .lobe_view import fit_lobe, point_arrows
 
         mesh = res.mesh.compute_normals(cell_normals=False, split_vertices=False,
                                         consistent_normals=False, auto_orient_normals=False)
@@ -119,12 +121,8 @@ class WebExplorer:
             self.lobe_actor = add_lobe(self.plotter, mesh, scalar_bar=False)
         else:
             self.lobe_mesh.copy_from(mesh)
-        top = res.top
-        self.lobe_actor.mapper.scalar_range = (0.0, top if top > 0 else 1.0)
-        fit = 1.0 / top if top > 0 else 1.0
-        self.lobe_actor.scale = (fit, fit, fit)
-        self.context["incident"].mapper.dataset.copy_from(incident_arrow(res.wi, length=1.25))
-        self.context["mirror"].mapper.dataset.copy_from(mirror_arrow(res.wi, length=1.25))
+        fit_lobe(self.lobe_actor, res.top)
+        point_arrows(self.context, res.wi)
         self.state.lobe_title = res.title
         self.state.lobe_seq = int(self.state.lobe_seq or 0) + 1
         view = getattr(self, "lobe_widget", None)

@@ -1,0 +1,52 @@
+"""The lobe pane's scene as both views draw it: background, context, camera, fit.
+
+The desktop window (:mod:`.desktop`) and the web page (:mod:`.web`) show the
+same lobe pane: the mesh :mod:`.panes` computed, over the surface disc, the
+angle grid and the incident / mirror arrows of :func:`pbrviz.lobes.add_context`,
+seen from one camera against one background. What they share is here; each
+view keeps only how it shows the pane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["BACKGROUND", "lobe_context", "fit_lobe", "point_arrows"]
+
+BACKGROUND = (0.09, 0.10, 0.12)   # the window's and the lobe pane's background
+ARROW_LENGTH = 1.25               # the incident and mirror arrows, in units of the fitted lobe
+
+
+def lobe_context(p, wi, *, labels: bool, **kw) -> dict:
+    """The lobe pane's context (surface disc, angle grid, arrows) and camera, for the
+    window and the web page alike: :func:`pbrviz.lobes.add_context`, made opaque
+    (the translucent disc and grid pre-blended over the background they are seen
+    against, so the pane has no translucent geometry to sort or peel)."""
+    from pbrviz.lobes import add_context
+
+    context = add_context(p, wi, labels=labels, **kw)
+    for key in ("disc", "grid"):
+        prop = context[key].prop
+        a = float(prop.opacity)
+        c = np.asarray(prop.color.float_rgb, dtype=np.float64)
+        prop.color = tuple(a * c + (1.0 - a) * np.asarray(BACKGROUND))
+        prop.opacity = 1.0
+    p.camera_position = [(1.0, -4.05, 2.35), (0.0, 0.0, 0.3), (0.0, 0.0, 1.0)]
+    p.camera.view_angle = 30.0
+    return context
+
+
+def fit_lobe(actor, top: float) -> None:
+    """Scale the lobe's actor and its colour range to its largest value ``top``
+    (an all-zero lobe, ``top`` 0, keeps scale 1 and the range [0, 1])."""
+    actor.mapper.scalar_range = (0.0, top if top > 0 else 1.0)
+    fit = 1.0 / top if top > 0 else 1.0
+    actor.scale = (fit, fit, fit)
+
+
+def point_arrows(context: dict, wi) -> None:
+    """Point the context's incident and mirror arrows along ``wi`` (and its mirror)."""
+    from pbrviz.lobes import incident_arrow, mirror_arrow
+
+    context["incident"].mapper.dataset.copy_from(incident_arrow(wi, length=ARROW_LENGTH))
+    context["mirror"].mapper.dataset.copy_from(mirror_arrow(wi, length=ARROW_LENGTH))
