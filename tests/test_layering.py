@@ -12,8 +12,12 @@ in function bodies) -- and checked against who may import what:
 * ``matplotlib``: only the plotting modules;
 * ``PIL`` (Pillow): only the modules that write or compose PNG files;
 * the OpenCL runtime does not import the render pipeline (no cl <-> render cycle);
+* the modules of ``pbrviz/bench/`` import only the ones below them (timing at the
+  bottom, the driver and the writer on top: no cycle);
+* the explorer's web page does not import the desktop window (what both views
+  share lives in the shared modules);
 * a module longer than ~500 lines says why in its opening docstring
-  (a line starting with ``Length:``).
+  (a line starting with ``Length:``), and none is longer than 800.
 
 A new module that needs one of these adds itself to the table below, where a
 reviewer sees it.
@@ -45,6 +49,15 @@ MAX_LINES = 500
 LONG_PENDING = {
     "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
 }
+#: no module is longer than this, with or without a reason
+HARD_MAX_LINES = 800
+#: modules past HARD_MAX_LINES while they are being split, each with why (temporary)
+OVER_MAX_PENDING = {
+    "pbrviz/render/vtk_ibl.py": "VTK's image-based lighting reproduced, being split into smaller modules",
+}
+#: pbrviz/bench/, bottom first: each module may import only those before it
+BENCH_ORDER = ("timing", "results", "shading", "culling", "frames", "terms", "ibl", "binaries", "scaling",
+               "roofline", "run", "report")
 
 
 def _modules():
@@ -141,3 +154,52 @@ def test_long_modules_say_why():
     assert not missing, f"LONG_PENDING names files that are gone: {missing}"
     assert not too_long, (f"modules over {MAX_LINES} lines without a 'Length:' reason in their "
                           f"docstring: {too_long}")
+
+
+def test_no_module_is_past_the_hard_limit():
+    over = []
+    for path in _modules():
+        rel = path.relative_to(REPO).as_posix()
+        n = path.read_text().count("\n")
+        if n <= HARD_MAX_LINES:
+            assert rel not in OVER_MAX_PENDING, f"{rel} is {n} lines now: remove it from OVER_MAX_PENDING"
+        elif rel not in OVER_MAX_PENDING:
+            over.append(f"{rel} ({n} lines)")
+    assert not over, f"modules over {HARD_MAX_LINES} lines (split them): {over}"
+
+
+def _imports_package(node) -> bool:
+    """Whether an import statement inside pbrviz/bench/ imports the package ``pbrviz.bench`` itself."""
+    if isinstance(node, ast.Import):
+        return any(a.name == "pbrviz.bench" for a in node.names)
+    if node.level == 0:
+        return node.module == "pbrviz.bench" or (node.module == "pbrviz" and
+                                                  any(a.name == "bench" for a in node.names))
+    if node.level == 1:
+        return False                # from . import x / from .x import y: the modules themselves
+    return node.level == 2 and (node.module == "bench" or
+                                (node.module is None and any(a.name == "bench" for a in node.names)))
+
+
+def test_bench_modules_import_only_the_ones_below():
+    """No cycle in pbrviz.bench: each module imports only modules listed before it in
+    BENCH_ORDER, never the package itself (whose __init__ imports them all)."""
+    root = REPO / "pbrviz" / "bench"
+    found = sorted(p.stem for p in root.glob("*.py") if p.name != "__init__.py")
+    assert found == sorted(BENCH_ORDER), f"pbrviz/bench/ holds {found}: list each module in BENCH_ORDER"
+    for i, name in enumerate(BENCH_ORDER):
+        path = root / f"{name}.py"
+        bad = sorted(n for n in imports_of(path)
+                     if n.startswith("pbrviz.bench.") and n.split(".")[2] not in BENCH_ORDER[:i])
+        # the package itself (imports_of also lists it for "from . import x", which names modules)
+        bad += ["pbrviz.bench"] if any(isinstance(node, (ast.Import, ast.ImportFrom)) and _imports_package(node)
+                                       for node in ast.walk(ast.parse(path.read_text()))) else []
+        assert not bad, f"pbrviz/bench/{name}.py imports {bad}: it may import only {BENCH_ORDER[:i]}"
+    assert not any(_matches(n, "pbrviz.bench") for p in sorted((REPO / "pbrviz" / "ibl").glob("*.py"))
+                   for n in imports_of(p)), "pbrviz/ibl/ imports pbrviz.bench: the bench sits above it"
+
+
+def test_the_web_page_does_not_import_the_window():
+    bad = sorted(n for n in imports_of(REPO / "apps" / "explorer" / "web.py")
+                 if _matches(n, "pbrviz_apps.explorer.desktop") or _matches(n, "pbrviz_apps.explorer.layout"))
+    assert not bad, f"apps/explorer/web.py imports {bad}: what both views share belongs in the shared modules"
