@@ -23,10 +23,10 @@ G-buffer variant, and the buffer, output and table caches both share.
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 
 import numpy as np
 
+from ..cache import LRU, ArrayPool
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
 from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins,
@@ -144,12 +144,10 @@ class FrameKernel:
     """
 
     def __init__(self, *, max_cached: int = 64):
-        self._outputs: dict = {}
-        self._copies: OrderedDict = OrderedDict()   # (shape, dtype) -> arrays handed out by copy=True
-        self._handed: OrderedDict = OrderedDict()   # size -> output sets handed out by copy=True
-        self._small: OrderedDict = OrderedDict()
-        self._tiles: OrderedDict = OrderedDict()
-        self._max = max_cached
+        self._outputs = LRU(8)              # size -> the copy=False output arrays (a few sizes)
+        self._handed = ArrayPool(keys=16)   # arrays handed out (copy=True outputs, copies, G-buffers)
+        self._small = LRU(8 * max_cached)   # device tables by bytes, and what is made from big arrays
+        self._tiles = LRU(max_cached)       # sphere tile lists by geometry, camera and size
         self.frames = 0
         self._dummies = None
 
@@ -161,16 +159,9 @@ class FrameKernel:
         a = np.ascontiguousarray(a, dtype).reshape(-1)
         if a.size == 0:
             a = np.zeros(4, dtype)  # OpenCL buffers cannot be empty; the kernel never reads it
-        key = (a.dtype.str, a.tobytes())
-        b = self._small.get(key)
-        if b is None:
-            b = cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=a)
-            self._small[key] = b
-            while len(self._small) > 8 * self._max:
-                self._small.popitem(last=False)
-        else:
-            self._small.move_to_end(key)
-        return b
+        return self._small.get_or_make(
+            (a.dtype.str, a.tobytes()),
+            lambda: cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=a))
 
     def _dummy(self, dtype):
         """A 4-element zero buffer for an argument the frame does not read (one per dtype)."""
@@ -185,11 +176,8 @@ class FrameKernel:
             return self._dummy(np.float32), np.int32(16)
         from .shade import cull_table_cl
 
-        key = ("cull", lights.tobytes())
-        got = self._small.get(key)
-        if got is None:
-            got = cull_table_cl(self._buf(lights, np.float32), len(lights), keep=True)
-            self._small[key] = got
+        got = self._small.get_or_make(("cull", lights.tobytes()),
+                                      lambda: cull_table_cl(self._buf(lights, np.float32), len(lights), keep=True))
         return got[0], np.int32(got[1])
 
     def _big_buf(self, a, dtype):
@@ -204,69 +192,31 @@ class FrameKernel:
             if h.size == 0:
                 h = np.zeros(4, dtype)
             got = (a, cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=h))
-            self._small[key] = got
-            while len(self._small) > 8 * self._max:
-                self._small.popitem(last=False)
-        else:
-            self._small.move_to_end(key)
+            self._small.put(key, got)
         return got[1]
 
     def outputs(self, width_pad: int, height: int, rgba: bool = False):
         """(rgb (H, width_pad, 3) uint8, mask (H, width_pad) uint8, their device buffers), kept per size;
         ``rgba``: (rgba (H, width_pad, 4) uint8, an unused 4-byte mask, buffers)."""
-        import pyopencl as cl
-
         key = (id(get_context()), width_pad, height, bool(rgba))
-        got = self._outputs.get(key)
-        if got is None:
-            got = tuple(_new_outputs(width_pad, height, rgba))
-            self._outputs[key] = got
-            if len(self._outputs) > 8:  # an interactive session sees a few sizes
-                self._outputs.pop(next(iter(self._outputs)))
-        return got
-
-    def _pooled(self, key, make):
-        """An output set of pool ``key`` whose arrays nothing outside the pool refers to
-        any more (no result, no view: only the pool and their device buffers do), else
-        ``make()``'s, pooled up to 4 a key, 8 keys. ``make()`` returns (arrays, payload):
-        the arrays whose references are counted, and what the caller gets (the arrays
-        and their buffers). A frame loop that drops its results reuses two or three."""
-        import sys
-
-        refs = lambda arrays: [sys.getrefcount(a) for a in arrays]  # noqa: E731 - one count, both times
-        pool = self._handed.setdefault(key, [])
-        self._handed.move_to_end(key)
-        for arrays, payload, n in pool:
-            if refs(arrays) == n:
-                return payload
-        arrays, payload = make()
-        if len(pool) < 4:
-            pool.append((arrays, payload, refs(arrays)))
-        while len(self._handed) > 8:                # a few sizes at a time
-            self._handed.popitem(last=False)
-        return payload
+        return self._outputs.get_or_make(key, lambda: tuple(_new_outputs(width_pad, height, rgba)))
 
     def _handoff(self, width_pad: int, height: int, rgba: bool):
-        """Output arrays a ``copy=True`` frame hands out as they are (no copy), from
-        :meth:`_pooled` (a copy cost 1-2 ms of a 1024^2 frame)."""
+        """Output arrays a ``copy=True`` frame hands out as they are (no copy), reused once
+        nothing refers to them (:class:`pbrviz.cache.ArrayPool`; a copy cost 1-2 ms of a
+        1024^2 frame)."""
         def make():
             entry = _new_outputs(width_pad, height, rgba)
             return (entry[0], entry[1]), entry
 
-        return self._pooled((id(get_context()), width_pad, height, bool(rgba)), make)
+        return self._handed.get((id(get_context()), width_pad, height, bool(rgba)), make)
 
     def _sphere_tiles(self, spheres, camera, width, height):
         cam = (tuple(np.asarray(camera.position, float).ravel()), tuple(np.asarray(camera.focal_point, float).ravel()),
                tuple(np.asarray(camera.view_up, float).ravel()), float(camera.view_angle),
                bool(camera.parallel_projection), float(camera.parallel_scale))
         key = (np.ascontiguousarray(spheres).tobytes(), cam, width, height)
-        got = self._tiles.get(key)
-        if got is None:
-            got = sphere_tiles(spheres, camera, width, height)
-            self._tiles[key] = got
-            while len(self._tiles) > self._max:
-                self._tiles.popitem(last=False)
-        return got
+        return self._tiles.get_or_make(key, lambda: sphere_tiles(spheres, camera, width, height))
 
     def _cells(self, m, levels_info=None):
         """The cell layout of a map (or of packed levels), made once per array object."""
@@ -275,7 +225,7 @@ class FrameKernel:
         if got is None or got[0] is not m:
             cells = bilinear_cells(m) if levels_info is None else _level_cells(m, levels_info)
             got = (m, cells)
-            self._small[key] = got
+            self._small.put(key, got)
         return got[1]
 
     def _is_level0(self, E, levels, level_info) -> bool:
@@ -287,7 +237,7 @@ class FrameKernel:
             same = (o == 0 and (h, w) == E.shape[:2]
                     and np.array_equal(np.asarray(levels, np.float32)[:w * h].reshape(h, w, 3), np.asarray(E, np.float32)))
             got = (E, levels, same)
-            self._small[key] = got
+            self._small.put(key, got)
         return got[2]
 
     def _environment_args(self, env):
@@ -480,7 +430,7 @@ class FrameKernel:
             f = cl.mem_flags.WRITE_ONLY | cl.mem_flags.USE_HOST_PTR
             return tuple(out.values()), (out, [cl.Buffer(get_context(), f, hostbuf=a) for a in out.values()])
 
-        out, bufs = self._pooled(("gbuffer", id(get_context()), wp, h), make)
+        out, bufs = self._handed.get(("gbuffer", id(get_context()), wp, h), make)
         u8 = self._dummy(np.uint8)
         enqueue_kept(plan.kernel, q, *plan.launch, (*plan.args, u8, u8, *plan.after[:-4], *bufs))
         read_back(q, zip(bufs, out.values()))
@@ -491,23 +441,15 @@ class FrameKernel:
     def _copy_out(self, src):
         """A copy of ``src`` that the caller owns (``copy=True``): into an array this
         renderer handed out before and that nothing refers to any more (no result, no
-        view of it: its only reference is this list), else into a new one. A new array
-        costs page faults as the copy first touches it (~0.4 ms per MiB here: 1.5-5 ms
-        of a 1024^2 frame); a frame loop that drops its results reuses two or three."""
-        import sys
+        view of it), else into a new one, from the same :class:`pbrviz.cache.ArrayPool` as
+        the outputs. A new array costs page faults as the copy first touches it (~0.4 ms
+        per MiB here: 1.5-5 ms of a 1024^2 frame)."""
+        def make():
+            out = np.empty(src.shape, src.dtype)
+            return (out,), out
 
-        key = (src.shape, src.dtype.str)
-        pool = self._copies.setdefault(key, [])
-        self._copies.move_to_end(key)
-        for i in range(len(pool)):
-            if sys.getrefcount(pool[i]) == 2:      # the list's reference and getrefcount's own
-                np.copyto(pool[i], src)
-                return pool[i]
-        out = np.array(src, copy=True, order="C")
-        if len(pool) < 4:
-            pool.append(out)
-        while len(self._copies) > 8:                # a few sizes at a time
-            self._copies.popitem(last=False)
+        out = self._handed.get(("copy", src.shape, src.dtype.str), make)
+        np.copyto(out, src)
         return out
 
 
