@@ -14,6 +14,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import platform
@@ -259,7 +260,8 @@ def _culling_paths(report: BenchReport, quick: bool, repeat: int):
     rng = np.random.default_rng(5)
     n_l = 64 if quick else 256
     xy = rng.uniform(-8.5, 8.5, (n_l, 2))
-    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy]
+    scene = dataclasses.replace(scene, lights=[PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
+                                               for x, y in xy])
     w, h = (384, 384) if quick else (1024, 1024)
     gb = gbuffer(scene, backend="opencl", width=w, height=h)
     m = pbrviz.model("learnopengl")
@@ -382,7 +384,8 @@ def _culled_frame_paths(report: BenchReport, quick: bool, repeat: int):
     rng = np.random.default_rng(5)
     n_l = 64 if quick else 256
     xy = rng.uniform(-8.5, 8.5, (n_l, 2))
-    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy]
+    scene = dataclasses.replace(scene, lights=[PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
+                                               for x, y in xy])
     size = 384 if quick else 1024
     paths = {"fused": lambda: pbrviz.render(scene, size=size),
              "gbuffer": lambda: pbrviz.render(scene, size=size, path="gbuffer")}
@@ -739,8 +742,8 @@ def _scaling(report: BenchReport, quick: bool):
     gb = gbuffer(scene, backend="opencl", width=512, height=512)
     nl = {}
     for n in ((1, 4, 16) if quick else (1, 4, 16, 64, 256)):
-        sc = load_scene("spheres")
-        sc.lights = [PointLight((10 * np.cos(k), 10 * np.sin(k), 10), (1, 1, 1), 300 / n) for k in range(n)]
+        sc = dataclasses.replace(load_scene("spheres"), lights=[
+            PointLight((10 * np.cos(k), 10 * np.sin(k), 10), (1, 1, 1), 300 / n) for k in range(n)])
         table, lights, frame, dd = _shade_inputs(sc, gb, m)
         nl[n] = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd), repeat=3)
     tri = {}

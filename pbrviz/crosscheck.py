@@ -336,7 +336,7 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     from .render.gbuffer import GBuffer
     from .render.shading import shade
     from .render.vtk_backend import quantize_colors, render_vtk_frame, vtk_expressible
-    from .scene._check import argument, integer
+    from .validate import argument, integer
 
     # the arguments first, then the scene (a Scene built in Python gets a scene file's checks)
     erode = argument(erode, integer(lo=0, hi=64), name="erode", caller="crosscheck")

@@ -22,6 +22,7 @@ import numpy as np
 from .brdf import compose
 from .constants import PI
 from .models import Material, material_params, model as get_model, phong_alpha
+from .validate import named, rows
 
 __all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
            "BACKENDS", "CHUNK", "normalize_directions"]
@@ -46,15 +47,11 @@ class Terms(NamedTuple):
     f_r: np.ndarray
 
 
+_ROWS = rows(3)
+
+
 def _directions(name, w):
-    a = np.asarray(w, dtype=np.float64)
-    if a.ndim == 1:
-        a = a[None, :]
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3) (or (3,)), got {np.shape(w)}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or Inf; directions must be finite")
-    return a  # normalised chunk by chunk (_terms): no full-size copy
+    return named(w, _ROWS, name)  # normalised chunk by chunk (_terms): no full-size copy
 
 
 def normalize_directions(a) -> np.ndarray:

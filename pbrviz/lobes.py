@@ -55,6 +55,7 @@ from . import lobe_np
 from .brdf.compose import MAT
 from .evaluate import BACKENDS, normalize_directions
 from .models import Material, material_params, model as get_model, phong_alpha
+from .validate import named, number, vector
 from ._pyvista import pyvista
 
 __all__ = ["TERMS", "SCALES", "incident_direction", "mirror_direction", "lobe_axes",
@@ -86,17 +87,11 @@ def incident_direction(theta_deg: float, phi_deg: float = 0.0) -> np.ndarray:
     >>> incident_direction(100.0)
     Traceback (most recent call last):
     ...
-    ValueError: theta_deg must be a finite number in [0, 90] (the upper hemisphere), got 100.0
+    pbrviz.validate.Invalid: theta_deg must be a finite number in [0, 90] (the upper hemisphere), got 100.0
     """
-    for name, v in (("theta_deg", theta_deg), ("phi_deg", phi_deg)):
-        if isinstance(v, (str, bytes, bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
-            raise ValueError(f"{name} must be a number of degrees, got {v!r}")
-    if not (math.isfinite(float(theta_deg)) and 0.0 <= float(theta_deg) <= 90.0):
-        raise ValueError(f"theta_deg must be a finite number in [0, 90] (the upper hemisphere), "
-                         f"got {theta_deg!r}")
-    if not math.isfinite(float(phi_deg)):
-        raise ValueError(f"phi_deg must be a finite number of degrees, got {phi_deg!r}")
-    t, p = math.radians(float(theta_deg)), math.radians(float(phi_deg))
+    theta = named(theta_deg, _THETA, "theta_deg")
+    phi = named(phi_deg, _PHI, "phi_deg")
+    t, p = math.radians(theta), math.radians(phi)
     return np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)])
 
 
@@ -106,13 +101,15 @@ def mirror_direction(wi) -> np.ndarray:
     return np.array([-w[0], -w[1], w[2]])
 
 
+_THETA = number(lo=0.0, hi=90.0, what="a finite number in [0, 90] (the upper hemisphere)")
+_PHI = number(what="a finite number of degrees", f32=False)
+_WI = vector(3, limit=None, what="a finite non-zero 3-vector")
+
+
 def _check_wi(wi) -> np.ndarray:
-    try:
-        w = np.asarray(wi, dtype=np.float64).reshape(3)
-    except (TypeError, ValueError):
-        raise ValueError(f"wi must be a 3-vector, got {wi!r}") from None
+    w = np.array(named(wi, _WI, "wi"))
     n = float(np.linalg.norm(w))
-    if not math.isfinite(n) or n == 0.0:
+    if not math.isfinite(n) or n == 0.0:  # any other length means the same direction
         raise ValueError(f"wi must be a finite non-zero 3-vector, got {tuple(w.tolist())}")
     w = w / n
     if w[2] < 0.0:

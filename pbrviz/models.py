@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import validate
 from .brdf.compose import MAT, MAT_STRIDE
 from .brdf.geometry import k_schlick_direct, k_schlick_ibl
 from .constants import ALPHA_MIN, FILAMENT_MIN_ROUGHNESS
@@ -44,17 +45,21 @@ def roughness_to_alpha(roughness):
     >>> roughness_to_alpha(-1)
     Traceback (most recent call last):
     ...
-    ValueError: roughness must be a finite number in [0, 1], got -1
+    pbrviz.validate.Invalid: roughness must be a finite number in [0, 1], got -1
     """
-    if isinstance(roughness, (str, bytes, bool, np.bool_)):
-        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}")
+    if np.ndim(roughness) == 0:
+        return validate.named(roughness, _ROUGHNESS, "roughness") ** 2
     try:
         a = np.asarray(roughness, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}") from None
-    if a.dtype.kind != "f" or not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(a > 1):
-        raise ValueError(f"roughness must be a finite number in [0, 1], got {roughness!r}")
-    return a ** 2 if np.ndim(roughness) else float(a) ** 2
+        a = None
+    if a is None or not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(a > 1):
+        raise validate.Invalid(f"roughness must be a finite number in [0, 1], got "
+                               f"{validate.show(roughness)}", key="roughness")
+    return a ** 2
+
+
+_ROUGHNESS = validate.number(lo=0.0, hi=1.0, what="a finite number in [0, 1]")
 
 
 #: The Phong exponents a Material accepts (its ``shininess`` range).
@@ -99,47 +104,30 @@ def phong_alpha(shininess):
     return math.sqrt(2.0 / (float(shininess) + 2.0))
 
 
-def _finite(name, x):
-    a = np.asarray(x, dtype=np.float64)
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"Material {name} must be finite, got {x!r}")
-    return a
-
-
-def _not_number(value) -> bool:
-    """Strings and booleans are not numbers here, though float() takes "0.3" and True."""
-    return isinstance(value, (str, bytes, bool, np.bool_)) or (
-        isinstance(value, np.ndarray) and value.dtype.kind not in "iuf")
-
-
-def _rgb(name, value, lo, hi, *, hi_open=False):
-    try:
-        if _not_number(value) or (isinstance(value, (list, tuple))
-                                  and any(_not_number(v) for v in value)):
-            raise TypeError
-        a = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
-    except (ValueError, TypeError):
-        raise ValueError(f"Material {name} must be one number or 3 numbers (RGB), got {value!r}") from None
-    _finite(name, a)
-    if np.any(a < lo) or np.any(a > hi) or (hi_open and np.any(a >= hi)):
-        rng = f"[{lo}, {hi})" if hi_open else f"[{lo}, {hi}]"
-        raise ValueError(f"Material {name} must be in {rng} per channel, got {tuple(a.tolist())}")
-    return tuple(float(v) for v in a)
-
-
 def _scalar(name, value, lo, hi, *, lo_open=False):
+    """A Material parameter through the shared number checker, said in Material's words."""
     try:
-        if _not_number(value):
-            raise TypeError
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"Material {name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"Material {name} must be finite, got {value!r}")
-    if v < lo or v > hi or (lo_open and v <= lo):
-        rng = f"({lo}, {hi}]" if lo_open else f"[{lo}, {hi}]"
-        raise ValueError(f"Material {name} must be in {rng}, got {v}")
-    return v
+        return validate.number(lo=lo, hi=hi, lo_open=lo_open)(value)
+    except validate.Refused as e:
+        why = {"type": f"must be a number, got {value!r}",
+               "finite": f"must be finite, got {value!r}"}.get(e.reason)
+        if why is None:
+            why = f"must be in {f'({lo}, {hi}]' if lo_open else f'[{lo}, {hi}]'}, got {float(value)}"
+        raise validate.Invalid(f"Material {name} {why}", key=name) from None
+
+
+def _rgb(name, value, lo, hi):
+    """A Material colour (one number: grey) through the shared colour checker, in Material's words."""
+    try:
+        return validate.rgb(lo=lo, hi=hi, scalar_ok=True)(value)
+    except validate.Refused as e:
+        if e.reason == "type":
+            why = f"must be one number or 3 numbers (RGB), got {value!r}"
+        else:
+            a = np.broadcast_to(np.asarray(value, dtype=np.float64), (3,))
+            why = (f"must be finite, got {a!r}" if e.reason == "finite"
+                   else f"must be in [{lo}, {hi}] per channel, got {tuple(a.tolist())}")
+        raise validate.Invalid(f"Material {name} {why}", key=name) from None
 
 
 @dataclass(frozen=True)
@@ -174,7 +162,7 @@ class Material:
     >>> Material(roughness=1.5)
     Traceback (most recent call last):
     ...
-    ValueError: Material roughness must be in [0.0, 1.0], got 1.5
+    pbrviz.validate.Invalid: Material roughness must be in [0.0, 1.0], got 1.5
     """
 
     base_color: tuple = (0.5, 0.0, 0.0)
@@ -198,7 +186,8 @@ class Material:
         s(self, "roughness", _scalar("roughness", self.roughness, 0.0, 1.0))
         s(self, "ior", _scalar("ior", self.ior, 1.0, 4.0, lo_open=True))
         if (self.eta is None) != (self.k is None):
-            raise ValueError("Material eta and k go together: give both (complex index eta + i k) or neither")
+            raise validate.Invalid("Material eta and k go together: give both (complex index eta + i k) "
+                                   "or neither", key="eta" if self.eta is not None else "k")
         if self.eta is not None:
             s(self, "eta", _rgb("eta", self.eta, 1e-3, 100.0))
             s(self, "k", _rgb("k", self.k, 0.0, 100.0))

@@ -186,10 +186,11 @@ def test_import_is_cheap():
     assert res["heavy"] == [], f"import pbrviz pulled in {res['heavy']}"
 
 
-def test_a_scene_drawn_again_is_checked_again_only_when_changed():
-    """pbrviz.render checks a Python Scene as a file is checked; a frame loop drawing
-    the same scene reuses the last check (pbrviz.scene._check.validate_scene_once),
-    and any change to the scene - or to the checked copy handed out - is checked anew."""
+def test_a_scene_is_drawn_as_it_is_and_changed_by_replace():
+    """A Scene checked itself when made: scene_argument hands it out as it is, a frame
+    loop draws the same value, and a change is a new value, checked when made (so a bad
+    change is refused before anything is drawn)."""
+    import dataclasses
     import math
 
     from pbrviz.render.api import scene_argument
@@ -197,11 +198,11 @@ def test_a_scene_drawn_again_is_checked_again_only_when_changed():
     from pbrviz.scene.errors import SceneError
 
     sc = load_scene("phong-vs-pbr")
-    a = scene_argument(sc)
-    assert scene_argument(sc) is a                       # unchanged: the same checked copy
-    a.lights[0].intensity = 123.0                        # someone changed the copy ...
-    b = scene_argument(sc)
-    assert b is not a and b.lights[0].intensity == sc.lights[0].intensity   # ... a fresh check
-    sc.lights[0].intensity = math.nan                    # the scene itself changed
-    with pytest.raises(SceneError, match=r"\[lights.1\] key 'intensity'"):
-        pbrviz.render(sc, size=(16, 16))
+    assert scene_argument(sc) is sc and scene_argument(sc) is sc
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sc.lights[0].intensity = 123.0
+    brighter = dataclasses.replace(sc, lights=[dataclasses.replace(sc.lights[0], intensity=123.0),
+                                               *sc.lights[1:]])
+    assert brighter.lights[0].intensity == 123.0 and sc.lights[0].intensity == 300.0
+    with pytest.raises(SceneError, match=r"^PointLight: key 'intensity': must be a finite number >= 0, got nan$"):
+        dataclasses.replace(sc.lights[0], intensity=math.nan)

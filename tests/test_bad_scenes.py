@@ -11,6 +11,7 @@ raises SceneError or renders an all-finite linear image.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -22,36 +23,43 @@ import pbrviz
 from pbrviz.constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX
 from pbrviz.scene import (Camera, DirectionalLight, Display, Plane, PointLight, Scene, SceneError,
                           Sphere, SpotLight, load_scene, scene_from_dict)
-from pbrviz.scene._check import validate_scene
 
 # --------------------------------------------------------------------------- Python objects
 
 NAN = float("nan")
 
 
-@pytest.mark.parametrize("scene, where, allowed", [
-    (Scene(lights=[PointLight(intensity=NAN)]), "[lights.1] key 'intensity'", ">= 0"),
-    (Scene(lights=[PointLight(intensity=-1.0)]), "[lights.1] key 'intensity'", ">= 0"),
-    (Scene(lights=[PointLight(position=(NAN, 0, 0))]), "[lights.1] key 'position'", "finite"),
-    (Scene(lights=[PointLight(color=(-1, 0, 0))]), "[lights.1] key 'color'", "each >= 0"),
-    (Scene(camera=Camera(view_angle=0)), "[camera] key 'view_angle'", "(0, 180)"),
-    (Scene(camera=Camera(view_angle=NAN)), "[camera] key 'view_angle'", "(0, 180)"),
-    (Scene(width=10**6, height=10**6), "key 'width'", "[1, 16384]"),
-    (Scene(width=2.5), "key 'width'", "integer"),
-    (Scene(shadows=1), "key 'shadows'", "true or false"),
-    (Scene(objects=[Sphere(radius=1e300)]), "[objects.1] key 'radius'", "at most 1e+15"),
-    (Scene(objects=[Sphere(center=(2e6, 0, 0))]), "[objects.1] key 'center'", "1e+06"),
-    (Scene(objects=[Plane(normal=(0, 0, 1e-320))]), "[objects.1] key 'normal'", "not all zero"),
-    (Scene(objects=[Sphere(material="gold")]), "[objects.1] key 'material'", "defines: default"),
-    (Scene(objects=["sphere"]), "[objects.1]", "Sphere, Plane or Mesh"),
-    (Scene(lights=[SpotLight(cone_angle=95)]), "[lights.1] key 'cone_angle'", "(0, 90)"),
-    (Scene(display=Display(exposure=0)), "[display] key 'exposure'", "> 0"),
+# each value checks itself when it is made, with the words a scene file's key gets; a Scene
+# names itself and the table (numbered from 1, as in a file)
+@pytest.mark.parametrize("make, where, allowed", [
+    (lambda: PointLight(intensity=NAN), "PointLight: key 'intensity'", ">= 0"),
+    (lambda: PointLight(intensity=-1.0), "PointLight: key 'intensity'", ">= 0"),
+    (lambda: PointLight(position=(NAN, 0, 0)), "PointLight: key 'position'", "finite"),
+    (lambda: PointLight(color=(-1, 0, 0)), "PointLight: key 'color'", "each >= 0"),
+    (lambda: Camera(view_angle=0), "Camera: key 'view_angle'", "(0, 180)"),
+    (lambda: Camera(view_angle=NAN), "Camera: key 'view_angle'", "(0, 180)"),
+    (lambda: Camera(position=(1, 2, 3), focal_point=(1, 2, 3)), "Camera: key 'focal_point'",
+     "must differ from position"),
+    (lambda: Scene(width=10**6, height=10**6), "Scene 'scene': key 'width'", "[1, 16384]"),
+    (lambda: Scene(width=2.5), "Scene 'scene': key 'width'", "integer"),
+    (lambda: Scene(shadows=1), "Scene 'scene': key 'shadows'", "true or false"),
+    (lambda: Sphere(radius=1e300), "Sphere: key 'radius'", "at most 1e+15"),
+    (lambda: Sphere(center=(2e6, 0, 0)), "Sphere: key 'center'", "1e+06"),
+    (lambda: Plane(normal=(0, 0, 1e-320)), "Plane: key 'normal'", "not all zero"),
+    (lambda: Scene(objects=[Sphere(material="gold")]), "Scene 'scene': [objects.1] key 'material'",
+     "defines: default"),
+    (lambda: Scene(objects=["sphere"]), "Scene 'scene': [objects.1]", "Sphere, Plane or Mesh"),
+    (lambda: Scene(lights=[Sphere()]), "Scene 'scene': [lights.1]", "PointLight, DirectionalLight"),
+    (lambda: SpotLight(cone_angle=95), "SpotLight: key 'cone_angle'", "(0, 90)"),
+    (lambda: Display(exposure=0), "Display: key 'exposure'", "> 0"),
+    (lambda: dataclasses.replace(load_scene("spheres"), ambient=-1), "Scene 'spheres': key 'ambient'",
+     ">= 0"),
 ])
-def test_python_scene_same_message_as_toml(scene, where, allowed):
+def test_python_values_refused_when_made(make, where, allowed):
     with pytest.raises(SceneError) as e:
-        pbrviz.render(scene, size=(8, 8), backend="numpy")
+        make()
     msg = str(e.value)
-    assert msg.startswith("Scene 'scene': ") and where in msg and allowed in msg, msg
+    assert msg.startswith(where) and allowed in msg, msg
     assert "\n" not in msg
 
 
@@ -61,10 +69,43 @@ def test_python_and_toml_messages_agree(tmp_path):
     with pytest.raises(SceneError) as from_file:
         load_scene(p)
     with pytest.raises(SceneError) as from_python:
-        validate_scene(Scene(lights=[PointLight(position=(0, 0, 1), intensity=-3)]))
+        PointLight(position=(0, 0, 1), intensity=-3)
     assert from_file.value.detail == from_python.value.detail  # one validator, one message
-    assert (from_file.value.table, from_file.value.key) == (from_python.value.table,
-                                                            from_python.value.key)
+    assert from_file.value.key == from_python.value.key == "intensity"
+    assert str(from_file.value) == f"{p}: [lights.1] key 'intensity': {from_python.value.detail}"
+
+
+def test_scene_values_are_frozen_and_replace_checks_again():
+    scene = load_scene("phong-vs-pbr")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.width = 3
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.lights[0].intensity = 3.0
+    with pytest.raises(TypeError):
+        scene.materials["gold"] = pbrviz.Material()        # a read-only mapping
+    brighter = dataclasses.replace(scene.lights[0], intensity=500.0)
+    changed = dataclasses.replace(scene, lights=(brighter, *scene.lights[1:]))
+    assert changed.lights[0].intensity == 500.0 and scene.lights[0].intensity == 300.0
+    with pytest.raises(SceneError, match="PointLight: key 'intensity'"):
+        dataclasses.replace(brighter, intensity=NAN)
+
+
+def test_equal_values_hash_alike():
+    """Scenes are looked up by value (the renderer's kept frames): equal scenes made
+    separately are equal and hash alike, and any changed value makes another scene."""
+    a, b = load_scene("knot"), load_scene("knot")              # the mesh file read twice
+    assert a is not b and a == b and hash(a) == hash(b)
+    assert a.objects[0] == b.objects[0] and a.objects[0].vertices is not b.objects[0].vertices
+    moved = dataclasses.replace(a, camera=dataclasses.replace(a.camera, view_angle=31.0))
+    assert moved != a
+    m = a.objects[0]
+    v = np.array(m.vertices)
+    v[0, 0] = np.nextafter(v[0, 0], np.inf)                   # one ulp of one vertex
+    assert dataclasses.replace(m, vertices=v) != m
+    assert dataclasses.replace(m, vertices=v).digest != m.digest
+    import pickle
+
+    assert pickle.loads(pickle.dumps(a)) == a and hash(pickle.loads(pickle.dumps(a))) == hash(a)
 
 
 def test_toml_plane_normal_underflow_names_file_and_index(tmp_path):
@@ -126,11 +167,8 @@ def no_work(monkeypatch):
     (dict(scene="spheres", size=(8, 8), model="nope"), "unknown model 'nope'"),
     (dict(scene="spheres", size=(8, 8), sphere_resolution=NAN), "argument 'sphere_resolution': must be an integer in [3, 1024], got nan"),
     (dict(scene="spheres", size=(8, 8), sphere_resolution=2), "argument 'sphere_resolution'"),
-    (dict(scene=Scene(lights=[PointLight(intensity=NAN)], objects=[Sphere()], model="vtk")),
-     "Scene 'scene': [lights.1] key 'intensity': must be a finite number >= 0, got nan"),
-    (dict(scene=Scene(camera=Camera(view_angle=NAN), objects=[Sphere()], model="vtk")),
-     "Scene 'scene': [camera] key 'view_angle'"),
-    (dict(scene=Scene(objects=[Sphere(center=(NAN, 0, 0))], model="vtk")), "[objects.1] key 'center'"),
+    (dict(scene=Scene(objects=[Sphere()], model="vtk"), size=(8, 8), sphere_resolution=1),
+     "argument 'sphere_resolution'"),
 ])
 def test_crosscheck_and_render_vtk_refuse_in_one_line(call, kwargs, needle, no_work):
     kwargs = dict(kwargs)
@@ -160,15 +198,18 @@ def test_render_vtk_flags_are_booleans(kwargs, no_work):
         _vtk_calls()["render_vtk"]("spheres", size=(8, 8), **kwargs)
 
 
-def test_python_scene_same_message_in_render_crosscheck_and_render_vtk(no_work):
-    # one validator: the message render() gives for a Scene is the one the VTK calls give
-    scene = Scene(lights=[PointLight(position=(0, 0, 1), intensity=-3)], objects=[Sphere()], model="vtk")
-    msgs = set()
-    for fn in (pbrviz.render, *_vtk_calls().values()):
-        with pytest.raises(SceneError) as e:
-            fn(scene, size=(8, 8))
-        msgs.add(str(e.value))
-    assert len(msgs) == 1, msgs
+def test_render_crosscheck_and_render_vtk_take_a_scene_as_it_is(monkeypatch):
+    """A Scene checked itself when it was made: the calls draw it as it is, no copy, no
+    second check (the dump-and-reparse of every frame is gone)."""
+    import importlib
+
+    from pbrviz.render.api import scene_argument
+
+    scene = Scene(lights=[PointLight(position=(0, 0, 5))], objects=[Sphere()], model="vtk")
+    assert scene_argument(scene) is scene
+    parse = importlib.import_module("pbrviz.scene.parse")
+    monkeypatch.setattr(parse, "scene_from_dict", lambda *a, **k: pytest.fail("parsed again"))
+    assert pbrviz.render(scene, size=(8, 8), backend="numpy").scene_name == "scene"
 
 
 def test_crosscheck_and_render_vtk_check_memory_first(monkeypatch, no_work):
@@ -390,9 +431,9 @@ def test_every_scene_is_refused_or_renders_finite(tmp_path, d, backend):
         _finite_or_refused(lambda: load_scene(p), backend)  # None values differ: own outcome
         try:
             py = _python_scene(d)
-        except (TypeError, ValueError):  # a dataclass that cannot even be made
-            py = None
-        if py is not None:
+        except SceneError:  # refused when made: the judgement of the dict's
+            outcomes.add("refused")
+        else:
             outcomes.add(_finite_or_refused(lambda: py, backend))
     assert len(outcomes) == 1, "the dict and the Python objects were judged differently"
 
@@ -483,14 +524,18 @@ def test_gltf_good_values_render_finite(gltf_base):
 
 
 def test_python_mesh_arrays_read_only_and_untouched():
-    """Validation copies what it normalises: a read-only (trimesh-cached) array is fine and
-    the caller's arrays are never changed."""
+    """A mesh keeps read-only copies of its arrays (what its digest stands for): a read-only
+    (trimesh-cached) array is fine and the caller's arrays are never changed or frozen."""
     from pbrviz.scene import Mesh
 
     v = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     n = np.array([[0.0, 0.0, 2.0]] * 3)
     n.flags.writeable = False
-    scene = Scene(objects=[Mesh(vertices=v, faces=np.array([[0, 1, 2]]), normals=n)],
-                  lights=[PointLight()])
-    checked = validate_scene(scene)
-    assert np.all(n == [0.0, 0.0, 2.0]) and np.allclose(checked.objects[0].normals, [0, 0, 1])
+    mesh = Mesh(vertices=v, faces=np.array([[0, 1, 2]]), normals=n)
+    assert np.all(n == [0.0, 0.0, 2.0]) and np.allclose(mesh.normals, [0, 0, 1])
+    assert v.flags.writeable and not mesh.vertices.flags.writeable and mesh.vertices is not v
+    v[0, 0] = 5.0                                   # the caller's array is its own
+    assert mesh.vertices[0, 0] == 0.0
+    with pytest.raises(SceneError, match=r"^Mesh: key 'faces': must be a list of \[i, j, k\] "
+                                         r"integers in \[0, 2\]"):
+        Mesh(vertices=v, faces=[[0, 1, 3]], normals=n)

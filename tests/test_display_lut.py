@@ -10,6 +10,8 @@ tables; a float64 NumPy gamma curve as an independent anchor (within one
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -74,9 +76,7 @@ def test_no_table_where_two_steps_share_a_bucket():
 
 def _scene(name, **display):
     s = load_scene(name)
-    for k, v in display.items():
-        setattr(s.display, k, v)
-    return s
+    return dataclasses.replace(s, display=dataclasses.replace(s.display, **display))
 
 
 #: (scene, model, display, path): the bench's frame; sRGB with its band through the G-buffer

@@ -19,7 +19,7 @@ PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, su
                       nanstr="nan", infstr="inf", sign="-", floatmode="maxprec", legacy=False)
 
 PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl"]
-MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants",
+MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles"]
 
 

@@ -59,10 +59,10 @@ def test_fused_bytes_equal_gbuffer_path_every_model(scene_name):
 @needs_fused
 @pytest.mark.parametrize("size", [(37, 23), (200, 17)])
 def test_fused_odd_sizes_and_parallel_projection(size):
-    scene = load_scene("phong-vs-pbr")
+    base = load_scene("phong-vs-pbr")
     for parallel in (False, True):
-        scene.camera.parallel_projection = parallel
-        scene.camera.parallel_scale = 3.0
+        scene = dataclasses.replace(base, camera=dataclasses.replace(
+            base.camera, parallel_projection=parallel, parallel_scale=3.0))
         a = pbrviz.render(scene, size=size, path="gbuffer")
         b = pbrviz.render(scene, size=size, path="fused")
         assert a.image.shape == b.image.shape == (size[1], size[0], 3)
@@ -87,7 +87,8 @@ def test_renderer_reuses_its_buffers_between_frames():
     f1 = r.render(scene, size=(64, 48), copy=False).image
     first = f1.copy()
     name = scene.material_names()[0]
-    scene.materials[name] = dataclasses.replace(scene.materials[name], roughness=0.9)
+    scene = dataclasses.replace(scene, materials={
+        **scene.materials, name: dataclasses.replace(scene.materials[name], roughness=0.9)})
     f2 = r.render(scene, size=(64, 48), copy=False).image
     assert np.shares_memory(f1, f2)                     # the same persistent output
     ref = pbrviz.render(scene, size=(64, 48), path="gbuffer").image
@@ -96,10 +97,9 @@ def test_renderer_reuses_its_buffers_between_frames():
 
 @needs_fused
 def test_renderer_draws_changed_lights_and_objects():
-    """The Renderer keeps the light table and the geometry arrays of the last checked
-    scene (an unchanged scene is handed out as the same checked copy): a moved light, a
-    moved sphere, a light added in place are each drawn (expected: the G-buffer path's
-    render of the changed scene, which keeps nothing)."""
+    """The Renderer keeps the light table and the geometry arrays of the last scene (a
+    frozen value): a moved light, a moved sphere, an added light are each drawn
+    (expected: the G-buffer path's render of the changed scene, which keeps nothing)."""
     from pbrviz.render.api import Renderer
     from pbrviz.scene.types import PointLight
 
@@ -108,12 +108,13 @@ def test_renderer_draws_changed_lights_and_objects():
     size = (64, 48)
     base = r.render(scene, size=size).image
     assert np.array_equal(r.render(scene, size=size).image, base)      # unchanged: the same bytes
-    changes = [lambda s: setattr(s, "lights", [dataclasses.replace(s.lights[0], position=(2.0, -3.0, 6.0))]
-                                 + list(s.lights[1:])),
-               lambda s: s.lights.append(PointLight((0.0, -2.0, 3.0), (1.0, 0.2, 0.2), 8.0)),
-               lambda s: s.objects.__setitem__(0, dataclasses.replace(s.objects[0], center=(0.3, 0.1, 0.5)))]
+    changes = [lambda s: dataclasses.replace(s, lights=[dataclasses.replace(s.lights[0], position=(2.0, -3.0, 6.0)),
+                                                        *s.lights[1:]]),
+               lambda s: dataclasses.replace(s, lights=[*s.lights, PointLight((0.0, -2.0, 3.0), (1.0, 0.2, 0.2), 8.0)]),
+               lambda s: dataclasses.replace(s, objects=[dataclasses.replace(s.objects[0], center=(0.3, 0.1, 0.5)),
+                                                         *s.objects[1:]])]
     for change in changes:
-        change(scene)
+        scene = change(scene)
         got = r.render(scene, size=size).image
         assert np.array_equal(got, pbrviz.render(scene, size=size, path="gbuffer").image)
         assert not np.array_equal(got, base)
@@ -170,7 +171,8 @@ def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(mo
     assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 6, "the knob back"
     clear_program_cache()
     assert np.array_equal(r.render(scene, size=size, **kw).image, ref) and len(made) == 7, "programs cleared"
-    scene.camera = dataclasses.replace(scene.camera, position=tuple(np.add(scene.camera.position, (0.5, 0, 0))))
+    scene = dataclasses.replace(scene, camera=dataclasses.replace(
+        scene.camera, position=tuple(np.add(scene.camera.position, (0.5, 0, 0)))))
     got = r.render(scene, size=size, **kw).image
     assert len(made) == 8 and np.array_equal(got, gb(scene, size=size, **kw)) and not np.array_equal(got, ref)
     # an environment: the plan is kept per environment part (the split sum, or the background alone)
@@ -241,7 +243,8 @@ def test_copied_frames_are_the_callers_and_dropped_ones_are_reused(size):
     name = scene.material_names()[0]
     held, refs = [], []
     for rough in (0.1, 0.5, 0.9):
-        scene.materials[name] = dataclasses.replace(scene.materials[name], roughness=rough)
+        scene = dataclasses.replace(scene, materials={
+            **scene.materials, name: dataclasses.replace(scene.materials[name], roughness=rough)})
         held.append(r.render(scene, size=size))
         refs.append(pbrviz.render(scene, size=size, path="gbuffer"))
     view = held[1].image[10:20]                       # a view keeps its array from reuse
@@ -285,8 +288,8 @@ def test_fused_meshes_bytes_equal_gbuffer_path():
     for position, parallel, size in (((6, -6, 1.0), False, (96, 64)), ((0.5, -6, 3), False, (37, 23)),
                                      ((0.5, -6, 3), True, (96, 64))):
         scene = shiny_meshes(position)
-        scene.camera.parallel_projection = parallel
-        scene.camera.parallel_scale = 2.5
+        scene = dataclasses.replace(scene, camera=dataclasses.replace(
+            scene.camera, parallel_projection=parallel, parallel_scale=2.5))
         if position[0] == 6:
             assert _mixed_packets(scene, *size) > 0     # the case is really exercised
         a = pbrviz.render(scene, size=size, path="gbuffer")
@@ -299,8 +302,7 @@ def test_fused_meshes_bytes_equal_gbuffer_path():
 
 
 def test_fused_path_refuses_what_it_cannot_draw():
-    scene = load_scene("knot")
-    scene.shadows = True
+    scene = dataclasses.replace(load_scene("knot"), shadows=True)
     with pytest.raises(ValueError, match="fused path"):
         pbrviz.render(scene, size=(32, 24), path="fused")
     with pytest.raises(ValueError, match="path must be one of"):
@@ -318,8 +320,9 @@ def test_fused_culled_many_lights_bytes_equal_gbuffer_path():
 
     scene = load_scene("spheres")
     rng = np.random.default_rng(7)
-    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
-                    for x, y in rng.uniform(-8.5, 8.5, (48, 2))]
+    scene = dataclasses.replace(scene, lights=[PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0,
+                                                          radius=2.5)
+                                               for x, y in rng.uniform(-8.5, 8.5, (48, 2))])
     assert cull_lights(light_table(scene))
     a = pbrviz.render(scene, size=(150, 96), path="gbuffer")
     b = pbrviz.render(scene, size=(150, 96))
@@ -378,7 +381,7 @@ def test_fused_environment_bytes_equal_gbuffer_path(scene_name):
         assert b.path == "fused", (scene_name, kw)
         _same_bytes(a, b, f"{scene_name} {kw}")
     # the scene's background colour instead of the environment behind
-    scene.environment = scene.environment.replace(background=False)
+    scene = dataclasses.replace(scene, environment=scene.environment.replace(background=False))
     _same_bytes(pbrviz.render(scene, size=(96, 64), path="gbuffer"), pbrviz.render(scene, size=(96, 64)),
                 f"{scene_name} background=False")
 
@@ -387,11 +390,11 @@ def test_fused_environment_bytes_equal_gbuffer_path(scene_name):
 def test_fused_environment_with_lights_rotation_odd_size_and_parallel():
     """Point lights + a rotated, tilted environment (direct + split sum in one pass), an
     image width that is not a multiple of 16, and a parallel camera."""
-    scene = load_scene("spheres")
-    scene.environment = load_scene("spheres-studio").environment.replace(rotation=30.0, up=(0.2, 1.0, 0.1))
+    base = dataclasses.replace(load_scene("spheres"), environment=load_scene("spheres-studio").environment.replace(
+        rotation=30.0, up=(0.2, 1.0, 0.1)))
     for parallel in (False, True):
-        scene.camera.parallel_projection = parallel
-        scene.camera.parallel_scale = 4.0
+        scene = dataclasses.replace(base, camera=dataclasses.replace(
+            base.camera, parallel_projection=parallel, parallel_scale=4.0))
         a = pbrviz.render(scene, size=(37, 23), path="gbuffer")
         b = pbrviz.render(scene, size=(37, 23))
         assert b.path == "fused" and b.metadata["ibl"] == "split-sum"

@@ -7,6 +7,8 @@ with the render bound of the built-in scenes (|err| <= max(1e-4 |ref|, 1e-6)).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -26,8 +28,9 @@ def test_device_light_lists_hold_the_host_lists_and_change_no_byte():
 
     scene = load_scene("spheres")
     rng = np.random.default_rng(7)
-    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5)
-                    for x, y in rng.uniform(-8.5, 8.5, (48, 2))]
+    scene = dataclasses.replace(scene, lights=[PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0,
+                                                          radius=2.5)
+                                               for x, y in rng.uniform(-8.5, 8.5, (48, 2))])
     gb = gbuffer(scene, width=150, height=96)          # 150: rows padded to the wide kernel's groups
     m = pbrviz.model("learnopengl")
     table, lights, frame, dd = _shade_inputs(scene, gb, m)
@@ -63,7 +66,7 @@ def test_mixed_lights_always_kept_and_unpadded_counts():
               PointLight((4.0, 2.0, 4.0), (0.5, 0.6, 1.0), 3.0),
               DirectionalLight((-0.5, 0.1, -1.0), (1.0, 0.8, 0.6), 0.2),
               PointLight((-4.0, 1.0, 3.0), (1.0, 1.0, 1.0), 2.0)]
-    scene.lights = win[:20] + always[:2] + win[20:] + always[2:]      # always-kept ones at 20, 21, 34..36
+    scene = dataclasses.replace(scene, lights=win[:20] + always[:2] + win[20:] + always[2:])  # kept: 20, 21, 34..36
     keep_idx = {20, 21, 34, 35, 36}
     gb = gbuffer(scene, width=96, height=64)
     m = pbrviz.model("learnopengl")

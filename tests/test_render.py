@@ -45,12 +45,11 @@ def _agree(a, b, rel=1e-4):
 @pytest.mark.parametrize("name", list(BUILTIN_SCENES))
 @pytest.mark.parametrize("shadows", [False, True])
 def test_opencl_render_matches_numpy(name, shadows):
-    sc = load_scene(name)
-    sc.shadows = shadows
+    sc = dataclasses.replace(load_scene(name), shadows=shadows)
     if sc.environment is not None and sc.environment.resolution > 64:
         # the same kernels on a 64-row map: the float64 NumPy prefilter of the built-in's
         # 256-row map takes 30-90 s on a cold cache (22M GGX samples), 64 rows 16x less
-        sc.environment = dataclasses.replace(sc.environment, resolution=64)
+        sc = dataclasses.replace(sc, environment=dataclasses.replace(sc.environment, resolution=64))
     a = pbrviz.render(sc, backend="numpy", size=SIZE)
     b = pbrviz.render(sc, backend="opencl", size=SIZE)
     assert a.mask.any()

@@ -3,6 +3,8 @@ curves against their published definitions (colour-science for sRGB)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -171,8 +173,9 @@ def test_tile_culling_and_wide_kernel_change_nothing(name):
 
     scene = load_scene(name)
     rng = np.random.default_rng(1)
-    scene.lights = scene.lights + [PointLight(tuple(rng.uniform(-5, 5, 3)), (1, 1, 1), 5.0,
-                                              radius=float(rng.uniform(0.5, 4))) for _ in range(40)]
+    scene = dataclasses.replace(scene, lights=[*scene.lights, *(
+        PointLight(tuple(rng.uniform(-5, 5, 3)), (1, 1, 1), 5.0, radius=float(rng.uniform(0.5, 4)))
+        for _ in range(40))])
     gb = gbuffer(scene, backend="opencl", width=301, height=207)
     m = pbrviz.model(scene.model)
     table, lights, frame, dd = _shade_inputs(scene, gb, m)

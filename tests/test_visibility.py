@@ -185,22 +185,24 @@ def test_parallel_camera_gives_parallel_rays(backend):
     np.testing.assert_allclose(g.position[0, 0, 1] - g.position[-1, 0, 1], 2 * 3.0 * (29 / 30), rtol=1e-6)
 
 
-def test_unknown_material_and_bad_input_are_named():
-    sc = Scene(objects=[Sphere(), Sphere(material="gold")], materials={"default": Material(), "iron": Material()})
-    with pytest.raises(ValueError, match=r"objects\[1\] \(Sphere\).*'gold'.*default, iron"):
-        gbuffer(sc, backend="numpy")
+def test_bad_objects_are_refused_before_the_ray_cast():
+    """The ray caster trusts the scene: each value checked itself when it was made, so an
+    unknown material, a bad radius or normal, a camera looking along its view up or a
+    face naming no vertex never reaches it (the message names the object and the key)."""
+    from pbrviz.scene import SceneError
+
+    with pytest.raises(SceneError, match=r"^Scene 'scene': \[objects\.2\] key 'material'.*'gold'.*default, iron"):
+        Scene(objects=[Sphere(), Sphere(material="gold")], materials={"default": Material(), "iron": Material()})
     with pytest.raises(ValueError, match="backend"):
         gbuffer(Scene(), backend="vulkan")
-    with pytest.raises(ValueError, match=r"objects\[0\] \(Sphere\): radius"):
-        gbuffer(Scene(objects=[Sphere(radius=-1.0)]), backend="numpy")
-    with pytest.raises(ValueError, match=r"objects\[0\] \(Plane\): normal"):
-        gbuffer(Scene(objects=[Plane(normal=(0, 0, 0))]), backend="numpy")
-    with pytest.raises(ValueError, match="camera"):
-        gbuffer(Scene(camera=Camera(position=(0, 0, 1), focal_point=(0, 0, 0), view_up=(0, 0, 1))),
-                backend="numpy")
-    bad = Mesh(vertices=np.zeros((3, 3)), faces=np.array([[0, 1, 5]]), normals=np.zeros((3, 3)))
-    with pytest.raises(ValueError, match=r"objects\[0\] \(Mesh\): face indices"):
-        gbuffer(Scene(objects=[bad]), backend="numpy")
+    with pytest.raises(SceneError, match=r"^Sphere: key 'radius'"):
+        Sphere(radius=-1.0)
+    with pytest.raises(SceneError, match=r"^Plane: key 'normal'"):
+        Plane(normal=(0, 0, 0))
+    with pytest.raises(SceneError, match=r"^Camera: key 'view_up': must not be parallel"):
+        Camera(position=(0, 0, 1), focal_point=(0, 0, 0), view_up=(0, 0, 1))
+    with pytest.raises(SceneError, match=r"^Mesh: key 'faces'"):
+        Mesh(vertices=np.zeros((3, 3)), faces=np.array([[0, 1, 5]]), normals=np.zeros((3, 3)))
 
 
 def test_width_height_default_to_scene():

@@ -5,8 +5,8 @@ This is the one layer the desktop window (:mod:`.desktop`) and the web page
 
 * :data:`SETTINGS` (built by :func:`settings`) lists every control — its kind
   (choice, number, flag, colour), allowed values, and the panes a change of it
-  redraws. Values are checked by the library's own validators
-  (:mod:`pbrviz.scene._check`, the ones scene files go through), so ``--set``,
+  redraws. Values are checked by the library's own checkers
+  (:mod:`pbrviz.validate`, the ones scene files go through), so ``--set``,
   a slider, a notebook call and a web-socket message get the same refusal.
 * :class:`ExplorerState` holds the values and turns them into the library's
   objects: one :class:`pbrviz.scene.Scene` (sphere, camera, one directional
@@ -90,17 +90,17 @@ class Setting:
     model_option: bool = False
 
     def parser(self):
-        """The library validator (:mod:`pbrviz.scene._check`) for this setting."""
-        from pbrviz.scene import _check
+        """The library checker (:mod:`pbrviz.validate`) for this setting."""
+        from pbrviz import validate
 
         if self.kind == "choice":
-            return _check.choice(self.choices)
+            return validate.choice(self.choices)
         if self.kind == "number":
-            return _check.number(lo=self.lo, hi=self.hi)
+            return validate.number(lo=self.lo, hi=self.hi)
         if self.kind == "flag":
-            return _check.boolean
+            return validate.boolean
         if self.kind == "color":
-            return _check.rgb(hi=1.0, scalar_ok=True)
+            return validate.rgb(hi=1.0, scalar_ok=True)
         raise ValueError(f"setting {self.key}: unknown kind {self.kind!r}")
 
 
@@ -234,8 +234,8 @@ def parse_value(key, value, table=None):
     ...
     pbrviz.scene.errors.SceneError: setting roughness: must be a finite number in [0, 1], got 1.5 (roughness is a number in [0, 1])
     """
-    from pbrviz.scene._check import Table
     from pbrviz.scene.errors import SceneError
+    from pbrviz.validate import Invalid, check
 
     table = table or settings()
     k = canonical_key(key, table)
@@ -244,8 +244,8 @@ def parse_value(key, value, table=None):
     if s.kind == "color" and (v is None or (isinstance(v, str) and v.lower() in ("none", "preset"))):
         return None
     try:
-        out = Table({k: v}, source=None, name=None, allowed=(k,)).get(k, s.parser())
-    except SceneError as e:
+        out = check(v, s.parser(), key=k)
+    except Invalid as e:
         raise SceneError(f"{e.detail} ({k} is {s.describe})", source=f"setting {k}") from None
     return out
 

@@ -47,6 +47,7 @@ True
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import os
 from dataclasses import dataclass, field
@@ -54,6 +55,8 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from .. import validate
 
 __all__ = ["Environment", "BUILTIN_MAPS", "MAP_SUFFIXES", "environment_map", "env_frame",
            "texel_directions", "texel_solid_angles", "read_map", "luminance", "make_builtin"]
@@ -66,9 +69,15 @@ MAP_SUFFIXES = (".hdr", ".exr")
 LUMINANCE = (0.2126, 0.7152, 0.0722)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Environment:
     """Light from infinitely far away, as an equirectangular radiance map.
+
+    Frozen and checked when made (:mod:`pbrviz.validate`, the checks of a scene
+    file's ``[environment]`` table): a bad value raises one ValueError naming the
+    parameter, e.g. ``Environment intensity must be a finite number >= 0, got -1``.
+    Hashable: a map given as ``data`` compares and hashes by a digest of its bytes
+    (computed once); a map file by its path.
 
     Parameters
     ----------
@@ -81,11 +90,11 @@ class Environment:
     background : bool, default True
         Draw the environment behind the scene (else the scene's background colour).
     up : (3,) floats, default (0, 1, 0)
-        The map's up axis in world space (pbrviz scenes are y-up, like VTK).
+        The map's up axis in world space (pbrviz scenes are y-up, like VTK); kept as a unit vector.
     color : (3,) floats, default (1, 1, 1)
-        ``uniform``: its radiance; other built-ins and files: a tint.
+        ``uniform``: its radiance; other built-ins and files: a tint (each >= 0).
     resolution : int, default 128
-        Height H of a built-in map (W = 2 H); files keep their own size.
+        Height H of a built-in map (W = 2 H), in [2, 8192]; files keep their own size.
     sun_direction : (3,) floats
         ``sky``: toward the sun in the map's own frame (y up, before ``up`` and
         ``rotation`` turn the map); default 35 degrees above the horizon, toward +z.
@@ -94,7 +103,7 @@ class Environment:
     sun_irradiance : float, default 3.0
         ``sky``: the sun's irradiance on a surface facing it (>= 0).
     data : ndarray (H, 2H, 3), optional
-        A map given in code; then ``map`` is only its name.
+        A map given in code (kept as a read-only float32 copy); then ``map`` is only its name.
 
     Examples
     --------
@@ -103,7 +112,7 @@ class Environment:
     >>> Environment(rotation=float("nan"))
     Traceback (most recent call last):
     ...
-    ValueError: Environment rotation must be a finite number of degrees, got nan
+    pbrviz.validate.Invalid: Environment rotation must be a finite number of degrees, got nan
     """
 
     map: str = "uniform"
@@ -117,44 +126,58 @@ class Environment:
     sun_radius: float = 2.0
     sun_irradiance: float = 3.0
     data: np.ndarray | None = field(default=None, compare=False, repr=False)
+    #: a digest of ``data``'s bytes (None without data): what equality and hashing see of it
+    data_digest: str | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
-        s = object.__setattr__
-        if not isinstance(self.map, (str, os.PathLike)) or not os.fspath(self.map):
-            raise ValueError(f"Environment map must be one of {', '.join(BUILTIN_MAPS)} or a "
-                             f".hdr / .exr file, got {self.map!r}")
-        s(self, "map", os.fspath(self.map))
-        if self.data is None and self.map not in BUILTIN_MAPS \
-                and Path(self.map).suffix.lower() not in MAP_SUFFIXES:
-            raise ValueError(f"Environment map must be one of {', '.join(BUILTIN_MAPS)} or a "
-                             f".hdr / .exr file, got {self.map!r}")
-        s(self, "intensity", _number("intensity", self.intensity, lo=0.0))
-        s(self, "rotation", _number("rotation", self.rotation, what="a finite number of degrees"))
-        s(self, "sun_radius", _number("sun_radius", self.sun_radius, lo=0.0, hi=45.0, lo_open=True,
-                                      what="in (0, 45] degrees"))
-        s(self, "sun_irradiance", _number("sun_irradiance", self.sun_irradiance, lo=0.0))
-        if not isinstance(self.background, (bool, np.bool_)):
-            raise ValueError(f"Environment background must be True or False, got {self.background!r}")
-        s(self, "background", bool(self.background))
-        s(self, "up", _direction("up", self.up))
-        s(self, "sun_direction", _direction("sun_direction", self.sun_direction))
-        try:
-            c = np.broadcast_to(np.asarray(self.color, dtype=np.float64), (3,))
-        except (ValueError, TypeError):
-            raise ValueError(f"Environment color must be one number or 3 numbers >= 0, got {self.color!r}") from None
-        if not np.all(np.isfinite(c)) or np.any(c < 0):
-            raise ValueError(f"Environment color must be finite and >= 0 per channel, got {self.color!r}")
-        s(self, "color", tuple(float(x) for x in c))
-        if isinstance(self.resolution, bool) or not isinstance(self.resolution, (int, np.integer)) \
-                or not 2 <= int(self.resolution) <= 8192:
-            raise ValueError(f"Environment resolution must be an integer in [2, 8192], got {self.resolution!r}")
-        s(self, "resolution", int(self.resolution))
+        def fail(key, detail):
+            return validate.Invalid(f"Environment {key} {detail}", key=key, detail=detail)
+
+        def map_name(value):
+            if not isinstance(value, (str, os.PathLike)) or not os.fspath(value):
+                raise ValueError("not a name")
+            name = os.fspath(value)
+            if self.data is None and name not in BUILTIN_MAPS \
+                    and Path(name).suffix.lower() not in MAP_SUFFIXES:
+                raise ValueError("not a map")
+            return name
+
+        validate.store(self, "map", validate.custom(map_name, MAP_WORDS), fail)
+        validate.store(self, "intensity", validate.number(lo=0.0), fail)
+        validate.store(self, "rotation", validate.number(what="a finite number of degrees"), fail)
+        validate.store(self, "background", validate.boolean, fail)
+        validate.store(self, "up", _unit(validate.vec3(nonzero=True)), fail)
+        validate.store(self, "color", validate.rgb(scalar_ok=True), fail)
+        validate.store(self, "resolution", validate.integer(lo=2, hi=8192), fail)
+        validate.store(self, "sun_direction", _unit(validate.vec3(nonzero=True)), fail)
+        validate.store(self, "sun_radius", validate.number(lo=0.0, hi=45.0, lo_open=True), fail)
+        validate.store(self, "sun_irradiance", validate.number(lo=0.0), fail)
         if self.data is not None:
-            s(self, "data", _check_array(self.data, f"Environment data ({self.map})"))
+            a = _check_array(self.data, f"Environment data ({self.map})")
+            if a is self.data or not a.flags.owndata:
+                a = a.copy()   # read-only below: never the caller's array
+            a.setflags(write=False)
+            object.__setattr__(self, "data", a)
+            h = hashlib.blake2b(digest_size=16)
+            h.update(str(a.shape).encode())
+            h.update(a.data)
+            object.__setattr__(self, "data_digest", h.hexdigest())
 
     def replace(self, **changes) -> "Environment":
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
+
+    def __setstate__(self, state):
+        # a pickled map comes back writeable: read-only again (the digest stands for it)
+        self.__dict__.update(state)
+        if self.data is not None:
+            self.data.setflags(write=False)
+
+    def __copy__(self):
+        return self   # a frozen value with a read-only map: a copy would be the same
+
+    def __deepcopy__(self, memo):
+        return self
 
     @property
     def is_file(self) -> bool:
@@ -169,29 +192,16 @@ class Environment:
         return environment_map(self)
 
 
-def _number(name, value, *, lo=-math.inf, hi=math.inf, lo_open=False, what=None):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        v = math.nan
-    if isinstance(value, bool) or not math.isfinite(v) or v < lo or v > hi or (lo_open and v <= lo):
-        if what is None:
-            what = "a finite number" + (f" >= {lo:g}" if lo > -math.inf else "")
-        if not what.startswith("a "):
-            what = "a finite number " + what
-        raise ValueError(f"Environment {name} must be {what}, got {value!r}")
-    return v
+#: what the ``map`` of an environment may be, in words
+MAP_WORDS = f"must be one of {', '.join(map(repr, BUILTIN_MAPS))} or a .hdr / .exr file"
 
 
-def _direction(name, value):
-    try:
-        a = np.asarray(value, dtype=np.float64).reshape(3)
-    except (ValueError, TypeError):
-        raise ValueError(f"Environment {name} must be 3 numbers [x, y, z], got {value!r}") from None
-    n = float(np.linalg.norm(a))
-    if not math.isfinite(n) or n == 0.0:
-        raise ValueError(f"Environment {name} must be 3 finite numbers, not all zero, got {value!r}")
-    return tuple(float(x) for x in a / n)
+def _unit(parse):
+    """``parse``, then scaled to unit length (a direction: any non-zero length means the same)."""
+    def unit(value):
+        a = np.asarray(parse(value), dtype=np.float64)
+        return tuple(float(x) for x in a / np.linalg.norm(a))
+    return unit
 
 
 def _check_array(a, what):

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cache import LRU
 from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
 from ..models import model as get_model
 from .gbuffer import GBuffer
@@ -189,10 +190,9 @@ RENDER_PATHS = ("auto", "fused", "gbuffer")
 
 
 def scene_argument(scene, *, caller: str = "render", progress=None):
-    """The scene a call draws, checked once: a Scene built in Python gets the checks
-    (and messages) a scene file gets (:func:`~pbrviz.scene._check.validate_scene`,
-    the checked copy is returned); a built-in name or a path is loaded
-    (:func:`pbrviz.scene.load_scene`); anything else is refused in one line.
+    """The scene a call draws: a :class:`~pbrviz.scene.Scene` as it is (it checked its values,
+    with the checks and messages a scene file gets, when it was made); a built-in name or
+    a path is loaded (:func:`pbrviz.scene.load_scene`); anything else is refused in one line.
     :func:`render`, :func:`pbrviz.crosscheck` and :func:`~pbrviz.render.vtk_backend.render_vtk`
     take their scene through it.
 
@@ -204,11 +204,10 @@ def scene_argument(scene, *, caller: str = "render", progress=None):
     pbrviz.scene.errors.SceneError: crosscheck needs a scene: a pbrviz.scene.Scene, a built-in scene name or a .toml/.gltf/.glb path, got None
     """
     from ..scene import Scene, load_scene
-    from ..scene._check import validate_scene_once
     from ..scene.errors import SceneError
 
     if isinstance(scene, Scene):
-        return validate_scene_once(scene)
+        return scene
     if scene is None or not isinstance(scene, (str, os.PathLike)):
         raise SceneError(f"{caller} needs a scene: a pbrviz.scene.Scene, a built-in scene name "
                          f"or a .toml/.gltf/.glb path, got {scene!r}")
@@ -238,28 +237,18 @@ class Renderer:
         self._lights_memo = None
         self._geometry_memo = None
         self._table_memo = (None, None, None)
-        self._tables: dict = {}
-        self._environments: dict = {}
-        self._checked: dict = {}     # the input scene's pickle -> (its checked copy, that copy's warnings)
-        self._plans: dict = {}       # the last few frames' launches (see _render_fused)
+        self._tables = LRU(64)       # (model, materials) -> the material table
+        self._environments = LRU(8)  # environment -> the fused kernel's arrays of it
+        self._warnings = LRU(8)      # scene -> its warnings
+        self._plans = LRU(8)         # the last few frames' launches (see _render_fused)
 
     def _material_table(self, scene, m):
         from ..models import material_table
 
         if self._table_memo[0] is scene and self._table_memo[1] is m:  # unchanged (scene_argument)
             return self._table_memo[2]
-        mats = [scene.materials[n] for n in scene.material_names()]
-        try:
-            key = (m, tuple(mats))            # frozen dataclasses: hashable, equal by value
-            hash(key)
-        except TypeError:
-            key = (repr(m), repr(mats))
-        t = self._tables.get(key)
-        if t is None:
-            t = material_table(m, mats)
-            if len(self._tables) > 64:
-                self._tables.clear()
-            self._tables[key] = t
+        mats = tuple(scene.materials[n] for n in scene.material_names())
+        t = self._tables.get_or_make((m, mats), lambda: material_table(m, mats))  # frozen: by value
         self._table_memo = (scene, m, t)
         return t
 
@@ -293,8 +282,6 @@ class Renderer:
             raise ValueError(f"path must be one of {', '.join(RENDER_PATHS)}, got {path!r}")
         override = parse_size(size)
         step = progress or (lambda fraction, label: None)
-        # built in Python: the checks (and messages) a scene file gets, once per frame; the
-        # checked copy is drawn (its values normalised: floats, tuples, ints)
         scene, warned = self._checked_scene(scene, step)
         for w in warned:  # renders, but almost surely not as meant
             warnings.warn(w, SceneWarning, stacklevel=3)
@@ -348,34 +335,15 @@ class Renderer:
                             gb, m.name, backend, scene.name)
 
     def _checked_scene(self, scene, step):
-        """(the checked scene, its warnings): :func:`scene_argument`'s, kept for a Scene given
-        as it was before (the same pickle: exact, ~0.1 ms for ``spheres``; the last few scenes).
-
-        The checked copy stays inside this renderer (a result carries only the scene's
-        name), so unlike :func:`~pbrviz.scene._check.validate_scene_once` it needs no second
-        pickle to know nobody changed it. Names and paths are read every call.
-        """
-        import pickle
-
+        """(the scene, its warnings): a Scene as it is (checked when it was made), its warnings
+        kept by value for the last few scenes; a name or a path through :func:`scene_argument`."""
         from ..scene import Scene
-        from ..scene._check import scene_warnings, validate_scene
+        from ..scene._check import scene_warnings
 
         if not isinstance(scene, Scene):
             scene = scene_argument(scene, caller="render", progress=step)
             return scene, scene_warnings(scene)
-        try:
-            key = pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception:  # noqa: BLE001 - anything unpicklable: no memo, just the check
-            checked = validate_scene(scene)
-            return checked, scene_warnings(checked)
-        got = self._checked.get(key)
-        if got is None:
-            checked = validate_scene(scene)
-            got = (checked, scene_warnings(checked))
-            if len(self._checked) >= 8:
-                self._checked.pop(next(iter(self._checked)))
-            self._checked[key] = got
-        return got
+        return scene, self._warnings.get_or_make(scene, lambda: scene_warnings(scene))
 
     def _render_gbuffer(self, scene, m, backend, wh, t0, step=None):
         from .shading import shade
@@ -392,8 +360,8 @@ class Renderer:
         from ..cl.frame import fused_unsupported
         from .visibility import scene_geometry
 
-        # scene_argument hands out the same checked copy only while the scene is unchanged:
-        # its geometry (0.7 ms a frame for spheres) and light table are kept with it
+        # a scene is frozen: its geometry (0.7 ms a frame for spheres) and light table are
+        # kept with it
         if self._geometry_memo is None or self._geometry_memo[0] is not scene:
             with np.errstate(invalid="ignore", divide="ignore"):  # checked in _render_fused
                 self._geometry_memo = (scene, scene_geometry(scene), scene.camera.basis())
@@ -418,9 +386,7 @@ class Renderer:
                 got.update(levels=data.levels, level_info=np.asarray(data.level_info, np.int32),
                            brdf_table=np.asarray(brdf_table(m, size=TABLE_SIZE), np.float32),
                            irradiance=data.irradiance, sh=data.sh)
-            if len(self._environments) > 8:
-                self._environments.clear()
-            self._environments[key] = got
+            self._environments.put(key, got)
         flags = dict(background=bool(env.background), irr_mode=1 if irradiance == "sh" else 0,
                      ms=1 if mode == "split-sum-ms" else 0)
         out = got.get("_with")                # the same dict object for the same flags: a kept
@@ -435,13 +401,13 @@ class Renderer:
         if self._frame_kernel is None:
             self._frame_kernel = FrameKernel()
         w, h = wh
-        # the launch, kept with the checked scene (the same object only while the scene is
-        # unchanged: _checked_scene), the model, size, rgba, environment and the build's knobs;
-        # a few at a time (a loop may alternate sizes or rgba), each holding what its key names
-        key = (id(scene), id(m), wh, bool(rgba), id(environment), frame_knobs())
+        # the launch, kept by the scene and the model (frozen values: by value), size, rgba,
+        # environment arrays and the build's knobs; a few at a time (a loop may alternate
+        # sizes or rgba), each holding what its key names
+        key = (scene, m, wh, bool(rgba), id(environment), frame_knobs())
         memo = self._plans.get(key)
-        if memo is not None and memo[0] is scene and memo[1] is m and memo[2] is environment:
-            plan = memo[3]
+        if memo is not None and memo[0] is environment:
+            plan = memo[1]
         else:
             basis = self._geometry_memo[2]        # _fused_check's, of this scene
             fwd, right, _ = basis
@@ -452,9 +418,7 @@ class Renderer:
                 geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
                 frame=frame_constants(scene, scene.camera.position), model=m,
                 display_defines=display_defines(scene), rgba=rgba, environment=environment, basis=basis)
-            if len(self._plans) >= 8:
-                self._plans.pop(next(iter(self._plans)))
-            self._plans[key] = (scene, m, environment, plan)
+            self._plans.put(key, (environment, plan))
         img, mask = self._frame_kernel.launch(plan, copy=copy, alpha_mask=False)   # RGBA8: from alpha if read
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
@@ -550,7 +514,7 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     ------
     ValueError
         Bad input, in one line: a :class:`~pbrviz.scene.SceneError` for the scene (a
-        Scene built in Python gets the checks a scene file gets, once per frame), a
+        Scene built in Python got the checks a scene file gets when it was made), a
         bad size, backend or path, or a :class:`~pbrviz.memory.MemoryLimitError` when
         the image would need more memory than the machine has available.
 

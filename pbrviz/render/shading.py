@@ -18,12 +18,9 @@ from .gbuffer import GBuffer
 __all__ = ["light_table", "frame_constants", "shade", "display_defines"]
 
 
-def _unit(v, what):
-    a = np.asarray(v, dtype=np.float64).reshape(3)
-    n = np.linalg.norm(a)
-    if not np.isfinite(n) or n == 0:
-        raise ValueError(f"{what} must be a finite non-zero vector, got {tuple(a)}")
-    return a / n
+def _unit(v):
+    a = np.asarray(v, dtype=np.float64)
+    return a / np.linalg.norm(a)   # non-zero: a light's direction is checked when it is made
 
 
 def light_table(scene: Scene) -> np.ndarray:
@@ -34,11 +31,11 @@ def light_table(scene: Scene) -> np.ndarray:
         r[shade_np.LIGHT_RADIANCE] = np.asarray(lt.color, dtype=np.float64) * float(lt.intensity)
         if isinstance(lt, DirectionalLight):
             r[shade_np.LIGHT_TYPE] = shade_np.LIGHT_DIRECTIONAL
-            r[shade_np.LIGHT_DIR] = _unit(lt.direction, f"lights[{i}].direction")
+            r[shade_np.LIGHT_DIR] = _unit(lt.direction)
         elif isinstance(lt, SpotLight):
             r[shade_np.LIGHT_TYPE] = shade_np.LIGHT_SPOT
             r[shade_np.LIGHT_POS] = lt.position
-            r[shade_np.LIGHT_DIR] = _unit(lt.direction, f"lights[{i}].direction")
+            r[shade_np.LIGHT_DIR] = _unit(lt.direction)
             r[shade_np.LIGHT_RADIUS] = lt.radius or 0.0
             r[shade_np.LIGHT_COS_CUTOFF] = math.cos(math.radians(lt.cone_angle))
             r[shade_np.LIGHT_EXPONENT] = lt.exponent

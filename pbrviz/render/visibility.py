@@ -23,17 +23,20 @@ zero position and normal. Finite planes are ``size`` x ``size`` squares centred
 on ``point`` with edges along :func:`plane_axes` (the VTK backend's square).
 
 Every mesh of a scene goes into one BVH; it is built once per distinct mesh
-content (cached by a hash of the arrays), not per frame.
+content (cached by the meshes' digests, :attr:`pbrviz.scene.Mesh.digest`), not per frame.
+The scene's values were checked when it was made (:mod:`pbrviz.scene.types`): a
+sphere's radius is > 0, a plane's normal and a mesh's arrays are well formed, every
+object's material is in the scene's table.
 """
 
 from __future__ import annotations
 
 import hashlib
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..cache import LRU
 from ..constants import LEN2_MIN
 from ..scene.types import Mesh, Plane, Sphere
 from .bvh import BVH, build_bvh, intersect_bvh
@@ -88,125 +91,53 @@ class SceneGeometry:
                     HAS_MESH=int(self.mesh is not None))
 
 
-_MESH_CACHE: OrderedDict = OrderedDict()
-_MESH_CACHE_SIZE = 4
+#: a few scenes' BVHs (an interactive session switches between a few), by mesh content
+_MESH_CACHE = LRU(4)
 
 
-def _finite(x, what: str, shape=None):
-    a = np.asarray(x, dtype=np.float64)
-    if shape is not None:
-        try:
-            a = a.reshape(shape)
-        except ValueError:
-            raise ValueError(f"{what} must have shape {shape}, got {np.shape(x)}") from None
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} must be finite, got {x!r}")
-    return a
-
-
-def _material_id(obj, i: int, names: list[str]) -> int:
-    try:
-        return names.index(obj.material)
-    except ValueError:
-        raise ValueError(f"objects[{i}] ({type(obj).__name__}): material {obj.material!r} is not in "
-                         f"scene.materials (known: {', '.join(names) or 'none'})") from None
-
-
-def _mesh_arrays(obj: Mesh, i: int):
-    what = f"objects[{i}] (Mesh{' from ' + obj.source if obj.source else ''})"
-    v = np.asarray(obj.vertices, np.float64)
-    f = np.asarray(obj.faces)
-    n = np.asarray(obj.normals, np.float64)
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise ValueError(f"{what}: vertices must be (V, 3), got shape {v.shape}")
-    if f.size and (f.ndim != 2 or f.shape[1] != 3 or not np.issubdtype(f.dtype, np.integer)):
-        raise ValueError(f"{what}: faces must be (F, 3) integers, got shape {f.shape} dtype {f.dtype}")
-    if n.shape != v.shape:
-        raise ValueError(f"{what}: normals must match vertices {v.shape}, got {n.shape}")
-    f = f.reshape(-1, 3).astype(np.int64)
-    if f.size and (f.min() < 0 or f.max() >= len(v)):
-        raise ValueError(f"{what}: face indices must be in [0, {len(v) - 1}], got [{f.min()}, {f.max()}]")
-    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(n))):
-        raise ValueError(f"{what}: vertices and normals must be finite")
-    return v, f, n
-
-
-def _mesh_geometry(meshes: list[tuple[np.ndarray, np.ndarray, np.ndarray, int]]) -> MeshGeometry | None:
-    meshes = [m for m in meshes if len(m[1])]
+def _mesh_geometry(meshes: list[tuple[Mesh, int]]) -> MeshGeometry | None:
+    """Every (mesh, material id) of a scene in one BVH, kept per meshes and ids."""
     if not meshes:
         return None
-    h = hashlib.blake2b(digest_size=16)
-    for v, f, n, mat in meshes:
-        for a in (v, f, n):
-            h.update(str(a.shape).encode())
-            h.update(np.ascontiguousarray(a).data)
-        h.update(str(mat).encode())
-    key = h.hexdigest()
-    got = _MESH_CACHE.get(key)
-    if got is not None:
-        _MESH_CACHE.move_to_end(key)
-        return got
+    key = tuple((m.digest, mat) for m, mat in meshes)
+    return _MESH_CACHE.get_or_make(key, lambda: _build_mesh_geometry(meshes, key))
+
+
+def _build_mesh_geometry(meshes, key) -> MeshGeometry:
     verts, faces, norms, mats, base = [], [], [], [], 0
-    for v, f, n, mat in meshes:
-        verts.append(v)
-        norms.append(n)
-        faces.append(f + base)
-        mats.append(np.full(len(f), mat, np.int32))
-        base += len(v)
+    for m, mat in meshes:
+        verts.append(m.vertices)
+        norms.append(m.normals)
+        faces.append(m.faces + base)
+        mats.append(np.full(len(m.faces), mat, np.int32))
+        base += len(m.vertices)
     v, f, n = np.concatenate(verts), np.concatenate(faces), np.concatenate(norms)
     bvh = build_bvh(v, f)
     fo = f[bvh.order]
-    geo = MeshGeometry(tris=v[fo], tri_normals=n[fo], tri_material=np.concatenate(mats)[bvh.order],
-                       bvh=bvh, key=key)
-    _MESH_CACHE[key] = geo
-    while len(_MESH_CACHE) > _MESH_CACHE_SIZE:
-        _MESH_CACHE.popitem(last=False)
-    return geo
+    digest = hashlib.blake2b(repr(key).encode(), digest_size=16).hexdigest()
+    return MeshGeometry(tris=v[fo], tri_normals=n[fo], tri_material=np.concatenate(mats)[bvh.order],
+                        bvh=bvh, key=digest)
 
 
 def scene_geometry(scene) -> SceneGeometry:
-    """Validate the scene's objects and pack them into flat tables.
-
-    Raises
-    ------
-    ValueError
-        Naming the object (``objects[i] (Sphere)``) for an unknown material,
-        a non-positive radius or size, a zero normal or malformed mesh arrays.
-    """
-    names = scene.material_names()
+    """The scene's objects packed into flat tables (material ids: :meth:`Scene.material_names`)."""
+    ids = {name: i for i, name in enumerate(scene.material_names())}
     spheres, s_mat, planes, p_mat, meshes = [], [], [], [], []
-    for i, obj in enumerate(scene.objects):
-        what = f"objects[{i}] ({type(obj).__name__})"
+    for obj in scene.objects:
         if isinstance(obj, Sphere):
-            c = _finite(obj.center, f"{what} center", (3,))
-            r = float(obj.radius)
-            if not (np.isfinite(r) and r > 0):
-                raise ValueError(f"{what}: radius must be a finite number > 0, got {obj.radius!r}")
-            spheres.append([*c, r])
-            s_mat.append(_material_id(obj, i, names))
+            spheres.append([*obj.center, obj.radius])
+            s_mat.append(ids[obj.material])
         elif isinstance(obj, Plane):
-            pt = _finite(obj.point, f"{what} point", (3,))
-            nrm = _finite(obj.normal, f"{what} normal", (3,))
-            ln = np.linalg.norm(nrm)
-            if not ln > 0:
-                raise ValueError(f"{what}: normal must be non-zero, got {obj.normal!r}")
-            nrm = nrm / ln
-            if obj.size is None:
-                half = -1.0
-            else:
-                size = float(obj.size)
-                if not (np.isfinite(size) and size > 0):
-                    raise ValueError(f"{what}: size must be a finite number > 0 or None (infinite), "
-                                     f"got {obj.size!r}")
-                half = 0.5 * size
+            nrm = np.asarray(obj.normal, np.float64)
+            nrm = nrm / np.linalg.norm(nrm)
+            half = -1.0 if obj.size is None else 0.5 * obj.size
             u, _ = plane_axes(nrm)
-            planes.append([[*pt, half], [*nrm, 0.0], [*u, 0.0]])
-            p_mat.append(_material_id(obj, i, names))
+            planes.append([[*obj.point, half], [*nrm, 0.0], [*u, 0.0]])
+            p_mat.append(ids[obj.material])
         elif isinstance(obj, Mesh):
-            v, f, n = _mesh_arrays(obj, i)
-            meshes.append((v, f, n, _material_id(obj, i, names)))
+            meshes.append((obj, ids[obj.material]))
         else:
-            raise ValueError(f"{what}: not a Sphere, Plane or Mesh")
+            raise TypeError(f"not a Sphere, Plane or Mesh: {obj!r}")
     return SceneGeometry(spheres=np.array(spheres, np.float64).reshape(-1, 4),
                          sphere_material=np.array(s_mat, np.int32),
                          planes=np.array(planes, np.float64).reshape(-1, 3, 4),
@@ -298,8 +229,8 @@ def gbuffer(scene, *, backend: str = "opencl", width: int | None = None,
     Raises
     ------
     ValueError
-        For an unknown backend, a bad size, or an object that cannot be drawn
-        (the message names the object, e.g. an unknown material and the known ones).
+        For an unknown backend or a bad size (the scene's values were checked when it
+        was made).
 
     Examples
     --------
@@ -314,11 +245,7 @@ def gbuffer(scene, *, backend: str = "opencl", width: int | None = None,
     h = int(scene.height if height is None else height)
     if w < 1 or h < 1:
         raise ValueError(f"width and height must be >= 1, got {w} x {h}")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fwd, right, up = scene.camera.basis()
-    if not (np.all(np.isfinite(fwd)) and np.all(np.isfinite(right))):
-        raise ValueError("scene.camera: position and focal_point must differ and view_up must not "
-                         "be parallel to the view direction")
+    fwd, right, up = scene.camera.basis()   # a Camera's view and view up are checked when made
     geo = scene_geometry(scene)
     if backend == "numpy":
         return _gbuffer_numpy(geo, scene.camera, w, h)

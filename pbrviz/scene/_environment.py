@@ -32,7 +32,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..ibl.envmap import BUILTIN_MAPS, MAP_SUFFIXES, Environment, read_map
+from .. import validate as v
+from ..ibl.envmap import BUILTIN_MAPS, MAP_SUFFIXES, MAP_WORDS, Environment, read_map
 from . import _check as ck
 
 __all__ = ["parse_environment", "environment_to_dict", "ENVIRONMENT_KEYS"]
@@ -50,15 +51,17 @@ def _map_name(value):
 
 
 def parse_environment(top: ck.Table, *, base_dir: Path):
-    """The scene's Environment from its ``[environment]`` table, or None when absent."""
+    """The scene's Environment from its ``[environment]`` table, or None when absent.
+
+    A map file is found relative to ``base_dir`` and read now (a bad file is the
+    scene's error); every other value is the Environment's to check.
+    """
     if "environment" not in top.data:
         return None
     t = ck.Table(top.data["environment"], source=top.source, name="environment",
                  allowed=ENVIRONMENT_KEYS)
     t.check_keys()
-    d = Environment()
-    name = t.get("map", ck.custom(_map_name, f"must be one of {', '.join(map(repr, BUILTIN_MAPS))} "
-                                             "or a .hdr / .exr file"), d.map)
+    name = t.get("map", v.custom(_map_name, MAP_WORDS), Environment.map)
     if name not in BUILTIN_MAPS:
         path = Path(name)
         if not path.is_absolute():
@@ -69,18 +72,7 @@ def parse_environment(top: ck.Table, *, base_dir: Path):
         except ValueError as e:
             raise t.error("map", str(e)) from None
         name = os.fspath(path)
-    return Environment(
-        map=name,
-        intensity=t.get("intensity", ck.number(lo=0.0), d.intensity),
-        rotation=t.get("rotation", ck.number(), d.rotation),
-        background=t.get("background", ck.boolean, d.background),
-        up=t.get("up", ck.vec3(nonzero=True), d.up),
-        color=t.get("color", ck.rgb(scalar_ok=True), d.color),
-        resolution=t.get("resolution", ck.integer(lo=2, hi=8192), d.resolution),
-        sun_direction=t.get("sun_direction", ck.vec3(nonzero=True), d.sun_direction),
-        sun_radius=t.get("sun_radius", ck.number(lo=0.0, hi=45.0, lo_open=True), d.sun_radius),
-        sun_irradiance=t.get("sun_irradiance", ck.number(lo=0.0), d.sun_irradiance),
-    )
+    return t.made(Environment, map=name, **t.given(ENVIRONMENT_KEYS[1:]))
 
 
 def environment_to_dict(env, *, base_dir=None) -> dict:

@@ -29,6 +29,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from ..models import Material
@@ -172,12 +173,9 @@ def _environment_grid(env_map: str, **env) -> Scene:
     """The seed's sphere grid lit only by an environment (no point lights, no ambient)."""
     from ..ibl.envmap import Environment
 
-    s = spheres_scene()
-    s.lights = []
-    s.ambient = (0.0, 0.0, 0.0)
-    s.environment = Environment(map=env_map, resolution=256, **env)
-    s.name = f"spheres-{env_map}"
-    return s
+    return dataclasses.replace(spheres_scene(), lights=(), ambient=(0.0, 0.0, 0.0),
+                               environment=Environment(map=env_map, resolution=256, **env),
+                               name=f"spheres-{env_map}")
 
 
 def _furnace() -> Scene:
@@ -224,7 +222,7 @@ BUILTIN_SCENES = {
 
 
 def builtin_scene(name) -> Scene:
-    """A new copy of the built-in scene ``name`` (see :data:`BUILTIN_SCENES`).
+    """The built-in scene ``name`` (see :data:`BUILTIN_SCENES`), made anew.
 
     Raises
     ------

@@ -11,14 +11,17 @@ the order they appear in the file.
 
 from __future__ import annotations
 
+from ..validate import Invalid
+
 __all__ = ["SceneError", "SceneWarning"]
 
 
-class SceneError(ValueError):
+class SceneError(Invalid):
     """Bad scene input: a file, a table, a key or a value that cannot be used.
 
-    A :class:`ValueError`, so the CLI reports it in one line and exits with
-    status 2 (no traceback).
+    A :class:`ValueError` (the located :class:`pbrviz.validate.Invalid`), so the CLI
+    reports it in one line and exits with status 2 (no traceback). ``detail`` is the
+    message after the location.
 
     Parameters
     ----------
@@ -46,9 +49,8 @@ class SceneError(ValueError):
                  key: str | None = None):
         self.source = source
         self.table = table
-        self.key = key
-        self.detail = message
-        super().__init__(format_location(source=source, table=table, key=key) + message)
+        super().__init__(format_location(source=source, table=table, key=key) + message, key=key,
+                         detail=message)
 
 
 def format_location(*, source=None, table=None, key=None) -> str:

@@ -25,9 +25,9 @@ What is read:
   spot (the outer cone angle becomes ``cone_angle`` with ``exponent`` 1; glTF's
   smooth inner-to-outer edge is not reproduced); ``range`` -> ``radius``.
 
-Every value read is checked as a TOML scene's are (:mod:`pbrviz.scene._check`),
-before the meshes are loaded: one :class:`SceneError` names the file, the JSON
-path (``nodes[1].scale``) and what is allowed, e.g.
+Every value read is checked as a TOML scene's are (the checkers of
+:mod:`pbrviz.validate`), before the meshes are loaded: one :class:`SceneError`
+names the file, the JSON path (``nodes[1].scale``) and what is allowed, e.g.
 ``ball.gltf: nodes[1].scale: must be 3 finite numbers, none 0, got [0, 0, 0]``.
 A camera's ``aspectRatio`` must give an image width within the size limit
 (512 x aspectRatio in [1, 16384] pixels); light and material values must be in
@@ -67,7 +67,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import SCENE_COORD_MAX, SCENE_POSITIVE_MIN
+from .. import validate as v
+from ..constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX
 from ..models import Material
 from . import _check as ck
 from .errors import SceneError
@@ -97,53 +98,35 @@ class _Json:
 
     def __init__(self, data, *, source: str, path: str):
         if not isinstance(data, dict):
-            raise SceneError(f"{path}: must be a JSON object, got {ck._show(data)}", source=source)
+            raise SceneError(f"{path}: must be a JSON object, got {v.show(data)}", source=source)
         self.data, self.source, self.path = data, source, path
 
     def error(self, key, message) -> SceneError:
         where = f"{self.path}.{key}" if key is not None else self.path
         return SceneError(f"{where}: {message}", source=self.source)
 
-    def get(self, key, parse, default=ck.MISSING):
+    def get(self, key, parse, default=v.MISSING):
         if key not in self.data:
-            if default is ck.MISSING:
+            if default is v.MISSING:
                 raise self.error(key, "is required")
             return default
         try:
             return parse(self.data[key])
-        except ck._Bad as e:
-            raise self.error(key, f"{e.args[0]}, got {ck._show(self.data[key])}") from None
+        except v.Refused as e:
+            raise self.error(key, e.message(self.data[key])) from None
 
     def child(self, key, default=None):
         value = self.data.get(key, default if default is not None else {})
         return _Json(value, source=self.source, path=f"{self.path}.{key}")
 
 
-def _numbers(n, *, lo=-SCENE_COORD_MAX, hi=SCENE_COORD_MAX, nonzero=False):
-    """Parser for a list of n finite numbers in [lo, hi] (none 0 with nonzero)."""
-    what = (f"{n} finite numbers, each in [{lo:g}, {hi:g}]"
-            + (f", none within {SCENE_POSITIVE_MIN:g} of 0" if nonzero else ""))
-
-    def parse(value):
-        if (not isinstance(value, list) or len(value) != n
-                or not all(ck._is_number(v) for v in value)):
-            raise ck._Bad(f"must be {what}")
-        out = [float(v) for v in value]
-        if not all(math.isfinite(v) and lo <= v <= hi for v in out):
-            raise ck._Bad(f"must be {what}")
-        if nonzero and min(abs(v) for v in out) < SCENE_POSITIVE_MIN:
-            raise ck._Bad(f"must be {what}")  # a zero scale flattens: the matrix is singular
-        return out
-    return parse
-
-
 def _index(n, what):
     """Parser for an index into a list of n things (``what``, for the message)."""
     if n:
-        return ck.integer(lo=0, hi=n - 1)
+        return v.integer(lo=0, hi=n - 1)
 
     def none(value):
-        raise ck._Bad(f"refers to {what}, but the file has none")
+        raise v.Refused(f"refers to {what}, but the file has none")
     return none
 
 
@@ -151,13 +134,13 @@ def _check_nodes(header: dict, source: str):
     """Every node's transform, camera and light reference, before the meshes are loaded."""
     nodes = header.get("nodes", [])
     if not isinstance(nodes, list):
-        raise SceneError(f"nodes: must be a list, got {ck._show(nodes)}", source=source)
+        raise SceneError(f"nodes: must be a list, got {v.show(nodes)}", source=source)
     n_cam = len(header.get("cameras", []) or [])
     n_light = len(_light_defs(header, source))
     for i, raw in enumerate(nodes):
         node = _Json(raw, source=source, path=f"nodes[{i}]")
         if "matrix" in raw:
-            m = node.get("matrix", _numbers(16, lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX))
+            m = node.get("matrix", v.numbers(16, lo=-SCENE_VALUE_MAX, hi=SCENE_VALUE_MAX))
             lin = np.asarray(m, dtype=np.float64).reshape(4, 4).T[:3, :3]
             det = float(np.linalg.det(lin))
             if not abs(det) >= SCENE_POSITIVE_MIN ** 3:
@@ -167,10 +150,9 @@ def _check_nodes(header: dict, source: str):
             if np.max(np.abs(m[12:15])) > SCENE_COORD_MAX:
                 raise node.error("matrix", f"translation (elements 12-14) must be within "
                                            f"+-{SCENE_COORD_MAX:g}, got {m[12:15]}")
-        node.get("translation", _numbers(3), None)
-        node.get("scale", _numbers(3, lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX,
-                                   nonzero=True), None)
-        q = node.get("rotation", _numbers(4, lo=-1.0 - 1e-6, hi=1.0 + 1e-6), None)
+        node.get("translation", v.numbers(3), None)
+        node.get("scale", v.numbers(3, lo=-SCENE_VALUE_MAX, hi=SCENE_VALUE_MAX, nonzero=True), None)
+        q = node.get("rotation", v.numbers(4, lo=-1.0 - 1e-6, hi=1.0 + 1e-6), None)
         if q is not None and abs(math.sqrt(sum(c * c for c in q)) - 1.0) > 1e-3:
             raise node.error("rotation", f"must be a unit quaternion [x, y, z, w] (length 1), "
                                          f"got {q} (length {math.sqrt(sum(c * c for c in q)):.6g})")
@@ -184,7 +166,7 @@ def _check_nodes(header: dict, source: str):
                 isinstance(c, int) and not isinstance(c, bool) and 0 <= c < len(nodes)
                 for c in children):
             raise node.error("children", f"must be a list of node indices in [0, "
-                                         f"{len(nodes) - 1}], got {ck._show(children)}")
+                                         f"{len(nodes) - 1}], got {v.show(children)}")
 
 
 def _light_defs(header: dict, source: str) -> list:
@@ -192,7 +174,7 @@ def _light_defs(header: dict, source: str) -> list:
     defs = ext.data.get("lights", [])
     if not isinstance(defs, list):
         raise SceneError(f"extensions.KHR_lights_punctual.lights: must be a list, got "
-                         f"{ck._show(defs)}", source=source)
+                         f"{v.show(defs)}", source=source)
     return defs
 
 
@@ -326,8 +308,11 @@ def load_gltf(path) -> Scene:
             continue  # lines and points have no surface to shade
         mat = _match_material(getattr(geom.visual, "material", None), json_materials)
         name = _material_name(mat, materials)
-        objects.append(_world_mesh(geom, np.asarray(transform, dtype=np.float64),
-                                   material=name, source=f"{source}#{node}"))
+        # what the file's values make (world vertices, light positions, the camera) is checked
+        # as a TOML scene's is, named by the file and the table it would have there
+        objects.append(ck.made(_world_mesh, dict(geom=geom, transform=np.asarray(transform, np.float64),
+                                                 material=name, source=f"{source}#{node}"),
+                               source=source, table=f"objects.{len(objects) + 1}"))
     if not objects:
         raise SceneError("the glTF file holds no triangle meshes", source=source)
 
@@ -337,22 +322,23 @@ def load_gltf(path) -> Scene:
     camera = None
     for i, node in enumerate(header.get("nodes", [])):
         if "camera" in node and i in worlds:
-            camera, aspect = _camera_from_json(cameras[node["camera"]], worlds[i], center, radius)
+            fields, aspect = _camera_from_json(cameras[node["camera"]], worlds[i], center, radius)
+            camera = ck.made(Camera, fields, source=source, table="camera")
             if aspect:
                 width = max(1, int(round(height * aspect)))
             break
     if camera is None:
-        camera = framing_camera(center, radius)
-    lights = _lights_from_json(header, worlds, light_defs)
+        camera = ck.made(framing_camera, dict(center=center, radius=radius), source=source,
+                         table="camera")
+    lights = [ck.made(kind, fields, source=source, table=f"lights.{i}")
+              for i, (kind, fields) in enumerate(_lights_from_json(header, worlds, light_defs), 1)]
     if not lights:
-        lights = default_light_rig(center, radius, camera)
-    scene = Scene(camera=camera, width=width, height=height, lights=lights, objects=objects,
-                  materials=materials, ambient=(0.03, 0.03, 0.03),
-                  display=Display(tonemap="reinhard", encoding="gamma", gamma=2.2),
-                  model="filament", name=path.stem)
-    # what the file's values make (world vertices, light positions, the camera) checked as a
-    # TOML scene is; named by the file
-    return ck.validate_scene(scene, source=source)
+        lights = ck.made(default_light_rig, dict(center=center, radius=radius, camera=camera),
+                         source=source, table="lights")
+    return ck.made(Scene, dict(camera=camera, width=width, height=height, lights=lights,
+                               objects=objects, materials=materials, ambient=(0.03, 0.03, 0.03),
+                               display=Display(tonemap="reinhard", encoding="gamma", gamma=2.2),
+                               model="filament", name=path.stem), source=source)
 
 
 # --------------------------------------------------------------------------- materials
@@ -361,20 +347,20 @@ def _material_from_json(m, index: int, source: str = "<gltf>"):
     """(name, Material, raw name) from a glTF material's factors (checked: glTF's ranges)."""
     t = _Json(m, source=source, path=f"materials[{index}]")
     pbr = t.child("pbrMetallicRoughness")
-    unit = ck.number(lo=0.0, hi=1.0)
-    base = pbr.get("baseColorFactor", _numbers(4, lo=0.0, hi=1.0), [1.0, 1.0, 1.0, 1.0])
+    unit = v.number(lo=0.0, hi=1.0)
+    base = pbr.get("baseColorFactor", v.numbers(4, lo=0.0, hi=1.0), [1.0, 1.0, 1.0, 1.0])
     kw = {"base_color": tuple(base[:3]),
           "metallic": pbr.get("metallicFactor", unit, 1.0),
           "roughness": pbr.get("roughnessFactor", unit, 1.0)}
     ior = t.child("extensions").child("KHR_materials_ior").get(
-        "ior", ck.number(lo=1.0, hi=ck.SCENE_VALUE_MAX), None)
+        "ior", v.number(lo=1.0, hi=SCENE_VALUE_MAX), None)
     # Material's ior is in (1, 4]: ior 1 (no reflection at all) is left at the default,
     # above 4 (no real dielectric) it is clamped to 4
     if ior is not None and ior > 1.0:
         kw["ior"] = min(ior, 4.0)
     name = m.get("name") or f"material_{index}"
     if not isinstance(name, str):
-        raise t.error("name", f"must be a string, got {ck._show(name)}")
+        raise t.error("name", f"must be a string, got {v.show(name)}")
     return name, Material(**kw, name=name), m.get("name")
 
 
@@ -431,15 +417,15 @@ def _material_name(entry, materials: dict) -> str:
 # --------------------------------------------------------------------------- geometry
 
 def _world_mesh(geom, transform: np.ndarray, *, material: str, source: str) -> Mesh:
-    v = np.asarray(geom.vertices, dtype=np.float64)
+    verts = np.asarray(geom.vertices, dtype=np.float64)
     f = np.asarray(geom.faces, dtype=np.int64)
     n = np.asarray(geom.vertex_normals, dtype=np.float64)
     lin = transform[:3, :3]
-    v = v @ lin.T + transform[:3, 3]
+    verts = verts @ lin.T + transform[:3, 3]
     n = normalize_rows(n @ np.linalg.inv(lin))  # rows: n' = (L^-T n)^T = n^T L^-1
     if np.linalg.det(lin) < 0.0:
         f = f[:, [0, 2, 1]]  # a mirroring transform turns the winding inside out
-    return Mesh(vertices=v, faces=f, normals=n, material=material, source=source, transform=None)
+    return Mesh(vertices=verts, faces=f, normals=n, material=material, source=source, transform=None)
 
 
 def _quat_matrix(q) -> np.ndarray:
@@ -486,14 +472,14 @@ def _node_world_matrices(header: dict) -> dict:
 def _check_camera(cam, index: int, source: str) -> dict:
     """A glTF camera's values checked (glTF's ranges, and the image size limit)."""
     t = _Json(cam, source=source, path=f"cameras[{index}]")
-    kind = t.get("type", ck.choice(("perspective", "orthographic")))
+    kind = t.get("type", v.choice(("perspective", "orthographic")))
     if kind == "orthographic":
         o = t.child("orthographic")
         for k in ("xmag", "ymag"):
-            v = o.get(k, ck.number(lo=-ck.SCENE_VALUE_MAX, hi=ck.SCENE_VALUE_MAX))
-            if abs(v) < SCENE_POSITIVE_MIN:
+            mag = o.get(k, v.number(lo=-SCENE_VALUE_MAX, hi=SCENE_VALUE_MAX))
+            if abs(mag) < SCENE_POSITIVE_MIN:
                 raise o.error(k, f"must not be 0 (at least {SCENE_POSITIVE_MIN:g} in size), "
-                                 f"got {v!r}")
+                                 f"got {mag!r}")
         lo, hi = 1.0 / _HEIGHT, MAX_IMAGE_SIDE / _HEIGHT
         if not lo <= abs(o.data["xmag"] / o.data["ymag"]) <= hi:
             raise o.error("xmag", f"xmag / ymag gives the image aspect: must be in [{lo:g}, "
@@ -501,24 +487,24 @@ def _check_camera(cam, index: int, source: str) -> dict:
                                   f"{MAX_IMAGE_SIDE} wide), got {o.data['xmag'] / o.data['ymag']:g}")
         return cam
     p = t.child("perspective")
-    p.get("yfov", ck.number(lo=0.0, hi=math.pi, lo_open=True, hi_open=True))
+    p.get("yfov", v.number(lo=0.0, hi=math.pi, lo_open=True, hi_open=True))
     # the image is 512 pixels high; its width 512 x aspectRatio must be within the size limit
-    p.get("aspectRatio", ck.number(lo=1.0 / _HEIGHT, hi=MAX_IMAGE_SIDE / _HEIGHT), None)
+    p.get("aspectRatio", v.number(lo=1.0 / _HEIGHT, hi=MAX_IMAGE_SIDE / _HEIGHT), None)
     return cam
 
 
 def _check_light(d, index: int, source: str) -> dict:
     """A KHR_lights_punctual light's values checked (types, ranges, finiteness)."""
     t = _Json(d, source=source, path=f"extensions.KHR_lights_punctual.lights[{index}]")
-    kind = t.get("type", ck.choice(("point", "directional", "spot")))
-    t.get("color", _numbers(3, lo=0.0, hi=ck.SCENE_COLOR_MAX), None)
-    t.get("intensity", ck.number(lo=0.0), None)
-    t.get("range", ck.number(lo=0.0, lo_open=True), None)
+    kind = t.get("type", v.choice(("point", "directional", "spot")))
+    t.get("color", v.numbers(3, lo=0.0, hi=SCENE_COLOR_MAX), None)
+    t.get("intensity", v.number(lo=0.0), None)
+    t.get("range", v.number(lo=0.0, lo_open=True), None)
     if kind == "spot":
         s = t.child("spot")
-        outer = s.get("outerConeAngle", ck.number(lo=0.0, hi=math.pi / 2.0, lo_open=True),
+        outer = s.get("outerConeAngle", v.number(lo=0.0, hi=math.pi / 2.0, lo_open=True),
                       math.pi / 4.0)
-        s.get("innerConeAngle", ck.number(lo=0.0, hi=outer, hi_open=True), None)
+        s.get("innerConeAngle", v.number(lo=0.0, hi=outer, hi_open=True), None)
     return d
 
 
@@ -535,17 +521,15 @@ def _camera_from_json(cam: dict, world: np.ndarray, center, radius):
     if cam.get("type") == "orthographic":
         o = cam["orthographic"]
         ymag, xmag = float(o["ymag"]), float(o["xmag"])
-        return (Camera(**common, parallel_projection=True, parallel_scale=abs(ymag)),
+        return (dict(common, parallel_projection=True, parallel_scale=abs(ymag)),
                 abs(xmag / ymag) if ymag else None)
     p = cam["perspective"]
-    view_angle = math.degrees(float(p["yfov"]))
-    if not 0.0 < view_angle < 180.0:
-        raise ValueError("yfov out of range")
     aspect = p.get("aspectRatio")
-    return Camera(**common, view_angle=view_angle), (float(aspect) if aspect else None)
+    return dict(common, view_angle=math.degrees(float(p["yfov"]))), (float(aspect) if aspect else None)
 
 
 def _lights_from_json(header: dict, worlds: dict, defs: list) -> list:
+    """(light class, its fields) of every node with a light, in node order."""
     lights = []
     for i, node in enumerate(header.get("nodes", [])):
         ref = node.get("extensions", {}).get("KHR_lights_punctual", {}).get("light")
@@ -560,13 +544,14 @@ def _lights_from_json(header: dict, worlds: dict, defs: list) -> list:
         radius = float(d["range"]) if d.get("range", 0) > 0 else None
         kind = d.get("type")
         if kind == "point":
-            lights.append(PointLight(position=pos, color=color, intensity=intensity,
-                                     radius=radius))
+            lights.append((PointLight, dict(position=pos, color=color, intensity=intensity,
+                                            radius=radius)))
         elif kind == "directional":
-            lights.append(DirectionalLight(direction=direction, color=color, intensity=intensity))
+            lights.append((DirectionalLight, dict(direction=direction, color=color,
+                                                  intensity=intensity)))
         elif kind == "spot":
             outer = float(d.get("spot", {}).get("outerConeAngle", math.pi / 4.0))
-            lights.append(SpotLight(position=pos, direction=direction, color=color,
-                                    intensity=intensity, radius=radius, exponent=1.0,
-                                    cone_angle=min(max(math.degrees(outer), 1e-3), 89.999)))
+            lights.append((SpotLight, dict(position=pos, direction=direction, color=color,
+                                           intensity=intensity, radius=radius, exponent=1.0,
+                                           cone_angle=min(max(math.degrees(outer), 1e-3), 89.999))))
     return lights

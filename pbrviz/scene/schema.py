@@ -104,14 +104,12 @@ from __future__ import annotations
 
 import dataclasses
 from ..models import Material
-from .types import Camera, Display
+from .types import ENCODINGS, MAX_IMAGE_SIDE, TONEMAPS, Camera, Display
 
+__all__ = ["TONEMAPS", "ENCODINGS", "LIGHT_TYPES", "OBJECT_TYPES", "MAX_IMAGE_SIDE"]
 
-TONEMAPS = ("none", "reinhard", "aces")
-ENCODINGS = ("gamma", "srgb")
 LIGHT_TYPES = ("point", "directional", "spot")
 OBJECT_TYPES = ("sphere", "plane", "mesh")
-MAX_IMAGE_SIDE = 16384
 
 _TOP_KEYS = ("name", "model", "width", "height", "size", "ambient", "background", "shadows",
              "camera", "display", "materials", "lights", "objects", "environment")

@@ -1,4 +1,4 @@
-"""Scene description: camera, lights, objects, display settings (plain dataclasses).
+"""Scene description: camera, lights, objects, display settings -- frozen values, checked when made.
 
 Units and conventions: world space is right-handed; a point light of
 intensity I and colour c gives irradiance I c cos(theta) / d^2 at distance d;
@@ -8,34 +8,141 @@ The camera follows VTK's (position, focal point, view up, vertical view angle
 in degrees, optional parallel projection with ``parallel_scale`` = half the
 view height in world units), so a scene renders the same in VTK.
 
-Validation: these dataclasses are plain and mutable, so they are checked when
-used, not when made: :func:`pbrviz.render` passes a Scene built in Python
-through :func:`pbrviz.scene._check.validate_scene` once per render, which
-applies the very checks (and messages) of a TOML file, including the float32
-range of every value (README, "The float32 range of scene values"). A
-:class:`~pbrviz.Material` is frozen and checks itself when made.
+Validation: every class here is a frozen dataclass that checks its values when
+it is made, with the checkers of :mod:`pbrviz.validate` -- the very checks (and
+words) a scene file gets, the float32 range of every value included (README,
+"The float32 range of scene values"). A bad value raises one
+:class:`~pbrviz.scene.SceneError` naming the class and the field, e.g.
+``PointLight: key 'intensity': must be a finite number >= 0, got nan``; a
+:class:`Scene` names itself and the table (``Scene 'x': [objects.2] key
+'material': unknown material 'gold' ...``). A scene file's reader puts the
+file and the table in front of the same words. Values are normalised as they
+are checked (floats, tuples, unit mesh normals), so two scenes that say the
+same thing are equal.
+
+Values are hashable (caches key frames by the scene itself): sequences are
+tuples, ``materials`` and a mesh's ``transform`` are read-only mappings
+(:class:`FrozenDict`), and a :class:`Mesh` keeps read-only copies of its arrays
+and compares and hashes by a digest of their bytes, computed once when it is
+made. Change a scene with :func:`dataclasses.replace`, which checks the new
+values again::
+
+    scene = dataclasses.replace(scene, lights=[*scene.lights, PointLight(...)])
+
+Length: every value a scene is made of in one place, each with the checks of its
+fields (read together when a field or a class is added); most lines are docstrings.
+
+Examples
+--------
+>>> PointLight(intensity=float("nan"))
+Traceback (most recent call last):
+...
+pbrviz.scene.errors.SceneError: PointLight: key 'intensity': must be a finite number >= 0, got nan
+>>> s = Scene(objects=[Sphere(radius=2)])
+>>> s.objects, s.materials["default"].name
+((Sphere(center=(0.0, 0.0, 0.0), radius=2.0, material='default'),), 'default')
+>>> dataclasses.replace(s, width=10**6)
+Traceback (most recent call last):
+...
+pbrviz.scene.errors.SceneError: Scene 'scene': key 'width': must be an integer in [1, 16384], got 1000000
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import validate as v
+from ..constants import SCENE_COORD_MAX
 from ..ibl.envmap import Environment
-from ..models import Material
+from ..models import MODELS, BRDFModel, Material
+from .errors import SceneError
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
-           "Display", "Scene", "Environment", "LIGHT_STRIDE", "LIGHT_POINT", "LIGHT_DIRECTIONAL", "LIGHT_SPOT"]
+           "Display", "Scene", "Environment", "FrozenDict", "LIGHT_STRIDE", "LIGHT_POINT",
+           "LIGHT_DIRECTIONAL", "LIGHT_SPOT", "TONEMAPS", "ENCODINGS", "MAX_IMAGE_SIDE",
+           "SCENE_CHECKS", "mesh_vertices", "mesh_faces", "mesh_normals"]
+
+TONEMAPS = ("none", "reinhard", "aces")
+ENCODINGS = ("gamma", "srgb")
+MAX_IMAGE_SIDE = 16384
+_DEFAULT_MATERIAL = "default"
+
+_positive = v.number(lo=0.0, lo_open=True)
+_nonneg = v.number(lo=0.0)
 
 
 def _vec3(x) -> np.ndarray:
     return np.asarray(x, dtype=np.float64).reshape(3)
 
 
-@dataclass
+def _set(obj, owner: str, key: str, parse):
+    """Check field ``key`` of ``obj`` and store the normalised value; a bad value is one
+    SceneError naming ``owner`` and the key."""
+    v.store(obj, key, parse, lambda k, detail: SceneError(detail, source=owner, key=k))
+
+
+class FrozenDict(Mapping):
+    """A read-only, hashable, ordered mapping: a scene's ``materials``, a mesh's ``transform``.
+
+    Equal to any mapping with the same items (like a dict); two FrozenDicts are equal
+    only with their items in the same order (a scene's material order is its
+    material ids).
+
+    Examples
+    --------
+    >>> d = FrozenDict({"a": 1, "b": 2})
+    >>> d["a"], list(d), d == {"b": 2, "a": 1}, hash(d) == hash(FrozenDict(d))
+    (1, ['a', 'b'], True, True)
+    """
+
+    __slots__ = ("_d", "_hash")
+
+    def __init__(self, items=()):
+        self._d = dict(items)
+        self._hash = None
+
+    def __getitem__(self, key):
+        return self._d[key]
+
+    def __iter__(self):
+        return iter(self._d)
+
+    def __len__(self):
+        return len(self._d)
+
+    def __contains__(self, key):
+        return key in self._d
+
+    def __hash__(self):
+        if self._hash is None:
+            self._hash = hash(tuple(self._d.items()))
+        return self._hash
+
+    def __eq__(self, other):
+        if isinstance(other, FrozenDict):
+            return tuple(self._d.items()) == tuple(other._d.items())
+        if isinstance(other, Mapping):
+            return self._d == dict(other.items())
+        return NotImplemented
+
+    def __repr__(self):
+        return f"FrozenDict({self._d!r})"
+
+    def __reduce__(self):
+        return (FrozenDict, (tuple(self._d.items()),))
+
+
+@dataclass(frozen=True)
 class Camera:
     """A VTK-compatible pinhole (or parallel) camera.
+
+    ``focal_point`` must differ from ``position`` and ``view_up`` must not be
+    parallel to the view direction (VTK orthogonalises it against that direction).
 
     Examples
     --------
@@ -51,6 +158,24 @@ class Camera:
     view_angle: float = 30.0
     parallel_projection: bool = False
     parallel_scale: float = 1.0
+
+    def __post_init__(self):
+        _set(self, "Camera", "position", v.vec3())
+        _set(self, "Camera", "focal_point", v.vec3())
+        _set(self, "Camera", "view_up", v.vec3(nonzero=True))
+        _set(self, "Camera", "view_angle", v.number(lo=0.0, hi=180.0, lo_open=True, hi_open=True))
+        _set(self, "Camera", "parallel_projection", v.boolean)
+        _set(self, "Camera", "parallel_scale", _positive)
+        fwd = np.subtract(self.focal_point, self.position)
+        if np.linalg.norm(fwd) == 0.0:
+            # the view direction is focal_point - position: it needs two distinct points
+            raise SceneError(f"must differ from position {list(self.position)}, got "
+                             f"{list(self.focal_point)}", source="Camera", key="focal_point")
+        up = np.asarray(self.view_up)
+        if np.linalg.norm(np.cross(fwd / np.linalg.norm(fwd), up / np.linalg.norm(up))) < 1e-9:
+            # VTK orthogonalises view_up against the view direction: parallel leaves nothing
+            raise SceneError(f"must not be parallel to the view direction (focal_point - "
+                             f"position), got {list(self.view_up)}", source="Camera", key="view_up")
 
     def basis(self):
         """(forward, right, up) unit vectors, as VTK orthogonalises view up."""
@@ -89,11 +214,16 @@ LIGHT_STRIDE = 16
 LIGHT_POINT, LIGHT_DIRECTIONAL, LIGHT_SPOT = 0, 1, 2
 
 
-@dataclass
+def _light_common(obj, owner):
+    _set(obj, owner, "color", v.rgb(scalar_ok=True))
+    _set(obj, owner, "intensity", _nonneg)
+
+
+@dataclass(frozen=True)
 class PointLight:
     """Inverse-square point light: irradiance I c cos(theta) / d^2.
 
-    ``radius`` (optional) windows the light smoothly to 0 at that distance,
+    ``radius`` (optional, > 0) windows the light smoothly to 0 at that distance,
     (1 - (d/radius)^4)^2 (Karis 2013), so far pixels can skip it.
     """
 
@@ -102,8 +232,13 @@ class PointLight:
     intensity: float = 1.0
     radius: float | None = None
 
+    def __post_init__(self):
+        _light_common(self, "PointLight")
+        _set(self, "PointLight", "position", v.vec3())
+        _set(self, "PointLight", "radius", v.optional(_positive))
 
-@dataclass
+
+@dataclass(frozen=True)
 class DirectionalLight:
     """A light at infinity travelling along ``direction``: irradiance I c cos(theta)."""
 
@@ -111,11 +246,15 @@ class DirectionalLight:
     color: tuple = (1.0, 1.0, 1.0)
     intensity: float = 1.0
 
+    def __post_init__(self):
+        _light_common(self, "DirectionalLight")
+        _set(self, "DirectionalLight", "direction", v.vec3(nonzero=True))
 
-@dataclass
+
+@dataclass(frozen=True)
 class SpotLight:
     """A point light limited to a cone around ``direction`` (half angle ``cone_angle``
-    in degrees), scaled by cos(angle to the axis)^exponent inside it, as VTK does."""
+    in degrees, in (0, 90)), scaled by cos(angle to the axis)^exponent inside it, as VTK does."""
 
     position: tuple = (0.0, 0.0, 10.0)
     direction: tuple = (0.0, 0.0, -1.0)
@@ -125,15 +264,30 @@ class SpotLight:
     exponent: float = 1.0
     radius: float | None = None
 
+    def __post_init__(self):
+        _light_common(self, "SpotLight")
+        _set(self, "SpotLight", "position", v.vec3())
+        _set(self, "SpotLight", "direction", v.vec3(nonzero=True))
+        _set(self, "SpotLight", "radius", v.optional(_positive))
+        _set(self, "SpotLight", "cone_angle", v.number(lo=0.0, hi=90.0, lo_open=True, hi_open=True))
+        _set(self, "SpotLight", "exponent", _nonneg)
 
-@dataclass
+
+@dataclass(frozen=True)
 class Sphere:
+    """A sphere of ``radius`` (> 0) around ``center``, drawn with the scene's material ``material``."""
+
     center: tuple = (0.0, 0.0, 0.0)
     radius: float = 1.0
-    material: str = "default"
+    material: str = _DEFAULT_MATERIAL
+
+    def __post_init__(self):
+        _set(self, "Sphere", "material", v.string)
+        _set(self, "Sphere", "center", v.vec3())
+        _set(self, "Sphere", "radius", _positive)
 
 
-@dataclass
+@dataclass(frozen=True)
 class Plane:
     """A plane through ``point`` with ``normal``; a ``size`` x ``size`` square when size is
     given (VTK needs finite geometry), else infinite."""
@@ -141,12 +295,80 @@ class Plane:
     point: tuple = (0.0, 0.0, 0.0)
     normal: tuple = (0.0, 0.0, 1.0)
     size: float | None = None
-    material: str = "default"
+    material: str = _DEFAULT_MATERIAL
+
+    def __post_init__(self):
+        _set(self, "Plane", "material", v.string)
+        _set(self, "Plane", "point", v.vec3())
+        _set(self, "Plane", "normal", v.vec3(nonzero=True))
+        _set(self, "Plane", "size", v.optional(_positive))
 
 
-@dataclass
+def _vertex_array(value) -> np.ndarray:
+    a = np.array(value, dtype=np.float64)   # a copy: never the caller's array
+    if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 3 or not np.all(np.isfinite(a)):
+        raise ValueError("bad vertices")
+    if np.max(np.abs(a)) > SCENE_COORD_MAX:  # float32 kernels: as every coordinate
+        raise ValueError("vertices beyond the float32 range")
+    return a
+
+
+def _face_array(value, n_vertices) -> np.ndarray:
+    a = np.asarray(value)
+    if a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+        a = a.astype(np.int64)
+    if (a.dtype.kind not in "iu" or a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1
+            or a.min() < 0 or a.max() >= n_vertices):
+        raise ValueError("bad faces")
+    return np.array(a, dtype=np.int64)
+
+
+def _normal_array(value, n_vertices) -> np.ndarray:
+    a = np.array(value, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != 3 or not np.all(np.isfinite(a)) \
+            or np.max(np.abs(a), initial=0.0) > SCENE_COORD_MAX:
+        raise ValueError("bad normals")
+    norm = np.linalg.norm(a, axis=1)
+    if a.shape[0] != n_vertices or np.any(norm == 0.0):
+        raise ValueError("bad normals")
+    # unit rows stay bit for bit (round trips); others are normalised
+    off = np.abs(norm - 1.0) > 1e-12
+    a[off] = a[off] / norm[off, None]
+    return a
+
+
+#: a mesh's arrays as a scene file gives them (lists) or Python code (arrays), checked and copied
+mesh_vertices = v.custom(_vertex_array, f"must be a list of [x, y, z] finite numbers within "
+                                        f"+-{SCENE_COORD_MAX:g} (at least 3 vertices)")
+
+
+def mesh_faces(n_vertices: int):
+    """Checker for the faces of a mesh of ``n_vertices`` vertices."""
+    return v.custom(lambda x: _face_array(x, n_vertices),
+                    f"must be a list of [i, j, k] integers in [0, {n_vertices - 1}] (at least 1 face)")
+
+
+def mesh_normals(n_vertices: int):
+    """Checker for the normals of a mesh of ``n_vertices`` vertices (normalised)."""
+    return v.custom(lambda x: _normal_array(x, n_vertices),
+                    f"must be {n_vertices} non-zero [nx, ny, nz], one per vertex")
+
+
+def _transform(value):
+    if value is None:
+        return None
+    return FrozenDict((k, tuple(float(x) for x in np.ravel(t)) if np.ndim(t) else float(t))
+                      for k, t in dict(value).items())
+
+
+@dataclass(frozen=True, eq=False)
 class Mesh:
     """A triangle mesh with smooth per-vertex normals (unit length).
+
+    ``vertices`` (N >= 3, 3) within +-``SCENE_COORD_MAX``, ``faces`` (M >= 1, 3)
+    indices into them, ``normals`` (N, 3), none zero (normalised here). The mesh
+    keeps read-only float64 / int64 copies of the arrays, and compares and hashes
+    by :attr:`digest` (of their bytes, computed once) with its other fields.
 
     ``source`` is the file it came from (for messages and round trips); when
     ``transform`` is not None the arrays are that file as loaded, then scaled
@@ -159,18 +381,61 @@ class Mesh:
     vertices: np.ndarray
     faces: np.ndarray
     normals: np.ndarray
-    material: str = "default"
+    material: str = _DEFAULT_MATERIAL
     source: str | None = None  # file it came from, for messages and round-trips
-    transform: dict | None = None  # scale/translate applied to `source` as loaded
+    transform: Mapping | None = None  # scale/translate applied to `source` as loaded
+
+    def __post_init__(self):
+        _set(self, "Mesh", "vertices", mesh_vertices)
+        n = len(self.vertices)
+        _set(self, "Mesh", "faces", mesh_faces(n))
+        _set(self, "Mesh", "normals", mesh_normals(n))
+        _set(self, "Mesh", "material", v.string)
+        _set(self, "Mesh", "source", v.optional(v.string))
+        object.__setattr__(self, "transform", _transform(self.transform))
+        h = hashlib.blake2b(digest_size=16)
+        for a in (self.vertices, self.faces, self.normals):
+            a.setflags(write=False)   # the digest stands for these bytes
+            h.update(str(a.shape).encode())
+            h.update(a.data)
+        object.__setattr__(self, "_digest", h.hexdigest())
+
+    @property
+    def digest(self) -> str:
+        """A digest of the vertex, face and normal arrays (shapes and bytes)."""
+        return self._digest
+
+    def _key(self):
+        return (self._digest, self.material, self.source, self.transform)
+
+    def __eq__(self, other):
+        if not isinstance(other, Mesh):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
+
+    def __setstate__(self, state):
+        # pickled arrays come back writeable: read-only again (the digest stands for them)
+        self.__dict__.update(state)
+        for a in (self.vertices, self.faces, self.normals):
+            a.setflags(write=False)
+
+    def __copy__(self):
+        return self   # a frozen value with read-only arrays: a copy would be the same
+
+    def __deepcopy__(self, memo):
+        return self
 
 
-@dataclass
+@dataclass(frozen=True)
 class Display:
     """How linear radiance becomes displayed bytes.
 
     tonemap: "none" | "reinhard" (the seed's c / (1 + c)) | "aces" (Narkowicz 2015 filmic fit);
     encoding: "srgb" (IEC 61966-2-1 curve) | "gamma" (pure c^(1/gamma), the seed and VTK);
-    exposure multiplies radiance before tone mapping.
+    gamma in (0, 10]; exposure (> 0) multiplies radiance before tone mapping.
     """
 
     tonemap: str = "none"
@@ -178,17 +443,46 @@ class Display:
     gamma: float = 2.2
     exposure: float = 1.0
 
+    def __post_init__(self):
+        _set(self, "Display", "tonemap", v.choice(TONEMAPS))
+        _set(self, "Display", "encoding", v.choice(ENCODINGS))
+        _set(self, "Display", "gamma", v.number(lo=0.0, hi=10.0, lo_open=True))
+        _set(self, "Display", "exposure", _positive)
 
-@dataclass
+
+_LIGHTS = (PointLight, DirectionalLight, SpotLight)
+_OBJECTS = (Sphere, Plane, Mesh)
+
+
+def _model_name(value):
+    return value.name if isinstance(value, BRDFModel) else value
+
+
+_side = v.integer(lo=1, hi=MAX_IMAGE_SIDE)
+#: the checkers of a Scene's own values (a scene file's top-level keys of the same names)
+SCENE_CHECKS = {"name": v.string, "width": _side, "height": _side,
+                "ambient": v.rgb(scalar_ok=True), "background": v.rgb(hi=1.0, scalar_ok=True),
+                "shadows": v.boolean, "model": v.choice(MODELS)}
+
+
+@dataclass(frozen=True)
 class Scene:
-    """Everything a render needs. Objects name their material in ``materials``."""
+    """Everything a render needs. Objects name their material in ``materials``.
+
+    ``lights`` and ``objects`` are kept as tuples, ``materials`` as a
+    :class:`FrozenDict` of name -> :class:`~pbrviz.Material` (each material named
+    after its key; a table with no entries, or objects naming ``default`` that
+    it lacks, get ``default = Material()``); ``ambient`` (>= 0) and
+    ``background`` (as displayed, in [0, 1]) take one number for grey; ``model`` is
+    a preset name (:data:`pbrviz.MODELS`; a preset BRDFModel is kept as its name).
+    """
 
     camera: Camera = field(default_factory=Camera)
     width: int = 512
     height: int = 512
-    lights: list = field(default_factory=list)
-    objects: list = field(default_factory=list)
-    materials: dict = field(default_factory=lambda: {"default": Material()})
+    lights: tuple = ()
+    objects: tuple = ()
+    materials: Mapping = field(default_factory=lambda: {_DEFAULT_MATERIAL: Material()})
     ambient: tuple = (0.03, 0.03, 0.03)
     display: Display = field(default_factory=Display)
     background: tuple = (0.0, 0.0, 0.0)
@@ -196,6 +490,81 @@ class Scene:
     model: str = "learnopengl"
     name: str = "scene"
     environment: Environment | None = None  # image-based lighting (pbrviz.ibl.envmap)
+
+    def __post_init__(self):
+        src = f"Scene {self.name!r}"
+        c = SCENE_CHECKS
+        for key in ("name", "width", "height"):
+            _set(self, src, key, c[key])
+        for key, kind in (("camera", Camera), ("display", Display)):
+            if not isinstance(getattr(self, key), kind):
+                raise SceneError(f"must be a {kind.__name__}, got {v.show(getattr(self, key))}",
+                                 source=src, key=key)
+        object.__setattr__(self, "model", _model_name(self.model))
+        for key in ("ambient", "background", "shadows", "model"):
+            _set(self, src, key, c[key])
+        object.__setattr__(self, "materials", self._checked_materials(src))
+        object.__setattr__(self, "lights", self._checked_list(
+            src, "lights", _LIGHTS, "a PointLight, DirectionalLight or SpotLight"))
+        object.__setattr__(self, "objects", self._checked_list(
+            src, "objects", _OBJECTS, "a Sphere, Plane or Mesh"))
+        object.__setattr__(self, "materials", self._with_references(src))
+        if not (self.environment is None or isinstance(self.environment, Environment)):
+            raise SceneError(f"must be a pbrviz.ibl.Environment or None, got "
+                             f"{v.show(self.environment)}", source=src, key="environment")
+
+    def _checked_list(self, src, key, kinds, words) -> tuple:
+        items = getattr(self, key)
+        if not isinstance(items, (list, tuple)):
+            raise SceneError(f"must be a list of {key}, got {v.show(items)}", source=src, key=key)
+        for i, item in enumerate(items, 1):  # numbered from 1, as the tables of a file
+            if not isinstance(item, kinds):
+                raise SceneError(f"must be {words}, got {v.show(item)}", source=src,
+                                 table=f"{key}.{i}")
+        return tuple(items)
+
+    def _checked_materials(self, src) -> dict:
+        mats = self.materials
+        if not isinstance(mats, Mapping):
+            raise SceneError(f"must be a dict of name -> Material, got {v.show(mats)}", source=src,
+                             key="materials")
+        out = {}
+        for name, m in mats.items():
+            if not isinstance(m, Material):  # a Material checks its own values when made
+                raise SceneError(f"must be a pbrviz.Material, got {v.show(m)}", source=src,
+                                 table=f"materials.{name}")
+            out[name] = m if m.name == name else m.replace(name=name)
+        if not out:
+            out[_DEFAULT_MATERIAL] = Material(name=_DEFAULT_MATERIAL)
+        return out
+
+    def _with_references(self, src) -> FrozenDict:
+        """The material table with ``default`` added when an object names it; an object
+        naming a material the table lacks is refused."""
+        out = self.materials
+        for i, obj in enumerate(self.objects, 1):
+            if obj.material in out:
+                continue
+            if obj.material == _DEFAULT_MATERIAL:
+                out[_DEFAULT_MATERIAL] = Material(name=_DEFAULT_MATERIAL)
+                continue
+            raise SceneError(f"unknown material {obj.material!r}; the scene defines: "
+                             f"{', '.join(out)} (add a [materials.{obj.material}] table)",
+                             source=src, table=f"objects.{i}", key="material")
+        return FrozenDict(out)
+
+    def __hash__(self):
+        # kept: a frame loop looks its scene up in a few caches every frame (~0.1 ms a hash
+        # for the 49 spheres and materials of `spheres`)
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash(tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self):
+        # the kept hash is this process's (strings hash differently in another)
+        return {k: x for k, x in self.__dict__.items() if k != "_hash"}
 
     def material_names(self) -> list[str]:
         """Material names in table order (material id = index)."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import numpy as np
 from ...models import model as get_model
-from ...scene.types import DirectionalLight, Display, Plane, Scene, SpotLight
+from ...scene.types import DirectionalLight, Display, Plane, Scene
 
 from .model import is_vtk_model
 from ..._pyvista import pyvista
@@ -34,7 +34,7 @@ def vtk_expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
 
     Nonzero ambient -> 0; tone mapping -> none; sRGB or other gamma -> pure
     gamma 2.2; exposure -> 1; shadows -> off; light radius windows -> none;
-    spot cones >= 90° -> 89.9°; infinite planes -> a large finite square;
+    infinite planes -> a large finite square;
     no lights -> one zero-intensity light; a non-VTK model -> ``vtk``.
 
     Returns
@@ -71,15 +71,10 @@ def _expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
         changes.append("shadows: VTK's PBR mode casts no shadows here (compared without)")
     lights = []
     for i, lt in enumerate(scene.lights):
-        lt = dataclasses.replace(lt)
         if getattr(lt, "radius", None):
             changes.append(f"lights[{i}].radius {lt.radius:g}: VTK has no windowed lights "
                            f"(compared with plain 1/d²)")
-            lt.radius = None
-        if isinstance(lt, SpotLight) and lt.cone_angle >= 90.0:
-            changes.append(f"lights[{i}].cone_angle {lt.cone_angle:g}: VTK ignores cones of 90° "
-                           f"or more (compared with 89.9°)")
-            lt.cone_angle = 89.9
+            lt = dataclasses.replace(lt, radius=None)
         lights.append(lt)
     if not lights:
         if getattr(scene, "environment", None) is None:  # lit by the environment alone: fine
@@ -99,7 +94,7 @@ def _expressible(scene: Scene, model=None) -> tuple[Scene, list[str]]:
     s2 = dataclasses.replace(scene, lights=lights, objects=objects, ambient=(0.0, 0.0, 0.0),
                              display=Display(tonemap="none", encoding="gamma", gamma=2.2,
                                              exposure=1.0),
-                             shadows=False, model="vtk", materials=dict(scene.materials))
+                             shadows=False, model="vtk")
     return s2, changes
 
 

@@ -253,7 +253,7 @@ def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bo
     from ...constants import RENDER_BYTES_PER_PIXEL, SPHERE_RESOLUTION_RANGE
     from ...memory import check_memory
     from ...models import model as get_model
-    from ...scene._check import argument, boolean, integer
+    from ...validate import argument, boolean, integer
     from ..api import RenderResult, parse_size, scene_argument
     from ..gbuffer import GBuffer
 
