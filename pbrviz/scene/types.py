@@ -39,8 +39,8 @@ Traceback (most recent call last):
 ...
 pbrviz.scene.errors.SceneError: PointLight: key 'intensity': must be a finite number >= 0, got nan
 >>> s = Scene(objects=[Sphere(radius=2)])
->>> s.objects, s.materials["default"].name
-((Sphere(center=(0.0, 0.0, 0.0), radius=2.0, material='default'),), 'default')
+>>> s.objects, list(s.materials)
+((Sphere(center=(0.0, 0.0, 0.0), radius=2.0, material='default'),), ['default'])
 >>> dataclasses.replace(s, width=10**6)
 Traceback (most recent call last):
 ...
@@ -470,9 +470,9 @@ class Scene:
     """Everything a render needs. Objects name their material in ``materials``.
 
     ``lights`` and ``objects`` are kept as tuples, ``materials`` as a
-    :class:`FrozenDict` of name -> :class:`~pbrviz.Material` (each material named
-    after its key; a table with no entries, or objects naming ``default`` that
-    it lacks, get ``default = Material()``); ``ambient`` (>= 0) and
+    :class:`FrozenDict` of name -> :class:`~pbrviz.Material` (a table with no
+    entries, or objects naming ``default`` that it lacks, get ``default =
+    Material(name="default")``); ``ambient`` (>= 0) and
     ``background`` (as displayed, in [0, 1]) take one number for grey; ``model`` is
     a preset name (:data:`pbrviz.MODELS`; a preset BRDFModel is kept as its name).
     """
@@ -533,7 +533,7 @@ class Scene:
             if not isinstance(m, Material):  # a Material checks its own values when made
                 raise SceneError(f"must be a pbrviz.Material, got {v.show(m)}", source=src,
                                  table=f"materials.{name}")
-            out[name] = m if m.name == name else m.replace(name=name)
+            out[name] = m
         if not out:
             out[_DEFAULT_MATERIAL] = Material(name=_DEFAULT_MATERIAL)
         return out
