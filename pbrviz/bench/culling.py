@@ -7,6 +7,7 @@ point lights (64 with ``quick``).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -24,10 +25,9 @@ def windowed_lights_scene(n_lights: int):
     from ..scene import load_scene
     from ..scene.types import PointLight
 
-    scene = load_scene("spheres")
     xy = np.random.default_rng(5).uniform(-8.5, 8.5, (n_lights, 2))
-    scene.lights = [PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy]
-    return scene
+    return dataclasses.replace(load_scene("spheres"), lights=[
+        PointLight((float(x), float(y), 1.6), (1.0, 0.9, 0.8), 3.0, radius=2.5) for x, y in xy])
 
 
 def culling_paths(report: BenchReport, quick: bool, repeat: int):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .results import BenchReport
@@ -30,7 +32,8 @@ def scaling_paths(report: BenchReport, quick: bool):
     nl = {}
     for n in ((1, 4, 16) if quick else (1, 4, 16, 64, 256)):
         sc = load_scene("spheres")
-        sc.lights = [PointLight((10 * np.cos(k), 10 * np.sin(k), 10), (1, 1, 1), 300 / n) for k in range(n)]
+        sc = dataclasses.replace(sc, lights=[
+            PointLight((10 * np.cos(k), 10 * np.sin(k), 10), (1, 1, 1), 300 / n) for k in range(n)])
         table, lights, frame, dd = shade_inputs(sc, gb, m)
         nl[n] = time_call(lambda: shade_wide_cl(gb, table, lights, frame, m, dd), repeat=3)
     tri = {}
