@@ -14,7 +14,7 @@ __all__ = ["add_ibl_args", "scene_with_environment", "ibl_kwargs"]
 
 
 def add_ibl_args(p):
-    from pbrviz.ibl.envmap import BUILTIN_MAPS
+    from pbrviz.envmap import BUILTIN_MAPS
     from pbrviz.ibl.shading import IBL_MODES, IRRADIANCE_MODES
 
     g = p.add_argument_group("image-based lighting")
@@ -41,7 +41,7 @@ def scene_with_environment(scene, args):
     import dataclasses
 
     import pbrviz
-    from pbrviz.ibl.envmap import Environment, read_map
+    from pbrviz.envmap import Environment, read_map
 
     sc = pbrviz.load_scene(scene)
     env = sc.environment

@@ -1,7 +1,7 @@
-/* envmap.cl -- the equirectangular environment mapping (twin: pbrviz/ibl/envmap_np.py).
+/* envmap.cl -- the equirectangular environment mapping (twin: pbrviz/envmap_np.py).
  *
  * The one place in OpenCL where a direction becomes a texel and back; the
- * convention is written in pbrviz/ibl/envmap.py. frame[] = the world-to-
+ * convention is written in pbrviz/envmap.py. frame[] = the world-to-
  * environment rotation R (row-major 3x3, the environment's up -> local +y),
  * then the rotation about up in radians. For d = R w:
  *   theta = acos(d.y) (0 = up), phi = atan2(d.z, d.x);

@@ -19,8 +19,8 @@ import pytest
 
 import pbrviz
 from pbrviz.brdf import compose
+from pbrviz.envmap import Environment, texel_directions
 from pbrviz.ibl import ibl_np
-from pbrviz.ibl.envmap import Environment, texel_directions
 from pbrviz.ibl.precompute import prepare
 from pbrviz.ibl.shading import environment_pass
 from pbrviz.ibl.table import brdf_table, brdf_table_entry, table_lookup, table_model

@@ -1,6 +1,6 @@
 """Environments: the equirectangular convention, its OpenCL twin, files and scene tables.
 
-Expected numbers come from the convention written in pbrviz/ibl/envmap.py
+Expected numbers come from the convention written in pbrviz/envmap.py
 (theta from +y, phi = atan2(z, x), u = 0.5 + (phi + rotation)/2pi, v = theta/pi).
 """
 
@@ -12,9 +12,9 @@ import struct
 import numpy as np
 import pytest
 
-from pbrviz.ibl.envmap import (BUILTIN_MAPS, Environment, env_frame, environment_map, make_builtin,
+from pbrviz.envmap import (BUILTIN_MAPS, Environment, env_frame, environment_map, make_builtin,
                                read_map, texel_directions, texel_solid_angles)
-from pbrviz.ibl.envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
+from pbrviz.envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
 from pbrviz.scene import SceneError, scene_from_dict, scene_to_dict
 
 

@@ -115,7 +115,7 @@ def test_shading_has_no_nan_for_one_bright_pixel_map():
 
 def test_environment_matrix_matches_pbrviz_convention():
     """pbrviz looks d up at u = 0.5 + (phi(R d) + rotation)/2 pi (pbrviz.ibl); VTK at phi(M d)."""
-    envmap = pytest.importorskip("pbrviz.ibl.envmap_np")
+    envmap = pytest.importorskip("pbrviz.envmap_np")
     from pbrviz.ibl import env_frame
 
     rng = np.random.default_rng(6)
@@ -217,7 +217,7 @@ def test_bright_patch_lands_where_pbrviz_says():
     normals) must look up the patch in pbrviz's convention (pbrviz.ibl env_dir_to_uv), also
     with rotation about up and with another up axis."""
     ibl = pytest.importorskip("pbrviz.ibl")
-    from pbrviz.ibl.envmap_np import env_dir_to_uv
+    from pbrviz.envmap_np import env_dir_to_uv
     from pbrviz.models import Material
     from pbrviz.render.vtk_backend import render_vtk_frame
     from pbrviz.scene.types import Camera, Scene, Sphere

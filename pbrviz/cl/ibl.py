@@ -45,7 +45,7 @@ def _read(host, buf, n):
 
 
 def _identity_frame():
-    from ..ibl.envmap import env_frame
+    from ..envmap import env_frame
 
     return env_frame().astype(np.float32)
 

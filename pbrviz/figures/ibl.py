@@ -71,7 +71,7 @@ def fig_ibl_table(out: Path, *, size: int = 384) -> Figure:
     """The BRDF table (A, B, A + B) of three models and the prefiltered levels."""
     from matplotlib.figure import Figure as MplFigure
 
-    from ..ibl.envmap import Environment
+    from ..envmap import Environment
     from ..ibl.precompute import prepare
     from ..ibl.table import TABLE_SIZE, brdf_table, table_lookup
 
@@ -119,7 +119,7 @@ def fig_ibl_error(out: Path, *, size: int = 384) -> Figure:
     """Split-sum relative error against roughness and view angle (studio and sky)."""
     from matplotlib.figure import Figure as MplFigure
 
-    from ..ibl.envmap import Environment
+    from ..envmap import Environment
     from ..ibl.report import split_sum_error_grid
 
     quick = size < 128

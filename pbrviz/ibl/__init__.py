@@ -1,7 +1,7 @@
 """Image-based lighting: environments, the Monte Carlo reference and the split sum.
 
-:mod:`pbrviz.ibl.envmap` holds the environment convention (equirectangular,
-y-up, row 0 at the top) and the maps; :mod:`pbrviz.ibl.envmap_np` and
+:mod:`pbrviz.envmap` holds the environment convention (equirectangular,
+y-up, row 0 at the top) and the maps; :mod:`pbrviz.envmap_np` and
 ``kernels/envmap.cl`` hold the mapping, once per language.
 
 Examples
@@ -11,8 +11,8 @@ Examples
 (16, 32, 3)
 """
 
-from .envmap import (BUILTIN_MAPS, Environment, env_frame, environment_map, luminance, read_map,
-                     texel_directions, texel_solid_angles)
+from ..envmap import (BUILTIN_MAPS, Environment, env_frame, environment_map, luminance, read_map,
+                      texel_directions, texel_solid_angles)
 
 __all__ = ["Environment", "BUILTIN_MAPS", "environment_map", "env_frame", "read_map",
            "texel_directions", "texel_solid_angles", "luminance"]

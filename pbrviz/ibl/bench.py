@@ -32,7 +32,7 @@ __all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
 def ibl_paths(report, quick: bool, repeat: int):
     from ..crosscheck import delta_e_2000
     from . import cache
-    from .envmap import Environment
+    from ..envmap import Environment
     from .precompute import prepare
     from .shading import composite, environment_pass
     from .table import TABLE_SIZE, brdf_table

@@ -25,7 +25,7 @@ from ..brdf.geometry import G1_smith_ggx
 from ..brdf.ndf import D_ggx
 from ..constants import IBL_MU_MIN, INV_PI, PI
 from ..models import phong_alpha
-from .envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
+from ..envmap_np import env_dir_to_uv, env_lookup, env_uv_to_dir
 from .table import table_lookup
 
 __all__ = ["pcg_hash", "rand_u01", "radical_inverse2", "sample_ggx_vndf", "pdf_ggx_vndf",

@@ -2,7 +2,7 @@
 prefiltered radiance levels, irradiance (convolution map and SH-9), cached.
 
 Everything is computed in the environment's own frame (y up, no rotation:
-:func:`pbrviz.ibl.envmap.env_frame` with defaults) and looked up at shading
+:func:`pbrviz.envmap.env_frame` with defaults) and looked up at shading
 time through the environment's frame, so rotating an environment never
 recomputes anything.
 
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cache import cached
-from .envmap import Environment, env_frame, environment_map, luminance, texel_directions, texel_solid_angles
+from ..envmap import Environment, env_frame, environment_map, luminance, texel_directions, texel_solid_angles
 
 __all__ = ["IBLData", "prepare", "env_cdf", "mip_chain", "pack_levels", "sh9_project",
            "N_LEVELS", "PREFILTER_BASE", "PREFILTER_SAMPLES", "IRRADIANCE_ROWS",

@@ -220,7 +220,7 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
 
             bg = background_cl(gb.material_id, camera_row(scene.camera, W, H), data).astype(np.float64)
         else:
-            from .envmap_np import env_lookup
+            from ..envmap_np import env_lookup
 
             _, d = scene.camera.rays(W, H)
             bg = np.zeros((H * W, 3))
@@ -292,26 +292,3 @@ def render_environment(renderer, scene, m, backend, wh, t0, *, ibl=None, samples
     res.metadata["ibl"] = (f"reference ({samples} x {batches} samples, seed {seed})"
                            if mode == "reference" else mode)
     return res
-
-
-def _environment_key(env):
-    """A hashable key of an Environment's values (its map file's size and time, its data's bytes)."""
-    import dataclasses
-    import hashlib
-    import os
-
-    key = []
-    for f in dataclasses.fields(env):
-        v = getattr(env, f.name)
-        if isinstance(v, np.ndarray):
-            v = (v.shape, v.dtype.str, hashlib.sha1(np.ascontiguousarray(v).tobytes()).hexdigest())
-        elif isinstance(v, list):
-            v = tuple(v)
-        key.append(v)
-    if env.is_file:
-        try:
-            st = os.stat(env.map)
-            key.append((st.st_size, st.st_mtime_ns))
-        except OSError:
-            key.append(None)   # prepare() raises the clear error
-    return tuple(key)

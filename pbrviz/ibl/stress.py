@@ -25,7 +25,7 @@ __all__ = ["ibl_edges", "summary_lines"]
 
 
 def _level_energy(level):
-    from .envmap import texel_solid_angles
+    from ..envmap import texel_solid_angles
 
     h = level.shape[0]
     return float(np.sum(level[..., 1] * texel_solid_angles(h)[:, None]))
@@ -33,7 +33,7 @@ def _level_energy(level):
 
 def ibl_edges(*, quick: bool = False) -> dict:
     from . import ibl_np
-    from .envmap import Environment, env_frame, texel_directions
+    from ..envmap import Environment, env_frame, texel_directions
     from .precompute import mip_chain, pack_levels, prepare
     from .table import brdf_table_entry
 

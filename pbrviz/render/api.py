@@ -404,12 +404,12 @@ class Renderer:
         """The fused kernel's environment arrays (FrameKernel.render's ``environment``), kept
         per environment and model: a warm frame neither rebuilds the map nor hashes it."""
         from ..ibl.precompute import prepare
-        from ..ibl.shading import _environment_key
+        from ..envmap import environment_key
         from ..ibl.table import TABLE_SIZE, brdf_table
 
         env = scene.environment
         light = mode in ("split-sum", "split-sum-ms")
-        key = (_environment_key(env), m if light else None, light)
+        key = (environment_key(env), m if light else None, light)
         got = self._environments.get(key)
         if got is None:
             data = prepare(env, m, backend="opencl", split_sum=light)

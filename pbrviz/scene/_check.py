@@ -356,7 +356,7 @@ def _raw_scene(scene) -> dict:
     extra = {}
     env = getattr(scene, "environment", None)
     if env is not None:
-        from ..ibl.envmap import BUILTIN_MAPS
+        from ..envmap import BUILTIN_MAPS
 
         if getattr(env, "data", None) is None and env.map in BUILTIN_MAPS:
             # a built-in map: every value checked as its [environment] table would be

@@ -14,7 +14,7 @@
     sun_radius = 2.0        # sky: angular radius in degrees, (0, 45]
     sun_irradiance = 3.0    # sky: irradiance on a surface facing the sun, >= 0
 
-The convention of the map itself is in :mod:`pbrviz.ibl.envmap`.
+The convention of the map itself is in :mod:`pbrviz.envmap`.
 
 Examples
 --------
@@ -32,7 +32,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..ibl.envmap import BUILTIN_MAPS, MAP_SUFFIXES, Environment, read_map
+from ..envmap import BUILTIN_MAPS, MAP_SUFFIXES, Environment, read_map
 from . import _check as ck
 
 __all__ = ["parse_environment", "environment_to_dict", "ENVIRONMENT_KEYS"]

@@ -170,7 +170,7 @@ def _knot() -> Scene:
 
 def _environment_grid(env_map: str, **env) -> Scene:
     """The seed's sphere grid lit only by an environment (no point lights, no ambient)."""
-    from ..ibl.envmap import Environment
+    from ..envmap import Environment
 
     s = spheres_scene()
     s.lights = []
@@ -184,7 +184,7 @@ def _furnace() -> Scene:
     """White furnace: five white metal spheres (F0 = 1, no diffuse), roughness 0.1 .. 1,
     inside a uniform environment of radiance 1 drawn as the background. A sphere
     vanishes where its model conserves energy (E(mu) = 1) and darkens where not."""
-    from ..ibl.envmap import Environment
+    from ..envmap import Environment
 
     mats, objs = {}, []
     for i, r in enumerate((0.1, 0.3, 0.5, 0.7, 1.0)):

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..ibl.envmap import Environment
+from ..envmap import Environment
 from ..models import Material
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
@@ -195,7 +195,7 @@ class Scene:
     shadows: bool = False
     model: str = "learnopengl"
     name: str = "scene"
-    environment: Environment | None = None  # image-based lighting (pbrviz.ibl.envmap)
+    environment: Environment | None = None  # image-based lighting (pbrviz.envmap)
 
     def material_names(self) -> list[str]:
         """Material names in table order (material id = index)."""

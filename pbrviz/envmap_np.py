@@ -2,10 +2,10 @@
 
 This module and ``kernels/envmap.cl`` are the one place per language where a
 direction becomes a texel and back (the convention is written in
-:mod:`pbrviz.ibl.envmap`). Every function takes the environment's ``frame``:
+:mod:`pbrviz.envmap`). Every function takes the environment's ``frame``:
 10 floats, the world-to-environment rotation R (row-major 3 x 3, so that the
 environment's up axis becomes local +y) and the rotation about up in radians
-(:func:`pbrviz.ibl.envmap.env_frame` builds it).
+(:func:`pbrviz.envmap.env_frame` builds it).
 
 For a local direction d = R w:
 theta = arccos(d_y) in [0, pi] (0 = up), phi = atan2(d_z, d_x) in (-pi, pi];

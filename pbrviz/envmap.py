@@ -1,7 +1,11 @@
 """Environments: equirectangular radiance maps, files and the built-in maps.
 
+The environment value sits below the scene, the OpenCL runtime and the IBL
+passes (:mod:`pbrviz.scene`, :mod:`pbrviz.cl` and :mod:`pbrviz.ibl` import it;
+it imports only NumPy and, for files, their readers).
+
 The convention (fixed for all of pbrviz; the mapping itself is coded once per
-language, :mod:`pbrviz.ibl.envmap_np` and ``kernels/envmap.cl``):
+language, :mod:`pbrviz.envmap_np` and ``kernels/envmap.cl``):
 
 * An environment is radiance as an equirectangular float32 array
   ``L[H, W, 3]``, linear RGB, ``W = 2 H``, plus ``intensity`` (a multiplier),
@@ -56,7 +60,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["Environment", "BUILTIN_MAPS", "MAP_SUFFIXES", "environment_map", "env_frame",
-           "texel_directions", "texel_solid_angles", "read_map", "luminance", "make_builtin"]
+           "texel_directions", "texel_solid_angles", "read_map", "luminance", "make_builtin",
+           "environment_key"]
 
 #: The built-in maps, made in code.
 BUILTIN_MAPS = ("uniform", "studio", "sky")
@@ -167,6 +172,36 @@ class Environment:
     def radiance(self) -> np.ndarray:
         """The map times ``intensity`` (and ``color``), (H, 2H, 3) float32: what lights the scene."""
         return environment_map(self)
+
+
+def environment_key(env: Environment) -> tuple:
+    """A hashable key of an Environment's values: its fields, its ``data``'s bytes (hashed)
+    and its map file's size and modification time; equal keys, the same radiance.
+
+    Examples
+    --------
+    >>> environment_key(Environment(map="sky")) == environment_key(Environment(map="sky"))
+    True
+    >>> environment_key(Environment(map="sky")) == environment_key(Environment(map="sky", rotation=30))
+    False
+    """
+    import hashlib
+
+    key = []
+    for f in dataclasses.fields(env):
+        v = getattr(env, f.name)
+        if isinstance(v, np.ndarray):
+            v = (v.shape, v.dtype.str, hashlib.sha1(np.ascontiguousarray(v).tobytes()).hexdigest())
+        elif isinstance(v, list):
+            v = tuple(v)
+        key.append(v)
+    if env.is_file:
+        try:
+            st = os.stat(env.map)
+            key.append((st.st_size, st.st_mtime_ns))
+        except OSError:
+            key.append(None)   # reading the map raises the clear error
+    return tuple(key)
 
 
 def _number(name, value, *, lo=-math.inf, hi=math.inf, lo_open=False, what=None):
