@@ -58,7 +58,7 @@ import numpy as np
 
 from .. import validate as v
 from ..constants import SCENE_COORD_MAX
-from ..ibl.envmap import Environment
+from ..envmap import Environment
 from ..models import MODELS, BRDFModel, Material
 from .errors import SceneError
 
@@ -489,7 +489,7 @@ class Scene:
     shadows: bool = False
     model: str = "learnopengl"
     name: str = "scene"
-    environment: Environment | None = None  # image-based lighting (pbrviz.ibl.envmap)
+    environment: Environment | None = None  # image-based lighting (pbrviz.envmap)
 
     def __post_init__(self):
         src = f"Scene {self.name!r}"
