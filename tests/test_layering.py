@@ -186,10 +186,7 @@ def test_render_ibl_and_vtk_backend_have_no_import_cycle():
 
 
 #: modules still calling a Renderer's private method, each with why (temporary)
-PRIVATE_PENDING = {
-    "pbrviz/bench.py": "frame parts reads r._material_table; models.material_table gives the same "
-                       "table (pending the bench module's split)",
-}
+PRIVATE_PENDING: dict = {}
 
 
 def test_only_the_renderer_calls_its_private_methods():

@@ -72,6 +72,7 @@ def frame_parts(report: BenchReport, quick: bool, repeat: int):
     from ..render.api import Renderer
     from ..render.shading import display_defines, frame_constants, light_table
     from ..render.visibility import scene_geometry
+    from ..models import material_table
     from ..scene import load_scene
 
     size = 256 if quick else 1024
@@ -84,7 +85,7 @@ def frame_parts(report: BenchReport, quick: bool, repeat: int):
     t_f = k_f.pop("wall")
     # the fused kernel with its shading compiled out: visibility alone
     fk, geo = FrameKernel(), scene_geometry(scene)
-    kw = dict(table=r._material_table(scene, m), lights=light_table(scene),
+    kw = dict(table=material_table(m, [scene.materials[n] for n in scene.material_names()]), lights=light_table(scene),
               frame=frame_constants(scene, scene.camera.position), model=m, display_defines=display_defines(scene),
               copy=False)
     k_v = kernel_times(lambda: fk.render(geo, scene.camera, size, size, extra_defines={"FRAME_RAYS_ONLY": "1"},

@@ -59,7 +59,7 @@ import numpy as np
 from .. import validate as v
 from ..constants import SCENE_COORD_MAX
 from ..envmap import Environment
-from ..models import MODELS, BRDFModel, Material
+from ..models import MODELS, BRDFModel, Material, model as model_preset
 from .errors import SceneError
 
 __all__ = ["Camera", "PointLight", "DirectionalLight", "SpotLight", "Sphere", "Plane", "Mesh",
@@ -455,7 +455,11 @@ _OBJECTS = (Sphere, Plane, Mesh)
 
 
 def _model_name(value):
-    return value.name if isinstance(value, BRDFModel) else value
+    # a preset given as its BRDFModel is kept by name (as a scene file writes it); a model
+    # of one's own (BRDFModel.replace) is kept as the value: it has no name to look up
+    if isinstance(value, BRDFModel):
+        return value.name if value.name in MODELS and model_preset(value.name) == value else value
+    return value
 
 
 _side = v.integer(lo=1, hi=MAX_IMAGE_SIDE)
@@ -501,7 +505,8 @@ class Scene:
                 raise SceneError(f"must be a {kind.__name__}, got {v.show(getattr(self, key))}",
                                  source=src, key=key)
         object.__setattr__(self, "model", _model_name(self.model))
-        for key in ("ambient", "background", "shadows", "model"):
+        own_model = isinstance(self.model, BRDFModel)
+        for key in ("ambient", "background", "shadows") + (() if own_model else ("model",)):
             _set(self, src, key, c[key])
         object.__setattr__(self, "materials", self._checked_materials(src))
         object.__setattr__(self, "lights", self._checked_list(
