@@ -130,10 +130,10 @@ def test_inverse_square_and_window():
     assert np.isfinite(shade_np.point_falloff(0.0, 0.0))
 
 
-def test_light_table_rejects_zero_direction():
-    sc = Scene(lights=[DirectionalLight(direction=(0, 0, 0))])
-    with pytest.raises(ValueError, match="direction"):
-        light_table(sc)
+def test_zero_light_direction_is_refused_when_made():
+    # the light table trusts its lights: a direction of length 0 never becomes one
+    with pytest.raises(ValueError, match=r"^DirectionalLight: key 'direction': .*not all zero"):
+        DirectionalLight(direction=(0, 0, 0))
 
 
 def test_exr_round_trip(tmp_path):

@@ -454,10 +454,6 @@ _LIGHTS = (PointLight, DirectionalLight, SpotLight)
 _OBJECTS = (Sphere, Plane, Mesh)
 
 
-def _model_name(value):
-    return value.name if isinstance(value, BRDFModel) else value
-
-
 _side = v.integer(lo=1, hi=MAX_IMAGE_SIDE)
 #: the checkers of a Scene's own values (a scene file's top-level keys of the same names)
 SCENE_CHECKS = {"name": v.string, "width": _side, "height": _side,
@@ -474,7 +470,7 @@ class Scene:
     entries, or objects naming ``default`` that it lacks, get ``default =
     Material(name="default")``); ``ambient`` (>= 0) and
     ``background`` (as displayed, in [0, 1]) take one number for grey; ``model`` is
-    a preset name (:data:`pbrviz.MODELS`; a preset BRDFModel is kept as its name).
+    a preset name (:data:`pbrviz.MODELS`) or a :class:`~pbrviz.BRDFModel`.
     """
 
     camera: Camera = field(default_factory=Camera)
@@ -500,9 +496,10 @@ class Scene:
             if not isinstance(getattr(self, key), kind):
                 raise SceneError(f"must be a {kind.__name__}, got {v.show(getattr(self, key))}",
                                  source=src, key=key)
-        object.__setattr__(self, "model", _model_name(self.model))
-        for key in ("ambient", "background", "shadows", "model"):
+        for key in ("ambient", "background", "shadows"):
             _set(self, src, key, c[key])
+        if not isinstance(self.model, BRDFModel):   # a model as data is kept as it is
+            _set(self, src, "model", c["model"])
         object.__setattr__(self, "materials", self._checked_materials(src))
         object.__setattr__(self, "lights", self._checked_list(
             src, "lights", _LIGHTS, "a PointLight, DirectionalLight or SpotLight"))
