@@ -1,4 +1,4 @@
-"""Built-in scenes, by name, and where the shipped data files are.
+"""Built-in scenes, by name (their files are in :func:`pbrviz.paths.data_dir`).
 
 =================  =============================================================
 ``spheres``        The seed's 7 x 7 grid (LearnOpenGL "PBR / Lighting"): metallic
@@ -29,9 +29,8 @@ Examples
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ..models import Material
+from ..paths import data_dir  # re-exported: scenes name their files relative to it
 from .errors import SceneError
 from .types import Camera, Display, PointLight, Scene, Sphere
 
@@ -43,26 +42,6 @@ SEED_GRID = {"rows": 7, "columns": 7, "spacing": 2.5, "radius": 1.0, "albedo": (
 #: The seed's four lights: positions (+-10, +-10, 10), colour (300, 300, 300) = 300 x white.
 SEED_LIGHTS = tuple(((x, y, 10.0), 300.0) for x, y in ((-10.0, 10.0), (10.0, 10.0),
                                                       (-10.0, -10.0), (10.0, -10.0)))
-
-
-def data_dir() -> Path:
-    """The folder of shipped data (meshes, ``scenes/*.toml``, ``SOURCES.md``).
-
-    ``pbrviz/data`` in an installed wheel, the top-level ``data/`` folder in
-    a source checkout (as :func:`pbrviz.kernel_source.kernel_dir` finds the kernels).
-
-    Examples
-    --------
-    >>> (data_dir() / "knot.ply").is_file()
-    True
-    """
-    here = Path(__file__).resolve().parent  # pbrviz/scene
-    for cand in (here.parent / "data", here.parent.parent / "data"):
-        if (cand / "scenes").is_dir():
-            return cand
-    raise FileNotFoundError(
-        f"pbrviz data not found near {here} (looked for data/scenes); reinstall pbrviz: "
-        "the wheel must contain pbrviz/data")
 
 
 def _seed_lights() -> list:
