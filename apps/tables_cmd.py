@@ -1,5 +1,5 @@
 """``pbrviz tables``: regenerate or check the energy-compensation albedo tables
-(a thin layer over :mod:`pbrviz.brdf.multiscatter`)."""
+(a thin layer over :mod:`pbrviz.energy_tables`)."""
 
 from __future__ import annotations
 
@@ -30,12 +30,12 @@ def add_multiscatter_arg(p):
 
 
 def _cmd_tables(args):
-    from pbrviz.brdf import multiscatter as ms
+    from pbrviz import energy_tables as et
 
     if args.points < 1:
         raise ValueError(f"--points must be at least 1, got {args.points}")
     if args.check:
-        worst, err = ms.check_tables(n_points=args.points)
+        worst, err = et.check_tables(n_points=args.points)
         print(f"recomputed {args.points} entries per variant: max |recomputed - shipped| = {worst:.2e} "
               f"(quadrature error estimate <= {err:.2e})")
         if worst > 1e-9:
@@ -44,15 +44,12 @@ def _cmd_tables(args):
         return
     if args.furnace:
         for backend in ("numpy", "opencl"):
-            wf = ms.white_furnace(backend=backend)
+            wf = et.white_furnace(backend=backend)
             print(f"white furnace, {backend}: max |E(mu) - 1| for r, mu in [0.05, 1] "
                   "(directional_albedo, method gauss, F = 1, no diffuse)")
             for name, rec in wf.items():
                 print(f"  {name:12s} " + "  ".join(f"{mode} {v:.1e} (r {r:g}, mu {mu:g})"
                                                     for mode, (v, r, mu) in rec.items()))
-        return
-    if args.header:
-        print(f"wrote {ms.write_header()}")
         return
     names = None
     if args.variants:
@@ -63,8 +60,7 @@ def _cmd_tables(args):
         if i % 32 == 0 or i == n:
             print(f"  {name}: {i}/{n} roughness columns, {time.perf_counter() - t0:.0f} s", flush=True)
 
-    for p in ms.write_tables(variants=names, progress=progress):
-        print(f"wrote {p}")
+    print(f"wrote {et.write_tables(variants=names, progress=progress)}")
 
 
 def add_parser(subparsers):
@@ -75,8 +71,8 @@ def add_parser(subparsers):
         "tables", help="regenerate or check the energy-compensation albedo tables",
         description="Compute the directional albedo tables E(mu, r) (F = 1) and B(mu, r) (F = (1 - v.h)^5) "
                     f"of every specular variant ({', '.join(ms.VARIANTS)}) in float64 with "
-                    "directional_albedo's Gauss-Legendre rule, and write data/ms_albedo.npz and "
-                    "kernels/ms_tables.h (the same numbers as float32 constants). About 2 minutes per variant.",
+                    "directional_albedo's Gauss-Legendre rule, and write data/ms_albedo.npz (the kernels "
+                    "read it when they are built). About 2 minutes per variant.",
         epilog="example: pbrviz tables --check")
     p.add_argument("--check", action="store_true",
                    help="recompute a few random entries per variant and compare with the shipped ones "
@@ -85,8 +81,6 @@ def add_parser(subparsers):
     p.add_argument("--furnace", action="store_true",
                    help="measure the white furnace max |E - 1| of every microfacet preset with each compensation, "
                         "on both backends (about a minute; writes nothing)")
-    p.add_argument("--header", action="store_true",
-                   help="only rewrite kernels/ms_tables.h from data/ms_albedo.npz (no quadrature)")
     p.add_argument("--variants", default=None, metavar="A,B",
                    help="recompute only these variants (the others are kept)")
     p.set_defaults(func=_cmd_tables)

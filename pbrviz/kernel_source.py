@@ -1,7 +1,9 @@
 """Find, read and scan the OpenCL C sources in ``kernels/`` (no pyopencl here).
 
 The kernels ship inside the wheel as ``pbrviz/kernels``; in a source checkout
-they are the top-level ``kernels/`` folder. :func:`kernel_dir` finds either.
+they are the top-level ``kernels/`` folder (:func:`pbrviz.paths.kernel_dir`
+finds either). :func:`read_source` inlines the includes of a program, the
+generated ones made from its ``-D`` defines (:data:`GENERATED_HEADERS`).
 :func:`device_functions` parses the non-static device functions and their
 signatures: the twin test and the generic test launcher use it.
 """
@@ -13,7 +15,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-__all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "TWIN_MODULES"]
+import numpy as np
+
+from .paths import data_dir, kernel_dir
+
+__all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "TWIN_MODULES",
+           "GENERATED_HEADERS", "ms_tables_source"]
 
 #: The modules holding the NumPy float64 twins of the kernels (DESIGN rule 1),
 #: each with an ``__all__`` naming its twins: ``pbrviz.brdf`` for the BRDF
@@ -25,48 +32,47 @@ __all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "T
 TWIN_MODULES = ("pbrviz.brdf", "pbrviz.render.raycast_np", "pbrviz.render.shade_np", "pbrviz.lobe_np",
                 "pbrviz.ibl.envmap_np", "pbrviz.ibl.ibl_np")
 
-
-def kernel_dir() -> Path:
-    """The folder holding the ``.cl`` / ``.h`` files.
-
-    Examples
-    --------
-    >>> (kernel_dir() / "brdf.cl").is_file()
-    True
-    """
-    here = Path(__file__).resolve().parent
-    for cand in (here / "kernels", here.parent / "kernels"):
-        if (cand / "common.h").is_file():
-            return cand
-    raise FileNotFoundError(
-        f"pbrviz kernels not found next to {here} (looked for kernels/common.h); "
-        "reinstall pbrviz: the wheel must contain pbrviz/kernels")
-
-
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$', re.M)
 
 
-def read_source(name: str) -> str:
+def read_source(name: str, *, defines: dict | None = None) -> str:
     """The text of ``kernels/name`` with its ``#include "..."`` lines inlined.
 
     Inlining (each file once) makes the program text, and so every cache key,
-    cover the whole source, includes and all. The result is kept until a file
-    in ``kernels/`` changes (a frame asks for its programs every time).
+    cover the whole source, includes and all. A generated header
+    (:data:`GENERATED_HEADERS`) becomes the text its define in ``defines``
+    selects: pass the ``-D`` defines the program will be built with. The result
+    is kept until a file in ``kernels/`` or the albedo tables change (a frame
+    asks for its programs every time).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> plain = read_source("eval.cl", defines=pbrviz.model("exact").cl_defines())
+    >>> "MS_1ME[" in plain
+    False
+    >>> kc = pbrviz.model("exact").replace(multiscatter="kulla-conty")
+    >>> read_source("eval.cl", defines=kc.cl_defines()).count("constant float MS_1ME[")
+    1
     """
     kdir = kernel_dir()
     stamp = tuple((p.name, p.stat().st_mtime_ns) for p in sorted(kdir.glob("*.[ch]*")))
-    return _read_source(name, str(kdir), stamp)
+    picks = tuple((h, (defines or {}).get(key)) for h, (key, _) in GENERATED_HEADERS.items())
+    return _read_source(name, str(kdir), stamp, picks, _tables_stamp())
 
 
 @lru_cache(maxsize=64)
-def _read_source(name: str, kdir_s: str, stamp) -> str:
+def _read_source(name: str, kdir_s: str, stamp, picks, tables_stamp) -> str:
     seen: set[str] = set()
     kdir = Path(kdir_s)
+    picked = dict(picks)
 
     def expand(fname: str) -> str:
         if fname in seen:
             return ""
         seen.add(fname)
+        if fname in GENERATED_HEADERS:
+            return _generated(fname, picked[fname])
         path = kdir / fname
         if not path.is_file():
             raise FileNotFoundError(f"kernel source {fname!r} not found in {kdir}")
@@ -74,6 +80,86 @@ def _read_source(name: str, kdir_s: str, stamp) -> str:
         return _INCLUDE.sub(lambda m: expand(m.group(1)), text)
 
     return expand(name)
+
+
+def _generated(fname: str, value) -> str:
+    """A generated header's text for its define's ``value`` (None: not defined)."""
+    key, make = GENERATED_HEADERS[fname]
+    if value is None or str(value) == "0":
+        # read without the define (or with none selected): a build that does select
+        # one stops here, not at an undeclared table further on
+        return (f"#if defined({key}) && ({key} != 0)\n"
+                f'#error "{fname} is generated from the -D defines: read the program with '
+                f'pbrviz.kernel_source.read_source(name, defines=...)"\n#endif\n')
+    return make(str(value))
+
+
+def _tables_stamp():
+    """When the albedo tables were last written (a read source keeps their text)."""
+    from .brdf.multiscatter import TABLE_FILE
+
+    return (data_dir() / TABLE_FILE).stat().st_mtime_ns
+
+
+def cl_float_literal(v) -> str:
+    """An OpenCL float literal of ``v`` to 8 significant digits (the albedo
+    tables' quadrature is good to ~1e-8).
+
+    >>> cl_float_literal(0.5), cl_float_literal(1), cl_float_literal(1.0 / 3.0)
+    ('0.5f', '1.0f', '0.33333333f')
+    """
+    t = f"{float(v):.8g}"
+    return (t if ("." in t or "e" in t) else t + ".0") + "f"
+
+
+def ms_tables_source(code: str) -> str:
+    """``ms_tables.h`` for ``-D MODEL_MS_TABLE=code``: that variant's albedo tables
+    from ``data/ms_albedo.npz`` as float32 constants.
+
+    ``MS_1ME`` = max(1 - E, 0) (what the compensations use: accurate near E = 1)
+    and ``MS_B``, row-major (mu, r), each value rounded to float32 and written
+    with :func:`cl_float_literal`. Codes are
+    :data:`pbrviz.brdf.multiscatter.TABLE_CODES`; another one is a ValueError.
+
+    Examples
+    --------
+    >>> from pbrviz.brdf.multiscatter import TABLE_CODES
+    >>> text = ms_tables_source(str(TABLE_CODES["vtk"]))
+    >>> text.count("constant float MS_"), "#define MS_N_MU 64" in text
+    (2, True)
+    """
+    return _ms_tables_source(str(code), _tables_stamp())
+
+
+@lru_cache(maxsize=8)
+def _ms_tables_source(code: str, tables_stamp) -> str:
+    from .brdf import multiscatter as ms
+
+    names = {str(c): n for n, c in ms.TABLE_CODES.items()}
+    if code not in names:
+        have = ", ".join(f"{c} ({n})" for c, n in names.items())
+        raise ValueError(f"MODEL_MS_TABLE={code} names no albedo table; the codes are: {have}")
+    t = ms.albedo_table(names[code])
+    L = [f"/* ms_tables.h for MODEL_MS_TABLE={code} ({names[code]}): generated by "
+         "pbrviz.kernel_source.ms_tables_source",
+         f" * from data/ms_albedo.npz; {ms.N_MU} mu nodes uniform in sqrt(mu), {ms.N_R} roughness "
+         "nodes uniform in sqrt(r). */",
+         "#ifndef PBRVIZ_MS_TABLES_H", "#define PBRVIZ_MS_TABLES_H",
+         f"#define MS_N_MU {ms.N_MU}", f"#define MS_N_R {ms.N_R}"]
+    for tab, a in (("1ME", ms.clamped_one_minus(t.E)), ("B", t.B)):
+        vals = np.asarray(a, dtype=np.float64).astype(np.float32).ravel()
+        L.append(f"constant float MS_{tab}[{vals.size}] = {{")
+        for i in range(0, vals.size, 8):
+            L.append("    " + ", ".join(cl_float_literal(v) for v in vals[i:i + 8]) + ",")
+        L.append("};")
+    L += ["#endif", ""]
+    return "\n".join(L)
+
+
+#: Included names that are not files in ``kernels/``: name -> (the ``-D`` define
+#: that selects the text, the function of its value that makes it). A program
+#: gets only what its defines select; one without the define gets none.
+GENERATED_HEADERS = {"ms_tables.h": ("MODEL_MS_TABLE", ms_tables_source)}
 
 
 @dataclass(frozen=True)

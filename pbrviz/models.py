@@ -9,6 +9,10 @@ Conventions (written once, here and in the README):
   ``alpha = r**2`` (:func:`roughness_to_alpha`, the one place it is defined).
 * Colours are linear RGB in [0, 1]; display encoding is chosen explicitly later.
 
+Length: the material row in one place -- the presets, their choices and the
+float64 row both backends shade with, the energy-compensation fields
+(:func:`ms_row`) included, so nothing else builds a row.
+
 Examples
 --------
 >>> import pbrviz
@@ -25,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .brdf.compose import MAT, MAT_STRIDE
+from .brdf import multiscatter as ms_
+from .brdf.compose import MAT, MAT_STRIDE, model_fresnel
 from .brdf.geometry import k_schlick_direct, k_schlick_ibl
-from .constants import ALPHA_MIN, FILAMENT_MIN_ROUGHNESS
+from .constants import ALPHA_MIN, FILAMENT_MIN_ROUGHNESS, MS_ONE_MINUS_AVG_MIN
 
 __all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "phong_shininess",
            "phong_alpha",
@@ -305,9 +310,7 @@ class BRDFModel:
         if not 0.0 <= self.min_roughness <= 1.0:
             raise ValueError(f"BRDFModel min_roughness must be in [0, 1], got {self.min_roughness}")
         if self.uses_albedo_table:
-            from .brdf.multiscatter import variant_of
-
-            variant_of(self)  # ValueError for Phong models and lobes without a table
+            ms_.variant_of(self)  # ValueError for Phong models and lobes without a table
 
     @staticmethod
     def options() -> dict[str, tuple[str, ...]]:
@@ -335,10 +338,8 @@ class BRDFModel:
         """The model's choices as the ``-D`` defines kernels/brdf.cl expects."""
         d = {_CL_MACRO[k]: _CL_CODES[k][_CHOICES[k].index(getattr(self, k))] for k in _CL_MACRO}
         if self.uses_albedo_table:  # absent: MS_NONE and no table (kernels/brdf.cl)
-            from .brdf.multiscatter import TABLE_CODES, variant_of
-
             d["MODEL_MS"] = _CL_CODES["multiscatter"][_CHOICES["multiscatter"].index(self.multiscatter)]
-            d["MODEL_MS_TABLE"] = str(TABLE_CODES[variant_of(self)])
+            d["MODEL_MS_TABLE"] = str(ms_.TABLE_CODES[ms_.variant_of(self)])
         return d
 
 
@@ -465,9 +466,64 @@ def material_params(model_, material: Material) -> np.ndarray:
     p[MAT["ambient"]] = material.ambient_strength
     p[MAT["ao"]] = material.ao
     if m.uses_albedo_table:
-        from .brdf.multiscatter import ms_row
-
         ms_row(m, material, p)
+    return p
+
+
+def ms_row(m, material, p):
+    """Fill the compensation fields of a material row ``p`` (float64, in place).
+
+    Everything a kernel needs besides the E(mu, r) lookups
+    (:mod:`pbrviz.brdf.multiscatter`), per material: ``ms_r`` the table's
+    roughness coordinate, ``ms_kc`` = F_ms / (pi (1 - E_avg)) (kulla-conty),
+    ``ms_f0`` = F at normal incidence (scale), and for the layered diffuse the
+    Schlick bound (F0', f90') of the dielectric Fresnel, its F_ms and
+    1 / (pi (1 - Es_avg)). Rows of models without compensation keep zeros there.
+    """
+    t = ms_.albedo_table(ms_.variant_of(m))
+    r = max(material.roughness, m.min_roughness)
+    p[MAT["ms_r"]] = r
+    sr, sg = np.sqrt(r), np.sqrt(t.r)             # linear in sqrt(r): exact for the bilinear interpolant
+    E_avg = float(np.interp(sr, sg, t.E_avg))
+    B_avg = float(np.interp(sr, sg, t.B_avg))
+    gl_x, gl_w = np.polynomial.legendre.leggauss(64)
+    c = 0.5 * (gl_x + 1)
+    w2 = 0.5 * gl_w * 2 * c                       # 2 ∫ F(c) c dc
+
+    def fresnel_of(row):
+        return model_fresnel(m, c, np.broadcast_to(row, (c.size, row.size)))
+
+    def f_ms(F_avg, e_avg):
+        return F_avg**2 * e_avg / (1.0 - F_avg * (1.0 - e_avg))
+
+    F_avg = w2 @ fresnel_of(p)                    # (3,)
+    if m.multiscatter == "kulla-conty":
+        p[MAT["ms_kc"]] = f_ms(F_avg, E_avg) / (np.pi * max(1.0 - E_avg, MS_ONE_MINUS_AVG_MIN))
+    if m.multiscatter == "scale":
+        p[MAT["ms_f0"]] = model_fresnel(m, np.ones(1), p[None, :])[0]
+    if m.diffuse != "layered":
+        return p
+    # the dielectric part's Fresnel (metallic 0) and a Schlick curve above it
+    pd = material_params(m.replace(diffuse="lambert", multiscatter="none", name="_dielectric"),
+                         material.replace(metallic=0.0))
+    cc = np.linspace(1e-3, 1.0, 4000)
+    Fd = np.max(model_fresnel(m, cc, np.broadcast_to(pd, (cc.size, pd.size))), axis=-1)
+    f90 = float(np.max(model_fresnel(m, np.zeros(1), pd[None, :])))
+    w = (1.0 - cc) ** 5
+    f0 = float(np.max((Fd - f90 * w) / (1.0 - w)))
+    f0 = min(max(f0, 0.0), 1.0)
+    Fd_avg = float(np.max(w2 @ fresnel_of(pd)))
+    fms_d = float(f_ms(Fd_avg, E_avg)) if m.multiscatter == "kulla-conty" else 0.0
+    p[MAT["ld_f0"]], p[MAT["ld_f90"]], p[MAT["ld_fms"]] = f0, f90, fms_d
+
+    def Es(mu):
+        cE = ms_.ms_bilinear(ms_.one_minus_E(t.variant), mu, r)
+        B = ms_.ms_bilinear(t.B, mu, r)
+        return ms_.layered_spec_albedo(m, cE, B, f0, f90, fms_d)
+
+    Es_avg = float(ms_.hemi_average(Es)) if m.multiscatter == "scale" else \
+        f0 * (E_avg - B_avg) + f90 * B_avg + fms_d * (1.0 - E_avg)
+    p[MAT["ld_norm"]] = 1.0 / (np.pi * max(1.0 - Es_avg, MS_ONE_MINUS_AVG_MIN))
     return p
 
 

@@ -20,7 +20,7 @@ PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, su
 
 PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants",
-           "pbrviz.atomic", "pbrviz.tiles"]
+           "pbrviz.atomic", "pbrviz.tiles", "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables"]
 
 
 def _modules():

@@ -12,6 +12,10 @@ in function bodies) -- and checked against who may import what:
 * ``matplotlib``: only the plotting modules;
 * ``PIL`` (Pillow): only the modules that write or compose PNG files;
 * the OpenCL runtime does not import the render pipeline (no cl <-> render cycle);
+* ``pbrviz/paths.py`` (where the kernels and the data are) imports no pbrviz
+  module, and ``pbrviz/brdf/`` (the twins and the albedo-table lookup) none of
+  the layers above it: no models <-> brdf cycle, no brdf -> scene path look-up;
+* command lines (``argparse``, ``__main__``) only in the apps;
 * a module longer than ~500 lines says why in its opening docstring
   (a line starting with ``Length:``).
 
@@ -39,6 +43,7 @@ ALLOWED = {
     "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
     "PIL": ("pbrviz/figures/common.py", "pbrviz/render/api.py", "pbrviz/render/montage.py", "apps/"),
+    "argparse": ("apps/",),
 }
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
@@ -46,7 +51,6 @@ LONG_PENDING = {
     "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work (issue 16)",
     "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
     "pbrviz/bench.py": "grew past 500 lines with the explorer-latency paths (issue 13); split or reason pending",
-    "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
 }
 
 
@@ -112,6 +116,22 @@ def test_cl_does_not_import_the_render_pipeline():
     for path in sorted((REPO / "pbrviz" / "cl").rglob("*.py")):
         bad = sorted(n for n in imports_of(path) if _matches(n, "pbrviz.render"))
         assert not bad, f"{path.relative_to(REPO)} imports {bad}: pbrviz.cl sits below pbrviz.render"
+
+
+def test_paths_and_brdf_sit_at_the_bottom():
+    own = sorted(n for n in imports_of(REPO / "pbrviz" / "paths.py") if _matches(n, "pbrviz"))
+    assert not own, f"pbrviz/paths.py imports {own}: it is the ground floor"
+    above = ("pbrviz.models", "pbrviz.scene", "pbrviz.evaluate", "pbrviz.energy_tables", "pbrviz.cl",
+             "pbrviz.render", "pbrviz.kernel_source")
+    for path in sorted((REPO / "pbrviz" / "brdf").rglob("*.py")):
+        bad = sorted(n for n in imports_of(path) if any(_matches(n, a) for a in above))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}: pbrviz.brdf sits below them"
+
+
+def test_no_command_line_in_the_library():
+    bad = [p.relative_to(REPO).as_posix() for p in sorted((REPO / "pbrviz").rglob("*.py"))
+           if "__main__" in p.read_text()]
+    assert not bad, f"{bad} run as programs; command lines live in apps/ (pbrviz_apps.cli)"
 
 
 def test_library_does_not_import_the_apps():

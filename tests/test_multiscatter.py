@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 import pbrviz
+from pbrviz import energy_tables as et
 from pbrviz.brdf import multiscatter as ms
 from pbrviz.models import material_params
 
@@ -116,26 +117,138 @@ def _independent_E(model, material, mu, n_phi=512):
                                          ("filament", 32, 55)])
 def test_table_matches_independent_quadrature(variant, i, j):
     t = ms.albedo_table(variant)
-    m = ms.variant_model(variant)
+    m = et.variant_model(variant)
     E = _independent_E(m, pbrviz.Material(base_color=1.0, metallic=1.0, roughness=float(t.r[j])),
                        float(t.mu[i]))
     assert abs(E - t.E[i, j]) <= 1e-4, (variant, t.mu[i], t.r[j], E, t.E[i, j])
 
 
 def test_regenerating_reproduces_the_shipped_values():
-    """A few entries recomputed by the generator (python -m pbrviz.brdf.multiscatter)."""
+    """A few entries recomputed by the generator (pbrviz.energy_tables, `pbrviz tables`)."""
     for name, i, j in (("exact", 5, 9), ("learnopengl", 63, 0), ("vtk", 0, 63)):
         t = ms.albedo_table(name)
-        E, B, _ = ms.compute_entries(name, t.mu[i:i + 1], t.r[j:j + 1])
+        E, B, _ = et.compute_entries(name, t.mu[i:i + 1], t.r[j:j + 1])
         assert abs(E[0, 0] - t.E[i, j]) <= 1e-12 and abs(B[0, 0] - t.B[i, j]) <= 1e-12
 
 
-def test_kernel_header_is_generated_from_the_table():
-    from pbrviz.kernel_source import kernel_dir
+# ------------------------------------------------------------------ the kernels' tables
 
-    arrays = ms._load(str(ms._data_file()))
-    assert (kernel_dir() / ms.HEADER_FILE).read_text() == ms.header_text(arrays), \
-        "kernels/ms_tables.h is stale: run python -m pbrviz.brdf.multiscatter --header"
+_COPY_TABLES = """
+__kernel void copy_tables(global float* one_minus_e, global float* b)
+{
+    int i = get_global_id(0);
+    one_minus_e[i] = MS_1ME[i];
+    b[i] = MS_B[i];
+}
+"""
+
+
+def _compensated(variant):
+    return et.variant_model(variant).replace(multiscatter="kulla-conty")
+
+
+@pytest.mark.parametrize("variant", list(ms.VARIANTS))
+def test_kernel_table_is_the_npz(variant):
+    """The table a compensating program holds, read back from the device, is the
+    npz's: max(1 - E, 0) and B of its variant, row-major (mu, r), each float64
+    value rounded to float32 and written to 8 significant digits (the
+    quadrature's ~1e-8), so bit for bit float32(f"{float32(x):.8g}"). That is
+    within one float32 ulp of float32(x) (the 8 digits round 690 of the 40960
+    entries one ulp away), checked too, so the rule itself is pinned."""
+    import pyopencl as cl
+
+    from pbrviz.cl import build_program, get_context, get_queue
+    from pbrviz.kernel_source import read_source
+
+    defines = _compensated(variant).cl_defines()
+    prg = build_program(read_source("eval.cl", defines=defines) + _COPY_TABLES, defines, from_text=True)
+    n = ms.N_MU * ms.N_R
+    got = [np.empty(n, np.float32), np.empty(n, np.float32)]
+    bufs = [cl.Buffer(get_context(), cl.mem_flags.WRITE_ONLY, a.nbytes) for a in got]
+    q = get_queue()
+    cl.Kernel(prg, "copy_tables")(q, (n,), None, *bufs)
+    for a, b in zip(got, bufs):
+        cl.enqueue_copy(q, a, b)
+    q.finish()
+    with np.load(ms.data_dir() / ms.TABLE_FILE) as z:
+        want64 = [np.maximum(1.0 - z[f"{variant}/E"], 0.0).ravel(), z[f"{variant}/B"].ravel()]
+    for a, w in zip(got, want64):
+        w32 = w.astype(np.float32)
+        expect = np.array([np.float32(f"{float(v):.8g}") for v in w32], np.float32)
+        assert np.array_equal(a.view(np.uint32), expect.view(np.uint32)), variant
+        ulps = np.abs(a.view(np.int32).astype(np.int64) - w32.view(np.int32))
+        assert ulps.max() <= 1, (variant, ulps.max())
+
+
+def test_program_without_compensation_has_no_table():
+    """The table reaches a program only where its defines select one: every
+    preset (none compensates) reads without it, a compensating model gets its
+    own variant's table once, and there is no header file to include instead."""
+    from pbrviz.kernel_source import kernel_dir, read_source
+
+    assert not (kernel_dir() / "ms_tables.h").exists()
+    programs = ("eval.cl", "frame.cl", "shade.cl", "shade_wide.cl", "lobe.cl", "ibl.cl")
+    for name in pbrviz.MODELS:
+        for prog in programs:
+            text = read_source(prog, defines=pbrviz.model(name).cl_defines())
+            assert "MS_1ME" in text and "constant float MS_" not in text, (name, prog)   # the lookup, no data
+    texts = {}
+    for variant in ms.VARIANTS:
+        text = read_source("frame.cl", defines=_compensated(variant).cl_defines())
+        assert text.count("constant float MS_1ME[4096]") == 1 and text.count("constant float MS_B[4096]") == 1
+        texts[variant] = text
+    assert len(set(texts.values())) == len(ms.VARIANTS)       # so the program cache keys differ too
+
+
+def test_program_read_without_its_defines_fails_clearly():
+    """Text read without the defines but built with a table selected: the build
+    stops at the reader's #error, not at an undeclared table."""
+    from pbrviz.cl import build_program
+    from pbrviz.cl.program import KernelBuildError
+    from pbrviz.kernel_source import read_source
+
+    with pytest.raises(KernelBuildError, match="read the program with pbrviz.kernel_source.read_source"):
+        build_program(read_source("eval.cl"), _compensated("exact").cl_defines(), from_text=True)
+    with pytest.raises(ValueError, match=r"MODEL_MS_TABLE=9 names no albedo table; the codes are: 1 \(exact\)"):
+        read_source("eval.cl", defines={"MODEL_MS_TABLE": "9"})
+
+
+def test_rewritten_tables_reach_the_programs(tmp_path, monkeypatch):
+    """The read source (and so the program cache key) follows the npz: a copy
+    with one entry changed gives a program text with the new value."""
+    import shutil
+
+    from pbrviz import kernel_source
+
+    shutil.copy(ms.data_dir() / ms.TABLE_FILE, tmp_path / ms.TABLE_FILE)
+    monkeypatch.setattr(kernel_source, "data_dir", lambda: tmp_path)
+    monkeypatch.setattr(ms, "data_dir", lambda: tmp_path)
+    defines = _compensated("exact").cl_defines()
+    before = kernel_source.read_source("eval.cl", defines=defines)
+    with np.load(tmp_path / ms.TABLE_FILE) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["exact/B"] = arrays["exact/B"].copy()
+    arrays["exact/B"][0, 0] = 0.125
+    np.savez(tmp_path / "new.npz", **arrays)
+    (tmp_path / "new.npz").replace(tmp_path / ms.TABLE_FILE)
+    after = kernel_source.read_source("eval.cl", defines=defines)
+    assert "constant float MS_B[4096] = {\n    0.125f," in after
+    assert "constant float MS_B[4096] = {\n    0.125f," not in before
+
+
+@pytest.mark.slow
+def test_write_tables_writes_the_npz_only(tmp_path):
+    """Regenerating one variant (a coarse rule: ~30 s) rewrites the npz and
+    nothing else: the other variants are kept bit for bit, no header is written."""
+    import shutil
+
+    shutil.copy(ms.data_dir() / ms.TABLE_FILE, tmp_path / ms.TABLE_FILE)
+    path = et.write_tables(data_dir=tmp_path, variants=["vtk"], samples=2 * 8 * 8)
+    assert path == tmp_path / ms.TABLE_FILE and [p.name for p in tmp_path.iterdir()] == [ms.TABLE_FILE]
+    with np.load(path) as new, np.load(ms.data_dir() / ms.TABLE_FILE) as old:
+        assert sorted(new.files) == sorted(old.files)
+        assert all(np.array_equal(new[k], old[k]) for k in old.files if not k.startswith("vtk/"))
+        assert not np.array_equal(new["vtk/E"], old["vtk/E"])      # recomputed with the coarse rule
 
 
 # ------------------------------------------------------------------ white furnace

@@ -24,7 +24,11 @@ import pbrviz
 from pbrviz.kernel_source import kernel_dir
 f = pbrviz.eval_brdf("exact", pbrviz.Material(roughness=0.5), [0.0, 0.0, 1.0], [0.0, 0.0, 1.0],
                      backend="opencl")
-print(json.dumps({"pbrviz": pbrviz.__file__, "kernels": str(kernel_dir()), "f": f.tolist()}))
+# compensation: the program's albedo table comes from the wheel's data/ms_albedo.npz
+kc = pbrviz.eval_brdf(pbrviz.model("exact").replace(multiscatter="kulla-conty"), pbrviz.Material(roughness=0.5),
+                      [0.6, 0.0, 0.8], [0.0, 0.0, 1.0], backend="opencl")
+print(json.dumps({"pbrviz": pbrviz.__file__, "kernels": str(kernel_dir()), "f": f.tolist(),
+                  "kc": kc.tolist()}))
 """
 
 
@@ -65,7 +69,7 @@ def test_wheel_install_finds_kernels(tmp_path):
     assert any(n.startswith("pbrviz/data/") for n in names), "pbrviz/data missing from the wheel"
     repo_data = {p.name for p in (REPO / "data").rglob("*") if p.is_file()
                  and p.suffix in (".obj", ".ply", ".stl", ".glb", ".gltf", ".toml", ".md",
-                                  ".csv", ".json")}
+                                  ".csv", ".json", ".npz")}
     wheel_data = {Path(n).name for n in names if n.startswith("pbrviz/data/")}
     assert repo_data <= wheel_data, f"data files missing from the wheel: {repo_data - wheel_data}"
 
@@ -87,15 +91,18 @@ def test_wheel_install_finds_kernels(tmp_path):
     assert Path(res["kernels"]).resolve().is_relative_to(target.resolve()), res["kernels"]
     assert Path(res["kernels"]).name == "kernels" and Path(res["kernels"]).parent.name == "pbrviz"
     # the installed copy gives the checkout's float64 value (GGX peak 1/(pi 0.25^2) G F / 4 + diffuse)
-    expect = pbrviz_expect()
+    expect, expect_kc = pbrviz_expect()
     assert all(abs(a - b) <= 1e-5 * abs(b) for a, b in zip(res["f"][0], expect))
+    assert all(abs(a - b) <= 1e-5 * abs(b) for a, b in zip(res["kc"][0], expect_kc))
 
 
 def pbrviz_expect():
     import pbrviz
 
-    return pbrviz.eval_brdf("exact", pbrviz.Material(roughness=0.5), [0.0, 0.0, 1.0],
-                            [0.0, 0.0, 1.0])[0].tolist()
+    mat = pbrviz.Material(roughness=0.5)
+    kc = pbrviz.model("exact").replace(multiscatter="kulla-conty")
+    return (pbrviz.eval_brdf("exact", mat, [0.0, 0.0, 1.0], [0.0, 0.0, 1.0])[0].tolist(),
+            pbrviz.eval_brdf(kc, mat, [0.6, 0.0, 0.8], [0.0, 0.0, 1.0])[0].tolist())
 
 
 def test_every_package_directory_is_listed_in_pyproject():

@@ -586,7 +586,8 @@ def _eval_frame_cl(model, params, wi, wo, n):
     from pbrviz.cl import build_program, get_context, get_queue
     from pbrviz.kernel_source import read_source
 
-    prg = build_program(read_source("brdf.cl") + _FRAME_KERNEL, model.cl_defines(), from_text=True)
+    defines = model.cl_defines()
+    prg = build_program(read_source("brdf.cl", defines=defines) + _FRAME_KERNEL, defines, from_text=True)
     ctx, q = get_context(), get_queue()
     ro = cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR
     bufs = [cl.Buffer(ctx, ro, hostbuf=np.ascontiguousarray(x, F32).ravel())

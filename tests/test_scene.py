@@ -642,5 +642,5 @@ def test_every_data_file_is_packaged_and_sourced():
         rel = f.relative_to(data_dir()).as_posix()
         packaged = [p for p in patterns if fnmatch.fnmatch(rel, p) and rel.count("/") == p.count("/")]
         assert packaged, f"{rel} matches no package-data pattern of pbrviz.data"
-        if f.suffix in (".ply", ".obj", ".stl", ".glb", ".csv"):
+        if f.suffix in (".ply", ".obj", ".stl", ".glb", ".csv", ".npz"):
             assert f.name in sources, f"{rel} has no entry in data/SOURCES.md"

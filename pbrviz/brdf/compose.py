@@ -24,7 +24,7 @@ MAT_STRIDE = 36
 MAT = dict(albedo=slice(0, 3), metallic=3, alpha_d=4, alpha_g=5, f0=slice(6, 9),
            f90=slice(9, 12), eta=slice(12, 15), k=slice(15, 18), ior=18, kd=19, ks=20,
            shininess=21, ambient=22, ao=23,
-           # energy compensation (pbrviz.brdf.multiscatter.ms_row; zero without it)
+           # energy compensation (pbrviz.models.ms_row; zero without it)
            ms_r=24, ms_kc=slice(25, 28), ms_f0=slice(28, 31), ld_f0=31, ld_f90=32, ld_fms=33,
            ld_norm=34)  # 35: padding
 

@@ -15,9 +15,11 @@ receives, the denominator and the horizon rule),
   1 - E(mu) of the table),
 
 computed in float64 by :func:`pbrviz.directional_albedo` with its converged
-Gauss-Legendre rule (``method="gauss"``), shipped in ``data/ms_albedo.npz``
-and compiled into the kernels as constants (``kernels/ms_tables.h``, generated
-from the same arrays). Regenerate both with ``pbrviz tables`` (the check
+Gauss-Legendre rule (``method="gauss"``, :mod:`pbrviz.energy_tables`) and
+shipped in ``data/ms_albedo.npz``. A program that compensates gets its
+variant's 1 - E and B as float32 constants when it is built
+(:func:`pbrviz.kernel_source.ms_tables_source`, from the same arrays); other
+programs carry no table. Regenerate the file with ``pbrviz tables`` (the check
 ``pbrviz tables --check`` recomputes a few entries and compares).
 
 Grid: ``N_MU`` = 64 nodes uniform in x = sqrt(mu) (E changes fastest at
@@ -45,8 +47,8 @@ The compensations (``BRDFModel.multiscatter``; ``diffuse="layered"``):
   dielectric Fresnel (F0' fitted on the host), so the total never exceeds 1.
 
 Per-material numbers (the r coordinate, F_ms / (pi (1 - E_avg)), F0, the
-layered diffuse's F0', f90', F_ms and 1 / (pi (1 - Es_avg))) are computed here
-in float64 and travel in the material row (:func:`ms_row`).
+layered diffuse's F0', f90', F_ms and 1 / (pi (1 - Es_avg))) are computed in
+float64 with the material row (:func:`pbrviz.models.material_params`).
 
 Examples
 --------
@@ -61,11 +63,11 @@ Examples
 from __future__ import annotations
 
 import functools
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
+from ..paths import data_dir
 from ._util import f64
 
 __all__ = ["ms_bilinear"]
@@ -74,9 +76,6 @@ __all__ = ["ms_bilinear"]
 N_MU, N_R = 64, 64
 #: where the mu = 0 node is evaluated (mu = 0 is in the surface: 0/0)
 MU_NODE0 = 1.0e-4
-#: Gauss-Legendre order of the table quadrature (directional_albedo "gauss"; the
-#: error estimate compares with half the order): converged to ~1e-8 for mu >= 0.05
-QUAD_SAMPLES = 2 * 64 * 64
 
 #: the specular variants with a shipped table: name -> the BRDFModel choices
 #: that shape the single-scattering lobe (everything else leaves E unchanged)
@@ -88,11 +87,11 @@ VARIANTS = {
     "learnopengl": dict(D="ggx", G="schlick-ggx", alpha_g="k-direct", denominator="seed", horizon="seed"),
     "vtk": dict(D="ggx", G="vtk", alpha_g="roughness", denominator="exact", horizon="vtk"),
 }
-#: the kernels' table codes (kernels/ms_tables.h MS_TABLE_*), 0 = no table
+#: the kernels' table codes (-D MODEL_MS_TABLE, BRDFModel.cl_defines), 0 = no table
 TABLE_CODES = {name: i + 1 for i, name in enumerate(VARIANTS)}
 
+#: the shipped tables, in pbrviz.paths.data_dir()
 TABLE_FILE = "ms_albedo.npz"
-HEADER_FILE = "ms_tables.h"
 
 
 class AlbedoTable(NamedTuple):
@@ -145,14 +144,14 @@ def variant_of(model) -> str:
                      f"(energy compensation needs one); the tables are: {have}")
 
 
-def _data_file() -> Path:
-    from ..scene.builtin import data_dir
-
-    return data_dir() / TABLE_FILE
+def _tables_key():
+    """The table file and when it was written: the read arrays are kept until it changes."""
+    path = data_dir() / TABLE_FILE
+    return str(path), path.stat().st_mtime_ns
 
 
 @functools.lru_cache(maxsize=1)
-def _load(path: str) -> dict:
+def _load(path: str, stamp) -> dict:
     with np.load(path, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
 
@@ -173,7 +172,7 @@ def albedo_table(variant) -> AlbedoTable:
     name = variant if isinstance(variant, str) else variant_of(variant)
     if name not in VARIANTS:
         raise ValueError(f"unknown albedo table variant {name!r}; the variants are: {', '.join(VARIANTS)}")
-    d = _load(str(_data_file()))
+    d = _load(*_tables_key())
     return AlbedoTable(name, d["mu"], d["r"], d[f"{name}/E"], d[f"{name}/B"], d[f"{name}/E_avg"],
                        d[f"{name}/B_avg"], d[f"{name}/error"])
 
@@ -227,82 +226,16 @@ def hemi_average(fn):
     return np.tensordot(w, fn(mu), axes=(0, 0))
 
 
-# ------------------------------------------------------------------ material row
-
-#: what the material row carries for the compensations (pbrviz.brdf.compose.MAT)
-ROW_FIELDS = ("ms_r", "ms_kc", "ms_f0", "ld_f0", "ld_f90", "ld_fms", "ld_norm")
-
-
-def ms_row(model, material, p):
-    """Fill the compensation fields of a material row ``p`` (float64, in place).
-
-    Everything a kernel needs besides the E(mu, r) lookups, per material:
-    ``ms_r`` the table's roughness coordinate, ``ms_kc`` = F_ms / (pi (1 - E_avg))
-    (kulla-conty), ``ms_f0`` = F at normal incidence (scale), and for the
-    layered diffuse the Schlick bound (F0', f90') of the dielectric Fresnel,
-    its F_ms and 1 / (pi (1 - Es_avg)). Rows of models without compensation
-    keep zeros there.
-    """
-    from ..constants import MS_ONE_MINUS_AVG_MIN
-    from .compose import MAT, model_fresnel
-
-    t = albedo_table(variant_of(model))
-    r = max(material.roughness, model.min_roughness)
-    p[MAT["ms_r"]] = r
-    sr, sg = np.sqrt(r), np.sqrt(t.r)             # linear in sqrt(r): exact for the bilinear interpolant
-    E_avg = float(np.interp(sr, sg, t.E_avg))
-    B_avg = float(np.interp(sr, sg, t.B_avg))
-    gl_x, gl_w = np.polynomial.legendre.leggauss(64)
-    c = 0.5 * (gl_x + 1)
-    w2 = 0.5 * gl_w * 2 * c                       # 2 ∫ F(c) c dc
-
-    def fresnel_of(row):
-        return model_fresnel(model, c, np.broadcast_to(row, (c.size, row.size)))
-
-    def f_ms(F_avg, e_avg):
-        return F_avg**2 * e_avg / (1.0 - F_avg * (1.0 - e_avg))
-
-    F_avg = w2 @ fresnel_of(p)                    # (3,)
-    if model.multiscatter == "kulla-conty":
-        p[MAT["ms_kc"]] = f_ms(F_avg, E_avg) / (np.pi * max(1.0 - E_avg, MS_ONE_MINUS_AVG_MIN))
-    if model.multiscatter == "scale":
-        p[MAT["ms_f0"]] = model_fresnel(model, np.ones(1), p[None, :])[0]
-    if model.diffuse != "layered":
-        return p
-    # the dielectric part's Fresnel (metallic 0) and a Schlick curve above it
-    from ..models import material_params
-
-    pd = material_params(model.replace(diffuse="lambert", multiscatter="none", name="_dielectric"),
-                         material.replace(metallic=0.0))
-    cc = np.linspace(1e-3, 1.0, 4000)
-    Fd = np.max(model_fresnel(model, cc, np.broadcast_to(pd, (cc.size, pd.size))), axis=-1)
-    f90 = float(np.max(model_fresnel(model, np.zeros(1), pd[None, :])))
-    w = (1.0 - cc) ** 5
-    f0 = float(np.max((Fd - f90 * w) / (1.0 - w)))
-    f0 = min(max(f0, 0.0), 1.0)
-    Fd_avg = float(np.max(w2 @ fresnel_of(pd)))
-    fms_d = float(f_ms(Fd_avg, E_avg)) if model.multiscatter == "kulla-conty" else 0.0
-    p[MAT["ld_f0"]], p[MAT["ld_f90"]], p[MAT["ld_fms"]] = f0, f90, fms_d
-
-    def Es(mu):
-        cE = ms_bilinear(one_minus_E(t.variant), mu, r)
-        B = ms_bilinear(t.B, mu, r)
-        return layered_spec_albedo(model, cE, B, f0, f90, fms_d)
-
-    Es_avg = float(hemi_average(Es)) if model.multiscatter == "scale" else \
-        f0 * (E_avg - B_avg) + f90 * B_avg + fms_d * (1.0 - E_avg)
-    p[MAT["ld_norm"]] = 1.0 / (np.pi * max(1.0 - Es_avg, MS_ONE_MINUS_AVG_MIN))
-    return p
-
+# ------------------------------------------------------------------ the compensations
 
 def one_minus_E(variant):
     """1 - E of a variant's table, float64 (what the kernels interpolate: accurate
     where E is close to 1, as the compensations need)."""
-    return _one_minus_E(str(_data_file()), variant)
+    return _one_minus_E(_tables_key(), variant)
 
 
-@functools.lru_cache(maxsize=None)
-def _one_minus_E(path, variant):
+@functools.lru_cache(maxsize=16)
+def _one_minus_E(key, variant):
     return clamped_one_minus(albedo_table(variant).E)
 
 
@@ -332,239 +265,3 @@ def layered_spec_albedo(model, cE, B, f0, f90, fms):
     if model.multiscatter == "none":
         return Es
     raise ValueError(f"unknown multiscatter {model.multiscatter!r}")
-
-
-# ------------------------------------------------------------------ generation
-
-def variant_model(name):
-    """The model whose white furnace a table holds: the variant's lobe, Schlick F
-    with f90 = 1 (so F0 = 1 gives E and F0 = 0 gives B), no diffuse."""
-    from ..models import BRDFModel
-
-    return BRDFModel(f"ms-table-{name}", F="schlick", f90="one", diffuse="none", **VARIANTS[name])
-
-
-def compute_entries(name, mu, r, *, samples=QUAD_SAMPLES):
-    """E, B and their error at the nodes mu (M,) x r (R,), float64, by
-    :func:`pbrviz.directional_albedo` (method "gauss", numpy backend).
-
-    One material per roughness, base colour (1, 0, 0), metallic 1: channel 0
-    has F = 1 (E), channel 1 has F = (1 - v.h)^5 (B).
-    """
-    from ..evaluate import directional_albedo
-    from ..models import Material
-
-    m = variant_model(name)
-    mu_eval = np.maximum(np.asarray(mu, dtype=np.float64), MU_NODE0)
-    E = np.empty((len(mu_eval), len(r)))
-    B = np.empty_like(E)
-    err = np.empty_like(E)
-    for j, rj in enumerate(r):
-        mat = Material(base_color=(1.0, 0.0, 0.0), metallic=1.0, roughness=float(rj))
-        res = directional_albedo(m, mat, mu_eval, samples=samples, method="gauss")
-        E[:, j], B[:, j] = res.E[:, 0], res.E[:, 1]
-        err[:, j] = np.maximum(res.error[:, 0], res.error[:, 1])
-    return E, B, err
-
-
-def averages(E):
-    """2 ∫ E(mu, r_j) mu dmu of the interpolant in x = sqrt(mu), (N_R,)."""
-    r = r_grid()
-    return np.array([hemi_average(lambda mu, j=j: ms_bilinear(E, mu, np.full_like(mu, r[j])))
-                     for j in range(N_R)])
-
-
-def e_average(E):
-    """E_avg(r_j) = 1 - 2 ∫ max(1 - E, 0) mu dmu: the average the compensations
-    integrate to (they use the clamped 1 - E, :func:`clamped_one_minus`)."""
-    return 1.0 - averages(clamped_one_minus(E))
-
-
-def compute_table(name, *, samples=QUAD_SAMPLES, progress=None) -> dict:
-    """All arrays of one variant, as stored in ``data/ms_albedo.npz``."""
-    mu, r = mu_grid(), r_grid()
-    E = np.empty((N_MU, N_R))
-    B = np.empty_like(E)
-    err = np.empty_like(E)
-    for j in range(N_R):
-        E[:, j:j + 1], B[:, j:j + 1], err[:, j:j + 1] = compute_entries(name, mu, r[j:j + 1], samples=samples)
-        if progress:
-            progress(j + 1, N_R)
-    return {f"{name}/E": E, f"{name}/B": B, f"{name}/E_avg": e_average(E), f"{name}/B_avg": averages(B),
-            f"{name}/error": err}
-
-
-def _cl_float(v) -> str:
-    """An OpenCL float literal, 8 significant digits (the table is good to ~1e-8)."""
-    t = f"{float(v):.8g}"
-    return (t if ("." in t or "e" in t) else t + ".0") + "f"
-
-
-def header_text(arrays: dict) -> str:
-    """``kernels/ms_tables.h``: the tables as float32 constants, one variant compiled in."""
-    L = ["/* ms_tables.h -- GENERATED by `pbrviz tables` from data/ms_albedo.npz; do not edit.",
-         " *",
-         " * The directional albedo tables of pbrviz.brdf.multiscatter as float32",
-         " * constants: MS_1ME = 1 - E (E: F = 1) and MS_B (F = (1 - v.h)^5), row-major (mu, r),",
-         f" * {N_MU} mu nodes uniform in sqrt(mu), {N_R} roughness nodes uniform in sqrt(r).",
-         " * MODEL_MS_TABLE (a -D define from BRDFModel.cl_defines) picks the variant. */",
-         "#ifndef PBRVIZ_MS_TABLES_H", "#define PBRVIZ_MS_TABLES_H",
-         f"#define MS_N_MU {N_MU}", f"#define MS_N_R {N_R}"]
-    for name, code in TABLE_CODES.items():
-        L.append(f"#define MS_TABLE_{name.upper().replace('-', '_')} {code}")
-    for k, (name, code) in enumerate(TABLE_CODES.items()):
-        L.append(("#if" if k == 0 else "#elif") + f" MODEL_MS_TABLE == MS_TABLE_{name.upper().replace('-', '_')}")
-        for tab in ("1ME", "B"):   # 1 - E: the compensations use it, accurate near E = 1
-            a = np.asarray(arrays[f"{name}/{'E' if tab == '1ME' else 'B'}"], dtype=np.float64)
-            vals = (clamped_one_minus(a) if tab == "1ME" else a).astype(np.float32).ravel()
-            L.append(f"constant float MS_{tab}[{vals.size}] = {{")
-            for i in range(0, vals.size, 8):
-                L.append("    " + ", ".join(_cl_float(v) for v in vals[i:i + 8]) + ",")
-            L.append("};")
-    L += ["#else", '#error "MODEL_MS_TABLE names no table of ms_tables.h"', "#endif", "#endif", ""]
-    return "\n".join(L)
-
-
-def write_tables(*, data_dir=None, kernel_dir=None, variants=None, samples=QUAD_SAMPLES, progress=None):
-    """Compute the tables and write ``ms_albedo.npz`` and ``ms_tables.h``.
-
-    ``variants`` (default all) are recomputed; the others are kept from the
-    existing file. Returns the two paths.
-    """
-    from .. import kernel_source
-    from ..atomic import write_atomic
-    from ..scene.builtin import data_dir as ddir
-
-    data_dir = Path(data_dir) if data_dir is not None else ddir()
-    kernel_dir = Path(kernel_dir) if kernel_dir is not None else kernel_source.kernel_dir()
-    names = list(VARIANTS) if variants is None else list(variants)
-    for n in names:
-        if n not in VARIANTS:
-            raise ValueError(f"unknown albedo table variant {n!r}; the variants are: {', '.join(VARIANTS)}")
-    path = data_dir / TABLE_FILE
-    arrays = dict(_load(str(path))) if path.is_file() else {}
-    arrays["mu"], arrays["r"] = mu_grid(), r_grid()
-    for k, n in enumerate(names):
-        arrays.update(compute_table(n, samples=samples,
-                                    progress=(lambda i, tot, k=k, n=n: progress(k * tot + i, len(names) * tot, n))
-                                    if progress else None))
-    missing = [n for n in VARIANTS if f"{n}/E" not in arrays]
-    if missing:
-        raise ValueError(f"no table yet for {', '.join(missing)}: compute them too (variants=None)")
-    import io
-
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    data = buf.getvalue()
-    write_atomic(path, lambda tmp: Path(tmp).write_bytes(data))
-    _load.cache_clear()
-    return path, write_header(data_dir=data_dir, kernel_dir=kernel_dir)
-
-
-def write_header(*, data_dir=None, kernel_dir=None):
-    """Write ``kernels/ms_tables.h`` from ``data/ms_albedo.npz`` (no quadrature)."""
-    from .. import kernel_source
-    from ..atomic import write_atomic
-    from ..scene.builtin import data_dir as ddir
-
-    data_dir = Path(data_dir) if data_dir is not None else ddir()
-    kernel_dir = Path(kernel_dir) if kernel_dir is not None else kernel_source.kernel_dir()
-    text = header_text(_load(str(data_dir / TABLE_FILE)))
-    return write_atomic(kernel_dir / HEADER_FILE, lambda tmp: Path(tmp).write_text(text))
-
-
-def check_tables(*, n_points=6, seed=0):
-    """Recompute ``n_points`` random shipped entries per variant; the largest
-    difference and the largest of their quadrature error estimates (float64)."""
-    rng = np.random.default_rng(seed)
-    worst, err = 0.0, 0.0
-    for name in VARIANTS:
-        t = albedo_table(name)
-        for _ in range(n_points):
-            i, j = int(rng.integers(0, N_MU)), int(rng.integers(0, N_R))
-            E, B, e = compute_entries(name, t.mu[i:i + 1], t.r[j:j + 1])
-            worst = max(worst, abs(E[0, 0] - t.E[i, j]), abs(B[0, 0] - t.B[i, j]))
-            err = max(err, float(e[0, 0]))
-    return worst, err
-
-
-#: the white-furnace grid of the issue: r and mu in [0.05, 1]
-FURNACE_R = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
-FURNACE_MU = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
-
-
-def white_furnace(*, presets=None, modes=("none", "kulla-conty", "scale"), backend="numpy",
-                  rs=FURNACE_R, mus=FURNACE_MU, samples=2 * 48 * 48):
-    """max |E(mu) - 1| over the grid for each microfacet preset and compensation.
-
-    E by :func:`pbrviz.directional_albedo` (``method="gauss"``, error ~1e-7)
-    with F = 1 and no diffuse (the white furnace). Returns
-    ``{preset: {mode: (max |E - 1|, r, mu)}}``; for ``"none"`` it is the
-    single-scattering loss.
-
-    Examples
-    --------
-    >>> wf = white_furnace(presets=["exact"], modes=["kulla-conty"], rs=[1.0], mus=[1.0])
-    >>> wf["exact"]["kulla-conty"][0] < 2e-3
-    True
-    """
-    from ..evaluate import directional_albedo
-    from ..models import MODELS, Material, model as get_model
-
-    names = [n for n in (presets or MODELS) if get_model(n).kind == "microfacet"]
-    out = {}
-    for name in names:
-        out[name] = {}
-        for mode in modes:
-            m = get_model(name).replace(F="one", diffuse="none", multiscatter=mode)
-            worst = (0.0, None, None)
-            for r in rs:
-                res = directional_albedo(m, Material(base_color=1.0, metallic=1.0, roughness=r), list(mus),
-                                         samples=samples, method="gauss", backend=backend)
-                d = np.abs(res.E[:, 0] - 1.0)
-                k = int(np.argmax(d))
-                if d[k] >= worst[0]:
-                    worst = (float(d[k]), float(r), float(mus[k]))
-            out[name][mode] = worst
-    return out
-
-
-def main(argv=None) -> int:
-    """``python -m pbrviz.brdf.multiscatter`` (also ``pbrviz tables``): regenerate
-    or check the albedo tables."""
-    import argparse
-    import time
-
-    ap = argparse.ArgumentParser(
-        prog="python -m pbrviz.brdf.multiscatter",
-        description="Compute the energy-compensation albedo tables E(mu, r), B(mu, r) in float64 "
-                    "(directional_albedo, method 'gauss') and write data/ms_albedo.npz and "
-                    "kernels/ms_tables.h; or check the shipped ones.",
-        epilog="example: python -m pbrviz.brdf.multiscatter --check")
-    ap.add_argument("--check", action="store_true",
-                    help="recompute a few random entries per variant and compare (quick); writes nothing")
-    ap.add_argument("--header", action="store_true", help="only rewrite kernels/ms_tables.h from the .npz")
-    ap.add_argument("--variants", default=None,
-                    help=f"comma-separated variants to recompute (default all: {','.join(VARIANTS)})")
-    a = ap.parse_args(argv)
-    if a.check:
-        worst, err = check_tables()
-        print(f"max |recomputed - shipped| = {worst:.2e} (quadrature error estimate <= {err:.2e})")
-        return 0 if worst <= 1e-9 else 1
-    if a.header:
-        print(f"wrote {write_header()}")
-        return 0
-    names = None if a.variants is None else [v.strip() for v in a.variants.split(",") if v.strip()]
-    t0 = time.perf_counter()
-
-    def progress(i, n, name):
-        if i % 16 == 0 or i == n:
-            print(f"  {name}: {i}/{n} roughness columns, {time.perf_counter() - t0:.0f} s", flush=True)
-
-    for p in write_tables(variants=names, progress=progress):
-        print(f"wrote {p}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -3,8 +3,9 @@
 Cache levels: in-process by (context, source text, options); on disk through
 pyopencl's binary cache in ``$PBRVIZ_CACHE_DIR`` (default
 ``~/.cache/pbrviz/pyopencl``). The source text has its includes inlined
-(:func:`pbrviz.kernel_source.read_source`), so editing any included file
-changes the key.
+(:func:`pbrviz.kernel_source.read_source`), the generated ones (the albedo
+tables) as the program's defines select them, so editing any included file or
+regenerating the tables changes the key.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import constants
-from ..kernel_source import device_functions, kernel_dir, read_source
+from ..kernel_source import device_functions, read_source
+from ..paths import kernel_dir
 from .device import get_context, get_queue
 
 __all__ = ["build_program", "get_kernel", "call_function", "KernelBuildError", "build_stats",
@@ -88,8 +90,9 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
     Parameters
     ----------
     source : str
-        A file name in ``kernels/`` (includes are inlined), or program text when
-        ``from_text`` is true.
+        A file name in ``kernels/`` (includes are inlined, generated ones as
+        ``defines`` select them), or program text when ``from_text`` is true
+        (read it with ``read_source(name, defines=defines)``).
     defines : dict, optional
         Extra ``-D`` defines (model choices, scene features); the guards of
         :mod:`pbrviz.constants` are always added.
@@ -114,7 +117,7 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
             return prg
     import pyopencl as cl
 
-    text = source if from_text else read_source(source)
+    text = source if from_text else read_source(source, defines=defines)
     opts = _options(defines, tuple(options))
     key = (id(ctx), hashlib.sha256(text.encode()).hexdigest(), tuple(opts))
     with _lock:

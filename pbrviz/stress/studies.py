@@ -45,13 +45,13 @@ def _energy(quick, progress):
                                 gain=bool(gain.any()), n_gain=int(gain.sum()),
                                 tolerance=float(tol[a, b]), E=E.round(6).tolist())
         # energy compensation (issue 14): max |E - 1| with each, both backends, r and mu in [0.05, 1]
-        from ..brdf import multiscatter as ms_
+        from .. import energy_tables
 
-        crs, cmus = (rs, mus) if quick else (ms_.FURNACE_R, ms_.FURNACE_MU)
+        crs, cmus = (rs, mus) if quick else (energy_tables.FURNACE_R, energy_tables.FURNACE_MU)
         comp = {}
         for backend in ("numpy", "opencl"):
-            wf = ms_.white_furnace(presets=[name], modes=("kulla-conty", "scale"), backend=backend, rs=crs,
-                                   mus=cmus, samples=2 * 40 ** 2)[name]
+            wf = energy_tables.white_furnace(presets=[name], modes=("kulla-conty", "scale"), backend=backend,
+                                             rs=crs, mus=cmus, samples=2 * 40 ** 2)[name]
             for mode, (v, r, mu) in wf.items():
                 comp.setdefault(mode, {})[backend] = dict(max_dev=v, at=dict(roughness=r, mu=mu))
         rec["compensated"] = comp
