@@ -20,6 +20,10 @@ in function bodies) -- and checked against who may import what:
   runtime and the IBL passes: scene/ and cl/ never import ibl/; ibl/ never imports
   render/, and render/ outside vtk_backend/ never imports vtk_backend/ (no cycle among
   them); only the Renderer calls the Renderer's private methods;
+* ``pbrviz/paths.py`` (where the kernels and the data are) imports no pbrviz
+  module, and ``pbrviz/brdf/`` (the twins and the albedo-table lookup) none of
+  the layers above it: no models <-> brdf cycle, no brdf -> scene path look-up;
+* command lines (``argparse``, ``__main__``) only in the apps;
 * a module longer than ~500 lines says why in its opening docstring
   (a line starting with ``Length:``), and none is longer than 800.
 
@@ -47,18 +51,15 @@ ALLOWED = {
     "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench/report.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
     "PIL": ("pbrviz/figures/common.py", "pbrviz/render/result.py", "pbrviz/render/montage.py", "apps/"),
+    "argparse": ("apps/",),
 }
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
-LONG_PENDING = {
-    "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
-}
+LONG_PENDING: dict = {}
 #: no module is longer than this, with or without a reason
 HARD_MAX_LINES = 800
 #: modules past HARD_MAX_LINES while they are being split, each with why (temporary)
-OVER_MAX_PENDING = {
-    "pbrviz/render/vtk_ibl.py": "VTK's image-based lighting reproduced, being split into smaller modules",
-}
+OVER_MAX_PENDING: dict = {}
 #: pbrviz/bench/, bottom first: each module may import only those before it
 BENCH_ORDER = ("timing", "results", "shading", "culling", "frames", "terms", "ibl", "binaries", "scaling",
                "roofline", "run", "report")
@@ -206,6 +207,22 @@ def test_only_the_renderer_calls_its_private_methods():
             if isinstance(node, ast.Attribute) and node.attr in private:
                 bad.append(f"{path.relative_to(REPO)}:{node.lineno} .{node.attr}")
     assert not bad, f"the Renderer's private methods called from outside it: {bad}"
+
+
+def test_paths_and_brdf_sit_at_the_bottom():
+    own = sorted(n for n in imports_of(REPO / "pbrviz" / "paths.py") if _matches(n, "pbrviz"))
+    assert not own, f"pbrviz/paths.py imports {own}: it is the ground floor"
+    above = ("pbrviz.models", "pbrviz.scene", "pbrviz.evaluate", "pbrviz.energy_tables", "pbrviz.cl",
+             "pbrviz.render", "pbrviz.kernel_source")
+    for path in sorted((REPO / "pbrviz" / "brdf").rglob("*.py")):
+        bad = sorted(n for n in imports_of(path) if any(_matches(n, a) for a in above))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}: pbrviz.brdf sits below them"
+
+
+def test_no_command_line_in_the_library():
+    bad = [p.relative_to(REPO).as_posix() for p in sorted((REPO / "pbrviz").rglob("*.py"))
+           if "__main__" in p.read_text()]
+    assert not bad, f"{bad} run as programs; command lines live in apps/ (pbrviz_apps.cli)"
 
 
 def test_library_does_not_import_the_apps():
