@@ -96,7 +96,7 @@ class CrosscheckReport:
     Attributes
     ----------
     identical_fraction : float — interior pixels with all three bytes equal
-    max_byte_diff : int — largest |difference| of one channel over interior pixels
+    max_byte_diff : int — largest ``|difference|`` of one channel over interior pixels
     delta_e_mean, delta_e_p99 : float — CIE ΔE 2000 over interior pixels
     interior_pixels : int
     vtk_version : str
@@ -172,7 +172,7 @@ class CrosscheckReport:
         return "\n".join(lines)
 
     def figure(self):
-        """VTK | pbrviz | |difference| heatmap | ΔE map, as a matplotlib Figure (Agg, no window)."""
+        """VTK, pbrviz, the ``|difference|`` heatmap and the ΔE map, as a matplotlib Figure (Agg, no window)."""
         from matplotlib.figure import Figure
 
         diff = np.abs(self.vtk_image.astype(np.int16) - self.pbrviz_image.astype(np.int16)).max(-1)

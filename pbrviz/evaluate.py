@@ -26,6 +26,7 @@ from .models import Material, material_params, model as get_model, phong_alpha
 __all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
            "BACKENDS", "CHUNK", "normalize_directions"]
 
+#: The backends of eval_brdf / eval_terms: the float64 NumPy reference, the float32 kernels.
 BACKENDS = ("numpy", "opencl")
 
 #: Directions evaluated at once by eval_terms: bounds the temporaries (each model
@@ -38,6 +39,16 @@ class Terms(NamedTuple):
 
     G is the masking-shadowing factor (for the visibility forms V,
     G = 4 NoL NoV V); for Phong models D holds the specular lobe value.
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> n = np.array([[0.0, 0.0, 1.0]])       # light and viewer straight above
+    >>> t = pbrviz.eval_terms("exact", pbrviz.Material(roughness=0.5), n, n)
+    >>> t.D.shape, t.G.shape, t.F.shape, t.f_r.shape
+    ((1,), (1,), (1, 3), (1, 3))
+    >>> float(t.G[0])                          # no masking at normal incidence: G1(1) = 1
+    1.0
     """
 
     D: np.ndarray
@@ -62,7 +73,7 @@ def normalize_directions(a) -> np.ndarray:
 
     Scaled by the largest component first, so tiny (1e-200) and huge (1e200)
     vectors normalise without underflow or overflow. Rows already of unit
-    length to float32 precision (|len - 1| <= 1e-6) are kept bit for bit, so a
+    length to float32 precision (``|len - 1| <= 1e-6``) are kept bit for bit, so a
     float32 kernel and its float64 twin still see identical inputs.
 
     Examples
@@ -178,7 +189,19 @@ def eval_brdf(model, material: Material, wi, wo, *, backend: str = "numpy") -> n
 
 
 class DirectionalAlbedo(NamedTuple):
-    """E(mu) per channel, shape (M, 3), and an estimate of its absolute error."""
+    """E(mu) per channel, shape (M, 3), and an estimate of its absolute error.
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> furnace = pbrviz.model("exact").replace(F="one", diffuse="none")
+    >>> res = pbrviz.directional_albedo(furnace, pbrviz.Material(roughness=1.0), 1.0,
+    ...                                 method="gauss")
+    >>> res.E.shape, res.error.shape
+    ((1, 3), (1, 3))
+    >>> round(float(res.E[0, 0]), 4), round(float(1 - np.log(2)), 4)   # alpha = 1, mu = 1: 1 - ln 2
+    (0.3069, 0.3069)
+    """
 
     E: np.ndarray
     error: np.ndarray
@@ -303,7 +326,7 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     or a randomly shifted R2 sequence (``method="qmc"``); ``method="gauss"``
     is a deterministic product Gauss-Legendre rule over half vectors, cut
     exactly at the horizon (so its integrand is smooth): about ``samples``
-    points, error estimate |E(n) - E(n/2)| of the rule at half the order.
+    points, error estimate ``|E(n) - E(n/2)|`` of the rule at half the order.
     It converges to ~1e-8 for microfacet lobes at mu >= 0.05 with 8192
     samples and computes pbrviz's albedo tables (:mod:`pbrviz.brdf.multiscatter`).
     The random rules are applied

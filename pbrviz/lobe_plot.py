@@ -377,9 +377,12 @@ def plot_lobe(model, material: Material, term: str, wi, *, plotter=None, off_scr
     Examples
     --------
     >>> import pbrviz
+    >>> from pbrviz import incident_direction
     >>> p = plot_lobe("vtk", pbrviz.Material(roughness=0.3), "f_r", incident_direction(45),
-    ...               off_screen=True)                                   # doctest: +SKIP
-    >>> p.screenshot("lobe.png")                                         # doctest: +SKIP
+    ...               off_screen=True, resolution=(8, 16))
+    >>> p.screenshot().shape[2]                 # an RGB image of the lobe and its context
+    3
+    >>> p.close()
     """
     pv = pyvista()
 

@@ -5,14 +5,14 @@ hemisphere is the value of one term there (BRDF Explorer's 3D plot). The terms
 (z-up shading frame, ``wi`` toward the light, both pointing away from the
 surface, f_r without the cosine, alpha = roughness²):
 
-======  ====================================================================
-``D``   the normal distribution over half-vector directions h = w
-``G1``  Smith masking G1(w) over directions (the G of the pair (n, w))
-``G``   masking-shadowing G(wi, w) over outgoing directions, wi fixed
-``F``   Fresnel over outgoing w: F at the angle between w and the half
-        vector of (wi, w) (mean of the RGB channels)
-``f_r`` the full BRDF f_r(wi, w) over outgoing w (mean of the RGB channels)
-======  ====================================================================
+=======  ====================================================================
+``D``    the normal distribution over half-vector directions h = w
+``G1``   Smith masking G1(w) over directions (the G of the pair (n, w))
+``G``    masking-shadowing G(wi, w) over outgoing directions, wi fixed
+``F``    Fresnel over outgoing w: F at the angle between w and the half
+         vector of (wi, w) (mean of the RGB channels)
+``f_r``  the full BRDF f_r(wi, w) over outgoing w (mean of the RGB channels)
+=======  ====================================================================
 
 Every value is the one :func:`pbrviz.eval_terms` reports for the same pair of
 directions (``D`` for (w, w), ``G1`` for (n, w), the others for (wi, w)).
@@ -242,6 +242,14 @@ def lobe_values(model, material: Material, term: str, wi, directions, *, cosine:
     -------
     ndarray (N,)
         float64 for numpy, float32 for opencl.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> v = lobe_values("exact", pbrviz.Material(roughness=0.5), "D", [0.0, 0.0, 1.0],
+    ...                 [[0.0, 0.0, 1.0], [0.0, 0.0, 2.0]])   # any length: normalised
+    >>> v.round(6)                                 # GGX peak 1/(pi alpha^2), alpha = 0.25
+    array([5.092958, 5.092958])
     """
     _check(term, scale, backend)
     m = get_model(model)
@@ -333,8 +341,9 @@ def lobe(model, material: Material, term: str, wi, *, resolution=(90, 180), refi
     --------
     >>> import pbrviz
     >>> mesh = lobe("learnopengl", pbrviz.Material(roughness=0.4), "D",
-    ...             incident_direction(30.0))                       # doctest: +SKIP
-    >>> mesh.point_data["value"][0]                  # D at the normal  # doctest: +SKIP
+    ...             incident_direction(30.0), resolution=(8, 16))
+    >>> round(float(mesh.point_data["value"][0]), 4)   # D at the normal: 1/(pi alpha^2), alpha = 0.16
+    12.434
     """
     pv = pyvista()
 
@@ -381,8 +390,8 @@ def lobes(models, material: Material, terms, wi, **kwargs):
     --------
     >>> import pbrviz
     >>> mb = lobes(["learnopengl", "exact"], pbrviz.Material(), "f_r",
-    ...            incident_direction(45))                                 # doctest: +SKIP
-    >>> mb.keys()                                                          # doctest: +SKIP
+    ...            incident_direction(45), resolution=(8, 16))
+    >>> mb.keys()
     ['learnopengl:f_r', 'exact:f_r']
     """
     pv = pyvista()

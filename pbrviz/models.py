@@ -262,7 +262,7 @@ class BRDFModel:
     D : ggx | ggx-textbook | ggx-seed | beckmann | ggx-vtk (VTK's float32 operation order)
     G : smith-separable | smith-correlated | smith-correlated-fast | schlick-ggx | vtk | none
     F : schlick | dielectric | conductor | exact (dielectric/conductor mixed by metallic) | one
-    diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic)) |
+    diffuse : none | lambert (weight 1 - metallic) | seed (kD = (1 - F)(1 - metallic)), or
         layered (Lambert weighted by (1 - Es(mu_o))(1 - Es(mu_i)) / (1 - Es_avg), Es the
         specular albedo: energy-conserving, Kulla & Conty 2017; :mod:`pbrviz.brdf.multiscatter`)
     horizon : how cosines at or below 0 are answered (zero | seed | vtk | filament)
@@ -273,12 +273,23 @@ class BRDFModel:
     f90 : Schlick's grazing reflectance: one, occlusion (clamp(16.5 sum F0)), occlusion-edge-tint (VTK)
     min_roughness : perceptual roughness floor of the model (Filament 0.045)
     multiscatter : multiple-scattering energy compensation of the specular lobe:
-        none (single scattering) | kulla-conty (added lobe, Kulla & Conty 2017) |
+        none (single scattering) | kulla-conty (added lobe, Kulla & Conty 2017), or
         scale (specular x (1 + F0 (1/E(mu_o) - 1)), Fdez-Aguera 2019 / Filament).
         Microfacet models with a shipped albedo table only
         (:data:`pbrviz.brdf.multiscatter.VARIANTS`); Phong models refuse it.
 
     The allowed values of every choice: :meth:`options`.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> m = pbrviz.model("exact").replace(G="smith-correlated", name="exact-correlated")
+    >>> m.name, m.D, m.G, m.F
+    ('exact-correlated', 'ggx', 'smith-correlated', 'exact')
+    >>> pbrviz.model("exact").replace(G="smith")
+    Traceback (most recent call last):
+    ...
+    ValueError: BRDFModel G='smith' is not one of: smith-separable, smith-correlated, smith-correlated-fast, schlick-ggx, vtk, none
     """
 
     name: str

@@ -1,11 +1,13 @@
 """The docstring examples of the modules that run headless and quickly are run as
-tests (issue 11: examples that are never run go stale). The expected values in
+tests (examples that are never run go stale), and every public function and class
+of ``pbrviz`` and ``pbrviz.scene`` must have one that runs. The expected values in
 them come from the functions' sources (papers, closed forms) as each docstring says."""
 
 from __future__ import annotations
 
 import doctest
 import importlib
+import inspect
 import pkgutil
 
 import numpy as np
@@ -45,3 +47,52 @@ def test_some_examples_exist():
     total = sum(doctest.testmod(importlib.import_module(n), report=False).attempted
                 for n in _modules())
     assert total >= 50, total
+
+
+# ---------------------------------------------------------------- the public API
+
+#: the modules whose every public function and class must carry an example that runs
+#: (not skipped): what users call first, and what the documentation's API pages open with
+PUBLIC_MODULES = ("pbrviz", "pbrviz.scene")
+
+
+def _public_objects():
+    out = []
+    for modname in PUBLIC_MODULES:
+        mod = importlib.import_module(modname)
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                out.append(f"{modname}.{name}")
+    return out
+
+
+def _object(qualname):
+    modname, name = qualname.rsplit(".", 1)
+    return getattr(importlib.import_module(modname), name)
+
+
+def public_examples(obj, qualname):
+    """The doctests of one object's own docstring (not its methods'), in its module's globals."""
+    finder = doctest.DocTestFinder(recurse=False)
+    return finder.find(obj, qualname, globs=dict(vars(inspect.getmodule(obj))))
+
+
+@pytest.mark.parametrize("qualname", _public_objects())
+def test_public_api_example_runs(qualname):
+    obj = _object(qualname)
+    tests = public_examples(obj, qualname)
+    running = [e for t in tests for e in t.examples if not e.options.get(doctest.SKIP)]
+    assert running, f"{qualname} has no docstring example that runs (an Examples section, not skipped)"
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    with np.printoptions(**PRINT_DEFAULTS):
+        for t in tests:
+            runner.run(t)
+    assert runner.failures == 0, f"{runner.failures} of {runner.tries} examples of {qualname} failed"
+
+
+def test_public_api_check_sees_a_missing_example():
+    # the check above is real: an object without Examples has nothing to run
+    def bare():
+        """No example here."""
+    assert not any(t.examples for t in public_examples(bare, "bare"))

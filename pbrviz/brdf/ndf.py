@@ -18,7 +18,7 @@ def D_ggx(cos_h, sin2_h, alpha):
     """GGX (Trowbridge-Reitz) D in the cancellation-free form.
 
     D = a^2 / (pi (cos^2 a^2 + sin^2)^2), the textbook cos^2 (a^2 - 1) + 1
-    with 1 - cos^2 replaced by |n x h|^2.
+    with 1 - cos^2 replaced by ``|n x h|^2``.
 
     Examples
     --------

@@ -43,6 +43,17 @@ class RenderResult:
     A frame drawn by the fused path has no G-buffer and no linear radiance;
     reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
     (whose 8-bit pixels are byte-identical to the fused ones).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> res = pbrviz.render("phong-vs-pbr", size=(24, 16), backend="numpy")
+    >>> res.image.shape, res.linear.shape, res.mask.shape, res.rgba.shape
+    ((16, 24, 3), (16, 24, 3), (16, 24), (16, 24, 4))
+    >>> res.model, res.backend, res.path
+    ('learnopengl', 'numpy', 'gbuffer')
+    >>> bool((res.rgba[..., 3] == 255).sum() == res.mask.sum())   # alpha is the coverage
+    True
     """
 
     def __init__(self, linear, image, mask, timings, gbuffer, model, backend, scene_name="", metadata=None,
@@ -556,9 +567,15 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
 
     Examples
     --------
-    >>> import pbrviz
-    >>> res = pbrviz.render("spheres", size=(128, 128))      # doctest: +SKIP
-    >>> res.save("out/spheres.png")                          # doctest: +SKIP
+    >>> import pbrviz, os, tempfile
+    >>> res = pbrviz.render("spheres", size=(32, 32))        # OpenCL, the fused pass
+    >>> res.image.shape, res.image.dtype.name, res.path
+    ((32, 32, 3), 'uint8', 'fused')
+    >>> ref = pbrviz.render("spheres", size=(32, 32), backend="numpy")   # the float64 reference
+    >>> int(abs(res.image.astype(int) - ref.image).max()) <= 1          # one 8-bit level at most
+    True
+    >>> res.save(os.path.join(tempfile.mkdtemp(), "spheres.png")).suffix
+    '.png'
     """
     return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
                                     ibl_samples=ibl_samples, ibl_batches=ibl_batches,

@@ -73,4 +73,15 @@ def format_location(*, source=None, table=None, key=None) -> str:
 
 class SceneWarning(UserWarning):
     """A scene that renders, but almost surely not as meant (no objects, no light, a mesh
-    of zero area): the CLI prints it as one ``warning:`` line on stderr and goes on."""
+    of zero area): the CLI prints it as one ``warning:`` line on stderr and goes on.
+
+    Examples
+    --------
+    >>> import warnings, pbrviz
+    >>> from pbrviz.scene import Scene
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     _ = pbrviz.render(Scene(width=8, height=8), backend="numpy")
+    >>> [str(w.message) for w in caught if w.category is SceneWarning]
+    ["scene 'scene' has no objects: the image is the background only"]
+    """

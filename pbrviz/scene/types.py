@@ -95,6 +95,14 @@ class PointLight:
 
     ``radius`` (optional) windows the light smoothly to 0 at that distance,
     (1 - (d/radius)^4)^2 (Karis 2013), so far pixels can skip it.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> light = PointLight(position=(0.0, 0.0, 5.0), intensity=100.0)
+    >>> scene_from_dict({"lights": [{"type": "point", "position": [0, 0, 5],
+    ...                              "intensity": 100}]}).lights[0] == light
+    True
     """
 
     position: tuple = (0.0, 0.0, 10.0)
@@ -105,7 +113,17 @@ class PointLight:
 
 @dataclass
 class DirectionalLight:
-    """A light at infinity travelling along ``direction``: irradiance I c cos(theta)."""
+    """A light at infinity travelling along ``direction``: irradiance I c cos(theta).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> sun = DirectionalLight(direction=(0.0, 0.0, -1.0), intensity=3.0)   # straight down
+    >>> scene = Scene(width=16, height=16, lights=[sun], objects=[Sphere(radius=1.0)],
+    ...               ambient=(0.0, 0.0, 0.0))
+    >>> bool(pbrviz.render(scene, backend="numpy").mask.any())
+    True
+    """
 
     direction: tuple = (0.0, 0.0, -1.0)
     color: tuple = (1.0, 1.0, 1.0)
@@ -115,7 +133,16 @@ class DirectionalLight:
 @dataclass
 class SpotLight:
     """A point light limited to a cone around ``direction`` (half angle ``cone_angle``
-    in degrees), scaled by cos(angle to the axis)^exponent inside it, as VTK does."""
+    in degrees), scaled by cos(angle to the axis)^exponent inside it, as VTK does.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> spot = scene_from_dict({"lights": [{"type": "spot", "position": [0, 0, 5],
+    ...                                     "focal_point": [0, 0, 0], "cone_angle": 20}]}).lights[0]
+    >>> spot.direction, spot.cone_angle          # a focal point gives the direction
+    ((0.0, 0.0, -5.0), 20.0)
+    """
 
     position: tuple = (0.0, 0.0, 10.0)
     direction: tuple = (0.0, 0.0, -1.0)
@@ -128,6 +155,14 @@ class SpotLight:
 
 @dataclass
 class Sphere:
+    """An analytic sphere (ray cast exactly; VTK gets a fine tessellation of it).
+
+    Examples
+    --------
+    >>> Sphere(center=(0.0, 0.0, 1.0), radius=0.5, material="gold").radius
+    0.5
+    """
+
     center: tuple = (0.0, 0.0, 0.0)
     radius: float = 1.0
     material: str = "default"
@@ -136,7 +171,14 @@ class Sphere:
 @dataclass
 class Plane:
     """A plane through ``point`` with ``normal``; a ``size`` x ``size`` square when size is
-    given (VTK needs finite geometry), else infinite."""
+    given (VTK needs finite geometry), else infinite.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> scene_from_dict({"objects": [{"type": "plane", "size": 10}]}).objects[0]
+    Plane(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0), size=10.0, material='default')
+    """
 
     point: tuple = (0.0, 0.0, 0.0)
     normal: tuple = (0.0, 0.0, 1.0)
@@ -154,6 +196,15 @@ class Mesh:
     "translate": [x, y, z]}``, keys optional), so a scene file can refer to the
     file again instead of copying the arrays. ``transform=None`` means the
     arrays stand on their own (built in code, or taken from a glTF node).
+
+    Examples
+    --------
+    >>> import numpy as np, pbrviz
+    >>> tri = Mesh(vertices=np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]]),
+    ...            faces=np.array([[0, 1, 2]]), normals=np.tile([0.0, 0.0, 1.0], (3, 1)))
+    >>> scene = Scene(width=8, height=8, objects=[tri], lights=[DirectionalLight()])
+    >>> int(pbrviz.render(scene, backend="numpy").mask.sum()) > 0
+    True
     """
 
     vertices: np.ndarray
@@ -171,6 +222,12 @@ class Display:
     tonemap: "none" | "reinhard" (the seed's c / (1 + c)) | "aces" (Narkowicz 2015 filmic fit);
     encoding: "srgb" (IEC 61966-2-1 curve) | "gamma" (pure c^(1/gamma), the seed and VTK);
     exposure multiplies radiance before tone mapping.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> scene_from_dict({"display": {"tonemap": "aces", "encoding": "srgb"}}).display
+    Display(tonemap='aces', encoding='srgb', gamma=2.2, exposure=1.0)
     """
 
     tonemap: str = "none"
@@ -181,7 +238,18 @@ class Display:
 
 @dataclass
 class Scene:
-    """Everything a render needs. Objects name their material in ``materials``."""
+    """Everything a render needs. Objects name their material in ``materials``.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> scene = Scene(width=16, height=16, objects=[Sphere(radius=1.0, material="gold")],
+    ...               materials={"gold": pbrviz.scene.material_preset("gold")},
+    ...               lights=[PointLight(position=(0.0, 0.0, 10.0), intensity=100.0)])
+    >>> res = pbrviz.render(scene, backend="numpy")
+    >>> res.image.shape, int(res.mask.sum()) > 0
+    ((16, 16, 3), True)
+    """
 
     camera: Camera = field(default_factory=Camera)
     width: int = 512

@@ -29,7 +29,7 @@ Conditioning (when is an error the formula's fault?)
 ----------------------------------------------------
 For f with natural inputs x_j (angles, cosines, roughness, ...; for D the
 half-vector angle θ_h, not cos θ_h) the relative condition numbers
-κ_j = |x_j ∂f/∂x_j / f| are estimated in float64 by central differences
+``κ_j = |x_j ∂f/∂x_j / f|`` are estimated in float64 by central differences
 (relative step 1e-6). A float32 evaluation that is backward stable has an error
 of about ``(Σκ_j + C_OPS) · 2^-24`` relative (input rounding plus a few
 operations; C_OPS = 8), plus ``C_OPS · FLT_MIN`` absolute where results leave
