@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh clone with only python3 installed:
 #   make demo   - create .venv, install pbrviz, render the built-in demo into out/
 #   make test   - create .venv if needed, install, run the tests
+#   make docs   - build the documentation site into docs/_build/html
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -20,7 +21,8 @@ export PYVISTA_OFF_SCREEN := true
 TEST_JOBS ?= auto
 TEST_FLAGS := -q -p no:cacheprovider -n $(TEST_JOBS) --dist loadfile
 
-.PHONY: demo test test-all venv clean xvfb chromium upgrade
+.PHONY: demo test test-all venv clean xvfb chromium upgrade docs docs-fast \
+        bench-data stress-data crosscheck-data
 
 venv: $(STAMP)
 
@@ -65,5 +67,30 @@ test: $(STAMP) xvfb chromium
 test-all: $(STAMP) xvfb chromium
 	$(PY) -m pytest $(TEST_FLAGS)
 
+# The documentation site into docs/_build/html, warnings as errors: the user guide, the API
+# reference, the reports generated from data/*.json and the figure gallery (its figures are
+# made by the functions `pbrviz figures` calls, under docs/_generated; several minutes).
+docs: $(STAMP)
+	$(PY) apps/tools/build_docs.py
+
+# The same without running the gallery, in a copy of docs/ (under a minute; make test
+# builds it too, tests/test_docs.py)
+docs-fast: $(STAMP)
+	$(PY) apps/tools/build_docs.py --fast
+
+# The recorded runs the report pages are generated from (data/SOURCES.md says which is
+# which). Run them on a quiet machine, then `make docs`.
+bench-data: $(STAMP)
+	$(VENV)/bin/pbrviz bench --json data/bench.json --out out/bench
+
+stress-data: $(STAMP)
+	$(VENV)/bin/pbrviz stress --json data/stress.json --out out/stress
+
+crosscheck-data: $(STAMP)
+	mkdir -p data/crosscheck
+	for s in $$($(VENV)/bin/pbrviz scenes | cut -d' ' -f1); do \
+	  $(VENV)/bin/pbrviz crosscheck $$s --json data/crosscheck/$$s.json || exit 1; done
+
 clean:
-	rm -rf $(VENV) $(UPGRADE_VENV) out .cache build *.egg-info
+	rm -rf $(VENV) $(UPGRADE_VENV) out .cache build *.egg-info docs/_build docs/_generated \
+	  docs/gallery docs/api/_autosummary
