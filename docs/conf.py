@@ -3,8 +3,8 @@
 ``make docs`` builds the whole site into ``docs/_build/html`` with warnings as
 errors, running the figure gallery (every figure of ``pbrviz figures``);
 ``make docs-fast`` (and ``tests/test_docs.py``) builds it without running the
-gallery (``-D plot_gallery=0``), so a broken API reference fails the tests in
-seconds. The report pages (stability, accuracy, cross-check, performance) are
+gallery (``-D plot_gallery=0``), so a broken API reference fails the tests
+within a minute. The report pages (stability, accuracy, cross-check, performance) are
 written at build time from the recorded JSON in ``data/`` by
 ``docs/_ext/pbrviz_reports.py``: a number appears once, in its JSON.
 """
@@ -41,13 +41,12 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
 exclude_patterns = ["_build", "_generated", "**.ipynb_checkpoints", "explorer.ipynb"]
-templates_path = ["_templates"]
+# options such as --web stay two hyphens, quotes stay straight
+smartquotes = False
 
 # --------------------------------------------------------------- MyST (the Markdown pages)
 myst_enable_extensions = ["dollarmath", "deflist", "colon_fence"]
 myst_heading_anchors = 3
-# the README and the repository files are linked as files of the repository, not pages
-suppress_warnings = ["myst.xref_missing"] if os.environ.get("PBRVIZ_DOCS_LAX") else []
 
 # --------------------------------------------------------------- the API reference
 autosummary_generate = True
