@@ -1,7 +1,7 @@
 /* common.h -- the number types, float helpers and guards of every pbrviz kernel.
  *
  * Guard values are not written here: they come in as -D defines built from
- * pbrviz/constants.py (DESIGN rule 2), so NumPy and OpenCL use one number.
+ * pbrviz/constants.py (docs/design/architecture.md), so NumPy and OpenCL use one number.
  * Helpers are static: they are implementation details, not BRDF terms, and
  * the twin rule (every non-static function has a NumPy twin) skips them.
  *

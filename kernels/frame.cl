@@ -19,7 +19,7 @@
  * New per-pixel lighting terms belong in shade_point (shade.cl): both paths
  * call it.
  *
- * Environments (issue 15): ENV_LIGHT=1 adds the split sum (ibl.cl's
+ * Environments: ENV_LIGHT=1 adds the split sum (ibl.cl's
  * ibl_split_sum, written once for every width; the per-pixel split_sum_kernel
  * calls the same function) to the direct light, ENV_BACKGROUND=1 draws the
  * environment (envmap.cl's env_lookup) through background pixels. The map,

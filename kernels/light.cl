@@ -1,6 +1,6 @@
 /* light.cl -- how much light arrives: falloff, windowing, spot cones.
  *
- * Radiometry (README "Conventions"): a point light of intensity I, colour c
+ * Radiometry (docs/design/conventions.md): a point light of intensity I, colour c
  * gives irradiance I c cos(theta) / d^2; directional lights I c cos(theta).
  * No pi on lights (as the seed and VTK).
  */

@@ -1,6 +1,6 @@
 /* ndf.cl -- microfacet normal distribution functions D(h).
  *
- * Conventions (README "Conventions"): z-up shading frame, cos_h = n.h,
+ * Conventions (docs/design/conventions.md): z-up shading frame, cos_h = n.h,
  * sin2_h = |n x h|^2 (= 1 - cos_h^2 computed without cancellation), alpha is
  * the GGX/Beckmann width (alpha = roughness^2 for every preset).
  * References: Walter et al. 2007 "Microfacet Models for Refraction through

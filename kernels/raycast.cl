@@ -1,4 +1,4 @@
-/* raycast.cl -- primary visibility into a G-buffer (DESIGN rule 7).
+/* raycast.cl -- primary visibility into a G-buffer (docs/design/architecture.md).
  *
  * One work-item per pixel; pixel p = row * width + col, row 0 at the top of
  * the image. Rays go through pixel centres exactly as pbrviz.scene.Camera.rays

@@ -1,4 +1,4 @@
-"""Writing files whole or not at all (DESIGN rule 8: nothing is written half-way).
+"""Writing files whole or not at all (nothing is written half-way: docs/design/architecture.md).
 
 Three pieces:
 

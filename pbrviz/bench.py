@@ -209,7 +209,7 @@ def _shading_paths(report: BenchReport, quick: bool, repeat: int):
 
 
 def _energy_paths(report: BenchReport, quick: bool, repeat: int):
-    """Energy compensation (issue 14): the 4-light sphere grid frame shaded by the
+    """Energy compensation: the 4-light sphere grid frame shaded by the
     specialised wide kernel with each compensation, against "none" (same run)."""
     import pbrviz
     from .cl.shade import shade_wide_cl

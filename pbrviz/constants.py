@@ -1,11 +1,11 @@
-"""Every numerical guard of pbrviz, once (DESIGN rule 2).
+"""Every numerical guard of pbrviz, once (one decision, one place: docs/design/architecture.md).
 
 The NumPy reference (:mod:`pbrviz.brdf`) imports these names; the OpenCL
 kernels receive the same values as ``-D`` defines built by :func:`cl_defines`,
 so a guard can never differ between the two backends.
 
 Each guard carries its reason. What a user sees at each limit is written in
-the README's "Stability policy" section.
+the stability report (docs/reports/stability.md, generated from these names).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ REFERENCE_BATCHES = 32
 #: so the host clamps the denominator here (float64, material row).
 MS_ONE_MINUS_AVG_MIN = 1.0e-6
 
-#: Scene values, float32 range (issue 12). Every number a scene gives reaches the
+#: Scene values, float32 range. Every number a scene gives reaches the
 #: float32 kernels; these bounds keep each one, and the products the kernels form
 #: of them, finite. Coordinates (positions, centres, points, focal points,
 #: translations, mesh vertices): the ray-sphere terms square them (b^2 ~ 1e13),

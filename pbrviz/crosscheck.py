@@ -58,7 +58,7 @@ VTK's visibility term uses alpha = r where its D uses alpha = r².
 (``model("vtk").replace(alpha_g="alpha")``), shaded on the same G-buffer: it
 isolates exactly how far the mismatch moves the image. ``filament_delta_e_mean``
 does the same for the ``filament`` preset (which also differs in diffuse
-weight, f90 and horizon handling), as the issue asks.
+weight, f90 and horizon handling): how far the nearest other preset is.
 """
 
 from __future__ import annotations

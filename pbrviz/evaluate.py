@@ -4,7 +4,7 @@ Both backends take the same inputs and return the same types:
 ``backend="numpy"`` is the float64 reference, ``backend="opencl"`` the float32
 kernels (same formulas, same guards).
 
-Directions (one rule for the whole API, README "Conventions"): every
+Directions (one rule for the whole API, docs/design/conventions.md): every
 direction given to pbrviz is normalised where it enters, in float64 (so
 ``2 * wi`` means ``wi``); a zero vector has no direction and is answered by
 the model's horizon rule here, refused where a direction is required (a lobe's

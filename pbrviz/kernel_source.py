@@ -15,7 +15,7 @@ from pathlib import Path
 
 __all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "TWIN_MODULES"]
 
-#: The modules holding the NumPy float64 twins of the kernels (DESIGN rule 1),
+#: The modules holding the NumPy float64 twins of the kernels (docs/design/twins.md),
 #: each with an ``__all__`` naming its twins: ``pbrviz.brdf`` for the BRDF
 #: terms, ``pbrviz.render.raycast_np`` for ``raycast.cl`` and
 #: ``pbrviz.render.shade_np`` for ``shade.cl`` and the light/display helpers,
@@ -111,7 +111,7 @@ def device_functions() -> tuple[DeviceFunction, ...]:
     """Every non-static device function in ``kernels/*.cl`` and ``*.h``.
 
     ``__kernel`` entry points are launch wrappers, not terms, and are skipped;
-    so are ``static`` helpers (DESIGN rule 1 covers non-static functions).
+    so are ``static`` helpers (the twin rule, docs/design/twins.md, covers non-static functions).
     """
     out = []
     for path in sorted(kernel_dir().glob("*.[ch]*")):

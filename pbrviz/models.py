@@ -1,6 +1,6 @@
 """Materials, BRDF models as data, and the named presets.
 
-Conventions (written once, here and in the README):
+Conventions (written once, here and in docs/design/conventions.md):
 
 * BRDFs are evaluated in a z-up shading frame; ``wi`` points toward the light
   and ``wo`` toward the viewer, both away from the surface.

@@ -7,7 +7,7 @@ import pytest
 
 
 def shiny_meshes(position=(0.5, -6, 3)):
-    """The issue's glTF scene of icosphere, box and torus, shiny Phong (issue 13: 0.2 % of its
+    """A glTF scene of icosphere, box and torus, shiny Phong (0.2 % of its
     pixels were 6e-4 off the float64 reference before mesh hits were refined in float64)."""
     trimesh = pytest.importorskip("trimesh")
     from pbrviz.models import Material

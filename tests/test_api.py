@@ -1,5 +1,5 @@
 """Material / BRDFModel / preset API: validation messages, MODELS content,
-and DESIGN rule 6 (no heavy work at import)."""
+and no heavy work at import (docs/design/architecture.md)."""
 
 from __future__ import annotations
 
@@ -129,7 +129,7 @@ def test_unknown_model_message():
 
 
 def test_models_content():
-    """DESIGN rule 4: presets for the seed, VTK, Filament, pbrt/Mitsuba's exact
+    """Models are data (docs/design/architecture.md): presets for the seed, VTK, Filament, pbrt/Mitsuba's exact
     model, Phong and Blinn-Phong (plus their energy-normalised forms)."""
     assert pbrviz.MODELS == ("learnopengl", "vtk", "filament", "exact", "phong", "blinn-phong",
                              "phong-normalized", "blinn-phong-normalized")
@@ -177,7 +177,7 @@ print(json.dumps({"state": sorted(device._state), "heavy": heavy}))
 
 
 def test_import_is_cheap():
-    """DESIGN rule 6: importing pbrviz (and pbrviz.cl) makes no OpenCL context and
+    """No heavy work at import: importing pbrviz (and pbrviz.cl) makes no OpenCL context and
     does not import pyvista / vtk / pyopencl (checked in a fresh interpreter)."""
     out = subprocess.run([sys.executable, "-c", _IMPORT_PROBE], capture_output=True, text=True,
                          timeout=60, check=True)

@@ -1,4 +1,4 @@
-"""Bad input outside the TOML checks: one clear line, exit 2, nothing written (issue 12).
+"""Bad input outside the TOML checks: one clear line, exit 2, nothing written (docs/guide/cli.md).
 
 Each class of bad input (output paths, devices, reports with nothing in them,
 displays, sizes) is checked through the CLI's ``main()`` in-process (cheap);

@@ -1,5 +1,5 @@
 """Scenes from Python objects, dicts, TOML and glTF: one validator, one error type, and
-every accepted scene renders finite (issue 12).
+every accepted scene renders finite (docs/guide/cli.md, "Bad input").
 
 The property test draws scenes whose values mix ordinary numbers with the
 edges of what the float32 kernels carry (SCENE_COORD_MAX, SCENE_VALUE_MAX,

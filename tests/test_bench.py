@@ -39,7 +39,7 @@ def path(report, name):
 
 def test_shading_errors_recomputed_from_the_images(report):
     # float32 shading of a float32 G-buffer: the per-term bound 1e-5 of the
-    # foundation issue, composed over 4 lights (relative, covered pixels, floor 1e-6)
+    # twin rule (tests/test_precision.py), composed over 4 lights (relative, covered pixels, floor 1e-6)
     out = report.outputs["shading"]
     ref, cov = out["reference"], out["mask"]
     # the reference: NumPy float64 shading, returned as float32 like every shade() result
@@ -84,7 +84,7 @@ def test_frames_recomputed_from_the_images(report):
     assert report.meta["frame_fused_bytes_identical"] is same
     cov = ref["mask"] & gbuf["mask"]
     err = max_rel(gbuf["linear"][cov], ref["linear"][cov], 1e-6)
-    assert err <= 1e-4  # the render bound of the scene issue
+    assert err <= 1e-4  # the render bound of tests/test_render.py
     size = report.meta["frame_size"]
     for p in report.paths:
         if p.group == "frame" and p.name.startswith(f"frame spheres {size}^2: pbrviz opencl"):

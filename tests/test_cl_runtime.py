@@ -22,7 +22,7 @@ def test_build_failure_raises_with_compiler_log():
 
 
 def test_missing_define_is_a_build_error_with_log():
-    """common.h refuses to build without the guard defines (DESIGN rule 2); the
+    """common.h refuses to build without the guard defines (pbrviz/constants.py); the
     #error text reaches the user through KernelBuildError."""
     with pytest.raises(KernelBuildError, match="guard defines"):
         build_program('#undef PBRVIZ_ALPHA_MIN\n#include "common.h"\n__kernel void k() {}\n',

@@ -1,4 +1,4 @@
-"""The ``pbrviz`` command line (DESIGN rule 8): devices, models, and bad input
+"""The ``pbrviz`` command line (errors are for people: docs/guide/cli.md): devices, models, and bad input
 answered with one line on stderr, exit status 2, no traceback, no file."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """VTK's own PBR mode against pbrviz's ``vtk`` model, byte for byte on VTK's surface.
 
 Every test renders offscreen (EGL / Mesa llvmpipe here) at a modest size.
-The bar is the issue's: on interior pixels, >= 99.9 % byte-identical and no
+The bar pbrviz sets itself: on interior pixels, >= 99.9 % byte-identical and no
 channel off by more than 1 (the rest are rounding ties of VTK's GLSL pow /
 framebuffer conversion against PoCL's float32).
 """

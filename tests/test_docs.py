@@ -135,3 +135,32 @@ def test_api_pages_cover_the_public_names(tmp_path):
     for name in pbrviz.__all__:
         if name != "__version__":
             assert re.search(rf"^   {name}$|^\.\. autodata:: {name}$", text, re.M), name
+
+
+CODE = ("pbrviz", "apps", "tests", "kernels")
+SOURCES = (".py", ".cl", ".h")
+
+
+def _code_files():
+    for top in CODE:
+        for p in sorted((REPO / top).rglob("*")):
+            if p.suffix in SOURCES and "__pycache__" not in p.parts:
+                yield p
+
+
+def test_citations_point_into_the_repository():
+    """Code and tests cite the repository's own pages (and the papers), nothing outside it."""
+    outside = re.compile(r"DESIGN rule|DESIGN\.md|STYLE\.md|reference/[\w-]+\.md|\.\./shared|"
+                         r"/work/|\bissue \d+|\bissue #\d+")
+    cited = re.compile(r"\b((?:docs|data|tests|kernels|pbrviz|apps)/[\w./-]+\.(?:md|py|cl|h|json|toml))")
+    bad, missing = [], []
+    for p in _code_files():
+        if p == Path(__file__).resolve():
+            continue                 # this test spells the patterns it looks for
+        text = p.read_text(errors="replace")
+        rel = p.relative_to(REPO).as_posix()
+        bad += [f"{rel}: {m.group(0)}" for m in outside.finditer(text)]
+        missing += [f"{rel}: {m.group(1)}" for m in cited.finditer(text)
+                    if "*" not in m.group(1) and not (REPO / m.group(1)).exists()]
+    assert not bad, f"citations of things outside the repository: {bad}"
+    assert not missing, f"cited files that are not in the repository: {missing}"

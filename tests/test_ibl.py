@@ -2,7 +2,7 @@
 
 Where the expected numbers come from:
 * the BRDF table check values (A, B) are the independent float64 quadrature
-  quoted in shared/reference/ibl-and-energy.md; the l-space quadrature below
+  of docs/design/formulas.md ("Check values"); the l-space quadrature below
   is a second, separate rule (graded Gauss-Legendre panels over l through
   pbrviz's eval_model, not over h as pbrviz.ibl.table does);
 * E(mu) of the white furnace is pbrviz.directional_albedo (its own MIS
@@ -150,7 +150,7 @@ def test_table_interpolation_everywhere(model):
 
 @pytest.mark.parametrize("variant", ["filament", pytest.param("vtk", marks=pytest.mark.slow),
                                      pytest.param("exact", marks=pytest.mark.slow)])
-def test_table_lookup_is_the_energy_issue_albedo_everywhere(variant):
+def test_table_lookup_is_the_energy_albedo_everywhere(variant):
     """The default table's A + B at F0 = 1, read as the kernels read it, against the E(mu)
     nodes of the energy-compensation tables (data/ms_albedo.npz, directional_albedo's
     Gauss-Legendre rule: an independent quadrature of the same G) at every node with
@@ -326,7 +326,7 @@ def test_lambert_sphere_under_clamped_cosine_env():
     E_sh = ibl_np.sh9_irradiance(n, d.sh, d.frame)[:, 0]
     assert E_map[0] == pytest.approx(2 * np.pi / 3, rel=2e-3)
     assert np.max(np.abs(E_map - exact)) < 5e-3
-    # SH-9: the clamped cosine is not band-limited: a small error, reported (README)
+    # SH-9: the clamped cosine is not band-limited: a small error, reported (docs/reports/accuracy.md)
     assert np.max(np.abs(E_sh - exact)) < 0.05
     # a Lambertian sphere (normalised Phong, no specular) through the reference
     m = pbrviz.model("phong-normalized")
@@ -467,7 +467,7 @@ def test_cli_environment_options(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("variant", ["exact", "filament", "vtk"])
-def test_table_a_plus_b_is_the_energy_issue_albedo_table(variant):
+def test_table_a_plus_b_is_the_energy_albedo_table(variant):
     """A + B at F0 = 1 against the E(mu) tables shipped for energy compensation
     (data/ms_albedo.npz, directional_albedo's Gauss-Legendre rule): two separate
     quadratures of the same integral for the same G (learnopengl's differ: its

@@ -1,5 +1,5 @@
-"""Identities every implementation must satisfy (reference/pbr-formulas.md,
-"Identities every implementation must satisfy"), spot values with their
+"""Identities every implementation must satisfy (docs/design/formulas.md,
+"Check values and identities the tests use"), spot values with their
 sources, and the honesty of directional_albedo's error estimate.
 
 float64 NumPy throughout; OpenCL too where it is cheap.

@@ -1,4 +1,4 @@
-"""The layering rules of DESIGN.md, read off the import statements of every module.
+"""The layering rules (docs/design/architecture.md), read off the import statements of every module.
 
 Every ``import`` / ``from ... import`` in every module of ``pbrviz/`` and
 ``apps/`` is collected with :mod:`ast` -- module level and inside function
@@ -43,10 +43,10 @@ ALLOWED = {
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500
 LONG_PENDING = {
-    "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work (issue 16)",
-    "apps/explorer/state.py": "the explorer's settings and controller, being reworked (issue 16)",
-    "pbrviz/bench.py": "grew past 500 lines with the explorer-latency paths (issue 13); split or reason pending",
-    "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines (issue 14); reason pending",
+    "apps/explorer/desktop.py": "the explorer's window, being reworked by the explorer work",
+    "apps/explorer/state.py": "the explorer's settings and controller, being reworked",
+    "pbrviz/bench.py": "grew past 500 lines with the explorer-latency paths; split or reason pending",
+    "pbrviz/brdf/multiscatter.py": "energy compensation tables, landed at 570 lines; reason pending",
 }
 
 

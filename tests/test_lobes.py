@@ -49,8 +49,8 @@ def test_mesh_radius_is_the_lobe_value(model, term):
 
 
 # ---------------------------------------------------------------- independent values
-# Each lobe term written out here from /work/shared/reference/pbr-formulas.md (and
-# vtk-pbr-model.md for VTK's visibility), not through pbrviz: tan, Lambda and the
+# Each lobe term written out here from docs/design/formulas.md (and VTK's
+# vtkPBRFunctions.glsl for its visibility), not through pbrviz: tan, Lambda and the
 # seed's k are spelled as in the references, so a wrong dispatch in pbrviz (a D, G
 # or F other than the model's) cannot agree with them.
 
@@ -150,7 +150,7 @@ def test_lobe_values_match_reference_formulas(model, term, backend):
 
 
 def test_ggx_vtk_lobe_is_ggx_not_beckmann():
-    """The bug issue 11 recorded: vtk-bytes' D lobe at theta_h = 0.3 rad, r = 0.3 drew a
+    """A bug once found: vtk-bytes' D lobe at theta_h = 0.3 rad, r = 0.3 drew a
     Beckmann lobe on OpenCL (3.5e-4) and raised KeyError on NumPy; GGX gives 0.28735."""
     from pbrviz.render.vtk_backend import vtk_bytes_model
 

@@ -1,4 +1,4 @@
-"""Energy compensation (issue 14): the albedo tables, Kulla-Conty, scale and the
+"""Energy compensation: the albedo tables, Kulla-Conty, scale and the
 layered diffuse, on both backends.
 
 Where the expected numbers come from:
@@ -7,10 +7,10 @@ Where the expected numbers come from:
   by construction (Kulla & Conty 2017; Fdez-Agüera 2019); what is left is the
   table's interpolation error (measured < 3e-4 at N_MU x N_R = 32 x 64) and
   the quadrature error of the check (``method="gauss"``, ~1e-7): bound 2e-3
-  (the issue's).
+  (pbrviz's bound).
 * the shipped table against an independent float64 quadrature (scipy's
   adaptive Gauss-Kronrod over the light direction's cosine, a periodic
-  trapezoid rule over its azimuth): 1e-4 (the issue's).
+  trapezoid rule over its azimuth): 1e-4 (pbrviz's bound).
 * 1 - ln 2 = 0.306853 at mu = 1, r = 1 (closed form for alpha = 1, every
   Smith variant; Blender Cycles' table has the same value).
 """
@@ -238,7 +238,7 @@ def test_layered_white_dielectric_conserves(name, mode):
 
 def test_seed_split_gains_energy():
     """The problem the layered diffuse solves: the seed's kD = 1 - F(v.h) gives a
-    white dielectric E > 1 at grazing views (issue 14: ~1.1)."""
+    white dielectric E > 1 at grazing views (~1.1, measured by this test)."""
     res = pbrviz.directional_albedo(pbrviz.model("exact"), pbrviz.Material(base_color=1.0, roughness=0.5),
                                     0.05, samples=GAUSS, method="gauss")
     assert res.E[0, 0] > 1.02

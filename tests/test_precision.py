@@ -4,7 +4,7 @@ Every input is generated in float32; the *same* float32 values are given to
 the OpenCL function (``pbrviz.cl.call_function``) and, widened exactly, to the
 float64 twin. The difference is then only the float32 evaluation error of the
 kernel, and the bound is a relative error <= 1e-5 wherever the reference is
-above 1e-30 (DESIGN rule 1, the foundation issue).
+above 1e-30 (the twin rule, docs/design/twins.md).
 
 Domains: roughness from the documented minimum (pbrviz.constants.ALPHA_MIN =
 1e-4, i.e. roughness 0.01; also Filament's 0.045) to 1, cosines down to 1e-4,
@@ -36,7 +36,7 @@ from pbrviz.models import gulbrandsen_eta_k, material_params
 
 F32 = np.float32
 U = 2.0**-24          # unit roundoff of float32 (round to nearest)
-REL = 1e-5            # the issue's bound
+REL = 1e-5            # pbrviz's bound for a float32 kernel against its float64 twin
 TINY = 1e-30          # relative error is measured where |reference| > TINY
 N = 12000             # samples per function (the full sweeps are `pbrviz stress`)
 TERM_FILES = {"ndf.cl", "geometry.cl", "fresnel.cl", "diffuse.cl", "phong.cl"}
@@ -329,7 +329,7 @@ def test_textbook_ggx_within_bound_where_well_conditioned(name):
 
 def test_textbook_ggx_fails_near_the_peak():
     """The textbook GGX form loses ~3 % at alpha = 0.002 in float32
-    (reference/pbr-formulas.md, "Precision findings": 3 % at alpha = 0.002025,
+    (docs/design/formulas.md, "Check values": 3 % at alpha = 0.002025,
     1.5e-3 at alpha = 0.01), while D_ggx on the same half vectors stays below 1e-5.
 
     Half vectors h = normalize(tan, 0, 1), tan in [0, 3 alpha] (the highlight),

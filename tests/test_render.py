@@ -18,10 +18,10 @@ from pbrviz.scene.types import Camera, Mesh, PointLight, Sphere
 SIZE = (120, 90)
 
 
-# Environment-lit scenes (issue 15): measured worst OpenCL vs NumPy on spheres-studio
+# Environment-lit scenes: measured worst OpenCL vs NumPy on spheres-studio
 # at 120x90: 1.06e-4 relative with its 256-row map (5 of 3740 pixels above 0.5e-4); on
 # the 64-row maps used below 8.9e-5 (studio), 6.8e-5 (sky), 1.0e-5 (furnace). Those
-# scenes keep twice the bound; point-light scenes keep the issue's 1e-4. Diagnosed: the IBL kernel
+# scenes keep twice the bound; point-light scenes keep pbrviz's 1e-4. Diagnosed: the IBL kernel
 # and its twin on the same G-buffer agree to 3.8e-5 (texture coordinates in float32:
 # <= 8e-6); the rest is the float32 ray-cast G-buffer (normals off by up to 5.8e-6 from
 # the float64 one), which the r = 0.05 spheres' mirror reflection turns into a shifted
@@ -31,8 +31,9 @@ ENV_REL_BOUND = 2e-4
 
 
 def _agree(a, b, rel=1e-4):
-    """The issue's bound: linear radiance within 1e-4 relative or 1e-6 absolute
-    (in the dark) on covered pixels, and identical coverage."""
+    """pbrviz's bound for an OpenCL render against the float64 one: linear radiance
+    within 1e-4 relative or 1e-6 absolute (in the dark) on covered pixels, and
+    identical coverage."""
     assert (a.mask == b.mask).all()
     cov = a.mask
     err = np.abs(a.linear[cov].astype(np.float64) - b.linear[cov])

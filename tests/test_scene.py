@@ -1,7 +1,7 @@
 """Scene loading: TOML / dict / glTF / built-in names, errors for people, presets.
 
 Each bad-input test checks that the one-line message names the file, the
-table and the key (DESIGN rule 8).
+table and the key (docs/guide/cli.md, "Bad input").
 """
 
 from __future__ import annotations

@@ -47,7 +47,7 @@ def _scene(cam, w, h, **kw):
 @pytest.mark.parametrize("display", [Display("none", "gamma"), Display("reinhard", "srgb"),
                                      Display("aces", "gamma", exposure=0.5)])
 def test_opencl_shading_matches_numpy(name, display):
-    """The issue's bound: linear radiance within 1e-4 relative (1e-6 absolute in
+    """pbrviz's bound for OpenCL shading against NumPy: linear radiance within 1e-4 relative (1e-6 absolute in
     the dark) on covered pixels; bytes differ by at most 1 (rounding ties)."""
     cam, gb = _sphere_gbuffer()
     sc = _scene(cam, 96, 80, display=display)

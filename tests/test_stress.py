@@ -2,7 +2,7 @@
 plus property tests over the public API (hypothesis) and its input validation.
 
 The sweep compares float32 (OpenCL and the NumPy twin run in float32) with the
-float64 twin on identical float32-rounded inputs; see pbrviz/stress.py for the
+float64 twin on identical float32-rounded inputs; see pbrviz/stress/__init__.py for the
 measures and the definition of "unstable" (error beyond what the inputs'
 conditioning explains).
 """
@@ -113,7 +113,7 @@ def test_textbook_ggx_is_flagged_unstable_and_cancellation_free_is_not(report, r
 def test_approximations_are_reported_as_such(report):
     v = report.approximations["V_smith_correlated_fast"]
     a05 = next(r for r in v["by_alpha"] if abs(r["alpha"] - 0.05) < 1e-9)
-    assert 0.2 < a05["max_rel"] < 0.35  # reference/pbr-formulas.md: up to 27 % at alpha = 0.05
+    assert 0.2 < a05["max_rel"] < 0.35  # docs/design/formulas.md, "Check values": up to 27 % at alpha = 0.05
     assert all(r["underestimates"] for r in v["by_alpha"])
     assert 0.05 < report.approximations["F_schlick"]["max_rel"] < 0.5
     # an approximation is not a rounding problem: neither is flagged in float32

@@ -1,4 +1,4 @@
-"""DESIGN rule 1: every non-static function in kernels/ has a NumPy twin of the
+"""The twin rule (docs/design/twins.md): every non-static function in kernels/ has a NumPy twin of the
 same name taking the same arguments, and every twin has a kernel function.
 
 The twins are collected from the ``__all__`` of each module in

@@ -4,12 +4,12 @@ Three kinds of check:
 
 * the pieces against numbers that do not come from the reproduction: VTK's
   source formulas (sample counts), an independent float64 quadrature of the
-  BRDF table (reference/ibl-and-energy.md) and the closed-form SH-9
+  BRDF table (docs/design/formulas.md, "Check values") and the closed-form SH-9
   irradiance of a clamped-cosine sky;
 * the reproduction's tables against VTK's own, read back from the GPU
   (``vtkTextureObject.Download``) after a render;
 * VTK's image against the variant on VTK's own surface (``pbrviz.crosscheck``),
-  on the built-in environments, the issue's bar: >= 99 % of interior pixels
+  on the built-in environments, pbrviz's bar: >= 99 % of interior pixels
   within 2 levels.
 
 Maps and images are small (32-row maps, <= 96² images) to keep the suite fast.
@@ -48,7 +48,7 @@ def test_hammersley_and_sample_counts_follow_vtk_source():
                                          (0.1, 1.0, 0.54436, 0.013552)])
 def test_lut_is_learnopengl_table_within_its_sampling_error(mu, r, A, B):
     """VTK's table (Schlick-GGX k = r²/2, 1024 Hammersley samples, RG16) against the float64
-    quadrature in reference/ibl-and-energy.md. Measured: |dA| <= 1.6e-3, |dB| <= 6.1e-5 (the
+    quadrature of docs/design/formulas.md ("Check values"). Measured: |dA| <= 1.6e-3, |dB| <= 6.1e-5 (the
     1024-point estimate plus bilinear lookup); a wrong k ((r+1)²/8) moves A by > 1e-2."""
     a, b = vi.vtk_lut_lookup(np.array([mu]), r)[0]
     assert abs(a - A) < 2.5e-3
@@ -187,7 +187,7 @@ def _env_scene(env, *, size=72):
 
 @pytest.mark.parametrize("name", ["uniform", "studio", "sky"])
 def test_crosscheck_builtin_environments(name):
-    """The issue's target on the built-in maps: >= 99 % of interior pixels within 2 levels.
+    """pbrviz's target on the built-in maps: >= 99 % of interior pixels within 2 levels.
 
     Measured at 72² with 32-row maps (0.0 % of pixels are off by more than 1 level):
     uniform 100 % byte-identical; studio and sky >= 97 % identical, 100 % within 1.

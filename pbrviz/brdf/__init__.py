@@ -1,4 +1,4 @@
-"""NumPy float64 reference twins of the BRDF functions in ``kernels/`` (DESIGN rule 1).
+"""NumPy float64 reference twins of the BRDF functions in ``kernels/`` (docs/design/twins.md).
 
 The twins of the other kernel files live beside their users (``pbrviz.render.*_np``,
 ``pbrviz.lobe_np``; the list is :data:`pbrviz.kernel_source.TWIN_MODULES`). Each

@@ -488,7 +488,7 @@ def check_tables(*, n_points=6, seed=0):
     return worst, err
 
 
-#: the white-furnace grid of the issue: r and mu in [0.05, 1]
+#: the white-furnace grid of pbrviz tables --furnace: r and mu in [0.05, 1]
 FURNACE_R = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 FURNACE_MU = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 

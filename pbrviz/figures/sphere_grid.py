@@ -22,7 +22,7 @@ def fig_sphere_grid(out: Path, *, size: int = 384) -> Figure:
 
     scene = pbrviz.load_scene("spheres")
     res = {m: pbrviz.render(scene, model=m, size=(size, size)) for m in GRID_MODELS}
-    # energy compensation (issue 14): exact with Kulla-Conty, compared with exact
+    # energy compensation: exact with Kulla-Conty, compared with exact
     kc = pbrviz.model("exact").replace(multiscatter="kulla-conty")
     res[kc.name] = pbrviz.render(scene, model=kc, size=(size, size))
     ref = res["learnopengl"].linear

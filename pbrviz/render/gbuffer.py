@@ -1,4 +1,4 @@
-"""The G-buffer: what visibility hands to shading (DESIGN rule 7)."""
+"""The G-buffer: what visibility hands to shading (deferred for checking: docs/design/architecture.md)."""
 
 from __future__ import annotations
 

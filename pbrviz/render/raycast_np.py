@@ -1,4 +1,4 @@
-"""Float64 NumPy twins of the device functions of ``kernels/raycast.cl`` (DESIGN rule 1).
+"""Float64 NumPy twins of the device functions of ``kernels/raycast.cl`` (docs/design/twins.md).
 
 Same names, same arguments, same miss convention (t = ``inf``), same branch
 structure; each broadcasts over leading axes: a ``float3`` argument is an

@@ -1,6 +1,6 @@
 """Primary visibility: a scene and its camera into a :class:`~pbrviz.render.gbuffer.GBuffer`.
 
-Two backends with the same inputs and the same result type (DESIGN rule 5):
+Two backends with the same inputs and the same result type (docs/design/architecture.md):
 
 * ``"opencl"`` -- ``kernels/raycast.cl`` in float32, one work-item per pixel,
   compiled for the primitive kinds the scene has (``-DHAS_SPHERES`` ...);

@@ -90,7 +90,7 @@ Where each number is (VTK tag v9.7.0, ``Rendering/OpenGL2/`` unless said)
     uniforms ``:3052-3060``, envMatrix ``:3211-3216``, seamless cube maps ``:3587``;
     vtkTexture's anisotropy 4 ``Rendering/Core/vtkTexture.cxx:30``.
 
-Measured agreement (VTK 9.7.2, Mesa llvmpipe; README "VTK's image-based lighting")
+Measured agreement (VTK 9.7.2, Mesa llvmpipe; docs/guide/crosscheck.md, docs/reports/crosscheck.md)
     On VTK's own surface, interior pixels of four spheres (r = 0.05 .. 1), 128² image,
     128-row built-in maps: uniform 100 % byte-identical; studio 98.2 %, sky 96.9 %
     identical, 100 % within 1 level (ΔE2000 mean 0.011 / 0.013). With vtkTexture's

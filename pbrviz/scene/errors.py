@@ -1,4 +1,4 @@
-"""The one exception bad scene input raises (DESIGN rule 8: errors are for people).
+"""The one exception bad scene input raises (errors are for people: docs/design/architecture.md).
 
 Every message names where the problem is (file, table, key), what is allowed
 and what was found, in one line, e.g.::

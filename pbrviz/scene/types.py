@@ -12,7 +12,7 @@ Validation: these dataclasses are plain and mutable, so they are checked when
 used, not when made: :func:`pbrviz.render` passes a Scene built in Python
 through :func:`pbrviz.scene._check.validate_scene` once per render, which
 applies the very checks (and messages) of a TOML file, including the float32
-range of every value (README, "The float32 range of scene values"). A
+range of every value (docs/reports/stability.md, "The float32 range of scene values"). A
 :class:`~pbrviz.Material` is frozen and checks itself when made.
 """
 

@@ -27,7 +27,7 @@ def _rot_small(w, ang, rng):
     return np.cos(ang)[:, None] * w + np.sin(ang)[:, None] * t
 
 
-#: energy-compensated models swept beside the presets (issue 14): their albedo-table
+#: energy-compensated models swept beside the presets: their albedo-table
 #: lookups at the table's edges (r -> 0, r = 1, mu -> 0 and below the horizon)
 COMPENSATED_MODELS = tuple(get_model(n).replace(**kw) for n, kw in (
     ("exact", dict(multiscatter="kulla-conty")), ("learnopengl", dict(multiscatter="scale")),

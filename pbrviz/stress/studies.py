@@ -44,7 +44,7 @@ def _energy(quick, progress):
             rec[backend] = dict(max_E=float(E.max()), at=dict(roughness=rs[a], mu=mus[b]),
                                 gain=bool(gain.any()), n_gain=int(gain.sum()),
                                 tolerance=float(tol[a, b]), E=E.round(6).tolist())
-        # energy compensation (issue 14): max |E - 1| with each, both backends, r and mu in [0.05, 1]
+        # energy compensation: max |E - 1| with each, both backends, r and mu in [0.05, 1]
         from ..brdf import multiscatter as ms_
 
         crs, cmus = (rs, mus) if quick else (ms_.FURNACE_R, ms_.FURNACE_MU)

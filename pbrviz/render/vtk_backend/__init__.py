@@ -10,7 +10,7 @@ colour rounding), :mod:`~.translate` (Scene -> VTK geometry, lights, camera)
 and :mod:`~.frame` (the render and its read-back). Everything public is
 importable from ``pbrviz.render.vtk_backend``.
 
-What VTK renders (see ``reference/vtk-pbr-model.md``; the GLSL VTK 9.7.2 runs
+What VTK renders (docs/guide/crosscheck.md; the GLSL VTK 9.7.2 runs
 is quoted in :data:`VTK_GLSL`): the ``vtk`` BRDF model, per fragment in float32
 in view coordinates, summed over the lights, no ambient, no shadows, no tone
 mapping, ``pow(Lo, 1/2.2)`` and an 8-bit framebuffer.
