@@ -58,7 +58,7 @@ VTK's visibility term uses alpha = r where its D uses alpha = r².
 (``model("vtk").replace(alpha_g="alpha")``), shaded on the same G-buffer: it
 isolates exactly how far the mismatch moves the image. ``filament_delta_e_mean``
 does the same for the ``filament`` preset (which also differs in diffuse
-weight, f90 and horizon handling), as the issue asks.
+weight, f90 and horizon handling): how far the nearest other preset is.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ class CrosscheckReport:
     Attributes
     ----------
     identical_fraction : float — interior pixels with all three bytes equal
-    max_byte_diff : int — largest |difference| of one channel over interior pixels
+    max_byte_diff : int — largest ``|difference|`` of one channel over interior pixels
     delta_e_mean, delta_e_p99 : float — CIE ΔE 2000 over interior pixels
     interior_pixels : int
     vtk_version : str
@@ -172,7 +172,7 @@ class CrosscheckReport:
         return "\n".join(lines)
 
     def figure(self):
-        """VTK | pbrviz | |difference| heatmap | ΔE map, as a matplotlib Figure (Agg, no window)."""
+        """VTK, pbrviz, the ``|difference|`` heatmap and the ΔE map, as a matplotlib Figure (Agg, no window)."""
         from matplotlib.figure import Figure
 
         diff = np.abs(self.vtk_image.astype(np.int16) - self.pbrviz_image.astype(np.int16)).max(-1)

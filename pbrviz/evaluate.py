@@ -4,7 +4,7 @@ Both backends take the same inputs and return the same types:
 ``backend="numpy"`` is the float64 reference, ``backend="opencl"`` the float32
 kernels (same formulas, same guards).
 
-Directions (one rule for the whole API, README "Conventions"): every
+Directions (one rule for the whole API, docs/design/conventions.md): every
 direction given to pbrviz is normalised where it enters, in float64 (so
 ``2 * wi`` means ``wi``); a zero vector has no direction and is answered by
 the model's horizon rule here, refused where a direction is required (a lobe's
@@ -27,6 +27,7 @@ from .validate import named, rows
 __all__ = ["eval_brdf", "eval_terms", "directional_albedo", "Terms", "DirectionalAlbedo",
            "BACKENDS", "CHUNK", "normalize_directions"]
 
+#: The backends of eval_brdf / eval_terms: the float64 NumPy reference, the float32 kernels.
 BACKENDS = ("numpy", "opencl")
 
 #: Directions evaluated at once by eval_terms: bounds the temporaries (each model
@@ -39,6 +40,16 @@ class Terms(NamedTuple):
 
     G is the masking-shadowing factor (for the visibility forms V,
     G = 4 NoL NoV V); for Phong models D holds the specular lobe value.
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> n = np.array([[0.0, 0.0, 1.0]])       # light and viewer straight above
+    >>> t = pbrviz.eval_terms("exact", pbrviz.Material(roughness=0.5), n, n)
+    >>> t.D.shape, t.G.shape, t.F.shape, t.f_r.shape
+    ((1,), (1,), (1, 3), (1, 3))
+    >>> float(t.G[0])                          # no masking at normal incidence: G1(1) = 1
+    1.0
     """
 
     D: np.ndarray
@@ -59,7 +70,7 @@ def normalize_directions(a) -> np.ndarray:
 
     Scaled by the largest component first, so tiny (1e-200) and huge (1e200)
     vectors normalise without underflow or overflow. Rows already of unit
-    length to float32 precision (|len - 1| <= 1e-6) are kept bit for bit, so a
+    length to float32 precision (``|len - 1| <= 1e-6``) are kept bit for bit, so a
     float32 kernel and its float64 twin still see identical inputs.
 
     Examples
@@ -175,7 +186,19 @@ def eval_brdf(model, material: Material, wi, wo, *, backend: str = "numpy") -> n
 
 
 class DirectionalAlbedo(NamedTuple):
-    """E(mu) per channel, shape (M, 3), and an estimate of its absolute error."""
+    """E(mu) per channel, shape (M, 3), and an estimate of its absolute error.
+
+    Examples
+    --------
+    >>> import pbrviz, numpy as np
+    >>> furnace = pbrviz.model("exact").replace(F="one", diffuse="none")
+    >>> res = pbrviz.directional_albedo(furnace, pbrviz.Material(roughness=1.0), 1.0,
+    ...                                 method="gauss")
+    >>> res.E.shape, res.error.shape
+    ((1, 3), (1, 3))
+    >>> round(float(res.E[0, 0]), 4), round(float(1 - np.log(2)), 4)   # alpha = 1, mu = 1: 1 - ln 2
+    (0.3069, 0.3069)
+    """
 
     E: np.ndarray
     error: np.ndarray
@@ -300,7 +323,7 @@ def directional_albedo(model, material: Material, cos_theta_o, *, backend: str =
     or a randomly shifted R2 sequence (``method="qmc"``); ``method="gauss"``
     is a deterministic product Gauss-Legendre rule over half vectors, cut
     exactly at the horizon (so its integrand is smooth): about ``samples``
-    points, error estimate |E(n) - E(n/2)| of the rule at half the order.
+    points, error estimate ``|E(n) - E(n/2)|`` of the rule at half the order.
     It converges to ~1e-8 for microfacet lobes at mu >= 0.05 with 8192
     samples and computes pbrviz's albedo tables (:mod:`pbrviz.brdf.multiscatter`).
     The random rules are applied

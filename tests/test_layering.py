@@ -1,4 +1,4 @@
-"""The layering rules of DESIGN.md, read off the import statements of every module.
+"""The layering rules (docs/design/architecture.md), read off the import statements of every module.
 
 Every ``import`` / ``from ... import`` in every module of ``pbrviz/`` and
 ``apps/`` is collected with :mod:`ast` -- module level and inside function

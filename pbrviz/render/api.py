@@ -452,9 +452,15 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
 
     Examples
     --------
-    >>> import pbrviz
-    >>> res = pbrviz.render("spheres", size=(128, 128))      # doctest: +SKIP
-    >>> res.save("out/spheres.png")                          # doctest: +SKIP
+    >>> import pbrviz, os, tempfile
+    >>> res = pbrviz.render("spheres", size=(32, 32))        # OpenCL, the fused pass
+    >>> res.image.shape, res.image.dtype.name, res.path
+    ((32, 32, 3), 'uint8', 'fused')
+    >>> ref = pbrviz.render("spheres", size=(32, 32), backend="numpy")   # the float64 reference
+    >>> int(abs(res.image.astype(int) - ref.image).max()) <= 1          # one 8-bit level at most
+    True
+    >>> res.save(os.path.join(tempfile.mkdtemp(), "spheres.png")).suffix
+    '.png'
     """
     return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
                                     ibl_samples=ibl_samples, ibl_batches=ibl_batches,

@@ -35,6 +35,17 @@ class RenderResult:
     A frame drawn by the fused path has no G-buffer and no linear radiance;
     reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
     (whose 8-bit pixels are byte-identical to the fused ones).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> res = pbrviz.render("phong-vs-pbr", size=(24, 16), backend="numpy")
+    >>> res.image.shape, res.linear.shape, res.mask.shape, res.rgba.shape
+    ((16, 24, 3), (16, 24, 3), (16, 24), (16, 24, 4))
+    >>> res.model, res.backend, res.path
+    ('learnopengl', 'numpy', 'gbuffer')
+    >>> bool((res.rgba[..., 3] == 255).sum() == res.mask.sum())   # alpha is the coverage
+    True
     """
 
     def __init__(self, linear, image, mask, timings, gbuffer, model, backend, scene_name="", metadata=None,

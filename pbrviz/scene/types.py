@@ -225,6 +225,14 @@ class PointLight:
 
     ``radius`` (optional, > 0) windows the light smoothly to 0 at that distance,
     (1 - (d/radius)^4)^2 (Karis 2013), so far pixels can skip it.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> light = PointLight(position=(0.0, 0.0, 5.0), intensity=100.0)
+    >>> scene_from_dict({"lights": [{"type": "point", "position": [0, 0, 5],
+    ...                              "intensity": 100}]}).lights[0] == light
+    True
     """
 
     position: tuple = (0.0, 0.0, 10.0)
@@ -240,7 +248,17 @@ class PointLight:
 
 @dataclass(frozen=True)
 class DirectionalLight:
-    """A light at infinity travelling along ``direction``: irradiance I c cos(theta)."""
+    """A light at infinity travelling along ``direction``: irradiance I c cos(theta).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> sun = DirectionalLight(direction=(0.0, 0.0, -1.0), intensity=3.0)   # straight down
+    >>> scene = Scene(width=16, height=16, lights=[sun], objects=[Sphere(radius=1.0)],
+    ...               ambient=(0.0, 0.0, 0.0))
+    >>> bool(pbrviz.render(scene, backend="numpy").mask.any())
+    True
+    """
 
     direction: tuple = (0.0, 0.0, -1.0)
     color: tuple = (1.0, 1.0, 1.0)
@@ -254,7 +272,16 @@ class DirectionalLight:
 @dataclass(frozen=True)
 class SpotLight:
     """A point light limited to a cone around ``direction`` (half angle ``cone_angle``
-    in degrees, in (0, 90)), scaled by cos(angle to the axis)^exponent inside it, as VTK does."""
+    in degrees, in (0, 90)), scaled by cos(angle to the axis)^exponent inside it, as VTK does.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> spot = scene_from_dict({"lights": [{"type": "spot", "position": [0, 0, 5],
+    ...                                     "focal_point": [0, 0, 0], "cone_angle": 20}]}).lights[0]
+    >>> spot.direction, spot.cone_angle          # a focal point gives the direction
+    ((0.0, 0.0, -5.0), 20.0)
+    """
 
     position: tuple = (0.0, 0.0, 10.0)
     direction: tuple = (0.0, 0.0, -1.0)
@@ -275,7 +302,13 @@ class SpotLight:
 
 @dataclass(frozen=True)
 class Sphere:
-    """A sphere of ``radius`` (> 0) around ``center``, drawn with the scene's material ``material``."""
+    """A sphere of ``radius`` (> 0) around ``center``, drawn with the scene's material ``material``.
+
+    Examples
+    --------
+    >>> Sphere(center=(0.0, 0.0, 1.0), radius=0.5, material="gold").radius
+    0.5
+    """
 
     center: tuple = (0.0, 0.0, 0.0)
     radius: float = 1.0
@@ -290,7 +323,14 @@ class Sphere:
 @dataclass(frozen=True)
 class Plane:
     """A plane through ``point`` with ``normal``; a ``size`` x ``size`` square when size is
-    given (VTK needs finite geometry), else infinite."""
+    given (VTK needs finite geometry), else infinite.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> scene_from_dict({"objects": [{"type": "plane", "size": 10}]}).objects[0]
+    Plane(point=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0), size=10.0, material='default')
+    """
 
     point: tuple = (0.0, 0.0, 0.0)
     normal: tuple = (0.0, 0.0, 1.0)
@@ -376,6 +416,15 @@ class Mesh:
     "translate": [x, y, z]}``, keys optional), so a scene file can refer to the
     file again instead of copying the arrays. ``transform=None`` means the
     arrays stand on their own (built in code, or taken from a glTF node).
+
+    Examples
+    --------
+    >>> import numpy as np, pbrviz
+    >>> tri = Mesh(vertices=np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]]),
+    ...            faces=np.array([[0, 1, 2]]), normals=np.tile([0.0, 0.0, 1.0], (3, 1)))
+    >>> scene = Scene(width=8, height=8, objects=[tri], lights=[DirectionalLight()])
+    >>> int(pbrviz.render(scene, backend="numpy").mask.sum()) > 0
+    True
     """
 
     vertices: np.ndarray
@@ -436,6 +485,12 @@ class Display:
     tonemap: "none" | "reinhard" (the seed's c / (1 + c)) | "aces" (Narkowicz 2015 filmic fit);
     encoding: "srgb" (IEC 61966-2-1 curve) | "gamma" (pure c^(1/gamma), the seed and VTK);
     gamma in (0, 10]; exposure (> 0) multiplies radiance before tone mapping.
+
+    Examples
+    --------
+    >>> from pbrviz.scene import scene_from_dict
+    >>> scene_from_dict({"display": {"tonemap": "aces", "encoding": "srgb"}}).display
+    Display(tonemap='aces', encoding='srgb', gamma=2.2, exposure=1.0)
     """
 
     tonemap: str = "none"
@@ -471,6 +526,16 @@ class Scene:
     Material(name="default")``); ``ambient`` (>= 0) and
     ``background`` (as displayed, in [0, 1]) take one number for grey; ``model`` is
     a preset name (:data:`pbrviz.MODELS`) or a :class:`~pbrviz.BRDFModel`.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> scene = Scene(width=16, height=16, objects=[Sphere(radius=1.0, material="gold")],
+    ...               materials={"gold": pbrviz.scene.material_preset("gold")},
+    ...               lights=[PointLight(position=(0.0, 0.0, 10.0), intensity=100.0)])
+    >>> res = pbrviz.render(scene, backend="numpy")
+    >>> res.image.shape, int(res.mask.sum()) > 0
+    ((16, 16, 3), True)
     """
 
     camera: Camera = field(default_factory=Camera)
