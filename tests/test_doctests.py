@@ -18,7 +18,7 @@ import pbrviz
 PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, suppress=False,
                       nanstr="nan", infstr="inf", sign="-", floatmode="maxprec", legacy=False)
 
-PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl"]
+PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.texture"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants",
            "pbrviz.atomic", "pbrviz.tiles"]
 
