@@ -5,6 +5,7 @@ maps, mip-mapped filtering), not yet wired into scenes or the renderer:
 
 * :mod:`.types` -- the frozen :class:`Texture` value (levels + sampler), validated once;
 * :mod:`.mip` -- box-filtered mip pyramids (odd sizes included) and their packing;
+* :mod:`.io` -- PNG / JPEG (8/16-bit) and OpenEXR files, sRGB or linear;
 * :mod:`.procedural` -- checker, bricks, value noise, normal maps from height fields,
   the five material sets of the ``textured`` scene;
 * :mod:`.texture_np`, :mod:`.uv_np` -- the float64 twins of ``kernels/texture.cl``
@@ -16,7 +17,9 @@ The conventions are written out in ``docs/textures.md``. Importing this package
 does no work beyond importing NumPy.
 """
 
+from .io import load_texture, texture_from_image
 from .mip import build_levels, pack_levels
 from .types import FILTERS, WRAP_MODES, Texture, TextureError
 
-__all__ = ["Texture", "TextureError", "WRAP_MODES", "FILTERS", "build_levels", "pack_levels"]
+__all__ = ["Texture", "TextureError", "WRAP_MODES", "FILTERS", "build_levels", "pack_levels",
+           "load_texture", "texture_from_image"]
