@@ -100,6 +100,12 @@ def _tex(**kw):
 
 
 def test_texture_is_frozen_read_only_and_equal_by_content():
+    mine = np.full((1, 1, 4), 0.5, np.float32)
+    t = Texture(name="mine", levels=(mine,), filter="nearest")
+    mine[0, 0, 0] = 1.0                                     # the caller's array was copied
+    assert t.levels[0][0, 0, 0] == 0.5
+    levels = build_levels(np.zeros((2, 2)))
+    assert Texture(name="kept", levels=levels).levels[0] is levels[0]   # read-only and owned: kept
     t = _tex(wrap_s="clamp_to_edge", wrap_t=33648)
     assert (t.wrap_s, t.wrap_t, t.n_levels, t.size, t.filter_code) == (33071, 33648, 3, (4, 4), 2)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -274,8 +280,9 @@ def test_too_large_is_refused_from_the_header(tmp_path, monkeypatch):
     monkeypatch.setattr(tio, "_read_pillow", never)
     with pytest.raises(pbrviz.memory.MemoryLimitError, match=r"loading texture .*ok.png \(4096 x 4096\) needs"):
         tio.load_texture(ok)
-    # the estimate: samples, two float64 RGBA working levels, the float32 pyramid
-    assert tio.load_bytes(4096, 4096, 3, 8) == 4096**2 * (3 + 64) + pyramid_bytes(4096, 4096)
+    # the estimate: 8-bit samples, two float64 copies of them, two float64 RGBA working
+    # levels, the float32 pyramid
+    assert tio.load_bytes(4096, 4096, 3, 8) == 4096**2 * (3 + 2 * 3 * 8 + 2 * 32) + pyramid_bytes(4096, 4096)
 
 
 def test_normal_map_must_be_rgb(tmp_path):

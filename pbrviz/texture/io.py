@@ -112,9 +112,11 @@ def image_info(path) -> dict:
 
 
 def load_bytes(width: int, height: int, channels: int, bits: int) -> int:
-    """Peak bytes of a load: the decoded samples, two float64 RGBA working levels, the float32 pyramid."""
+    """Peak bytes of a load, per texel: the decoded samples, their float64 copy and its
+    sRGB-decoded copy (16 per channel), two float64 RGBA working levels (64); plus the
+    float32 pyramid."""
     sample = 1 if bits <= 8 else 2 if bits <= 16 else 4
-    return width * height * (channels * sample + 2 * 32) + pyramid_bytes(width, height)
+    return width * height * (channels * (sample + 16) + 64) + pyramid_bytes(width, height)
 
 
 def _check_size(path, info):

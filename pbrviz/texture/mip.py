@@ -97,15 +97,28 @@ def build_levels(image, *, n_levels: int | None = None) -> tuple[np.ndarray, ...
     n_levels : int, optional
         Stop after this many levels (1: level 0 only, for nearest / bilinear
         textures); default all of them.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (H_k, W_k, 4) float32 levels, read-only.
     """
     level = to_rgba(image)
     sizes = level_sizes(level.shape[1], level.shape[0])
     count = len(sizes) if n_levels is None else max(1, min(int(n_levels), len(sizes)))
-    out = [level.astype(np.float32)]
+    out = [_frozen32(level)]
     for _ in range(count - 1):
         level = downsample(level)
-        out.append(level.astype(np.float32))
+        out.append(_frozen32(level))
     return tuple(out)
+
+
+def _frozen32(level: np.ndarray) -> np.ndarray:
+    """A new read-only float32 copy (no other view of it exists, so a Texture can keep it
+    without copying again)."""
+    a = level.astype(np.float32)
+    a.flags.writeable = False
+    return a
 
 
 def pack_levels(levels) -> tuple[np.ndarray, np.ndarray]:

@@ -122,7 +122,8 @@ class Texture:
         Level 0 first, each (height, width, 4) float32, linear values, row 0
         the top row; level k + 1 is max(1, floor(n / 2)) of level k per axis,
         down to 1 x 1 (one level only when the filter never reads more).
-        Stored read-only.
+        Stored read-only: an array that is writeable or a view is copied,
+        a read-only array that owns its data (:func:`.mip.build_levels`) is kept.
     wrap_s, wrap_t : int or str, default "repeat"
         glTF wrap mode of u (columns) and v (rows): enum or name.
     filter : {"trilinear", "bilinear", "nearest"}
@@ -188,8 +189,10 @@ class Texture:
                 r, c, _ = np.argwhere(bad)[0]
                 raise TextureError(f"{who}: level {k} holds {'NaN' if np.isnan(a[r, c]).any() else 'inf'} "
                                    f"at texel (row {r}, column {c}); texels must be finite")
-            a = np.array(a, dtype=np.float32, order="C", copy=True)
-            a.flags.writeable = False
+            if a.flags.writeable or a.base is not None or not a.flags.c_contiguous:
+                # a copy nobody else can write to (build_levels' arrays already are one)
+                a = np.array(a, dtype=np.float32, order="C", copy=True)
+                a.flags.writeable = False
             frozen.append(a)
         sizes = level_sizes(frozen[0].shape[1], frozen[0].shape[0])
         got = [(a.shape[1], a.shape[0]) for a in frozen]
