@@ -14,7 +14,8 @@ maps, mip-mapped filtering), not yet wired into scenes or the renderer:
   (analytic sphere and plane uv and tangents).
 
 The conventions are written out in ``docs/textures.md``. Importing this package
-does no work beyond importing NumPy.
+loads no image library and builds no kernel (Pillow, OpenCV and OpenEXR are
+imported on first use, the kernels by :mod:`pbrviz.cl.texture`).
 """
 
 from .io import load_texture, texture_from_image
