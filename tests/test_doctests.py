@@ -20,7 +20,7 @@ import pbrviz
 PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, suppress=False,
                       nanstr="nan", infstr="inf", sign="-", floatmode="maxprec", legacy=False)
 
-PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench"]
+PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz.texture"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables"]

@@ -50,7 +50,8 @@ ALLOWED = {
                         "pbrviz/figures/"),
     "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench/report.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
-    "PIL": ("pbrviz/figures/common.py", "pbrviz/render/result.py", "pbrviz/render/montage.py", "apps/"),
+    "PIL": ("pbrviz/figures/common.py", "pbrviz/render/result.py", "pbrviz/render/montage.py",
+            "pbrviz/texture/io.py", "apps/"),
     "argparse": ("apps/",),
 }
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
