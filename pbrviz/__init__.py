@@ -20,7 +20,7 @@ of the kernel functions) and :mod:`pbrviz.models` (presets, materials);
 :mod:`pbrviz.scene` (dataclasses, file format, loading); :mod:`pbrviz.tiles`
 (host-side tile lists); :mod:`pbrviz.cl` (the OpenCL runtime, the only user of
 pyopencl); :mod:`pbrviz.evaluate`; :mod:`pbrviz.render` (visibility, shading, display;
-``render.vtk_backend`` renders with VTK, ``render.vtk_ibl`` reproduces VTK's
+``render.vtk_backend`` renders with VTK, ``ibl.vtk_model`` reproduces VTK's
 image-based lighting) with :mod:`pbrviz.ibl` (environments, precomputation, the
 split sum and the Monte Carlo reference; one layer with render: each calls the
 other inside functions); :mod:`pbrviz.lobes` and

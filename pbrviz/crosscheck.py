@@ -42,8 +42,8 @@ curve) to linear RGB with sRGB/Rec. 709 primaries, then to XYZ
 Environments (image-based lighting)
 ------------------------------------
 When the scene has an ``environment``, VTK renders it through its IBL
-(``set_environment_texture``, :mod:`pbrviz.render.vtk_ibl`) and pbrviz adds
-the ``vtk`` IBL variant (:func:`pbrviz.render.vtk_ibl.vtk_ibl_radiance`: VTK's
+(``set_environment_texture``, :mod:`pbrviz.render.vtk_backend.environment`) and pbrviz adds
+the ``vtk`` IBL variant (:func:`pbrviz.ibl.vtk_model.vtk_ibl_radiance`: VTK's
 BRDF table, spherical harmonics and prefiltered cube map, reproduced in
 float64) to the lights' radiance on the same surface, in world coordinates,
 before VTK's ``pow(x, 1/2.2)``. The report adds the fractions within 1 and 2
@@ -372,17 +372,18 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
         # VTK's IBL term on VTK's own surface, in world coordinates, added to every
         # model's lights before VTK's pow(x, 1/2.2) (so the consistent / filament
         # figures still isolate the direct-light differences)
-        from .render import vtk_ibl
+        from .ibl import vtk_model
+        from .render.vtk_backend import environment as vtk_environment
 
         Rv = fr.view_matrix[:3, :3]
         with np.errstate(invalid="ignore", divide="ignore"):
             V = -P / np.linalg.norm(P, axis=-1, keepdims=True)
-        ibl = vtk_ibl.vtk_ibl_radiance(s2, N @ Rv, np.nan_to_num(V) @ Rv, mid)
-        back = vtk_ibl.vtk_background(s2, w, h)   # VTK's skybox, or the background colour
+        ibl = vtk_model.vtk_ibl_radiance(s2, N @ Rv, np.nan_to_num(V) @ Rv, mid)
+        back = vtk_environment.vtk_background(s2, w, h)   # VTK's skybox, or the background colour
         img, img_c, img_f = (_vtk_bytes(x + ibl, np.where(cov[..., None], im, back), cov)
                              for x, im in ((lin, img), (lin_c, img_c), (lin_f, img_f)))
         env_desc = repr(env) if not isinstance(env, np.ndarray) else f"array {env.shape}"
-        ibl_info = {**vtk_ibl.VTK_IBL, "anisotropy": vtk_ibl.ENV_ANISOTROPY}
+        ibl_info = {**vtk_model.VTK_IBL, "anisotropy": vtk_environment.ENV_ANISOTROPY}
     t2 = time.perf_counter()
 
     inner = interior_mask(fr.actor, erode) & _cone_edges(svc, P, cov, erode)

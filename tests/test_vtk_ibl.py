@@ -1,4 +1,5 @@
-"""VTK's image-based lighting and its reproduction, the ``vtk`` IBL variant (pbrviz/render/vtk_ibl.py).
+"""VTK's image-based lighting and its reproduction, the ``vtk`` IBL variant
+(pbrviz/ibl/vtk_model.py; the VTK side in pbrviz/render/vtk_backend/environment.py).
 
 Three kinds of check:
 
@@ -22,7 +23,8 @@ import math
 import numpy as np
 import pytest
 
-from pbrviz.render import vtk_ibl as vi
+from pbrviz.ibl import vtk_model as vi
+from pbrviz.render.vtk_backend import environment as ve
 
 
 def _cos_sky(H):
@@ -153,7 +155,7 @@ def test_tables_equal_vtks_own_gpu_tables():
     rounding) where roughness >= 0.1; at the first NdV columns of smaller roughness
     VTK's float32 differs by up to ~60/65535 (grazing NdV = 0.001, silhouettes only)."""
     L = _sky_map(32)
-    g = vi.vtk_gpu_tables(L)
+    g = ve.vtk_gpu_tables(L)
     assert (g["lut_size"], g["lut_samples"], g["levels"], g["max_samples"]) == (512, 1024, 5, 512)
     assert g["prefilter_size"] == 32                      # the map's height
     tb = vi.vtk_ibl_tables(L)
@@ -255,12 +257,12 @@ def test_vtk_default_anisotropy_is_what_breaks_agreement():
     from pbrviz.crosscheck import crosscheck
 
     scene = _env_scene(ibl.Environment(map="studio", resolution=32, background=False))
-    old = vi.ENV_ANISOTROPY
+    old = ve.ENV_ANISOTROPY
     try:
-        vi.ENV_ANISOTROPY = 4.0
+        ve.ENV_ANISOTROPY = 4.0
         worse = crosscheck(scene, size=(72, 72))
     finally:
-        vi.ENV_ANISOTROPY = old
+        ve.ENV_ANISOTROPY = old
     good = crosscheck(scene, size=(72, 72))
     assert good.within_2_fraction >= 0.99
     assert worse.within_2_fraction < 0.95 and worse.max_byte_diff > 10

@@ -19,7 +19,7 @@ Lighting modes (:data:`IBL_MODES`):
 ``vtk``           VTK's own IBL as VTK 9.7 computes it for ``pbr=True`` actors (its 512²
                   16-bit BRDF LUT, SH-9 irradiance, 5-level half-float prefiltered cube
                   read at level 4r, Fdez-Aguera multiple scattering, 0.96 diffuse):
-                  :func:`pbrviz.render.vtk_ibl.vtk_environment_pass`, float64 NumPy on
+                  :func:`pbrviz.ibl.vtk_model.vtk_environment_pass`, float64 NumPy on
                   both backends (a reproduction of VTK, not a kernel), the model's own
                   direct light added. Matches ``render_vtk`` within 2 levels.
 ``off``           no environment light (the background is still drawn).
@@ -151,7 +151,7 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
     H, W = gb.shape
     timings = {}
     if mode == "vtk":     # VTK's IBL reproduced in float64 (pure NumPy: no VTK needed)
-        from ..render.vtk_ibl import vtk_environment_pass
+        from .vtk_model import vtk_environment_pass
 
         t0 = time.perf_counter()
         lin, bg = vtk_environment_pass(gb, scene)

@@ -96,8 +96,8 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
         for lt in scene.lights:
             ren.AddLight(_vtk_light(lt))
         env = getattr(scene, "environment", None)
-        if env is not None:  # VTK's image-based lighting (render/vtk_ibl.py)
-            from ..vtk_ibl import apply_environment
+        if env is not None:  # VTK's image-based lighting (vtk_backend/environment.py)
+            from .environment import apply_environment
 
             apply_environment(pl, env)
         vcam = ren.GetActiveCamera()
@@ -143,7 +143,7 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
         for *_, pbr_actor in objs:
             ren.RemoveActor(pbr_actor)
         if env is not None:
-            from ..vtk_ibl import remove_environment
+            from .environment import remove_environment
 
             remove_environment(pl)
         mmap = vtk.vtkPolyDataMapper()

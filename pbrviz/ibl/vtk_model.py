@@ -94,12 +94,14 @@ Measured agreement (VTK 9.7.2, Mesa llvmpipe; README "VTK's image-based lighting
     On VTK's own surface, interior pixels of four spheres (r = 0.05 .. 1), 128² image,
     128-row built-in maps: uniform 100 % byte-identical; studio 98.2 %, sky 96.9 %
     identical, 100 % within 1 level (ΔE2000 mean 0.011 / 0.013). With vtkTexture's
-    default anisotropy 4 instead of :data:`ENV_ANISOTROPY` = 1: 92-93 % within 2 levels,
-    up to 52 levels off near the sun (see :data:`ENV_ANISOTROPY`).
+    default anisotropy 4 instead of
+    :data:`~pbrviz.render.vtk_backend.environment.ENV_ANISOTROPY` = 1: 92-93 % within
+    2 levels, up to 52 levels off near the sun (see there).
 
 Length: one module on purpose: it is one chain (VTK's table, SH, prefilter, cube
-sampling, shader, and the VTK side that feeds and reads back the same texture), and
-each function mirrors one VTK source file above, so the numbers are checked in one place.
+sampling, shader, background), and each function mirrors one VTK source file above,
+so the numbers are checked in one place. Pure NumPy: the VTK side that hands VTK the
+same texture and reads its tables back is :mod:`pbrviz.render.vtk_backend.environment`.
 
 What the reproduction cannot do exactly: the GPU's own rounding (float32
 shading, pow, the half-float and unorm16 stores, llvmpipe's texture-filter
@@ -114,15 +116,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._pyvista import pyvista, vtk_common_core
-
 __all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample_ggx",
            "vtk_lut_rows", "vtk_lut_lookup", "vtk_brdf_lut", "vtk_sh9", "vtk_sh_uniforms",
            "vtk_sh_irradiance", "equirect_mips", "equirect_sample_lod", "cube_face_dirs",
            "vtk_prefilter", "cube_sample_lod", "VTKIBLTables", "vtk_ibl_tables", "shade_vtk_ibl",
-           "prefilter_samples", "vtk_ibl_radiance", "environment_parts", "vtk_environment_texture",
-           "apply_environment", "remove_environment", "vtk_gpu_tables", "ENV_ANISOTROPY",
-           "vtk_background", "vtk_background_linear", "vtk_environment_pass"]
+           "prefilter_samples", "vtk_ibl_radiance", "environment_parts", "vtk_background_linear",
+           "vtk_environment_pass"]
 
 #: VTK 9.7's IBL parameters (defaults of vtkPBRLUTTexture, vtkPBRPrefilterTexture,
 #: vtkOpenGLPolyDataMapper), as this module reproduces them.
@@ -140,15 +139,6 @@ VTK_IBL = {
     "shader_lod": "roughness * (levels - 1) = 4 r",
     "diffuse_weight": "(1 - metallic) * 0.96 * albedo",
 }
-
-#: MaximumAnisotropicFiltering of the environment texture handed to VTK: 1 (off).
-#: vtkTexture's default is 4, and Mesa's llvmpipe then filters anisotropically
-#: even in vtkPBRPrefilterTexture's ``textureLod`` lookups (GLSL defines their
-#: derivatives as zero), from the screen-space derivatives of the prefilter's
-#: full-screen pass: the prefiltered map then depends on the rasteriser's 2 x 2
-#: quads (measured: level 0 off by up to 1.4 on a radiance step of 8, i.e. 17 %;
-#: with 1, within half-float rounding of this module).
-ENV_ANISOTROPY = 1.0
 
 PI_GLSL = 3.14159265359      # the shaders' own PI constant
 INV_2PI_GLSL = 0.1591        # vtkPBRPrefilterTexture's u = atan(z, x) * 0.1591 + 0.5
@@ -770,21 +760,6 @@ def vtk_background_linear(scene, width: int, height: int) -> np.ndarray | None:
     return _bilinear_repeat(equirect_mips(L)[0], s, t)
 
 
-def vtk_background(scene, width: int, height: int) -> np.ndarray:
-    """The background VTK draws: (H, W, 3) uint8, row 0 top.
-
-    With a background environment, :func:`vtk_background_linear` through the
-    skybox's gamma correction pow(x, 1/2.2); otherwise the scene's background colour.
-    """
-    from .shade_np import encode_gamma, quantize8
-
-    c = vtk_background_linear(scene, width, height)
-    if c is None:
-        bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
-        return np.broadcast_to(quantize8(bg), (int(height), int(width), 3)).copy()
-    return quantize8(encode_gamma(c, 1.0 / 2.2))
-
-
 def vtk_environment_pass(gb, scene):
     """The ``vtk`` IBL variant on a world-space G-buffer: (linear (H, W, 3), background or None).
 
@@ -804,8 +779,6 @@ def vtk_environment_pass(gb, scene):
     return lin, bg
 
 
-# ----------------------------------------------------------------------------- the VTK side
-
 def environment_parts(env):
     """(radiance (H, 2H, 3) float32 top-first, frame or None, background) of an environment.
 
@@ -821,120 +794,3 @@ def environment_parts(env):
     if L.ndim != 3 or L.shape[2] != 3 or L.shape[1] != 2 * L.shape[0]:
         raise ValueError(f"environment map of shape {L.shape}: expected (H, 2H, 3)")
     return L, frame, bg
-
-
-def vtk_environment_texture(L, *, anisotropy: float | None = None):
-    """A ``pv.Texture`` of a top-first float map, set up as PyVista's HDR examples do.
-
-    Float RGB (GL_RGB32F), direct scalars (no colour mapping), mipmaps and
-    linear interpolation on (vtkPBRPrefilterTexture asks for both), repeat wrap
-    (VTK's default), and ``MaximumAnisotropicFiltering`` = ``anisotropy``
-    (default: :data:`ENV_ANISOTROPY`, read at call time; vtkTexture's own default is 4).
-    """
-    pv = pyvista()
-
-    if anisotropy is None:
-        anisotropy = ENV_ANISOTROPY
-
-    tex = pv.Texture(np.ascontiguousarray(np.asarray(L, dtype=np.float32)))
-    tex.SetColorModeToDirectScalars()
-    tex.SetMipmap(True)
-    tex.SetInterpolate(True)
-    tex.SetMaximumAnisotropicFiltering(float(anisotropy))
-    return tex
-
-
-def apply_environment(plotter, env, *, anisotropy: float | None = None) -> None:
-    """Light ``plotter``'s renderer with ``env`` through VTK's IBL (``set_environment_texture``).
-
-    The rotation / up axis go in as the environment rotation matrix
-    (:func:`vtk_environment_matrix`). With ``env.background`` the map is drawn
-    behind the scene as a ``vtkSkybox`` with spherical projection (the same
-    equirectangular mapping and rotation matrix as the lighting) and gamma
-    correction on, so the background is encoded like VTK's PBR output;
-    PyVista's ``show_background`` only sets a background texture, which VTK
-    draws only with TexturedBackground on, and then as a flat image.
-    """
-    L, frame, bg = environment_parts(env)
-    M = vtk_environment_matrix(frame)
-    kw = {}
-    if not np.allclose(M, np.eye(3)):
-        # VTK looks up envMatrix N with envMatrix = inverse(normal matrix) x this
-        # matrix, uploaded to GLSL transposed: handing it M^T makes the lookup M d
-        # (checked with a map holding one bright patch, rotated by 90 degrees).
-        kw["rotation"] = M.T
-    tex = vtk_environment_texture(L, anisotropy=anisotropy)
-    plotter.set_environment_texture(tex, is_srgb=False, show_background=False, **kw)
-    if bg:
-        sky = tex.to_skybox(projection="sphere")
-        sky.GammaCorrectOn()
-        plotter.renderer.AddActor(sky)
-        plotter.renderer._pbrviz_skybox = sky
-
-
-def remove_environment(plotter) -> None:
-    """Switch IBL and the environment background off again (before value passes)."""
-    ren = plotter.renderer
-    ren.UseImageBasedLightingOff()
-    sky = getattr(ren, "_pbrviz_skybox", None)
-    if sky is not None:
-        ren.RemoveActor(sky)
-
-
-def vtk_gpu_tables(env, *, anisotropy: float | None = None) -> dict:
-    """Read VTK's own IBL tables back from the GPU after one small render.
-
-    Renders a 32 x 32 window with one PBR sphere lit by ``env`` and downloads
-    (``vtkTextureObject.Download(target, level)``) what VTK computed:
-
-    Returns
-    -------
-    dict
-        ``lut`` (512, 512, 2) float64 in [0, 1] ([roughness row, NdV column, (A, B)]),
-        ``prefilter`` list of (6, n, n, 3) float64 cube levels (faces +X..-Z, rows
-        from t = 0), ``sh`` (3, 9) float32 (vtkSphericalHarmonics' output),
-        ``levels``, ``max_samples``, ``lut_size``, ``lut_samples``, ``vtk_version``.
-    """
-    from .vtk_backend import vtk_version
-    from .vtk_backend.translate import _headless_default
-
-    _headless_default()
-    pv = pyvista()
-    VTK_FLOAT = vtk_common_core().VTK_FLOAT
-
-    L, _, _ = environment_parts(env)
-    pl = pv.Plotter(off_screen=True, lighting="none", window_size=(32, 32))
-    try:
-        pl.add_mesh(pv.Sphere(), pbr=True, metallic=1.0, roughness=0.5)
-        apply_environment(pl, np.asarray(L), anisotropy=anisotropy)
-        pl.screenshot(return_img=True)
-        ren = pl.renderer
-        pl.ren_win.MakeCurrent()
-
-        def grab(tobj, target, level, n, comps):
-            tobj.Activate()
-            pbo = tobj.Download(int(target), int(level))
-            a = np.zeros(n * n * comps, np.float32)
-            if not pbo.Download2D(VTK_FLOAT, a, [n, n], comps, [0, 0]):
-                raise RuntimeError("VTK could not download an IBL texture from the GPU")
-            tobj.Deactivate()
-            return a.reshape(n, n, comps).astype(np.float64)
-
-        lut_t = ren.GetEnvMapLookupTable()
-        n_lut = int(lut_t.GetLUTSize())
-        lut = grab(lut_t.GetTextureObject(), lut_t.GetTextureObject().GetTarget(), 0, n_lut, 2)
-        lut = lut / 65535.0 if lut.max() > 1.5 else lut   # RG16 comes back as raw integers
-        pf = ren.GetEnvMapPrefiltered()
-        size, levels = int(pf.GetPrefilterSize()), int(pf.GetPrefilterLevels())
-        cube_x = 0x8515                                   # GL_TEXTURE_CUBE_MAP_POSITIVE_X
-        pre = [np.stack([grab(pf.GetTextureObject(), cube_x + f, k, max(size >> k, 1), 3)
-                         for f in range(6)]) for k in range(levels)]
-        sh_arr = ren.GetSphericalHarmonics()
-        sh = np.array([[sh_arr.GetComponent(i, j) for j in range(9)] for i in range(3)],
-                      dtype=np.float32)
-        return {"lut": lut, "prefilter": pre, "sh": sh, "levels": levels,
-                "max_samples": int(pf.GetPrefilterMaxSamples()), "lut_size": n_lut,
-                "lut_samples": int(lut_t.GetLUTSamples()), "prefilter_size": size,
-                "vtk_version": vtk_version()}
-    finally:
-        pl.close()
