@@ -11,10 +11,31 @@ import math
 
 import numpy as np
 
-__all__ = ["TILE", "tile_bounds", "tile_light_lists", "sphere_tiles"]
+__all__ = ["TILE", "CULL_MIN_LIGHTS", "cull_lights", "tile_bounds", "tile_light_lists", "sphere_tiles"]
 
 #: pixels per tile side: kernels/shade_wide.cl TILE and kernels/tiles.cl
 TILE = 16
+
+#: From this many lights with a radius window (light-table column 10 > 0) on, a
+#: frame culls its lights (per-tile lists, or per work-item in the fused pass). Time
+#: only: culled or not, the bytes are the same (tests/test_frame.py); ``pbrviz bench
+#: --only culling`` times the culled and the unculled pass.
+CULL_MIN_LIGHTS = 8
+
+
+def cull_lights(lights) -> bool:
+    """Whether a frame with this light table (L, 16) culls its lights: at least
+    :data:`CULL_MIN_LIGHTS` lights with a radius window. Every path asks here (the
+    G-buffer shading, the composite's display pass and the fused pass).
+
+    Examples
+    --------
+    >>> rows = np.zeros((8, 16)); rows[:, 10] = 2.0   # 8 windowed lights
+    >>> cull_lights(rows), cull_lights(rows[:7]), cull_lights(np.zeros((0, 16)))
+    (True, False, False)
+    """
+    L = np.asarray(lights).reshape(-1, 16)
+    return int(np.sum(L[:, 10] > 0)) >= CULL_MIN_LIGHTS
 
 
 def tile_bounds(position, covered, tile: int = TILE):

@@ -312,7 +312,7 @@ def test_fused_culled_many_lights_bytes_equal_gbuffer_path():
     """48 windowed lights (the scene of test_perf_paths' light-list test): the fused
     pass culls per work-item (kernels/frame_cull.h), the G-buffer path per 16x16
     tile; a light either drops contributes an exact 0, so the bytes agree."""
-    from pbrviz.cl.frame import cull_lights
+    from pbrviz.tiles import cull_lights
     from pbrviz.render.shading import light_table
     from pbrviz.scene.types import PointLight
 

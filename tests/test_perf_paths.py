@@ -48,7 +48,7 @@ def test_mixed_lights_always_kept_and_unpadded_counts():
     list (tiles.cl cull_light_table's always-kept column), the windowed ones as the
     host lists have them; culled, unculled and the fused pass give the same bytes."""
     from pbrviz.bench import _shade_inputs
-    from pbrviz.cl.frame import cull_lights
+    from pbrviz.tiles import cull_lights
     from pbrviz.cl.shade import shade_wide_cl, tile_light_lists_cl
     from pbrviz.render.visibility import gbuffer
     from pbrviz.scene.types import DirectionalLight

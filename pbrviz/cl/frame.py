@@ -27,6 +27,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from ..tiles import cull_lights
 from .device import get_context, get_queue
 from .display_lut import display_lut_args
 from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_launch, inline_builtins,
@@ -34,7 +35,7 @@ from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_la
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported", "cull_lights",
+__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported",
            "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
@@ -77,12 +78,6 @@ def frame_knobs() -> tuple:
     import os
 
     return (id(get_context()), program_generation(), *(os.environ.get(k) for k in _KNOB_VARS))
-
-
-def cull_lights(lights) -> bool:
-    """Whether a frame culls its lights: from 8 windowed ones on, as the G-buffer path
-    (pbrviz.render.shading.shade); culled or not, the bytes are the same."""
-    return bool(len(lights)) and int(np.sum(np.asarray(lights).reshape(-1, 16)[:, 10] > 0)) >= 8
 
 
 def fused_unsupported(geo, scene) -> str | None:

@@ -240,6 +240,7 @@ def composite(direct_linear, env_pass: EnvironmentPass, gb, scene, *, model: BRD
     """
     from ..render import shade_np
     from ..render.shading import display_defines, frame_constants, light_table
+    from ..tiles import cull_lights
 
     cov = gb.material_id >= 0
     frame = frame_constants(scene, gb.camera_position)
@@ -250,8 +251,8 @@ def composite(direct_linear, env_pass: EnvironmentPass, gb, scene, *, model: BRD
         if env_pass.background is not None:
             lin = np.where(cov[..., None], lin, np.asarray(env_pass.background, np.float32))
         lights = light_table(scene)
-        cull = int(np.sum(lights[:, 10] > 0)) >= 8 if len(lights) else False  # as shade() chose
-        rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights, cull=cull))
+        rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights,
+                                        cull=cull_lights(lights)))   # as shade() chose
         if env_pass.background is None:
             rgb8[~cov] = shade_np.quantize8(frame[6:9])
         return lin, rgb8

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..models import BRDFModel, material_table
 from ..scene.types import DirectionalLight, PointLight, Scene, SpotLight
+from ..tiles import cull_lights
 from . import shade_np
 from .gbuffer import GBuffer
 
@@ -84,7 +85,7 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
         scene has shadows.
     cull : bool, optional
         Per-tile light lists from the lights' radius windows (wide kernel).
-        Default: on when at least 8 lights have a window.
+        Default: :func:`pbrviz.tiles.cull_lights` (at least 8 lights with a window).
     table : (M, MAT_STRIDE) array, optional
         ``material_table(model, materials)`` of the scene's materials in
         ``scene.material_names()`` order, when the caller keeps it
@@ -114,7 +115,7 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
             lin, rgb8 = shade_cl(gb, table, lights, frame, model, display_defines(scene), vis=vis)
         else:
             if cull is None:
-                cull = int(np.sum(lights[:, 10] > 0)) >= 8 if len(lights) else False
+                cull = cull_lights(lights)
             lin, rgb8 = shade_wide_cl(gb, table, lights, frame, model, display_defines(scene), cull=cull)
         return lin.reshape(H, W, 3), rgb8.reshape(H, W, 3)
     ids = gb.material_id.reshape(-1)
