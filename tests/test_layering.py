@@ -38,7 +38,7 @@ ALLOWED = {
                         "pbrviz/figures/"),
     "matplotlib": ("pbrviz/plots.py", "pbrviz/stress/plots.py", "pbrviz/figures/", "pbrviz/bench.py",
                    "pbrviz/crosscheck.py", "pbrviz/lobe_plot.py", "apps/"),
-    "PIL": ("pbrviz/figures/common.py", "pbrviz/render/api.py", "pbrviz/render/montage.py", "apps/"),
+    "PIL": ("pbrviz/figures/common.py", "pbrviz/render/result.py", "pbrviz/render/montage.py", "apps/"),
 }
 #: modules allowed past MAX_LINES without a "Length:" reason, each with why (temporary)
 MAX_LINES = 500

@@ -1,146 +1,25 @@
 """``pbrviz.render``: visibility, then shading, then display, on one backend.
 
-Length: the render API in one place -- RenderResult, the scene argument's check,
-Renderer's per-frame memos beside the fused / G-buffer path choice they feed.
+Length: the render API in one place -- the scene argument's check, Renderer's
+per-frame memos beside the fused / G-buffer path choice they feed (the result type
+is :mod:`pbrviz.render.result`'s).
 """
 
 from __future__ import annotations
 
 import os
 import time
-from pathlib import Path
 
 import numpy as np
 
 from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
 from ..models import model as get_model
-from .gbuffer import GBuffer
+from .result import RenderResult
 
 __all__ = ["render", "Renderer", "RenderResult", "RENDER_BACKENDS", "RENDER_PATHS", "parse_size",
            "shared_renderer", "scene_argument"]
 
 RENDER_BACKENDS = ("opencl", "numpy")
-
-
-class RenderResult:
-    """A rendered frame.
-
-    Attributes
-    ----------
-    linear : (H, W, 3) float32 linear radiance (0 on background pixels)
-    image : (H, W, 3) uint8, as displayed (tone mapped, encoded, quantised)
-    mask : (H, W) bool coverage
-    timings : dict of seconds: ``visibility``, ``shading``, ``total`` (the fused
-        path has one pass: ``fused`` holds it, ``visibility`` + ``shading`` = ``total``
-        there with ``shading`` 0)
-    gbuffer : the G-buffer that was shaded
-    model, backend, scene_name : what made it
-    path : ``"gbuffer"`` or ``"fused"`` (8-bit pixels in one pass, no G-buffer)
-    rgba : (H, W, 4) uint8, ``image`` with alpha 255 on covered pixels, 0 on
-        background: written by the fused kernel itself with ``rgba=True``
-        (then ``image`` is a view of it), else put together on first use
-
-    A frame drawn by the fused path has no G-buffer and no linear radiance;
-    reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
-    (whose 8-bit pixels are byte-identical to the fused ones).
-    """
-
-    def __init__(self, linear, image, mask, timings, gbuffer, model, backend, scene_name="", metadata=None,
-                 *, path: str = "gbuffer", complete=None):
-        self._linear = linear
-        self.image = image
-        self._mask = mask              # None with an RGBA8 frame: read from its alpha when asked
-        self.timings = timings
-        self._gbuffer = gbuffer
-        self.model = model
-        self.backend = backend
-        self.scene_name = scene_name
-        self.metadata = {} if metadata is None else metadata
-        self.path = path
-        self._complete = complete
-        self.stderr = None  # per-pixel standard error (the IBL Monte Carlo reference)
-        self._rgba = None
-
-    @property
-    def mask(self):
-        if self._mask is None and self._rgba is not None:
-            self._mask = self._rgba[..., 3] != 0
-        return self._mask
-
-    @mask.setter
-    def mask(self, value):
-        self._mask = value
-
-    @property
-    def rgba(self):
-        if self._rgba is None:
-            self._rgba = np.dstack([self.image, np.where(self.mask, 255, 0).astype(np.uint8)])
-        return self._rgba
-
-    def _fill(self):
-        if self._complete is not None:
-            self._linear, self._gbuffer = self._complete()
-            self._complete = None
-
-    @property
-    def linear(self):
-        if self._linear is None:
-            self._fill()
-        return self._linear
-
-    @linear.setter
-    def linear(self, value):
-        self._linear = value
-
-    @property
-    def gbuffer(self):
-        if self._gbuffer is None:
-            self._fill()
-        return self._gbuffer
-
-    @gbuffer.setter
-    def gbuffer(self, value):
-        self._gbuffer = value
-
-    def __repr__(self) -> str:
-        h, w = self.image.shape[:2]
-        return (f"RenderResult({self.scene_name!r}, {w}x{h}, model={self.model!r}, backend={self.backend!r}, "
-                f"path={self.path!r})")
-
-    def save(self, path, *, alpha: bool = False) -> Path:
-        """Save by extension: ``.png`` (8-bit, as displayed), ``.npy`` / ``.exr`` (linear).
-
-        ``alpha``: a PNG with :attr:`rgba` (alpha 255 on the scene, 0 on the background),
-        e.g. ``pbrviz.render("spheres", rgba=True).save("s.png", alpha=True)``. The file is
-        written whole or not at all (through a temporary file).
-        """
-        path = Path(path)
-        ext = path.suffix.lower()
-        if ext not in (".png", ".npy", ".exr"):
-            raise ValueError(f"cannot save {path.name}: the extension must be .png, .npy or .exr")
-        if alpha and ext != ".png":
-            raise ValueError(f"cannot save {path.name} with alpha: only .png has an alpha channel here "
-                             "(.npy and .exr keep linear radiance)")
-        from ..atomic import write_atomic
-
-        def write(tmp):
-            if ext == ".png":
-                from PIL import Image, PngImagePlugin
-
-                info = PngImagePlugin.PngInfo()
-                for k, v in {"scene": self.scene_name, "model": self.model, "backend": self.backend,
-                             **{k: str(v) for k, v in self.metadata.items()}}.items():
-                    info.add_text(k, str(v))
-                Image.fromarray(self.rgba if alpha else self.image).save(tmp, format="PNG", pnginfo=info)
-            elif ext == ".npy":
-                with open(tmp, "wb") as fh:
-                    np.save(fh, self.linear)
-            else:
-                from .exr import write_exr
-
-                write_exr(tmp, self.linear)
-
-        return write_atomic(path, write)
 
 
 def parse_size(size):

@@ -254,7 +254,8 @@ def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bo
     from ...memory import check_memory
     from ...models import model as get_model
     from ...scene._check import argument, boolean, integer
-    from ..api import RenderResult, parse_size, scene_argument
+    from ..api import parse_size, scene_argument
+    from ..result import RenderResult
     from ..gbuffer import GBuffer
 
     # the arguments first, then the scene (a Scene built in Python gets a scene file's checks)
