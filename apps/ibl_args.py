@@ -3,7 +3,8 @@
 ``--environment NAME|FILE`` lights any scene (TOML, glTF, built-in) with a
 built-in map (uniform, studio, sky) or an equirectangular .hdr / .exr file,
 replacing the scene's own ``[environment]``; ``--ibl`` picks how it lights
-(``pbrviz.ibl.shading.IBL_MODES``).
+(``pbrviz.ibl.IBL_MODES``). The lighting options become one :class:`pbrviz.ibl.Lighting`
+(:func:`ibl_kwargs`), the value the library checks and draws.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ __all__ = ["add_ibl_args", "scene_with_environment", "ibl_kwargs"]
 
 def add_ibl_args(p):
     from pbrviz.envmap import BUILTIN_MAPS
-    from pbrviz.ibl.shading import IBL_MODES, IRRADIANCE_MODES
+    from pbrviz.ibl import IBL_MODES, IRRADIANCE_MODES
 
     g = p.add_argument_group("image-based lighting")
     g.add_argument("--environment", default=None, metavar="NAME|FILE",
@@ -61,4 +62,7 @@ def scene_with_environment(scene, args):
 
 
 def ibl_kwargs(args) -> dict:
-    return {"ibl": args.ibl, "ibl_samples": args.ibl_samples, "irradiance": args.irradiance}
+    """``{"lighting": Lighting(...)}`` of the command line, for :func:`pbrviz.render`."""
+    from pbrviz.ibl import Lighting
+
+    return {"lighting": Lighting(mode=args.ibl, samples=args.ibl_samples, irradiance=args.irradiance)}

@@ -17,16 +17,17 @@ happens until something asks for it.
 Structure (layers; each imports only those before it, ``tests/test_layering.py``):
 :mod:`pbrviz.constants` (every guard), :mod:`pbrviz.brdf` (NumPy float64 twins
 of the kernel functions) and :mod:`pbrviz.models` (presets, materials);
-:mod:`pbrviz.scene` (dataclasses, file format, loading); :mod:`pbrviz.tiles`
-(host-side tile lists); :mod:`pbrviz.cl` (the OpenCL runtime, the only user of
-pyopencl); :mod:`pbrviz.evaluate`; :mod:`pbrviz.render` (visibility, shading, display;
-``render.vtk_backend`` renders with VTK, ``ibl.vtk_model`` reproduces VTK's
-image-based lighting) with :mod:`pbrviz.ibl` (environments, precomputation, the
-split sum and the Monte Carlo reference; one layer with render: each calls the
-other inside functions); :mod:`pbrviz.lobes` and
+:mod:`pbrviz.envmap` (the Environment value and its maps); :mod:`pbrviz.scene`
+(dataclasses, file format, loading); :mod:`pbrviz.tiles` (host-side tile lists);
+:mod:`pbrviz.cl` (the OpenCL runtime, the only user of pyopencl);
+:mod:`pbrviz.evaluate`; :mod:`pbrviz.ibl` (precomputation, the split sum, the
+Monte Carlo reference and VTK's IBL reproduced, as passes over a G-buffer);
+:mod:`pbrviz.render` (every frame's recipe: visibility, shading, the environment
+pass, display; ``render.vtk_backend`` renders with VTK); :mod:`pbrviz.lobes` and
 :mod:`pbrviz.plots` (PyVista / matplotlib); and the tools built on all of it:
 :mod:`pbrviz.stress`, :mod:`pbrviz.bench`, :mod:`pbrviz.crosscheck`,
-:mod:`pbrviz.figures`. The command line and the explorer are ``pbrviz_apps``.
+:mod:`pbrviz.ibl_report`, :mod:`pbrviz.figures`. The command line and the
+explorer are ``pbrviz_apps``.
 
 Examples
 --------

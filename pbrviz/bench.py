@@ -856,7 +856,7 @@ def _first_frame(report: BenchReport):
 
 def _ibl_paths(report: BenchReport, quick: bool, repeat: int):
     """Image-based lighting: precomputation, cache, split-sum frame, the reference's Pareto curve."""
-    from .ibl.bench import ibl_paths
+    from .ibl_bench import ibl_paths
 
     ibl_paths(report, quick, repeat)
 

@@ -360,7 +360,7 @@ def test_toml_syntax_error_is_one_line(capsys, tmp_path, text, where, monkeypatc
     import importlib
 
     api = importlib.import_module("pbrviz.render.api")
-    for name in ("_render_fused", "_render_gbuffer"):
+    for name in ("_render_fused", "_shade"):
         monkeypatch.setattr(api.Renderer, name, lambda *a, **k: pytest.fail("rendered a file that is not TOML"))
     bad = tmp_path / "bad.toml"
     bad.write_text(text)

@@ -20,7 +20,7 @@ PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, su
 
 PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants",
-           "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np"]
+           "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api"]
 
 
 def _modules():

@@ -400,6 +400,34 @@ def test_fused_environment_with_lights_rotation_odd_size_and_parallel():
         assert np.array_equal(b.linear, a.linear)
 
 
+def test_shade_gbuffer_is_the_gbuffer_paths_recipe():
+    """Renderer.shade_gbuffer on a G-buffer the caller has (the explorer's way) draws what
+    render(path="gbuffer") draws after its own ray cast: the same bytes, linear radiance and
+    standard error, for the split sum, VTK's IBL and the reference; without a lighting value
+    the direct light alone (shade()'s bytes: the environment neither lights nor shows)."""
+    from pbrviz.ibl import Lighting
+    from pbrviz.render.api import Renderer
+    from pbrviz.render.shading import shade
+
+    scene = load_scene("spheres-studio")
+    mine = load_scene("spheres-studio")        # the caller's own copy of the scene
+    r = Renderer()
+    for backend in ("opencl", "numpy"):
+        for lighting in (Lighting(), Lighting(mode="vtk"), Lighting(mode="reference", samples=2, batches=2)):
+            a = pbrviz.render(scene, size=(20, 12), path="gbuffer", backend=backend, lighting=lighting)
+            b = r.shade_gbuffer(a.gbuffer, mine, lighting=lighting, backend=backend)
+            what = f"{backend} {lighting.mode}"
+            _same_bytes(a, b, what)
+            assert np.array_equal(a.linear, b.linear) and b.metadata == a.metadata, what
+            assert (a.stderr is None) == (b.stderr is None), what
+            if a.stderr is not None:
+                assert np.array_equal(a.stderr, b.stderr), what
+        direct = r.shade_gbuffer(a.gbuffer, mine, backend=backend)
+        _, rgb8 = shade(a.gbuffer, mine, pbrviz.model(mine.model), backend=backend)
+        assert np.array_equal(direct.image, rgb8) and "ibl" not in direct.metadata
+        assert not np.array_equal(direct.image, a.image)     # the environment lit (and showed in) a
+
+
 @needs_fused
 def test_fused_environment_leaves_the_reference_to_the_gbuffer_path():
     scene = load_scene("spheres-studio")

@@ -20,13 +20,13 @@ import pytest
 import pbrviz
 from pbrviz.brdf import compose
 from pbrviz.envmap import Environment, texel_directions
-from pbrviz.ibl import ibl_np
+from pbrviz.ibl import Lighting, ibl_np
 from pbrviz.ibl.precompute import prepare
 from pbrviz.ibl.shading import environment_pass
 from pbrviz.ibl.table import brdf_table, brdf_table_entry, table_lookup, table_model
 from pbrviz.models import Material, material_params
 from pbrviz.render.gbuffer import GBuffer
-from pbrviz.scene import Scene
+from pbrviz.scene import Scene, load_scene
 
 SMALL = dict(n_levels=4, prefilter_samples=64, prefilter_base=32)
 
@@ -229,7 +229,8 @@ def test_reference_in_uniform_env_is_the_directional_albedo():
     mus = np.array([0.15, 0.5, 0.95])
     gb = _gbuffer([(0, 1, 0)] * 3, _views(mus))
     s = _scene(Environment(map="uniform", resolution=8), {"w": mat}, model=m)
-    ep = environment_pass(gb, s, m, mode="reference", backend="numpy", samples=256, batches=8, seed=3)
+    ep = environment_pass(gb, s, m, Lighting(mode="reference", samples=256, batches=8, seed=3),
+                          backend="numpy")
     E = pbrviz.directional_albedo(m, mat, mus, samples=16384)
     got, se = ep.linear[0, :, 0], ep.stderr[0, :, 0]
     assert np.all(np.abs(got - E.E[:, 0]) <= 4 * se + E.error[:, 0]), (got, se, E.E[:, 0], E.error[:, 0])
@@ -251,11 +252,13 @@ def test_reference_converges_as_one_over_sqrt_n():
     """RMS error against a 16x longer run falls at least as 1/sqrt(N) (slope -0.5; the
     stratified pairs do a little better, measured -0.6)."""
     gb, s, m = _reference_pixels()
-    t = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=2048, batches=8, seed=99)
+    t = environment_pass(gb, s, m, Lighting(mode="reference", samples=2048, batches=8, seed=99),
+                         backend="opencl")
     errs = []
     Ns = (16, 64, 256)
     for k in Ns:
-        ep = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=k, batches=8, seed=k)
+        ep = environment_pass(gb, s, m, Lighting(mode="reference", samples=k, batches=8, seed=k),
+                              backend="opencl")
         errs.append(np.sqrt(np.mean((ep.linear - t.linear) ** 2)))
     slope = np.polyfit(np.log(Ns), np.log(errs), 1)[0]
     assert -1.0 <= slope <= -0.45, (slope, errs)
@@ -275,11 +278,13 @@ def test_reference_standard_error_is_honest(samples):
     sd 1.25-1.26, 87.6-87.8 % within 2; t7 would give 1.18 and 91.4 %).
     """
     gb, s, m = _reference_pixels()
-    t = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=samples, batches=256,
-                         seed=1000 + samples)
+    t = environment_pass(gb, s, m,
+                         Lighting(mode="reference", samples=samples, batches=256, seed=1000 + samples),
+                         backend="opencl")
     zs = []
     for seed in range(8):
-        ep = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=samples, seed=seed)
+        ep = environment_pass(gb, s, m, Lighting(mode="reference", samples=samples, seed=seed),
+                              backend="opencl")
         assert ep.stderr is not None
         ok = ep.stderr > 0
         zs.append(((ep.linear - t.linear) / np.sqrt(ep.stderr**2 + t.stderr**2 + 1e-30))[ok])
@@ -298,8 +303,10 @@ def test_reference_kernel_is_its_twin():
     s = _scene(env, mats)
     for name in ("learnopengl", "vtk", "phong"):
         m = pbrviz.model(name)
-        a = environment_pass(gb, s, m, mode="reference", backend="numpy", samples=16, batches=2, seed=7)
-        b = environment_pass(gb, s, m, mode="reference", backend="opencl", samples=16, batches=2, seed=7)
+        a = environment_pass(gb, s, m, Lighting(mode="reference", samples=16, batches=2, seed=7),
+                             backend="numpy")
+        b = environment_pass(gb, s, m, Lighting(mode="reference", samples=16, batches=2, seed=7),
+                             backend="opencl")
         # the same samples: float32 rounding only (a rare sample may change texel or branch)
         rel = np.abs(a.linear - b.linear) / (np.abs(a.linear) + 1e-3)
         assert np.median(rel) < 1e-4 and np.mean(rel < 1e-2) > 0.95, (name, np.max(rel))
@@ -332,8 +339,8 @@ def test_lambert_sphere_under_clamped_cosine_env():
     m = pbrviz.model("phong-normalized")
     lam = Material(base_color=0.7, diffuse_strength=1.0, specular_strength=0.0)
     gb = _gbuffer(n, n)
-    ep = environment_pass(gb, _scene(env, {"l": lam}, model=m), m, mode="reference",
-                          backend="numpy", samples=128, batches=8)
+    ep = environment_pass(gb, _scene(env, {"l": lam}, model=m), m,
+                          Lighting(mode="reference", samples=128, batches=8), backend="numpy")
     want = 0.7 / np.pi * exact
     assert np.all(np.abs(ep.linear[0, :, 0] - want) <= 4 * ep.stderr[0, :, 0] + 2e-3 * want.max())
 
@@ -373,12 +380,11 @@ def test_split_sum_in_uniform_env_is_the_table():
     T = brdf_table(m, size=16)
     want = table_lookup(T, np.repeat(mus, 3), np.tile([0.1, 0.5, 0.9], 3)).sum(-1)
     for backend in ("numpy", "opencl"):
-        ep = environment_pass(gb, s, m, mode="split-sum", backend=backend, table_size=16,
+        ep = environment_pass(gb, s, m, "split-sum", backend=backend, table_size=16,
                               data=prepare(s.environment, backend="numpy", **SMALL))
         tol = 1e-12 if backend == "numpy" else 2e-6
         assert np.allclose(ep.linear[0, :, 0], want, atol=tol, rtol=0), (backend, ep.linear[0, :, 0], want)
-        ms = environment_pass(gb, s, m, mode="split-sum-ms", backend=backend, table_size=16,
-                              data=ep.data)
+        ms = environment_pass(gb, s, m, "split-sum-ms", backend=backend, table_size=16, data=ep.data)
         assert np.allclose(ms.linear[0], 1.0, atol=2e-6)  # the white furnace with compensation: 1
 
 
@@ -396,10 +402,10 @@ def test_split_sum_kernel_is_its_twin():
         s = _scene(env, mats, model=m)
         for mode in ("split-sum", "split-sum-ms"):
             for irr in ("map", "sh"):
-                a = environment_pass(gb, s, m, mode=mode, backend="numpy", data=data, table_size=16,
-                                     irradiance=irr)
-                b = environment_pass(gb, s, m, mode=mode, backend="opencl", data=data, table_size=16,
-                                     irradiance=irr)
+                a = environment_pass(gb, s, m, Lighting(mode=mode, irradiance=irr), backend="numpy",
+                                     data=data, table_size=16)
+                b = environment_pass(gb, s, m, Lighting(mode=mode, irradiance=irr), backend="opencl",
+                                     data=data, table_size=16)
                 assert np.allclose(a.linear, b.linear, rtol=2e-4, atol=2e-5), (name, mode, irr)
 
 
@@ -429,8 +435,8 @@ def test_no_nan_or_inf(env):
             if mode != "reference" and name == "phong":
                 continue
             for backend in ("numpy", "opencl"):
-                ep = environment_pass(gb, s, m, mode=mode, backend=backend, samples=8, batches=2,
-                                      data=data, table_size=16)
+                ep = environment_pass(gb, s, m, Lighting(mode=mode, samples=8, batches=2),
+                                      backend=backend, data=data, table_size=16)
                 assert np.all(np.isfinite(ep.linear)) and ep.linear.min() >= 0, (name, mode, backend)
 
 
@@ -482,3 +488,72 @@ def test_table_a_plus_b_is_the_energy_issue_albedo_table(variant):
             A, B = brdf_table_entry(t.mu[i], t.r[j], variant)
             assert abs(A + B - t.E[i, j]) <= max(1e-5, 2 * t.error[i, j]), (variant, t.mu[i], t.r[j], A + B,
                                                                           t.E[i, j], t.error[i, j])
+
+
+# ------------------------------------------------------------------ the Lighting value
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(mode="mirror"), "ibl mode must be one of split-sum, split-sum-ms, reference, vtk, off, got 'mirror'"),
+    (dict(irradiance="sh9"), "irradiance must be one of map, sh, got 'sh9'"),
+    (dict(samples=0), "samples must be an integer >= 1, got 0"),
+    (dict(samples=2.5), "samples must be an integer >= 1, got 2.5"),
+    (dict(batches=1), "batches must be an integer >= 2, got 1"),
+    (dict(batches=True), "batches must be an integer >= 2, got True"),
+    (dict(seed="7"), "seed must be an integer, got '7'"),
+])
+def test_lighting_refuses_each_bad_field_in_one_line(kw, msg):
+    """Each field checked when the value is made (the messages environment_pass gave for
+    the loose keywords), through pbrviz.render's keywords too, before any scene is read."""
+    with pytest.raises(ValueError) as e:
+        Lighting(**kw)
+    assert str(e.value) == msg
+    loose = {"mode": "ibl", "samples": "ibl_samples", "batches": "ibl_batches", "seed": "ibl_seed"}
+    (k, v), = kw.items()
+    with pytest.raises(ValueError) as e:
+        pbrviz.render("no-such-scene.toml", **{loose.get(k, k): v})
+    assert str(e.value) == msg
+
+
+def test_lighting_resolves_the_default_mode_once():
+    """The default is the split sum for microfacet models and the reference for Phong types
+    (no split-sum table); a frame without an environment has no lighting, or an error
+    when a mode was asked; an explicit mode is kept."""
+    mf, ph = pbrviz.model("filament"), pbrviz.model("phong")
+    assert Lighting().resolve(environment=True, model=mf) == Lighting(mode="split-sum")
+    assert Lighting(seed=3).resolve(environment=True, model=ph) == Lighting(mode="reference", seed=3)
+    assert Lighting(mode="vtk").resolve(environment=True, model=ph).mode == "vtk"
+    assert Lighting().resolve(environment=False, model=mf) is None
+    assert Lighting(mode="off").resolve(environment=False, model=mf) is None
+    with pytest.raises(ValueError, match="the scene has no environment"):
+        Lighting(mode="split-sum").resolve(environment=False, model=mf)
+    with pytest.raises(ValueError, match="resolve"):
+        Lighting().fused_reason(mf)
+    # what pbrviz.render draws by default: the resolved mode is the one it names
+    res = pbrviz.render(load_scene("spheres-studio"), model="phong", size=8, ibl_samples=2, ibl_batches=2)
+    assert res.path == "gbuffer" and res.metadata["ibl"] == "reference (2 x 2 samples, seed 0)"
+
+
+def test_lighting_says_what_the_fused_pass_draws_and_its_kernel_flags():
+    mf, ph = pbrviz.model("exact"), pbrviz.model("blinn-phong")
+    assert [Lighting(mode=k).fused_reason(mf) for k in ("split-sum", "split-sum-ms", "off")] == [None] * 3
+    assert Lighting(mode="off").fused_reason(ph) is None          # the background alone needs no table
+    assert Lighting(mode="split-sum").fused_reason(ph) == "model 'blinn-phong' has no split sum"
+    assert Lighting(mode="vtk").fused_reason(mf) == "ibl='vtk' takes the G-buffer path"
+    # kernels/ibl.cl: irr_mode 1 = SH-9, ms 1 = the compensated split sum
+    assert Lighting(mode="split-sum").kernel_flags() == {"irr_mode": 0, "ms": 0}
+    assert Lighting(mode="split-sum-ms", irradiance="sh").kernel_flags() == {"irr_mode": 1, "ms": 1}
+
+
+def test_render_takes_the_lighting_value_or_its_keywords_not_both():
+    """render(lighting=Lighting(...)) draws what the same five keywords draw (the same bytes);
+    both at once are two answers to one question and are refused."""
+    scene = load_scene("spheres-studio")
+    for path in ("fused", "gbuffer"):
+        a = pbrviz.render(scene, size=(24, 16), path=path, ibl="split-sum-ms", irradiance="sh")
+        b = pbrviz.render(scene, size=(24, 16), path=path,
+                          lighting=Lighting(mode="split-sum-ms", irradiance="sh"))
+        assert np.array_equal(a.image, b.image) and a.metadata == b.metadata, path
+    with pytest.raises(ValueError, match="not both"):
+        pbrviz.render(scene, size=8, lighting=Lighting(), ibl_seed=1)
+    with pytest.raises(ValueError, match="lighting must be a pbrviz.ibl.Lighting"):
+        pbrviz.render(scene, size=8, lighting="split-sum")

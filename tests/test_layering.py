@@ -12,6 +12,10 @@ in function bodies) -- and checked against who may import what:
 * ``matplotlib``: only the plotting modules;
 * ``PIL`` (Pillow): only the modules that write or compose PNG files;
 * the OpenCL runtime does not import the render pipeline (no cl <-> render cycle);
+* the environment value (``pbrviz/envmap.py``) sits below the scene, the OpenCL
+  runtime and the IBL passes: scene/ and cl/ never import ibl/; ibl/ never imports
+  render/, and render/ outside vtk_backend/ never imports vtk_backend/ (no cycle among
+  them); only the Renderer calls the Renderer's private methods;
 * a module longer than ~500 lines says why in its opening docstring
   (a line starting with ``Length:``).
 
@@ -112,6 +116,89 @@ def test_cl_does_not_import_the_render_pipeline():
     for path in sorted((REPO / "pbrviz" / "cl").rglob("*.py")):
         bad = sorted(n for n in imports_of(path) if _matches(n, "pbrviz.render"))
         assert not bad, f"{path.relative_to(REPO)} imports {bad}: pbrviz.cl sits below pbrviz.render"
+
+
+#: who may not import whom, below the render layer: (importer's path prefix, forbidden
+#: module, why); the layers are envmap < scene, cl < ibl < render < render.vtk_backend
+BELOW = (
+    ("pbrviz/scene/", "pbrviz.ibl", "the Environment value is pbrviz.envmap, below scene/"),
+    ("pbrviz/cl/", "pbrviz.ibl", "the Environment value is pbrviz.envmap, below cl/"),
+    ("pbrviz/envmap", "pbrviz.ibl", "pbrviz.envmap is the environment value, below ibl/"),
+    ("pbrviz/envmap", "pbrviz.scene", "pbrviz.envmap is the environment value, below scene/"),
+    ("pbrviz/ibl/", "pbrviz.render", "ibl/ exposes passes; render/ composes the frames"),
+    ("pbrviz/render/", "pbrviz.render.vtk_backend", "the VTK backend sits on top of render/"),
+)
+
+
+@pytest.mark.parametrize("prefix, dep, why", BELOW, ids=[f"{a}-{b}" for a, b, _ in BELOW])
+def test_lower_layers_do_not_import_higher_ones(prefix, dep, why):
+    bad = []
+    for path in _modules():
+        rel = path.relative_to(REPO).as_posix()
+        if not rel.startswith(prefix) or (dep == "pbrviz.render.vtk_backend"
+                                          and rel.startswith("pbrviz/render/vtk_backend/")):
+            continue
+        bad += [f"{rel} -> {n}" for n in sorted(imports_of(path)) if _matches(n, dep)]
+    assert not bad, f"{why}: {bad}"
+
+
+def test_render_ibl_and_vtk_backend_have_no_import_cycle():
+    """The package graph of envmap, scene, cl, ibl, render and render.vtk_backend (every
+    import, module level and in function bodies) has no cycle."""
+    units = ("pbrviz.render.vtk_backend", "pbrviz.render", "pbrviz.ibl", "pbrviz.cl", "pbrviz.scene",
+             "pbrviz.envmap")
+
+    def unit(name):
+        return next((u for u in units if _matches(name, u)), None)
+
+    edges = {}
+    for path in _modules():
+        src = unit(_module_name(path))
+        for n in imports_of(path):
+            dst = unit(n)
+            if src and dst and dst != src:
+                edges.setdefault(src, set()).add(dst)
+    seen, stack = set(), []
+
+    def visit(u):
+        assert u not in stack, f"import cycle: {' -> '.join(stack[stack.index(u):] + [u])}"
+        if u in seen:
+            return
+        stack.append(u)
+        for v in sorted(edges.get(u, ())):
+            visit(v)
+        stack.pop()
+        seen.add(u)
+
+    for u in units:
+        visit(u)
+    assert "pbrviz.ibl" in edges["pbrviz.render"]        # the check saw the edges it orders
+
+
+#: modules still calling a Renderer's private method, each with why (temporary)
+PRIVATE_PENDING = {
+    "pbrviz/bench.py": "frame parts reads r._material_table; models.material_table gives the same "
+                       "table (pending the bench module's split)",
+}
+
+
+def test_only_the_renderer_calls_its_private_methods():
+    """Renderer's underscore methods are called from pbrviz/render/api.py only (other modules,
+    the explorer included, go through render / shade_gbuffer)."""
+    api = REPO / "pbrviz" / "render" / "api.py"
+    tree = ast.parse(api.read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Renderer")
+    private = {f.name for f in cls.body if isinstance(f, ast.FunctionDef)
+               and f.name.startswith("_") and not f.name.startswith("__")}
+    assert {"_shade", "_render_fused"} <= private
+    bad = []
+    for path in _modules():
+        if path == api or path.relative_to(REPO).as_posix() in PRIVATE_PENDING:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Attribute) and node.attr in private:
+                bad.append(f"{path.relative_to(REPO)}:{node.lineno} .{node.attr}")
+    assert not bad, f"the Renderer's private methods called from outside it: {bad}"
 
 
 def test_library_does_not_import_the_apps():

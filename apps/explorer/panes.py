@@ -3,10 +3,10 @@
 =========  ==================================================================
 ``lobe``   the selected term as a 3D polar plot (:func:`pbrviz.lobes.lobe`)
 ``pbr``    the sphere scene (:meth:`.ExplorerState.scene`) shaded by pbrviz
-           (:mod:`pbrviz.render`: the ray-cast G-buffer, then
-           :func:`~pbrviz.render.shading.shade`) with the selected model, plus the
-           chosen environment through the split sum (:mod:`pbrviz.ibl.shading`; for
-           VTK's models through ``ibl="vtk"``, VTK's IBL reproduced)
+           (:meth:`pbrviz.render.Renderer.shade_gbuffer`: the ray-cast G-buffer,
+           direct light, the environment pass, the composite) with the selected model,
+           the chosen environment through the split sum (for VTK's models through
+           ``ibl="vtk"``, VTK's IBL reproduced)
 ``phong``  the same scene and G-buffer shaded with the seed's ``phong`` model,
            its exponent matched to the roughness
            (:func:`pbrviz.models.phong_shininess`), for contrast
@@ -146,26 +146,28 @@ def _lobe(ctl) -> LobePane:
 
 def _shaded(ctl, name) -> ImagePane:
     from pbrviz import model as get_model
-    from pbrviz.render.shading import shade
+    from pbrviz.ibl import Lighting
+    from pbrviz.render.api import shared_renderer
 
     s = ctl.state
     scene = ctl.scene()
-    gb = ctl.cache.gbuffer(scene)
     m = s.brdf_model() if name == "pbr" else get_model("phong")
-    t0 = time.perf_counter()
-    lin, rgb8 = shade(ctl.cache.shading_gbuffer(scene, ctl.backend), scene, m, backend=ctl.backend)
-    env_note = []
+    lighting, env_note = None, []     # None: the direct light only (the Phong pane, no environment)
     if name == "pbr" and scene.environment is not None:
         if m.kind == "microfacet":   # precomputed maps and tables are cached on disk
-            from pbrviz.ibl.shading import composite, environment_pass
-
-            # VTK's models: VTK's own IBL reproduced (the pane then compares like with like)
-            mode = "vtk" if s.model in ("vtk", "vtk-bytes") else "split-sum"
-            ep = environment_pass(gb, scene, m, mode=mode, backend=ctl.backend)
-            _, rgb8 = composite(lin, ep, gb, scene)
-            env_note = [f"{s.environment} environment: " + ("VTK's IBL" if mode == "vtk" else "split sum")]
-        else:
+            # VTK's models: VTK's own IBL reproduced (the pane then compares like with like);
+            # the others the default, the split sum
+            lighting = Lighting(mode="vtk" if s.model in ("vtk", "vtk-bytes") else None)
+            lighting = lighting.resolve(environment=True, model=m)
+            env_note = [f"{s.environment} environment: "
+                        + ("VTK's IBL" if lighting.mode == "vtk" else "split sum")]
+        else:   # the reference is the only IBL of Phong models: far too slow for a slider
             env_note = [f"{s.environment} environment n/a for {s.model} (split sum: microfacet only)"]
+    t0 = time.perf_counter()
+    # the renderer's own G-buffer recipe (direct light, environment pass, composite) on the
+    # pane's G-buffer, rounded to float32 once for the OpenCL kernels
+    rgb8 = shared_renderer().shade_gbuffer(ctl.cache.shading_gbuffer(scene, ctl.backend), scene, model=m,
+                                           lighting=lighting, backend=ctl.backend).image
     dt = time.perf_counter() - t0
     if name == "pbr":
         opts = [f"{k}={getattr(m, k)}" for k in s.options if k not in s.ignored_options()

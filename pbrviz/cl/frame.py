@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,8 +36,8 @@ from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_la
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "FramePlan", "frame_knobs", "gbuffer_wide_cl", "fused_unsupported",
-           "bilinear_cells", "LOCAL_SIZE"]
+__all__ = ["FrameKernel", "FramePlan", "FrameEnvironment", "frame_knobs", "gbuffer_wide_cl",
+           "fused_unsupported", "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
 #: every image kernel (pbrviz.cl.program.grid_launch pads the global size to it)
@@ -52,6 +53,41 @@ def _new_outputs(width_pad: int, height: int, rgba: bool) -> list:
     mask = np.zeros(4 if rgba else (height, width_pad), np.uint8)
     f = cl.mem_flags.READ_WRITE | cl.mem_flags.USE_HOST_PTR
     return [rgb, mask, cl.Buffer(get_context(), f, hostbuf=rgb), cl.Buffer(get_context(), f, hostbuf=mask)]
+
+
+@dataclass(frozen=True, eq=False)
+class FrameEnvironment:
+    """What the fused kernel reads of an environment: the split sum's and the background's
+    arrays (those split_sum_kernel and background_kernel read, kernels/ibl.cl) and flags.
+
+    Made by :func:`pbrviz.ibl.shading.fused_environment`; compared by identity (a
+    :class:`FramePlan` made with one is valid for that object: arrays are not compared).
+
+    Attributes
+    ----------
+    frame : (10,) float32, the environment frame (:func:`pbrviz.envmap.env_frame`)
+    env : (H, W, 3) float32, the map (drawn behind the scene with ``background``)
+    light : bool, the split sum lights the scene (then the five arrays below are set)
+    background : bool, the map is drawn behind the scene
+    levels, level_info : the packed prefiltered levels and their (offset, width, height)
+    brdf_table : (n, n, 2) float32, the split sum's table
+    irradiance : (h, w, 3) float32, the convolved irradiance map
+    sh : (9, 3) float32, its 9 spherical-harmonic coefficients
+    irr_mode : 0 the irradiance map, 1 SH-9 (:meth:`pbrviz.ibl.lighting.Lighting.kernel_flags`)
+    ms : 0 or 1, Fdez-Aguera's multiple-scattering compensation
+    """
+
+    frame: np.ndarray
+    env: np.ndarray
+    light: bool = False
+    background: bool = False
+    levels: np.ndarray | None = None
+    level_info: np.ndarray | None = None
+    brdf_table: np.ndarray | None = None
+    irradiance: np.ndarray | None = None
+    sh: np.ndarray | None = None
+    irr_mode: int = 0
+    ms: int = 0
 
 
 class FramePlan:
@@ -285,25 +321,27 @@ class FrameKernel:
             self._small[key] = got
         return got[2]
 
-    def _environment_args(self, env):
+    def _environment_args(self, env: FrameEnvironment | None):
         """frame_kernel's ibl_* arguments (placeholders when the frame has no environment);
         the maps go in their cell layout (:func:`bilinear_cells`)."""
         i32 = np.int32
         z, zi = self._dummy(np.float32), self._dummy(np.int32)
-        if env.get("light"):
-            T, irr = env["brdf_table"], env["irradiance"]
-            lv, li = self._cells(env["levels"], env["level_info"])
+        if env is not None and env.light:
+            T, irr = env.brdf_table, env.irradiance
+            lv, li = self._cells(env.levels, env.level_info)
             light = (self._big_buf(lv, np.float32), self._buf(li, np.int32),
                      i32(len(li)), self._big_buf(T, np.float32), i32(T.shape[0]),
                      self._big_buf(self._cells(irr), np.float32), i32(irr.shape[1]), i32(irr.shape[0]),
-                     self._buf(env["sh"], np.float32))
+                     self._buf(env.sh, np.float32))
         else:
             light = (z, zi, i32(0), z, i32(0), z, i32(0), i32(0), z)
-        fr = self._buf(env["frame"], np.float32) if env else z
-        mode = (i32(env.get("irr_mode", 0)), i32(env.get("ms", 0)))
-        if env.get("background"):
-            E = env["env"]
-            if env.get("light") and self._is_level0(E, env["levels"], env["level_info"]):
+        if env is None:
+            return (*light, z, i32(0), i32(0), z, i32(0), i32(0))
+        fr = self._buf(env.frame, np.float32)
+        mode = (i32(env.irr_mode), i32(env.ms))
+        if env.background:
+            E = env.env
+            if env.light and self._is_level0(E, env.levels, env.level_info):
                 # the mirror level is the map itself (no reduction): one copy in the cache, not two
                 bg = (light[0], i32(E.shape[1]), i32(E.shape[0]))
             else:
@@ -315,7 +353,7 @@ class FrameKernel:
     # ---- a frame --------------------------------------------------------------
     def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
                copy: bool = True, extra_defines: dict | None = None, rgba: bool = False,
-               environment: dict | None = None, basis=None):
+               environment: FrameEnvironment | None = None, basis=None):
         """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
 
         ``rgba=True``: the kernel writes one RGBA8 stream (kernels/frame_out.h;
@@ -325,11 +363,8 @@ class FrameKernel:
         ``extra_defines``: e.g. ``{"FRAME_RAYS_ONLY": "1"}`` (the benchmark's
         visibility-only variant: normals as colours, no shading).
 
-        ``environment``: the split sum and/or the environment background, as a dict
-        of the arrays split_sum_kernel and background_kernel read (kernels/ibl.cl):
-        ``light`` / ``background`` (bools), ``levels``, ``level_info``,
-        ``brdf_table`` (n, n, 2), ``irradiance`` (h, w, 3), ``sh`` (9, 3), ``frame``
-        (10,), ``irr_mode`` (0 map, 1 SH-9), ``ms`` (0/1), ``env`` (H, W, 3).
+        ``environment``: the split sum and/or the environment background, a
+        :class:`FrameEnvironment`.
 
         ``copy=False`` returns views of the persistent output arrays, valid
         until the next frame of the same size (what an interactive loop wants).
@@ -344,8 +379,8 @@ class FrameKernel:
                                         basis=basis), copy=copy)
 
     def prepare(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
-                extra_defines: dict | None = None, rgba: bool = False, environment: dict | None = None,
-                basis=None) -> FramePlan:
+                extra_defines: dict | None = None, rgba: bool = False,
+                environment: FrameEnvironment | None = None, basis=None) -> FramePlan:
         """Everything a frame's launch needs but its output buffers, arguments as :meth:`render`.
 
         The kernel (built or looked up by its defines), its launch size and its
@@ -380,10 +415,10 @@ class FrameKernel:
             defines.update(BVH_STACK_SIZE=rc["BVH_STACK_SIZE"], PBRVIZ_BVH_TFAR_SCALE=rc["PBRVIZ_BVH_TFAR_SCALE"])
         if rgba:
             defines["FRAME_RGBA8"] = "1"
-        env = environment or {}
-        if env.get("light"):
+        env = environment
+        if env is not None and env.light:
             defines["ENV_LIGHT"] = "1"
-        if env.get("background"):
+        if env is not None and env.background:
             defines["ENV_BACKGROUND"] = "1"
         lut_defines, lut = display_lut_args(display_defines, frame)
         defines.update(lut_defines)

@@ -95,8 +95,9 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int):
     return _read(host, ob, n)
 
 
-def split_sum_cl(gb, table, model, data, brdf_table, *, irradiance: str = "map", ms: bool = False):
-    """Split-sum radiance (N, 3) of every covered pixel (0 elsewhere)."""
+def split_sum_cl(gb, table, model, data, brdf_table, *, irr_mode: int = 0, ms: int = 0):
+    """Split-sum radiance (N, 3) of every covered pixel (0 elsewhere); ``irr_mode`` and ``ms``
+    as :meth:`pbrviz.ibl.lighting.Lighting.kernel_flags` gives them."""
     prg = ibl_program(model)
     pos, nrm, ids = _gbuf(gb)
     n = ids.size
@@ -107,7 +108,7 @@ def split_sum_cl(gb, table, model, data, brdf_table, *, irradiance: str = "map",
         _ro(gb.camera_position), _ro(table), _ro(data.levels), _ro(data.level_info, np.int32),
         np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
         _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
-        np.int32(1 if irradiance == "sh" else 0), np.int32(1 if ms else 0), ob)
+        np.int32(irr_mode), np.int32(ms), ob)
     return _read(host, ob, n)
 
 

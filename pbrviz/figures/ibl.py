@@ -30,7 +30,7 @@ def fig_ibl(out: Path, *, size: int = 384) -> Figure:
     """Reference vs split sum vs split sum + compensation (+ SH) with ΔE2000 maps."""
     from matplotlib.figure import Figure as MplFigure
 
-    from ..ibl.report import compare_paths
+    from ..ibl_report import compare_paths
 
     px = max(48, min(size // 2, 192))
     samples = 256 if size >= 128 else 16
@@ -120,7 +120,7 @@ def fig_ibl_error(out: Path, *, size: int = 384) -> Figure:
     from matplotlib.figure import Figure as MplFigure
 
     from ..envmap import Environment
-    from ..ibl.report import split_sum_error_grid
+    from ..ibl_report import split_sum_error_grid
 
     quick = size < 128
     rough = (0.05, 0.25, 0.5, 0.75, 1.0) if not quick else (0.25, 0.75)

@@ -2,7 +2,11 @@
 
 :mod:`pbrviz.envmap` holds the environment convention (equirectangular,
 y-up, row 0 at the top) and the maps; :mod:`pbrviz.envmap_np` and
-``kernels/envmap.cl`` hold the mapping, once per language.
+``kernels/envmap.cl`` hold the mapping, once per language. This package holds
+the passes over them: the precomputation (:mod:`~.precompute`, :mod:`~.table`),
+the environment's light on a G-buffer (:mod:`~.shading`, lit as a
+:class:`~.lighting.Lighting` says) and VTK's IBL reproduced (:mod:`~.vtk_model`).
+It sits below :mod:`pbrviz.render`, which composes the frames.
 
 Examples
 --------
@@ -13,6 +17,8 @@ Examples
 
 from ..envmap import (BUILTIN_MAPS, Environment, env_frame, environment_map, luminance, read_map,
                       texel_directions, texel_solid_angles)
+from .lighting import IBL_MODES, IRRADIANCE_MODES, Lighting
 
 __all__ = ["Environment", "BUILTIN_MAPS", "environment_map", "env_frame", "read_map",
-           "texel_directions", "texel_solid_angles", "luminance"]
+           "texel_directions", "texel_solid_angles", "luminance", "Lighting", "IBL_MODES",
+           "IRRADIANCE_MODES"]

@@ -27,11 +27,23 @@ Lighting modes (:data:`IBL_MODES`):
 Both backends run the same estimator with the same random numbers: the NumPy
 twins in float64, the OpenCL kernels in float32.
 
+The passes here know nothing of a frame: :func:`environment_pass` lights a
+G-buffer (with a :class:`~pbrviz.ibl.lighting.Lighting`) and
+:func:`fused_environment` prepares an environment for the fused kernel. The
+frame's recipe (G-buffer or fused pass, direct light, this pass, the
+composite, the result) is :class:`pbrviz.render.Renderer`'s.
+
 Examples
 --------
 >>> import pbrviz
 >>> from pbrviz.scene import builtin_scene
 >>> res = pbrviz.render(builtin_scene("furnace"), size=16, backend="numpy", ibl="split-sum")  # doctest: +SKIP
+>>> from pbrviz.render.visibility import gbuffer                                             # doctest: +SKIP
+>>> scene = builtin_scene("furnace")                                                        # doctest: +SKIP
+>>> ep = environment_pass(gbuffer(scene, width=16, height=16), scene, pbrviz.model("filament"),
+...                       Lighting(mode="reference", samples=8, batches=4))                 # doctest: +SKIP
+>>> ep.stderr.shape                                                                         # doctest: +SKIP
+(16, 16, 3)
 """
 
 from __future__ import annotations
@@ -41,17 +53,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
 from ..models import BRDFModel, material_table
 from . import ibl_np
+from .lighting import IBL_MODES, IRRADIANCE_MODES, NO_ENVIRONMENT, Lighting
 from .precompute import IBLData, prepare
 from .table import brdf_table, table_model
 
-__all__ = ["IBL_MODES", "IRRADIANCE_MODES", "EnvironmentPass", "environment_pass", "batch_seed",
-           "reference_numpy", "camera_row", "composite", "render_environment"]
-
-IBL_MODES = ("split-sum", "split-sum-ms", "reference", "vtk", "off")
-IRRADIANCE_MODES = ("map", "sh")
+__all__ = ["IBL_MODES", "IRRADIANCE_MODES", "Lighting", "EnvironmentPass", "environment_pass",
+           "fused_environment", "batch_seed", "reference_numpy", "camera_row"]
 
 
 @dataclass
@@ -115,10 +124,9 @@ def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed:
     return acc
 
 
-def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", backend: str = "opencl",
-                     samples: int = REFERENCE_SAMPLES, batches: int = REFERENCE_BATCHES, seed: int = 0,
-                     irradiance: str = "map",
-                     data: IBLData | None = None, table_size: int | None = None) -> EnvironmentPass:
+def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "split-sum", *,
+                     backend: str = "opencl", data: IBLData | None = None,
+                     table_size: int | None = None) -> EnvironmentPass:
     """The environment's contribution to a G-buffer and its background (see the module docstring).
 
     Parameters
@@ -126,26 +134,27 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
     gb : GBuffer
     scene : Scene, with ``scene.environment`` set
     model : BRDFModel
-    mode : one of :data:`IBL_MODES`
+    lighting : Lighting or str
+        The mode and the reference's samples, batches and seed, the split sum's
+        irradiance; a mode name is ``Lighting(mode=name)``. Without a mode, the
+        default for ``model`` (:meth:`Lighting.resolve`).
     backend : "opencl" | "numpy"
-    samples, batches, seed : the reference's sample pairs per batch, batches, seed
-    irradiance : "map" | "sh" (split sum only)
     data : IBLData, optional — precomputed data to reuse (else :func:`prepare`, cached)
+    table_size : int, optional — the BRDF table's size (default: the table's own)
     """
     env = scene.environment
     if env is None:
-        raise ValueError("the scene has no environment: add an [environment] table or "
-                         "scene.environment = pbrviz.scene.Environment(...)")
-    if mode not in IBL_MODES:
-        raise ValueError(f"ibl mode must be one of {', '.join(IBL_MODES)}, got {mode!r}")
-    if irradiance not in IRRADIANCE_MODES:
-        raise ValueError(f"irradiance must be one of {', '.join(IRRADIANCE_MODES)}, got {irradiance!r}")
+        raise ValueError(NO_ENVIRONMENT)
+    if isinstance(lighting, str):
+        lighting = Lighting(mode=lighting)
+    elif not isinstance(lighting, Lighting):
+        raise ValueError(f"lighting must be a pbrviz.ibl.Lighting or one of {', '.join(IBL_MODES)}, "
+                         f"got {lighting!r}")
+    lighting = lighting.resolve(environment=True, model=model)
+    mode = lighting.mode
     if backend not in ("opencl", "numpy"):
         raise ValueError(f"backend must be 'opencl' or 'numpy', got {backend!r}")
-    for name, v, lo in (("samples", samples, 1), ("batches", batches, 2)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    split = mode in ("split-sum", "split-sum-ms")
+    split = lighting.split_sum
     if split:
         table_model(model)  # a clear error for Phong-type models before any work
     H, W = gb.shape
@@ -170,6 +179,7 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
         T = brdf_table(model, size=table_size or TABLE_SIZE)
     timings["precompute"] = time.perf_counter() - t0
 
+    samples, batches, seed = lighting.samples, lighting.batches, lighting.seed
     mats = [scene.materials[n] for n in scene.material_names()]
     mt = material_table(model, mats)
     ids = gb.material_id.reshape(-1)
@@ -188,8 +198,7 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
             lin = runs.mean(axis=0).astype(np.float64)
             stderr = (runs.std(axis=0, ddof=1) / np.sqrt(batches)).reshape(H, W, 3)
         else:
-            lin = clibl.split_sum_cl(gb, mt, model, data, T, irradiance=irradiance,
-                                     ms=mode == "split-sum-ms").astype(np.float64)
+            lin = clibl.split_sum_cl(gb, mt, model, data, T, **lighting.kernel_flags()).astype(np.float64)
     else:
         P = np.asarray(gb.position, np.float64).reshape(-1, 3)[cov]
         Nn = np.asarray(gb.normal, np.float64).reshape(-1, 3)[cov]
@@ -206,10 +215,11 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
         else:
             V = np.asarray(gb.camera_position, float) - P
             V = V / np.linalg.norm(V, axis=-1, keepdims=True)
+            flags = lighting.kernel_flags()
             lin[cov] = ibl_np.ibl_split_sum(
                 Nn, V, prm, data.levels, data.level_info, data.n_levels, T, T.shape[0],
                 data.irradiance, data.irradiance.shape[1], data.irradiance.shape[0], data.sh,
-                data.frame, 1 if irradiance == "sh" else 0, 1 if mode == "split-sum-ms" else 0, model)
+                data.frame, flags["irr_mode"], flags["ms"], model)
     timings["shading"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     bg = None
@@ -230,66 +240,23 @@ def environment_pass(gb, scene, model: BRDFModel, *, mode: str = "split-sum", ba
     return EnvironmentPass(lin.reshape(H, W, 3), bg, stderr, timings, data)
 
 
-def composite(direct_linear, env_pass: EnvironmentPass, gb, scene, *, model: BRDFModel | None = None,
-              backend: str = "numpy"):
-    """Direct light + environment light, the environment behind, displayed (linear, rgb8).
+def fused_environment(env, model: BRDFModel, *, split_sum: bool):
+    """The fused kernel's environment for ``model``: a :class:`pbrviz.cl.frame.FrameEnvironment`
+    with the map and its frame and, with ``split_sum``, the prefiltered levels, the
+    irradiance map, its SH-9 and the BRDF table (:func:`prepare`, cached on disk).
 
-    ``backend="opencl"`` (with ``model``; scenes without shadows): the sum in float32 and
-    the display by the device's wide display kernel, the fused frame's operations, so the
-    G-buffer path gives the fused path's bytes; else the sum and display in float64.
+    Its flags (``background``, ``irr_mode``, ``ms``) are left at their defaults: the
+    caller sets them from the environment and :meth:`Lighting.kernel_flags`
+    (``dataclasses.replace``), so one preparation serves every flag.
     """
-    from ..render import shade_np
-    from ..render.shading import display_defines, frame_constants, light_table
-    from ..tiles import cull_lights
+    from ..cl.frame import FrameEnvironment
+    from .table import TABLE_SIZE
 
-    cov = gb.material_id >= 0
-    frame = frame_constants(scene, gb.camera_position)
-    if backend == "opencl" and model is not None and not scene.shadows:
-        from ..cl.shade import display_wide_cl
-
-        lin = np.asarray(direct_linear, np.float32) + np.asarray(env_pass.linear, np.float32)
-        if env_pass.background is not None:
-            lin = np.where(cov[..., None], lin, np.asarray(env_pass.background, np.float32))
-        lights = light_table(scene)
-        rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights,
-                                        cull=cull_lights(lights)))   # as shade() chose
-        if env_pass.background is None:
-            rgb8[~cov] = shade_np.quantize8(frame[6:9])
-        return lin, rgb8
-    lin = np.asarray(direct_linear, np.float64) + env_pass.linear
-    disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
-    rgb8 = shade_np.quantize8(disp)
-    if env_pass.background is not None:
-        lin = np.where(cov[..., None], lin, env_pass.background)
-        rgb8 = np.where(cov[..., None], rgb8,
-                        shade_np.quantize8(shade_np.display_color(env_pass.background, frame[9],
-                                                                  frame[10], scene.display)))
-    else:
-        rgb8[~cov] = shade_np.quantize8(frame[6:9])
-    return lin.astype(np.float32), rgb8.astype(np.uint8)
-
-
-def render_environment(renderer, scene, m, backend, wh, t0, *, ibl=None, samples=REFERENCE_SAMPLES,
-                       batches=REFERENCE_BATCHES, seed=0,
-                       irradiance="map"):
-    """A frame with an environment: G-buffer, direct light, the environment pass, composite.
-
-    Called by :meth:`pbrviz.render.api.Renderer.render`; returns its RenderResult.
-    """
-    from ..render.api import RenderResult
-
-    lin, img, gb, t1 = renderer._render_gbuffer(scene, m, backend, wh, t0)
-    # the split sum is microfacet-only: other models are lit by the reference
-    mode = ibl or ("split-sum" if m.kind == "microfacet" else "reference")
-    ep = environment_pass(gb, scene, m, mode=mode, backend=backend, samples=samples, batches=batches,
-                          seed=seed, irradiance=irradiance)
-    lin, img = composite(lin, ep, gb, scene, model=m, backend=backend)
-    t2 = time.perf_counter()
-    res = RenderResult(lin, img, gb.mask.copy(),
-                       {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0,
-                        **{f"ibl_{k}": v for k, v in ep.timings.items()}},
-                       gb, m.name, backend, scene.name)
-    res.stderr = ep.stderr
-    res.metadata["ibl"] = (f"reference ({samples} x {batches} samples, seed {seed})"
-                           if mode == "reference" else mode)
-    return res
+    data = prepare(env, model, backend="opencl", split_sum=split_sum)
+    arrays = {}
+    if split_sum:
+        arrays = dict(levels=data.levels, level_info=np.asarray(data.level_info, np.int32),
+                      brdf_table=np.asarray(brdf_table(model, size=TABLE_SIZE), np.float32),
+                      irradiance=data.irradiance, sh=data.sh)
+    return FrameEnvironment(frame=np.asarray(data.frame, np.float32), env=data.env, light=bool(split_sum),
+                            **arrays)

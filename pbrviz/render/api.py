@@ -1,23 +1,34 @@
 """``pbrviz.render``: visibility, then shading, then display, on one backend.
 
+Every frame's recipe is here, in :class:`Renderer`: the fused pass where it can
+draw the frame, else the G-buffer (:func:`~pbrviz.render.visibility.gbuffer`),
+direct light (:func:`~pbrviz.render.shading.shade`), the environment pass
+(:func:`pbrviz.ibl.shading.environment_pass`) and the composite
+(:func:`~pbrviz.render.shading.composite`), into a
+:class:`~pbrviz.render.result.RenderResult`. How the environment lights the frame
+is one :class:`pbrviz.ibl.Lighting` value, made from :func:`render`'s keywords
+once. :meth:`Renderer.shade_gbuffer` is the same recipe on a G-buffer the caller
+has (the explorer's).
+
 Length: the render API in one place -- the scene argument's check, Renderer's
-per-frame memos beside the fused / G-buffer path choice they feed (the result type
-is :mod:`pbrviz.render.result`'s).
+per-frame memos beside the fused / G-buffer path choice they feed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 
 import numpy as np
 
 from ..constants import REFERENCE_BATCHES, REFERENCE_SAMPLES
+from ..ibl.lighting import Lighting
 from ..models import model as get_model
 from .result import RenderResult
 
 __all__ = ["render", "Renderer", "RenderResult", "RENDER_BACKENDS", "RENDER_PATHS", "parse_size",
-           "shared_renderer", "scene_argument"]
+           "shared_renderer", "scene_argument", "lighting_argument"]
 
 RENDER_BACKENDS = ("opencl", "numpy")
 
@@ -96,6 +107,31 @@ def scene_argument(scene, *, caller: str = "render", progress=None):
     return load_scene(scene)
 
 
+def lighting_argument(lighting=None, *, ibl=None, samples: int = REFERENCE_SAMPLES,
+                      batches: int = REFERENCE_BATCHES, seed: int = 0, irradiance: str = "map") -> Lighting:
+    """The :class:`~pbrviz.ibl.Lighting` of a call: ``lighting`` as given, or made (and so
+    checked) from :func:`render`'s loose keywords; both at once are refused.
+
+    Examples
+    --------
+    >>> lighting_argument(ibl="reference", samples=64).samples
+    64
+    >>> lighting_argument(Lighting(mode="off"), ibl="split-sum")
+    Traceback (most recent call last):
+    ...
+    ValueError: give lighting=Lighting(...) or the ibl keywords (ibl, ibl_samples, ibl_batches, ibl_seed, irradiance), not both
+    """
+    if lighting is None:
+        return Lighting(mode=ibl, irradiance=irradiance, samples=samples, batches=batches, seed=seed)
+    if not isinstance(lighting, Lighting):
+        raise ValueError(f"lighting must be a pbrviz.ibl.Lighting, got {lighting!r}")
+    if (ibl is not None or irradiance != "map" or samples != REFERENCE_SAMPLES
+            or batches != REFERENCE_BATCHES or seed != 0):   # two answers to one question
+        raise ValueError("give lighting=Lighting(...) or the ibl keywords (ibl, ibl_samples, "
+                         "ibl_batches, ibl_seed, irradiance), not both")
+    return lighting
+
+
 class Renderer:
     """Draws frames and keeps what consecutive frames share.
 
@@ -122,10 +158,12 @@ class Renderer:
         self._checked: dict = {}     # the input scene's pickle -> (its checked copy, that copy's warnings)
         self._plans: dict = {}       # the last few frames' launches (see _render_fused)
 
-    def _material_table(self, scene, m):
+    def _material_table(self, scene, m, *, checked: bool = True):
+        """material_table(m, the scene's materials), kept per (model, materials); ``checked``: the
+        scene is this renderer's checked copy, so the same object has the same materials."""
         from ..models import material_table
 
-        if self._table_memo[0] is scene and self._table_memo[1] is m:  # unchanged (scene_argument)
+        if checked and self._table_memo[0] is scene and self._table_memo[1] is m:  # unchanged (scene_argument)
             return self._table_memo[2]
         mats = [scene.materials[n] for n in scene.material_names()]
         try:
@@ -153,7 +191,7 @@ class Renderer:
     def render(self, scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto",
                copy: bool = True, ibl=None, ibl_samples: int = REFERENCE_SAMPLES,
                ibl_batches: int = REFERENCE_BATCHES, ibl_seed: int = 0, irradiance: str = "map",
-               progress=None, rgba: bool = False) -> RenderResult:
+               lighting: Lighting | None = None, progress=None, rgba: bool = False) -> RenderResult:
         """Render ``scene``; arguments as :func:`render`.
 
         ``copy=False`` (fused path): ``image`` and ``mask`` are views of this
@@ -165,11 +203,13 @@ class Renderer:
         from ..memory import check_memory
         from ..scene.errors import SceneWarning
 
-        # the cheap checks first: backend, path and size, before any scene file is read
+        # the cheap checks first: backend, path, lighting and size, before any scene file is read
         if backend not in RENDER_BACKENDS:
             raise ValueError(f"backend must be one of {', '.join(RENDER_BACKENDS)}, got {backend!r}")
         if path not in RENDER_PATHS:
             raise ValueError(f"path must be one of {', '.join(RENDER_PATHS)}, got {path!r}")
+        lighting = lighting_argument(lighting, ibl=ibl, samples=ibl_samples, batches=ibl_batches,
+                                     seed=ibl_seed, irradiance=irradiance)
         override = parse_size(size)
         step = progress or (lambda fraction, label: None)
         # built in Python: the checks (and messages) a scene file gets, once per frame; the
@@ -178,53 +218,95 @@ class Renderer:
         for w in warned:  # renders, but almost surely not as meant
             warnings.warn(w, SceneWarning, stacklevel=3)
         m = get_model(model if model is not None else scene.model)
+        # the frame's lighting, its default mode filled in (None: no environment to draw)
+        lighting = lighting.resolve(environment=scene.environment is not None, model=m)
         wh = override or (int(scene.width), int(scene.height))
         check_memory(wh[0] * wh[1] * RENDER_BYTES_PER_PIXEL[backend],
                      f"render {wh[0]}x{wh[1]} ({backend})", hint="; render a smaller size")
         t0 = time.perf_counter()
-        if scene.environment is not None or ibl not in (None, "off"):
-            # the split sum (and the environment background) in the fused pass where it can
-            # draw them; else the environment is its own pass over the G-buffer (pbrviz.ibl.shading)
-            from ..ibl.shading import render_environment
-
-            env_args = dict(ibl=ibl, samples=ibl_samples, batches=ibl_batches, seed=ibl_seed,
-                            irradiance=irradiance)
-            if backend == "opencl" and path != "gbuffer":
-                why, geo = self._fused_check(scene)
-                mode = ibl or ("split-sum" if m.kind == "microfacet" else "reference")
-                if why is None:
-                    why = _fused_environment_unsupported(scene, m, mode, irradiance)
-                if why is None:
-                    step(0.1, "rendering")
-                    res = self._render_fused(scene, m, wh, geo, t0, copy, rgba,
-                                             environment=self._fused_environment(scene, m, mode, irradiance),
-                                             env_args=env_args)
-                    res.metadata["ibl"] = mode
-                    step(1.0, "done")
-                    return res
-                if path == "fused":
-                    raise ValueError(f"the fused path cannot draw this frame: {why}")
-            elif path == "fused":
-                raise ValueError("the fused path needs backend='opencl'")
-            return render_environment(self, scene, m, backend, wh, t0, **env_args)
         if backend == "opencl" and path != "gbuffer":
             why, geo = self._fused_check(scene)
+            if why is None and lighting is not None:
+                # the split sums and the background in the fused pass; the rest on the G-buffer
+                why = lighting.fused_reason(m)
             if why is None:
                 step(0.1, "rendering")
-                res = self._render_fused(scene, m, wh, geo, t0, copy, rgba)
+                res = self._render_fused(scene, m, wh, geo, t0, copy, rgba, lighting)
                 step(1.0, "done")
                 return res
             if path == "fused":
                 raise ValueError(f"the fused path cannot draw this frame: {why}")
         elif path == "fused":
             raise ValueError("the fused path needs backend='opencl'")
+        from .visibility import gbuffer
+
         step(0.1, "visibility")
-        lin, img, gb, t1 = self._render_gbuffer(scene, m, backend, wh, t0, step)
-        t2 = time.perf_counter()
+        gb = gbuffer(scene, backend=backend, width=wh[0], height=wh[1])
+        t1 = time.perf_counter()
+        step(0.5, "shading")
+        res = self._shade(gb, scene, m, backend, lighting, t0, t1)
         step(1.0, "done")
-        return RenderResult(lin, img, gb.mask.copy(), {"visibility": t1 - t0, "shading": t2 - t1,
-                                                       "total": t2 - t0},
-                            gb, m.name, backend, scene.name)
+        return res
+
+    def shade_gbuffer(self, gb, scene, *, model=None, lighting: Lighting | None = None,
+                      backend: str = "opencl") -> RenderResult:
+        """The G-buffer path's frame from a G-buffer the caller has: direct light, then
+        (with ``lighting``) the environment pass and the composite, as :meth:`render`
+        draws it after its own ray cast (the same bytes for the same G-buffer).
+
+        Parameters
+        ----------
+        gb : GBuffer
+            Of ``scene`` (e.g. kept while only materials and lights change).
+        scene : Scene
+            A checked scene (built by the library or :func:`scene_argument`'s copy).
+        model : str or BRDFModel, optional
+            Defaults to the scene's own.
+        lighting : Lighting, optional
+            How the scene's environment lights the frame (its default mode filled in
+            for ``model``); None: direct light only (the environment neither lights
+            nor shows).
+        backend : {"opencl", "numpy"}
+
+        Examples
+        --------
+        >>> from pbrviz.render.visibility import gbuffer                      # doctest: +SKIP
+        >>> gb = gbuffer(scene, width=256, height=256)                        # doctest: +SKIP
+        >>> img = Renderer().shade_gbuffer(gb, scene, lighting=Lighting()).image  # doctest: +SKIP
+        """
+        if backend not in RENDER_BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(RENDER_BACKENDS)}, got {backend!r}")
+        m = get_model(model if model is not None else scene.model)
+        if lighting is not None:
+            lighting = lighting.resolve(environment=scene.environment is not None, model=m)
+        t0 = time.perf_counter()
+        # a caller's scene may be changed in place between frames: its table is found by value
+        table = self._material_table(scene, m, checked=False)
+        return self._shade(gb, scene, m, backend, lighting, t0, t0, table)
+
+    def _shade(self, gb, scene, m, backend, lighting, t0, t1, table=None) -> RenderResult:
+        """The recipe after visibility (``t0`` its start, ``t1`` its end): direct light, then the
+        environment pass and the composite when ``lighting`` (resolved) is given."""
+        from .shading import composite, shade
+
+        if table is None:
+            table = self._material_table(scene, m)
+        lin, img = shade(gb, scene, m, backend=backend, table=table)
+        ep = None
+        if lighting is not None:
+            from ..ibl.shading import environment_pass
+
+            ep = environment_pass(gb, scene, m, lighting, backend=backend)
+            lin, img = composite(lin, ep, gb, scene, model=m, backend=backend)
+        t2 = time.perf_counter()
+        timings = {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0}
+        if ep is not None:
+            timings.update({f"ibl_{k}": v for k, v in ep.timings.items()})
+        res = RenderResult(lin, img, gb.mask.copy(), timings, gb, m.name, backend, scene.name)
+        if ep is not None:
+            res.stderr = ep.stderr
+            res.metadata["ibl"] = lighting.label()
+        return res
 
     def _checked_scene(self, scene, step):
         """(the checked scene, its warnings): :func:`scene_argument`'s, kept for a Scene given
@@ -256,17 +338,6 @@ class Renderer:
             self._checked[key] = got
         return got
 
-    def _render_gbuffer(self, scene, m, backend, wh, t0, step=None):
-        from .shading import shade
-        from .visibility import gbuffer
-
-        gb = gbuffer(scene, backend=backend, width=wh[0], height=wh[1])
-        t1 = time.perf_counter()
-        if step is not None:
-            step(0.5, "shading")
-        lin, img = shade(gb, scene, m, backend=backend, table=self._material_table(scene, m))
-        return lin, img, gb, t1
-
     def _fused_check(self, scene):
         from ..cl.frame import fused_unsupported
         from .visibility import scene_geometry
@@ -279,38 +350,33 @@ class Renderer:
         geo = self._geometry_memo[1]
         return fused_unsupported(geo, scene), geo
 
-    def _fused_environment(self, scene, m, mode, irradiance):
-        """The fused kernel's environment arrays (FrameKernel.render's ``environment``), kept
-        per environment and model: a warm frame neither rebuilds the map nor hashes it."""
-        from ..ibl.precompute import prepare
+    def _fused_environment(self, scene, m, lighting):
+        """The fused kernel's environment (a :class:`pbrviz.cl.frame.FrameEnvironment`), kept per
+        environment and model: a warm frame neither rebuilds the map nor hashes it; the same
+        object for the same flags (a kept frame plan knows it by identity)."""
         from ..envmap import environment_key
-        from ..ibl.table import TABLE_SIZE, brdf_table
+        from ..ibl.shading import fused_environment
 
         env = scene.environment
-        light = mode in ("split-sum", "split-sum-ms")
+        light = lighting.split_sum
         key = (environment_key(env), m if light else None, light)
-        got = self._environments.get(key)
-        if got is None:
-            data = prepare(env, m, backend="opencl", split_sum=light)
-            got = {"frame": np.asarray(data.frame, np.float32), "env": data.env, "light": light}
-            if light:
-                got.update(levels=data.levels, level_info=np.asarray(data.level_info, np.int32),
-                           brdf_table=np.asarray(brdf_table(m, size=TABLE_SIZE), np.float32),
-                           irradiance=data.irradiance, sh=data.sh)
+        memo = self._environments.get(key)
+        if memo is None:
+            memo = [fused_environment(env, m, split_sum=light), None]   # [its arrays, with the flags]
             if len(self._environments) > 8:
                 self._environments.clear()
-            self._environments[key] = got
-        flags = dict(background=bool(env.background), irr_mode=1 if irradiance == "sh" else 0,
-                     ms=1 if mode == "split-sum-ms" else 0)
-        out = got.get("_with")                # the same dict object for the same flags: a kept
-        if out is None or any(out[k] != v for k, v in flags.items()):   # frame plan knows it by identity
-            out = got["_with"] = dict({k: v for k, v in got.items() if k != "_with"}, **flags)
+            self._environments[key] = memo
+        flags = dict(background=bool(env.background), **lighting.kernel_flags())
+        out = memo[1]
+        if out is None or any(getattr(out, k) != v for k, v in flags.items()):
+            out = memo[1] = dataclasses.replace(memo[0], **flags)
         return out
 
-    def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, environment=None, env_args=None):
+    def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, lighting=None):
         from ..cl.frame import FrameKernel, frame_knobs
         from .shading import display_defines, frame_constants
 
+        environment = None if lighting is None else self._fused_environment(scene, m, lighting)
         if self._frame_kernel is None:
             self._frame_kernel = FrameKernel()
         w, h = wh
@@ -338,37 +404,21 @@ class Renderer:
         t1 = time.perf_counter()
         rgba8, img = (img, img[..., :3]) if rgba else (None, img)
 
-        def complete():
-            if environment is not None:
-                from ..ibl.shading import render_environment
+        def complete():   # the G-buffer path's frame: the same bytes, and linear radiance
+            from .visibility import gbuffer
 
-                res = render_environment(self, scene, m, "opencl", wh, time.perf_counter(), **env_args)
-                return res.linear, res.gbuffer
-            lin, _, gb, _ = self._render_gbuffer(scene, m, "opencl", wh, time.perf_counter())
-            return lin, gb
+            t = time.perf_counter()
+            gb = gbuffer(scene, backend="opencl", width=w, height=h)
+            res = self._shade(gb, scene, m, "opencl", lighting, t, time.perf_counter())
+            return res.linear, res.gbuffer
 
         res = RenderResult(None, img, mask, {"visibility": t1 - t0, "shading": 0.0, "total": t1 - t0,
                                              "fused": t1 - t0},
                            None, m.name, "opencl", scene.name, path="fused", complete=complete)
         res._rgba = rgba8
+        if lighting is not None:
+            res.metadata["ibl"] = lighting.label()
         return res
-
-
-def _fused_environment_unsupported(scene, m, mode, irradiance) -> str | None:
-    """Why the fused pass cannot light this frame by its environment (None: it can)."""
-    from ..ibl.shading import IBL_MODES, IRRADIANCE_MODES
-
-    if scene.environment is None:
-        return "the scene has no environment"   # render_environment says it in full
-    if mode not in IBL_MODES or irradiance not in IRRADIANCE_MODES:
-        return f"ibl={mode!r}, irradiance={irradiance!r}"   # render_environment refuses them
-    if mode == "reference":
-        return "the Monte Carlo reference takes the G-buffer path"
-    if mode not in ("split-sum", "split-sum-ms", "off"):
-        return f"ibl={mode!r} takes the G-buffer path"
-    if mode != "off" and m.kind != "microfacet":
-        return f"model {m.name!r} has no split sum"   # render_environment says why
-    return None
 
 
 _shared: dict = {}
@@ -384,7 +434,8 @@ def shared_renderer() -> Renderer:
 
 def render(scene, *, model=None, backend: str = "opencl", size=None, path: str = "auto", ibl=None,
            ibl_samples: int = REFERENCE_SAMPLES, ibl_batches: int = REFERENCE_BATCHES, ibl_seed: int = 0,
-           irradiance: str = "map", progress=None, rgba: bool = False) -> RenderResult:
+           irradiance: str = "map", lighting: Lighting | None = None, progress=None,
+           rgba: bool = False) -> RenderResult:
     """Render a scene: ray-cast a G-buffer, shade every pixel, encode for display.
 
     Parameters
@@ -416,6 +467,10 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         ``ibl_seed`` drive ``reference``
         (its per-pixel standard error is ``RenderResult.stderr``); ``irradiance``
         is ``map`` (convolution) or ``sh`` (9 spherical harmonics) for the split sum.
+        These five make one :class:`pbrviz.ibl.Lighting`, checked before any work.
+    lighting : Lighting, optional
+        The same five as one value (``pbrviz.ibl.Lighting(mode="reference", samples=64)``),
+        instead of the keywords above (not with them).
     progress : callable, optional
         ``progress(fraction, label)`` at each stage (reading, visibility or
         rendering, shading, done).
@@ -430,7 +485,7 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     ValueError
         Bad input, in one line: a :class:`~pbrviz.scene.SceneError` for the scene (a
         Scene built in Python gets the checks a scene file gets, once per frame), a
-        bad size, backend or path, or a :class:`~pbrviz.memory.MemoryLimitError` when
+        bad size, backend, path or lighting, or a :class:`~pbrviz.memory.MemoryLimitError` when
         the image would need more memory than the machine has available.
 
     Examples
@@ -441,4 +496,5 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     """
     return shared_renderer().render(scene, model=model, backend=backend, size=size, path=path, ibl=ibl,
                                     ibl_samples=ibl_samples, ibl_batches=ibl_batches,
-                                    ibl_seed=ibl_seed, irradiance=irradiance, progress=progress, rgba=rgba)
+                                    ibl_seed=ibl_seed, irradiance=irradiance, lighting=lighting,
+                                    progress=progress, rgba=rgba)

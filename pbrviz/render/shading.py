@@ -1,7 +1,9 @@
 """Shading a G-buffer: the host side shared by the numpy and opencl backends.
 
 Both backends get the same tables (lights, materials, frame constants) built
-here in float64; OpenCL rounds them to float32.
+here in float64; OpenCL rounds them to float32. :func:`shade` is the direct
+light; :func:`composite` adds an environment pass (:mod:`pbrviz.ibl.shading`)
+and displays the sum.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from ..tiles import cull_lights
 from . import shade_np
 from .gbuffer import GBuffer
 
-__all__ = ["light_table", "frame_constants", "shade", "display_defines"]
+__all__ = ["light_table", "frame_constants", "shade", "composite", "display_defines"]
 
 
 def _unit(v, what):
@@ -130,3 +132,39 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     rgb8 = shade_np.quantize8(disp)
     rgb8[~cov] = shade_np.quantize8(frame[6:9])
     return lin.reshape(H, W, 3).astype(np.float32), rgb8.reshape(H, W, 3)
+
+
+def composite(direct_linear, env_pass, gb: GBuffer, scene: Scene, *, model: BRDFModel | None = None,
+              backend: str = "numpy"):
+    """Direct light + environment light, the environment behind, displayed (linear, rgb8).
+
+    ``env_pass`` is a :class:`pbrviz.ibl.shading.EnvironmentPass` of ``gb``.
+    ``backend="opencl"`` (with ``model``; scenes without shadows): the sum in float32 and
+    the display by the device's wide display kernel, the fused frame's operations, so the
+    G-buffer path gives the fused path's bytes; else the sum and display in float64.
+    """
+    cov = gb.material_id >= 0
+    frame = frame_constants(scene, gb.camera_position)
+    if backend == "opencl" and model is not None and not scene.shadows:
+        from ..cl.shade import display_wide_cl
+
+        lin = np.asarray(direct_linear, np.float32) + np.asarray(env_pass.linear, np.float32)
+        if env_pass.background is not None:
+            lin = np.where(cov[..., None], lin, np.asarray(env_pass.background, np.float32))
+        lights = light_table(scene)
+        rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights,
+                                        cull=cull_lights(lights)))   # as shade() chose
+        if env_pass.background is None:
+            rgb8[~cov] = shade_np.quantize8(frame[6:9])
+        return lin, rgb8
+    lin = np.asarray(direct_linear, np.float64) + env_pass.linear
+    disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
+    rgb8 = shade_np.quantize8(disp)
+    if env_pass.background is not None:
+        lin = np.where(cov[..., None], lin, env_pass.background)
+        rgb8 = np.where(cov[..., None], rgb8,
+                        shade_np.quantize8(shade_np.display_color(env_pass.background, frame[9],
+                                                                  frame[10], scene.display)))
+    else:
+        rgb8[~cov] = shade_np.quantize8(frame[6:9])
+    return lin.astype(np.float32), rgb8.astype(np.uint8)

@@ -23,19 +23,20 @@ import time
 
 import numpy as np
 
-from ..bench import time_call
-from ..constants import REFERENCE_BATCHES
+from .bench import time_call
+from .constants import REFERENCE_BATCHES
 
 __all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
 
 
 def ibl_paths(report, quick: bool, repeat: int):
-    from ..crosscheck import delta_e_2000
-    from . import cache
-    from ..envmap import Environment
-    from .precompute import prepare
-    from .shading import composite, environment_pass
-    from .table import TABLE_SIZE, brdf_table
+    from .crosscheck import delta_e_2000
+    from .envmap import Environment
+    from .ibl import cache
+    from .ibl.precompute import prepare
+    from .ibl.shading import environment_pass
+    from .ibl.table import TABLE_SIZE, brdf_table
+    from .render.shading import composite
 
     # ---- precomputation (1024 x 512), then the cache
     rows = 64 if quick else 512
@@ -70,8 +71,8 @@ def ibl_paths(report, quick: bool, repeat: int):
     # ---- the split sum's error floor (against the longest reference above)
     ref_img = composite(direct, b, gb, sc)[1]
     for mode in ("split-sum", "split-sum-ms"):
-        t = time_call(lambda mode=mode: environment_pass(gb, sc, m, mode=mode), repeat=repeat)
-        ep = environment_pass(gb, sc, m, mode=mode)
+        t = time_call(lambda mode=mode: environment_pass(gb, sc, m, mode), repeat=repeat)
+        ep = environment_pass(gb, sc, m, mode)
         dE = delta_e_2000(composite(direct, ep, gb, sc)[1], ref_img)[gb.material_id >= 0]
         report.add(f"ibl {mode} {px}^2 (environment pass)", "ibl", t, float(np.percentile(dE, 99)),
                    f"error: ΔE2000 p99 vs the reference ({REFERENCE_BATCHES * 16 * n_long} samples/px); "
@@ -98,11 +99,12 @@ def reference_pareto(report, quick: bool):
     import dataclasses
 
     import pbrviz
-    from ..crosscheck import delta_e_2000
-    from ..render.shading import shade
-    from ..render.visibility import gbuffer
-    from ..scene import load_scene
-    from .shading import composite, environment_pass
+    from .crosscheck import delta_e_2000
+    from .ibl import Lighting
+    from .ibl.shading import environment_pass
+    from .render.shading import composite, shade
+    from .render.visibility import gbuffer
+    from .scene import load_scene
 
     px = 24 if quick else 96
     sc = dataclasses.replace(load_scene("spheres-studio"), lights=[])
@@ -115,10 +117,10 @@ def reference_pareto(report, quick: bool):
     cov = gb.material_id >= 0
     for n in ns:
         t0 = time.perf_counter()
-        a = environment_pass(gb, sc, m, mode="reference", samples=n, batches=B, seed=1)
+        a = environment_pass(gb, sc, m, Lighting(mode="reference", samples=n, batches=B, seed=1))
         t_n = time.perf_counter() - t0
         t0 = time.perf_counter()
-        b = environment_pass(gb, sc, m, mode="reference", samples=16 * n, batches=B, seed=2)
+        b = environment_pass(gb, sc, m, Lighting(mode="reference", samples=16 * n, batches=B, seed=2))
         t_b = time.perf_counter() - t0
         dE = delta_e_2000(composite(direct, a, gb, sc)[1], composite(direct, b, gb, sc)[1])[cov]
         p99 = float(np.percentile(dE, 99))
@@ -148,8 +150,8 @@ def split_sum_frame_paths(report, quick: bool, repeat: int):
     import os
 
     import pbrviz
-    from ..bench import time_interleaved
-    from ..scene import load_scene
+    from .bench import time_interleaved
+    from .scene import load_scene
 
     size = 128 if quick else 1024
     point = load_scene("spheres")

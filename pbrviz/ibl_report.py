@@ -1,5 +1,8 @@
 """How far each IBL path is from the Monte Carlo ground truth, measured.
 
+It sits above :mod:`pbrviz.render` and :mod:`pbrviz.ibl`: whole frames (a
+G-buffer, direct light, the environment passes, the composite) compared.
+
 :func:`compare_paths` renders one scene with the reference (long run) and
 every approximation on the same G-buffer and reports ΔE2000 of the displayed
 images (colour-science, :func:`pbrviz.crosscheck.delta_e_2000`) and the
@@ -17,7 +20,7 @@ white metal of roughness 0.5 at mu = 0.1 in a uniform environment).
 
 Examples
 --------
->>> from pbrviz.ibl.report import compare_paths
+>>> from pbrviz.ibl_report import compare_paths
 >>> rep = compare_paths("spheres-studio", size=32, samples=16, batches=4)   # doctest: +SKIP
 >>> sorted(rep.stats)                                                       # doctest: +SKIP
 ['split-sum', 'split-sum-ms', 'split-sum-sh']
@@ -60,7 +63,7 @@ def error_stats(dE, lin, ref, mask) -> dict:
 def _reference_model(m):
     """The BRDF the split sum approximates: the model with the table's G (LearnOpenGL's IBL
     k = r^2 / 2, the exact denominator; pbrviz.ibl.table.table_model); Phong types as they are."""
-    from .table import table_model
+    from .ibl.table import table_model
 
     return table_model(m) if m.kind == "microfacet" else m
 
@@ -77,11 +80,12 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     import dataclasses
 
     import pbrviz
-    from ..crosscheck import delta_e_2000
-    from ..render.api import parse_size
-    from ..render.shading import shade
-    from ..render.visibility import gbuffer
-    from .shading import composite, environment_pass
+    from .crosscheck import delta_e_2000
+    from .ibl import Lighting
+    from .ibl.shading import environment_pass
+    from .render.api import parse_size
+    from .render.shading import composite, shade
+    from .render.visibility import gbuffer
 
     sc = pbrviz.load_scene(scene)
     if not direct_light:
@@ -93,16 +97,16 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     direct, _ = shade(gb, sc, m, backend=backend)
     images, linear, timings = {}, {}, {}
     t0 = time.perf_counter()
-    ref = environment_pass(gb, sc, mr, mode="reference", backend=backend, samples=samples,
-                           batches=batches, seed=seed)
+    ref = environment_pass(gb, sc, mr, Lighting(mode="reference", samples=samples, batches=batches,
+                                                seed=seed), backend=backend)
     timings["reference"] = time.perf_counter() - t0
     linear["reference"], images["reference"] = composite(direct, ref, gb, sc)
     data = None
     for p in paths:
         mode = {"split-sum": "split-sum", "split-sum-ms": "split-sum-ms", "split-sum-sh": "split-sum"}[p]
         t0 = time.perf_counter()
-        ep = environment_pass(gb, sc, m, mode=mode, backend=backend, data=data,
-                              irradiance="sh" if p == "split-sum-sh" else "map")
+        ep = environment_pass(gb, sc, m, Lighting(mode=mode, irradiance="sh" if p == "split-sum-sh" else "map"),
+                              backend=backend, data=data)
         timings[p] = time.perf_counter() - t0
         data = ep.data
         linear[p], images[p] = composite(direct, ep, gb, sc)
@@ -122,10 +126,11 @@ def split_sum_error_grid(env, *, model="filament", roughness=(0.05, 0.25, 0.5, 0
     reference's mean relative standard error. ``split-sum-ms`` is compared with the
     Kulla-Conty compensated BRDF (pbrviz's ``multiscatter``) where the model has a table."""
     import pbrviz
-    from ..models import Material
-    from ..render.gbuffer import GBuffer
-    from ..scene import Scene
-    from .shading import environment_pass
+    from .ibl import Lighting
+    from .ibl.shading import environment_pass
+    from .models import Material
+    from .render.gbuffer import GBuffer
+    from .scene import Scene
 
     m = pbrviz.model(model)
     k = np.arange(normals) + 0.5
@@ -158,9 +163,9 @@ def split_sum_error_grid(env, *, model="filament", roughness=(0.05, 0.25, 0.5, 0
                 pbrviz.models.material_params(mr, mats["r0"])
             except ValueError:
                 mr = _reference_model(m)
-        ref = environment_pass(gb, sc, mr, mode="reference", backend=backend,
-                               samples=samples, batches=batches, seed=seed)
-        ss = environment_pass(gb, sc, m, mode=mode, backend=backend)
+        ref = environment_pass(gb, sc, mr, Lighting(mode="reference", samples=samples, batches=batches,
+                                                    seed=seed), backend=backend)
+        ss = environment_pass(gb, sc, m, mode, backend=backend)
         r_lin = ref.linear.reshape(len(mus), normals, 3).sum(-1)
         s_lin = ss.linear.reshape(len(mus), normals, 3).sum(-1)
         r_se = ref.stderr.reshape(len(mus), normals, 3).sum(-1)
