@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .paths import data_dir, kernel_dir
+from .paths import kernel_dir
 
 __all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "TWIN_MODULES",
            "GENERATED_HEADERS", "ms_tables_source"]
@@ -95,15 +95,19 @@ def _generated(fname: str, value) -> str:
 
 
 def _tables_stamp():
-    """When the albedo tables were last written (a read source keeps their text)."""
-    from .brdf.multiscatter import TABLE_FILE
+    """The albedo tables' file and when it was written (a read source keeps their text)."""
+    from .brdf.multiscatter import tables_key
 
-    return (data_dir() / TABLE_FILE).stat().st_mtime_ns
+    return tables_key()
 
 
 def cl_float_literal(v) -> str:
     """An OpenCL float literal of ``v`` to 8 significant digits (the albedo
     tables' quadrature is good to ~1e-8).
+
+    8 digits do not round-trip every float32: 690 of the 40960 table entries
+    compile one ulp away from float32(x), far inside that error. The kernels'
+    results are pinned to these literals (tests/test_multiscatter.py).
 
     >>> cl_float_literal(0.5), cl_float_literal(1), cl_float_literal(1.0 / 3.0)
     ('0.5f', '1.0f', '0.33333333f')

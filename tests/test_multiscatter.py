@@ -221,7 +221,6 @@ def test_rewritten_tables_reach_the_programs(tmp_path, monkeypatch):
     from pbrviz import kernel_source
 
     shutil.copy(ms.data_dir() / ms.TABLE_FILE, tmp_path / ms.TABLE_FILE)
-    monkeypatch.setattr(kernel_source, "data_dir", lambda: tmp_path)
     monkeypatch.setattr(ms, "data_dir", lambda: tmp_path)
     defines = _compensated("exact").cl_defines()
     before = kernel_source.read_source("eval.cl", defines=defines)

@@ -144,8 +144,9 @@ def variant_of(model) -> str:
                      f"(energy compensation needs one); the tables are: {have}")
 
 
-def _tables_key():
-    """The table file and when it was written: the read arrays are kept until it changes."""
+def tables_key():
+    """The table file and when it was written (ns): what keeps anything read
+    from it (here, the kernels' source) keys by this, so a rewrite is seen."""
     path = data_dir() / TABLE_FILE
     return str(path), path.stat().st_mtime_ns
 
@@ -172,7 +173,7 @@ def albedo_table(variant) -> AlbedoTable:
     name = variant if isinstance(variant, str) else variant_of(variant)
     if name not in VARIANTS:
         raise ValueError(f"unknown albedo table variant {name!r}; the variants are: {', '.join(VARIANTS)}")
-    d = _load(*_tables_key())
+    d = _load(*tables_key())
     return AlbedoTable(name, d["mu"], d["r"], d[f"{name}/E"], d[f"{name}/B"], d[f"{name}/E_avg"],
                        d[f"{name}/B_avg"], d[f"{name}/error"])
 
@@ -231,7 +232,7 @@ def hemi_average(fn):
 def one_minus_E(variant):
     """1 - E of a variant's table, float64 (what the kernels interpolate: accurate
     where E is close to 1, as the compensations need)."""
-    return _one_minus_E(_tables_key(), variant)
+    return _one_minus_E(tables_key(), variant)
 
 
 @functools.lru_cache(maxsize=16)
