@@ -14,20 +14,28 @@ Conventions (the same everywhere in pbrviz):
 Importing pbrviz is cheap: no OpenCL context, VTK window or kernel build
 happens until something asks for it.
 
-Structure (layers; each imports only those before it, ``tests/test_layering.py``):
-:mod:`pbrviz.constants` (every guard), :mod:`pbrviz.brdf` (NumPy float64 twins
-of the kernel functions) and :mod:`pbrviz.models` (presets, materials);
-:mod:`pbrviz.envmap` (the Environment value and its maps); :mod:`pbrviz.scene`
-(dataclasses, file format, loading); :mod:`pbrviz.tiles` (host-side tile lists);
-:mod:`pbrviz.cl` (the OpenCL runtime, the only user of pyopencl);
-:mod:`pbrviz.evaluate`; :mod:`pbrviz.ibl` (precomputation, the split sum, the
-Monte Carlo reference and VTK's IBL reproduced, as passes over a G-buffer);
-:mod:`pbrviz.render` (every frame's recipe: visibility, shading, the environment
-pass, display; ``render.vtk_backend`` renders with VTK); :mod:`pbrviz.lobes` and
-:mod:`pbrviz.plots` (PyVista / matplotlib); and the tools built on all of it:
-:mod:`pbrviz.stress`, :mod:`pbrviz.bench`, :mod:`pbrviz.crosscheck`,
-:mod:`pbrviz.ibl_report`, :mod:`pbrviz.figures`. The command line and the
-explorer are ``pbrviz_apps``.
+Structure: layers, bottom first; a module imports only its own package or a
+lower line, function bodies included (the ``LAYERS`` table of
+``tests/test_layering.py`` enforces exactly this list):
+
+1. :mod:`pbrviz.constants` (every guard); then the ground floor: ``paths``,
+   ``atomic``, ``memory``, ``cache``, ``_pyvista`` (the one lazy import of
+   PyVista/VTK); then :mod:`pbrviz.validate` (the checkers of every value);
+2. :mod:`pbrviz.brdf` (NumPy float64 twins of the kernel functions and the
+   albedo-table lookup); :mod:`pbrviz.models` (presets, materials, material
+   rows), ``kernel_source``, ``lobe_np``, ``envmap_np``;
+3. :mod:`pbrviz.envmap` (the Environment value) and :mod:`pbrviz.texture`
+   (texture sampling twins); :mod:`pbrviz.scene` (frozen scene values, files,
+   glTF) and :mod:`pbrviz.tiles`;
+4. :mod:`pbrviz.cl` (the OpenCL runtime, the only user of pyopencl);
+   :mod:`pbrviz.evaluate`; :mod:`pbrviz.energy_tables` and :mod:`pbrviz.ibl`
+   (passes over a G-buffer: precomputation, split sum, reference, VTK's IBL in NumPy);
+5. :mod:`pbrviz.render` (every frame's recipe); ``render.vtk_backend`` (VTK's
+   own render), :mod:`pbrviz.lobes`, then ``lobe_plot`` and
+   :mod:`pbrviz.crosscheck`; :mod:`pbrviz.plots`, ``ibl_report``,
+   :mod:`pbrviz.stress`; :mod:`pbrviz.bench`; :mod:`pbrviz.figures`.
+
+The command line and the explorer are ``pbrviz_apps``, on top.
 
 Examples
 --------
@@ -58,8 +66,10 @@ def __getattr__(name):
     if name in ("lobe", "lobe_values", "incident_direction", "plot_lobe"):
         import importlib
 
-        # the lobe layer imports pyvista; pbrviz.lobes (the module) also holds lobes() for overlays
-        return getattr(importlib.import_module("pbrviz.lobes"), name)
+        # the lobe layers import pyvista on use; pbrviz.lobes (the module) also holds lobes()
+        # for overlays, pbrviz.lobe_plot what is drawn around a lobe
+        module = "pbrviz.lobe_plot" if name == "plot_lobe" else "pbrviz.lobes"
+        return getattr(importlib.import_module(module), name)
     raise AttributeError(f"module 'pbrviz' has no attribute {name!r}")
 
 __all__ = ["Material", "BRDFModel", "model", "MODELS", "roughness_to_alpha", "eval_brdf",

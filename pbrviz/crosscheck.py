@@ -336,7 +336,8 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     from .render.gbuffer import GBuffer
     from .render.shading import shade
     from .render.vtk_backend import quantize_colors, render_vtk_frame, vtk_expressible
-    from .validate import argument, integer
+    from .scene.errors import argument
+    from .validate import integer
 
     # the arguments first, then the scene (a Scene built in Python gets a scene file's checks)
     erode = argument(erode, integer(lo=0, hi=64), name="erode", caller="crosscheck")

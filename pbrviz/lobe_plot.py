@@ -1,8 +1,7 @@
 """What is drawn around a BRDF lobe, and the lobe in a plotter: arrows, surface, angle grid, labels.
 
-The lobe meshes themselves come from :mod:`pbrviz.lobes` (which re-exports
-these names). Everything here builds PyVista objects; PyVista is imported on
-first use (:mod:`pbrviz._pyvista`).
+The lobe meshes themselves come from :mod:`pbrviz.lobes`, the layer below.
+Everything here builds PyVista objects; PyVista is imported on first use (:mod:`pbrviz._pyvista`).
 
 Examples
 --------
@@ -18,7 +17,7 @@ import math
 import numpy as np
 
 from ._pyvista import pyvista, vtk
-from .lobes import _check_wi, lobe, mirror_direction
+from .lobes import check_wi, lobe, mirror_direction
 from .models import Material
 
 _HALF_PI = 0.5 * math.pi
@@ -49,7 +48,7 @@ def incident_arrow(wi, *, length: float = 1.25):
     """An arrow from ``length * wi`` to the origin: the light arriving."""
     pv = pyvista()
 
-    w = _check_wi(wi)
+    w = check_wi(wi)
     return pv.Arrow(start=w * length, direction=-w, scale=length, tip_length=0.14,
                     tip_radius=0.035, shaft_radius=0.009)
 
@@ -62,7 +61,7 @@ def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
     """
     pv = pyvista()
 
-    m = mirror_direction(_check_wi(wi))
+    m = mirror_direction(check_wi(wi))
     return pv.Arrow(start=m * start, direction=m, scale=length - start, tip_length=0.4,
                     tip_radius=0.12, shaft_radius=0.04)
 

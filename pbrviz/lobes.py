@@ -32,7 +32,7 @@ The NumPy backend evaluates the float64 twins (:mod:`pbrviz.lobe_np`); the
 OpenCL backend runs ``kernels/lobe.cl`` compiled for the model and the term
 only. Importing this module does not import pyvista; building a mesh does.
 What is drawn around a lobe (arrows, the surface, angle grid and labels) and
-:func:`plot_lobe` are in :mod:`pbrviz.lobe_plot`, importable from here too.
+:func:`plot_lobe` are in :mod:`pbrviz.lobe_plot`, the layer above this one.
 
 Examples
 --------
@@ -60,8 +60,7 @@ from ._pyvista import pyvista
 
 __all__ = ["TERMS", "SCALES", "incident_direction", "mirror_direction", "lobe_axes",
            "lobe_directions", "lobe_values", "lobe", "lobes", "grid_values", "lobe_slice",
-           "incident_arrow", "mirror_arrow", "surface_disc", "hemisphere_grid",
-           "angle_labels", "add_context", "add_lobe", "plot_lobe", "font_file"]
+           "check_wi"]
 
 #: The lobe terms, in the order the explorer lists them.
 TERMS: tuple[str, ...] = ("D", "G1", "G", "F", "f_r")
@@ -106,7 +105,14 @@ _PHI = number(what="a finite number of degrees", f32=False)
 _WI = vector(3, limit=None, what="a finite non-zero 3-vector")
 
 
-def _check_wi(wi) -> np.ndarray:
+def check_wi(wi) -> np.ndarray:
+    """``wi`` as a unit vector of the upper hemisphere, or one ValueError saying why not.
+
+    Examples
+    --------
+    >>> check_wi((0.0, 3.0, 4.0))
+    array([0. , 0.6, 0.8])
+    """
     w = np.array(named(wi, _WI, "wi"))
     n = float(np.linalg.norm(w))
     if not math.isfinite(n) or n == 0.0:  # any other length means the same direction
@@ -175,7 +181,7 @@ def lobe_axes(model, material: Material, term: str, wi, *, resolution=(90, 180),
     (phi_i and phi_i + pi) is always two columns of the grid.
     """
     m = get_model(model)
-    w = _check_wi(wi)
+    w = check_wi(wi)
     nt, nphi = _resolution(resolution)
     params = material_params(m, material)
     phi_i = math.atan2(w[1], w[0]) if (w[0] or w[1]) else 0.0
@@ -252,7 +258,7 @@ def lobe_values(model, material: Material, term: str, wi, directions, *, cosine:
     m = get_model(model)
     if not isinstance(material, Material):
         raise TypeError(f"material must be a pbrviz.Material, got {type(material).__name__}")
-    w = _check_wi(wi)
+    w = check_wi(wi)
     try:
         d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
     except (TypeError, ValueError):
@@ -346,7 +352,7 @@ def lobe(model, material: Material, term: str, wi, *, resolution=(90, 180), refi
 
     _check(term, scale, backend)
     m = get_model(model)
-    w = _check_wi(wi)
+    w = check_wi(wi)
     theta, phi = lobe_axes(m, material, term, w, resolution=resolution, refine=refine)
     dirs = lobe_directions(theta, phi)
     lin = np.asarray(lobe_values(m, material, term, w, dirs, cosine=cosine, backend=backend),
@@ -434,18 +440,3 @@ def lobe_slice(mesh, name: str = "value"):
     ang = np.concatenate([-np.degrees(theta[:0:-1]), np.degrees(theta)])
     val = np.concatenate([grid[:0:-1, light], grid[:, mirror]])
     return ang, val
-
-
-# --------------------------------------------------------------------------- drawing
-
-#: the drawing helpers live in :mod:`pbrviz.lobe_plot`; they stay importable from here
-_PLOT_NAMES = ("font_file", "incident_arrow", "mirror_arrow", "surface_disc", "hemisphere_grid",
-               "angle_labels", "add_context", "add_lobe", "plot_lobe")
-
-
-def __getattr__(name):
-    if name in _PLOT_NAMES:
-        from . import lobe_plot
-
-        return getattr(lobe_plot, name)
-    raise AttributeError(f"module 'pbrviz.lobes' has no attribute {name!r}")

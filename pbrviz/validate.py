@@ -12,7 +12,8 @@ from adds that, and what was given:
 * a scene file's reader names the file, the table and the key it is reading
   (``scene.toml: [lights.2] key 'intensity': ...``, :class:`pbrviz.scene._check.Table`),
   and relocates a value's own :class:`Invalid` by its ``key``;
-* a library call names itself and the argument (:func:`argument`).
+* a library call names itself and the argument
+  (:func:`pbrviz.scene.errors.argument`, which raises the located kind).
 
 So a value gets the same words whichever way it came. Numbers bound to what the
 float32 kernels carry (open ends at ``SCENE_VALUE_MAX``, positives from
@@ -27,10 +28,6 @@ Examples
 Traceback (most recent call last):
 ...
 pbrviz.validate.Invalid: must be a finite number >= 0, got -3
->>> argument(float("nan"), integer(lo=0, hi=64), name="erode", caller="crosscheck")
-Traceback (most recent call last):
-...
-pbrviz.scene.errors.SceneError: crosscheck(): argument 'erode': must be an integer in [0, 64], got nan
 """
 
 from __future__ import annotations
@@ -42,7 +39,7 @@ import numpy as np
 
 from .constants import SCENE_COLOR_MAX, SCENE_COORD_MAX, SCENE_POSITIVE_MIN, SCENE_VALUE_MAX
 
-__all__ = ["Refused", "Invalid", "check", "named", "argument", "store", "show", "is_number", "number", "integer",
+__all__ = ["Refused", "Invalid", "check", "named", "store", "show", "is_number", "number", "integer",
            "boolean", "string", "choice", "vector", "vec3", "rgb", "rows", "numbers", "optional", "custom",
            "MISSING", "F32"]
 
@@ -142,24 +139,6 @@ def named(value, parse, name: str):
     except Refused as e:
         raise Invalid(f"{name} {e.message(value)}", key=name.split()[-1],
                       detail=e.message(value)) from None
-
-
-def argument(value, parse, *, name: str, caller: str):
-    """A keyword argument of a library call through a checker: the parsed value, or one
-    :class:`~pbrviz.scene.SceneError` naming the call, the argument, what is allowed and
-    what was given.
-
-    Examples
-    --------
-    >>> argument(2, integer(lo=0, hi=64), name="erode", caller="crosscheck")
-    2
-    """
-    from .scene.errors import SceneError
-
-    try:
-        return parse(value)
-    except Refused as e:
-        raise SceneError(f"{caller}(): argument {name!r}: {e.message(value)}") from None
 
 
 def store(obj, key: str, parse, fail):

@@ -421,7 +421,7 @@ def test_corner_text_draws_what_a_corner_annotation_draws(position):
     """CornerText against ``add_text(position=<corner>)`` (a vtkCornerAnnotation): the
     same pixels for a short text (drawn large), two lines, and one long enough to be
     shrunk to fit, each set after another (the size search starts from the last fit)."""
-    from pbrviz.lobes import font_file
+    from pbrviz.lobe_plot import font_file
     from pbrviz_apps.explorer.corner_text import CornerText
 
     p = pv.Plotter(off_screen=True, window_size=(200, 160))
@@ -458,7 +458,7 @@ def test_corner_text_size_search_lays_each_size_out_once():
     size it steps back onto was measured already and is not laid out again (a changed readout
     costs two layouts, not three); the sizes found are those of the plain search (every step
     measured), for starts below, at and above the fit."""
-    from pbrviz.lobes import font_file
+    from pbrviz.lobe_plot import font_file
     from pbrviz_apps.explorer.corner_text import annotation_font_size
 
     class Counting:

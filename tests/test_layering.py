@@ -9,6 +9,9 @@ in function bodies) -- and checked against who may import what:
 * ``pyvista`` / ``vtk`` / ``vtkmodules``: only ``pbrviz/_pyvista.py`` (the one
   lazy import of them) and the apps; ``pbrviz._pyvista`` itself only by the
   rendering / plotting layer (``render/vtk_backend/``, ``lobes.py``, ``lobe_plot.py``, ``figures/``);
+* the layers (``LAYERS`` at the end of this file, bottom first): a module imports
+  only its own unit or a unit of a lower line, so there is no upward import and no
+  import circle; ``pbrviz/__init__.py`` and docs/design/architecture.md describe it;
 * ``matplotlib``: only the plotting modules;
 * ``PIL`` (Pillow): only the modules that write or compose PNG files;
 * the OpenCL runtime does not import the render pipeline (no cl <-> render cycle);
@@ -94,12 +97,25 @@ def imports_of(path: Path) -> set[str]:
             if node.level:
                 base = pkg[:len(pkg) - (node.level - 1)]
                 mod = ".".join(base + ([node.module] if node.module else []))
-                if node.module is None:     # from . import x: x may be a module
-                    out.update(f"{mod}.{a.name}" for a in node.names)
+                if node.module is None:     # from . import x: x is a module, or a name of the package
+                    subs = [f"{mod}.{a.name}" for a in node.names]
+                    out.update(subs)
+                    if all(_is_module(n) for n in subs):
+                        continue
             else:
                 mod = node.module
             out.add(mod)
     return out
+
+
+def _is_module(name: str) -> bool:
+    """Whether ``name`` (pbrviz... or pbrviz_apps...) is a module or package of this repository."""
+    parts = name.split(".")
+    top = {"pbrviz": "pbrviz", "pbrviz_apps": "apps"}.get(parts[0])
+    if top is None:
+        return False
+    base = REPO.joinpath(top, *parts[1:])
+    return base.with_suffix(".py").is_file() or (base / "__init__.py").is_file()
 
 
 def _matches(name: str, dep: str) -> bool:
@@ -305,3 +321,85 @@ def test_the_web_page_does_not_import_the_window():
     bad = sorted(n for n in imports_of(REPO / "apps" / "explorer" / "web.py")
                  if _matches(n, "pbrviz_apps.explorer.desktop") or _matches(n, "pbrviz_apps.explorer.layout"))
     assert not bad, f"apps/explorer/web.py imports {bad}: what both views share belongs in the shared modules"
+
+
+# ---------------------------------------------------------------------------- the layer table
+
+#: pbrviz's layers, bottom first. A module may import (module level or in a function
+#: body) only modules of its own unit or of a unit on a lower line; two units on one
+#: line do not import each other. A unit is a top-level module or a package (a few
+#: sub-units are named where a package's parts sit on different floors). This table is
+#: what docs/design/architecture.md and pbrviz/__init__.py describe.
+LAYERS = (
+    ("pbrviz.constants",),
+    ("pbrviz.paths", "pbrviz.atomic", "pbrviz.memory", "pbrviz.cache", "pbrviz._pyvista"),
+    ("pbrviz.validate",),
+    ("pbrviz.brdf",),
+    ("pbrviz.models", "pbrviz.kernel_source", "pbrviz.lobe_np", "pbrviz.envmap_np"),
+    ("pbrviz.envmap", "pbrviz.texture"),
+    ("pbrviz.scene", "pbrviz.tiles"),
+    ("pbrviz.cl",),
+    ("pbrviz.evaluate",),
+    ("pbrviz.energy_tables", "pbrviz.ibl"),
+    ("pbrviz.render",),
+    ("pbrviz.render.vtk_backend", "pbrviz.texture.procedural", "pbrviz.lobes"),
+    ("pbrviz.lobe_plot", "pbrviz.crosscheck"),
+    ("pbrviz.plots", "pbrviz.ibl_report", "pbrviz.stress"),
+    ("pbrviz.bench",),
+    ("pbrviz.figures",),
+    ("pbrviz_apps",),
+)
+#: the package itself (``import pbrviz``: its __init__ imports the render API) sits here
+ROOT_LAYER = "pbrviz.render"
+
+
+def _unit(name: str) -> str | None:
+    """The most specific unit of LAYERS that ``name`` belongs to (None: not pbrviz's)."""
+    best = None
+    for row in LAYERS:
+        for u in row:
+            if _matches(name, u) and (best is None or len(u) > len(best)):
+                best = u
+    if best is None and name == "pbrviz":
+        return ROOT_LAYER
+    return best
+
+
+def _floor(unit: str) -> int:
+    return next(i for i, row in enumerate(LAYERS) if unit in row)
+
+
+def test_every_module_has_a_layer():
+    missing = sorted(_module_name(p) for p in _modules() if _unit(_module_name(p)) is None)
+    assert not missing, f"modules in no row of LAYERS (tests/test_layering.py): {missing}"
+
+
+def upward(module: str, imported) -> list[str]:
+    """The names in ``imported`` that ``module`` may not import: a unit on its own or a
+    higher line of LAYERS (its own unit and its own parent packages are fine)."""
+    me = _unit(module)
+    out = []
+    for name in sorted(imported):
+        dep = _unit(name)
+        if dep is None or dep == me or _matches(module, dep) or name == "pbrviz" and me == "pbrviz":
+            continue
+        if _floor(dep) >= _floor(me):
+            out.append(f"{name} ({dep})")
+    return out
+
+
+def test_no_import_runs_upward():
+    bad = []
+    for path in _modules():
+        mod = _module_name(path)
+        bad += [f"{path.relative_to(REPO)} ({_unit(mod)}) imports {d}" for d in upward(mod, imports_of(path))]
+    assert not bad, "imports that run upward or sideways (see LAYERS):\n  " + "\n  ".join(bad)
+
+
+def test_the_layer_check_catches_upward_and_sideways_imports():
+    assert upward("pbrviz.scene.types", {"pbrviz.render.api"}) == ["pbrviz.render.api (pbrviz.render)"]
+    assert upward("pbrviz.envmap", {"pbrviz.texture.io"}) == ["pbrviz.texture.io (pbrviz.texture)"]
+    assert upward("pbrviz.texture.io", {"pbrviz.texture.procedural"}) == [
+        "pbrviz.texture.procedural (pbrviz.texture.procedural)"]
+    assert upward("pbrviz.render.api", {"pbrviz.scene", "pbrviz.ibl.shading", "pbrviz.render.result"}) == []
+    assert upward("pbrviz.models", {"pbrviz"}) == ["pbrviz (pbrviz.render)"]

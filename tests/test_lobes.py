@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 
 import pbrviz
-from pbrviz.lobes import (TERMS, add_context, angle_labels, grid_values, hemisphere_grid,
-                          incident_arrow, incident_direction, lobe, lobe_axes, lobe_slice,
-                          lobe_values, lobes, mirror_arrow, mirror_direction, surface_disc)
+from pbrviz.lobe_plot import (add_context, angle_labels, hemisphere_grid, incident_arrow, mirror_arrow,
+                              surface_disc)
+from pbrviz.lobes import (TERMS, grid_values, incident_direction, lobe, lobe_axes, lobe_slice,
+                          lobe_values, lobes, mirror_direction)
 
 pv = pytest.importorskip("pyvista")
 

@@ -63,7 +63,7 @@ class Explorer(ControlColumn):
                  off_screen: bool | None = None, lobe_resolution=None,
                  backend: str = "opencl", controller: Controller | None = None):
         import pyvista as pv
-        from pbrviz.lobes import font_file
+        from pbrviz.lobe_plot import font_file
 
         self.ctl = controller or Controller(state, pane_size=pane_size, backend=backend,
                                             lobe_resolution=lobe_resolution)
@@ -307,7 +307,7 @@ class Explorer(ControlColumn):
         return out
 
     def _show_lobe(self, res):
-        from pbrviz.lobes import add_lobe
+        from pbrviz.lobe_plot import add_lobe
 
         t0 = time.perf_counter()
         s = self.state

@@ -2,7 +2,7 @@
 
 The desktop window (:mod:`.desktop`) and the web page (:mod:`.web`) show the
 same lobe pane: the mesh :mod:`.panes` computed, over the surface disc, the
-angle grid and the incident / mirror arrows of :func:`pbrviz.lobes.add_context`,
+angle grid and the incident / mirror arrows of :func:`pbrviz.lobe_plot.add_context`,
 seen from one camera against one background. What they share is here; each
 view keeps only how it shows the pane.
 """
@@ -19,10 +19,10 @@ ARROW_LENGTH = 1.25               # the incident and mirror arrows, in units of 
 
 def lobe_context(p, wi, *, labels: bool, **kw) -> dict:
     """The lobe pane's context (surface disc, angle grid, arrows) and camera, for the
-    window and the web page alike: :func:`pbrviz.lobes.add_context`, made opaque
+    window and the web page alike: :func:`pbrviz.lobe_plot.add_context`, made opaque
     (the translucent disc and grid pre-blended over the background they are seen
     against, so the pane has no translucent geometry to sort or peel)."""
-    from pbrviz.lobes import add_context
+    from pbrviz.lobe_plot import add_context
 
     context = add_context(p, wi, labels=labels, **kw)
     for key in ("disc", "grid"):
@@ -46,7 +46,7 @@ def fit_lobe(actor, top: float) -> None:
 
 def point_arrows(context: dict, wi) -> None:
     """Point the context's incident and mirror arrows along ``wi`` (and its mirror)."""
-    from pbrviz.lobes import incident_arrow, mirror_arrow
+    from pbrviz.lobe_plot import incident_arrow, mirror_arrow
 
     context["incident"].mapper.dataset.copy_from(incident_arrow(wi, length=ARROW_LENGTH))
     context["mirror"].mapper.dataset.copy_from(mirror_arrow(wi, length=ARROW_LENGTH))

@@ -110,7 +110,7 @@ class WebExplorer:
         self.lobe_actor = None
 
     def _show_lobe(self, res):
-        from pbrviz.lobes import add_lobe
+        from pbrviz.lobe_plot import add_lobe
 
         from .lobe_view import fit_lobe, point_arrows
 

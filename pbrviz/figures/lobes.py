@@ -15,7 +15,8 @@ def fig_lobes(out: Path, *, size: int = 384) -> Figure:
     pv = pyvista()
 
     import pbrviz
-    from pbrviz.lobes import add_context, incident_direction, lobe
+    from pbrviz.lobe_plot import add_context
+    from pbrviz.lobes import incident_direction, lobe
     from pbrviz.plots import plot_lobe_slices
     from pbrviz.render.montage import side_by_side
 

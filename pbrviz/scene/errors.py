@@ -11,9 +11,9 @@ the order they appear in the file.
 
 from __future__ import annotations
 
-from ..validate import Invalid
+from ..validate import Invalid, Refused
 
-__all__ = ["SceneError", "SceneWarning"]
+__all__ = ["SceneError", "SceneWarning", "argument"]
 
 
 class SceneError(Invalid):
@@ -87,3 +87,24 @@ class SceneWarning(UserWarning):
     >>> [str(w.message) for w in caught if w.category is SceneWarning]
     ["scene 'scene' has no objects: the image is the background only"]
     """
+
+
+def argument(value, parse, *, name: str, caller: str):
+    """A keyword argument of a library call through a checker: the parsed value, or one
+    :class:`~pbrviz.scene.SceneError` naming the call, the argument, what is allowed and
+    what was given.
+
+    Examples
+    --------
+    >>> from pbrviz.validate import integer
+    >>> argument(2, integer(lo=0, hi=64), name="erode", caller="crosscheck")
+    2
+    >>> argument(float("nan"), integer(lo=0, hi=64), name="erode", caller="crosscheck")
+    Traceback (most recent call last):
+    ...
+    pbrviz.scene.errors.SceneError: crosscheck(): argument 'erode': must be an integer in [0, 64], got nan
+    """
+    try:
+        return parse(value)
+    except Refused as e:
+        raise SceneError(f"{caller}(): argument {name!r}: {e.message(value)}") from None

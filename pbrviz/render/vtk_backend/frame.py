@@ -253,7 +253,8 @@ def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bo
     from ...constants import RENDER_BYTES_PER_PIXEL, SPHERE_RESOLUTION_RANGE
     from ...memory import check_memory
     from ...models import model as get_model
-    from ...validate import argument, boolean, integer
+    from ...scene.errors import argument
+    from ...validate import boolean, integer
     from ..api import parse_size, scene_argument
     from ..result import RenderResult
     from ..gbuffer import GBuffer
