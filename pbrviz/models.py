@@ -430,6 +430,21 @@ def material_params(model_, material: Material) -> np.ndarray:
     Everything derived from a material for a model is computed here once, in
     float64: alpha, what G receives, F0, F90 and the conductor index. The
     OpenCL backend rounds this row to float32; the NumPy one uses it as is.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.brdf.compose import MAT
+    >>> p = material_params("exact", pbrviz.Material(base_color=0.8, roughness=0.5))
+    >>> p.shape                                  # MAT_STRIDE floats
+    (36,)
+    >>> float(p[MAT["alpha_d"]])                 # alpha = roughness^2
+    0.25
+    >>> p[MAT["f0"]].round(6)                    # dielectric F0 = ((ior - 1)/(ior + 1))^2, ior 1.5
+    array([0.04, 0.04, 0.04])
+    >>> gold = pbrviz.Material(base_color=(1.0, 0.78, 0.34), metallic=1.0, roughness=0.3)
+    >>> material_params("exact", gold)[MAT["f0"]]          # a metal's F0 is its base colour
+    array([1.  , 0.78, 0.34])
     """
     m = model(model_)
     p = np.zeros(MAT_STRIDE, dtype=np.float64)
@@ -528,6 +543,19 @@ def ms_row(m, material, p):
 
 
 def material_table(model_, materials) -> np.ndarray:
-    """(M, MAT_STRIDE) float64 rows for a sequence of materials."""
+    """(M, MAT_STRIDE) float64 rows for a sequence of materials.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mats = [pbrviz.Material(roughness=0.2), pbrviz.Material(roughness=0.8, metallic=1.0)]
+    >>> t = material_table("exact", mats)
+    >>> t.shape                                  # one MAT_STRIDE row per material
+    (2, 36)
+    >>> bool((t[1] == material_params("exact", mats[1])).all())
+    True
+    >>> material_table("exact", []).shape
+    (0, 36)
+    """
     rows = [material_params(model_, mat) for mat in materials]
     return np.stack(rows) if rows else np.zeros((0, MAT_STRIDE))

@@ -107,6 +107,22 @@ def eval_model(wi, wo, n, params, model):
         f_r without the cosine.
     D, G : ndarray (...)
     F : ndarray (..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np, pbrviz
+    >>> from pbrviz.models import material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, pbrviz.Material(base_color=0.8, roughness=0.5))   # alpha = 0.25
+    >>> n = np.array([0.0, 0.0, 1.0])
+    >>> f, D, G, F = eval_model(n, n, n, p, m)        # light and view along the normal
+    >>> bool(np.isclose(D, 1 / (np.pi * 0.25**2)))    # the GGX peak 1/(pi alpha^2)
+    True
+    >>> float(G), F.round(6)                          # no masking; F = F0 = 0.04 for ior 1.5
+    (1.0, array([0.04, 0.04, 0.04]))
+    >>> # f = (1 - F) albedo / pi + D G F / (4 NoL NoV)
+    >>> bool(np.allclose(f, 0.96 * 0.8 / np.pi + D * 0.04 / 4))
+    True
     """
     wi, wo, n, p = f64(wi), f64(wo), f64(n), f64(params)
     shape = np.broadcast_shapes(wi.shape[:-1], wo.shape[:-1], n.shape[:-1], p.shape[:-1])

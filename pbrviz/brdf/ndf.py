@@ -39,6 +39,16 @@ def D_ggx_textbook(cos_h, alpha):
 
     Exact in float64; its float32 kernel loses precision near the peak (the
     stability work's comparison point).
+
+    Examples
+    --------
+    >>> a = 0.5
+    >>> bool(np.isclose(D_ggx_textbook(1.0, a), 1 / (np.pi * a**2)))   # peak at n = h: 1/(pi a^2)
+    True
+    >>> bool(np.isclose(D_ggx_textbook(0.8, a), D_ggx(0.8, 1 - 0.8**2, a)))  # the same D as D_ggx
+    True
+    >>> float(D_ggx_textbook(-0.5, a))                   # h below the surface: chi+(n.h) = 0
+    0.0
     """
     c = f64(cos_h)
     a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
@@ -67,7 +77,18 @@ def D_ggx_vtk(cos_h, alpha):
 
 
 def D_ggx_seed(cos_h, alpha):
-    """The seed's DistributionGGX with ``nom / max(denom, 0.001)``."""
+    """The seed's DistributionGGX with ``nom / max(denom, 0.001)``.
+
+    Examples
+    --------
+    >>> a = 0.5
+    >>> bool(np.isclose(D_ggx_seed(1.0, a), 1 / (np.pi * a**2)))       # peak 1/(pi a^2), as GGX
+    True
+    >>> round(float(D_ggx_seed(-1.0, 0.2)), 6)   # n.h clamped to 0: a^2 / pi, not 0 as in D_ggx
+    0.012732
+    >>> round(float(D_ggx_seed(1.0, 0.1)), 9)   # guard: peak a^2 / 0.001, not 1/(pi a^2) = 31.8
+    10.0
+    """
     c = np.maximum(f64(cos_h), 0.0)
     a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
     d = sq(c) * (a2 - 1.0) + 1.0
@@ -75,7 +96,17 @@ def D_ggx_seed(cos_h, alpha):
 
 
 def D_beckmann(cos_h, sin2_h, alpha):
-    """Beckmann D = exp(-tan^2 / a^2) / (pi a^2 cos^4)."""
+    """Beckmann D = exp(-tan^2 / a^2) / (pi a^2 cos^4).
+
+    Examples
+    --------
+    >>> a = 0.5
+    >>> bool(np.isclose(D_beckmann(1.0, 0.0, a), 1 / (np.pi * a**2)))  # peak 1/(pi a^2), as GGX
+    True
+    >>> c = np.cos(np.radians(30.0))          # tan^2 = 1/3: exp(-1/(3 a^2)) / (pi a^2 cos^4)
+    >>> bool(np.isclose(D_beckmann(c, 1 - c**2, a), np.exp(-4 / 3) / (np.pi * a**2 * c**4)))
+    True
+    """
     c, s2 = f64(cos_h), f64(sin2_h)
     a2 = sq(np.maximum(f64(alpha), ALPHA_MIN))
     c2 = sq(c)
