@@ -142,9 +142,16 @@ class Renderer:
 
     Examples
     --------
-    >>> r = Renderer()                                               # doctest: +SKIP
-    >>> for rough in (0.2, 0.4):                                     # doctest: +SKIP
-    ...     frame = r.render(scene, size=512, copy=False).image
+    >>> r = Renderer()
+    >>> a = r.render("spheres", size=8, copy=False)       # OpenCL, the fused pass
+    >>> a.path, a.image.shape
+    ('fused', (8, 8, 3))
+    >>> b = r.render("spheres", size=8, copy=False)       # a warm frame: the same buffers
+    >>> bool(np.shares_memory(a.image, b.image))
+    True
+    >>> c = r.render("spheres", size=8)                   # copy=True (default): the caller's own
+    >>> bool(np.shares_memory(c.image, b.image)), bool((c.image == b.image).all())
+    (False, True)
     """
 
     def __init__(self):
@@ -387,7 +394,15 @@ _shared: dict = {}
 
 
 def shared_renderer() -> Renderer:
-    """The :class:`Renderer` that :func:`render` uses (one per process)."""
+    """The :class:`Renderer` that :func:`render` uses (one per process).
+
+    Examples
+    --------
+    >>> shared_renderer() is shared_renderer()            # one per process
+    True
+    >>> isinstance(shared_renderer(), Renderer)
+    True
+    """
     r = _shared.get("r")
     if r is None:
         r = _shared["r"] = Renderer()
