@@ -595,7 +595,7 @@ def accuracy_page(stress: dict | None, bench: dict | None) -> str:
                              for p in paths]), ""]
     L += ["The split sum's error map against the Monte Carlo reference, by roughness and view "
           "angle, is the gallery's [IBL error](../gallery/fig_11_ibl_error) figure; "
-          "`python -c \"from pbrviz.ibl.report import compare_paths; "
+          "`python -c \"from pbrviz.ibl_report import compare_paths; "
           "print(compare_paths('spheres-studio', model='filament', size=96).stats)\"` "
           "prints its ΔE statistics for one model. The energy-compensation tables are checked "
           "by `pbrviz tables --check` and measured in the white furnace by "
@@ -650,10 +650,10 @@ def _read(path: Path):
 
 
 def data_dir() -> Path:
-    """The repository's ``data/`` (the installed ``pbrviz.data`` package)."""
-    import importlib.resources
+    """The shipped ``data/`` folder (:func:`pbrviz.paths.data_dir`)."""
+    from pbrviz.paths import data_dir as _data_dir
 
-    return Path(str(importlib.resources.files("pbrviz.data")))
+    return _data_dir()
 
 
 def render_reports(data: Path | None = None) -> dict[str, str]:

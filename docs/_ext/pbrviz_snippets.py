@@ -4,7 +4,7 @@ The command line's help, the model presets, the built-in scenes, the material
 presets and VTK's IBL parameters are read from the objects the library and the
 command line use (:func:`pbrviz_apps.cli.build_parser`, :data:`pbrviz.MODELS`,
 :data:`pbrviz.scene.BUILTIN_SCENES`, :data:`pbrviz.scene.MATERIAL_PRESETS`,
-``pbrviz.render.vtk_ibl.VTK_IBL``), so the guide cannot drift from them. The
+``pbrviz.ibl.vtk_model.VTK_IBL``), so the guide cannot drift from them. The
 guide pages pull them in with MyST's ``{include}``.
 """
 
@@ -85,7 +85,7 @@ def materials_table() -> str:
 
 
 def vtk_ibl_table() -> str:
-    from pbrviz.render.vtk_ibl import VTK_IBL
+    from pbrviz.ibl.vtk_model import VTK_IBL
 
     return table(("parameter", "VTK's value"), [(f"`{k}`", f"{v}") for k, v in VTK_IBL.items()]) + "\n"
 
@@ -120,8 +120,11 @@ API_PAGES = [
     ("pbrviz.models", "pbrviz.models: presets and materials"),
     ("pbrviz.evaluate", "pbrviz.evaluate: BRDF evaluation"),
     ("pbrviz.scene", "pbrviz.scene: scenes"),
+    ("pbrviz.validate", "pbrviz.validate: the checkers"),
     ("pbrviz.render.api", "pbrviz.render: rendering"),
+    ("pbrviz.render.result", "pbrviz.render.result: the render's result"),
     ("pbrviz.render.vtk_backend", "pbrviz.render.vtk_backend: VTK's PBR render"),
+    ("pbrviz.texture", "pbrviz.texture: textures (the foundation)"),
     ("pbrviz.ibl", "pbrviz.ibl: image-based lighting"),
     ("pbrviz.lobes", "pbrviz.lobes: lobes"),
     ("pbrviz.brdf", "pbrviz.brdf: the NumPy twins"),
