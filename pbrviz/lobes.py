@@ -95,7 +95,13 @@ def incident_direction(theta_deg: float, phi_deg: float = 0.0) -> np.ndarray:
 
 
 def mirror_direction(wi) -> np.ndarray:
-    """The mirror reflection of ``wi`` about the normal z: (-x, -y, z)."""
+    """The mirror reflection of ``wi`` about the normal z: (-x, -y, z).
+
+    Examples
+    --------
+    >>> mirror_direction(incident_direction(45.0)).round(6).tolist()   # theta_o = theta_i, phi + 180
+    [-0.707107, -0.0, 0.707107]
+    """
     w = np.asarray(wi, dtype=np.float64).reshape(3)
     return np.array([-w[0], -w[1], w[2]])
 
@@ -179,6 +185,20 @@ def lobe_axes(model, material: Material, term: str, wi, *, resolution=(90, 180),
 
     ``phi`` starts at the azimuth of ``wi``, so the plane of incidence
     (phi_i and phi_i + pi) is always two columns of the grid.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mat = pbrviz.Material(roughness=0.5)
+    >>> theta, phi = lobe_axes("exact", mat, "D", incident_direction(45.0), resolution=(4, 8),
+    ...                        refine=False)
+    >>> np.degrees(theta).tolist()                # uniform: pole to horizon in 4 steps
+    [0.0, 22.5, 45.0, 67.5, 90.0]
+    >>> np.degrees(phi).tolist()[:3]              # from phi_i = 0 in 360/8 steps
+    [0.0, 45.0, 90.0]
+    >>> theta, _ = lobe_axes("exact", mat, "D", incident_direction(45.0), resolution=(4, 8))
+    >>> bool(theta.size > 5 and theta[1] < np.radians(22.5))   # refined around D's peak at the pole
+    True
     """
     m = get_model(model)
     w = check_wi(wi)
@@ -211,7 +231,20 @@ def lobe_axes(model, material: Material, term: str, wi, *, resolution=(90, 180),
 
 
 def lobe_directions(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """Unit directions of the grid: the pole, then each theta row (theta[1:]) over phi."""
+    """Unit directions of the grid: the pole, then each theta row (theta[1:]) over phi.
+
+    Examples
+    --------
+    >>> d = lobe_directions(np.radians([0.0, 45.0, 90.0]), np.radians([0.0, 180.0]))
+    >>> d.shape                                   # the pole, then 2 rows of 2 azimuths
+    (5, 3)
+    >>> d.round(6)
+    array([[ 0.      ,  0.      ,  1.      ],
+           [ 0.707107,  0.      ,  0.707107],
+           [-0.707107,  0.      ,  0.707107],
+           [ 1.      ,  0.      ,  0.      ],
+           [-1.      ,  0.      ,  0.      ]])
+    """
     t, p = np.meshgrid(theta[1:], phi, indexing="ij")
     st = np.sin(t)
     rows = np.stack([st * np.cos(p), st * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
@@ -413,6 +446,17 @@ def grid_values(mesh, name: str = "linear"):
     """(theta, phi, values (n_theta, n_phi)) of a lobe, the pole row repeated.
 
     For quadrature over the hemisphere and for slices.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mesh = lobe("exact", pbrviz.Material(roughness=0.5), "D", incident_direction(45.0),
+    ...             resolution=(4, 8), refine=False)
+    >>> theta, phi, grid = grid_values(mesh)
+    >>> grid.shape                                 # (n_theta + 1, n_phi): the pole row repeated
+    (5, 8)
+    >>> bool(np.isclose(grid[0, 0], 1 / (np.pi * 0.25**2)))   # D at the pole: 1/(pi alpha^2)
+    True
     """
     theta = np.asarray(mesh.field_data["theta_axis"])
     phi = np.asarray(mesh.field_data["phi_axis"])
@@ -427,6 +471,17 @@ def lobe_slice(mesh, name: str = "value"):
     Negative angles are on the side of the light (azimuth phi_i), positive on
     the mirror side (phi_i + 180°), as :func:`pbrviz.plots.plane_of_incidence`.
     The numbers are the mesh's own (its grid has both azimuths as columns).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> mesh = lobe("exact", pbrviz.Material(roughness=0.5), "D", incident_direction(45.0),
+    ...             resolution=(4, 8), refine=False)
+    >>> ang, val = lobe_slice(mesh, "linear")
+    >>> ang.tolist()                               # light side negative, mirror side positive
+    [-90.0, -67.5, -45.0, -22.5, 0.0, 22.5, 45.0, 67.5, 90.0]
+    >>> bool(np.allclose(val, val[::-1]))          # D is symmetric about the normal
+    True
     """
     theta, phi, grid = grid_values(mesh, name)
     wi = np.asarray(mesh.field_data["wi"])
