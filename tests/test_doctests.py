@@ -23,7 +23,8 @@ PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, su
 PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz.texture"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
-           "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np"]
+           "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
+           "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program"]
 
 
 def _modules():
@@ -55,7 +56,7 @@ def test_some_examples_exist():
 #: the modules whose every public function and class must carry an example that runs
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
-                  "pbrviz.render.api")
+                  "pbrviz.render.api", "pbrviz.cl")
 
 
 def _public_objects():

@@ -20,7 +20,15 @@ __all__ = ["NoDeviceError", "get_context", "get_queue", "list_devices", "device_
 
 
 class NoDeviceError(RuntimeError):
-    """No usable OpenCL device: says what was looked for and how to fix it."""
+    """No usable OpenCL device: says what was looked for and how to fix it.
+
+    Examples
+    --------
+    >>> issubclass(NoDeviceError, RuntimeError)   # what get_context raises when no device is usable
+    True
+    >>> device_problem() is None                  # None: a device is usable here
+    True
+    """
 
 
 def _cl():
@@ -109,9 +117,11 @@ def get_context():
 
     Examples
     --------
-    >>> ctx = get_context()            # doctest: +SKIP
-    >>> ctx.devices[0].name            # doctest: +SKIP
-    'cpu-...'
+    >>> ctx = get_context()
+    >>> len(ctx.devices)               # one device: PoCL's CPU device unless PYOPENCL_CTX says
+    1
+    >>> get_context() is ctx           # made once per process
+    True
     """
     with _lock:
         if "ctx" not in _state:
@@ -126,14 +136,32 @@ def get_context():
 
 
 def get_queue():
-    """The command queue on :func:`get_context`'s device."""
+    """The command queue on :func:`get_context`'s device.
+
+    Examples
+    --------
+    >>> q = get_queue()
+    >>> q.context == get_context() and q.device == get_context().devices[0]   # one queue, that device
+    True
+    >>> get_queue() is q                          # made once per process
+    True
+    """
     get_context()
     return _state["queue"]
 
 
 def list_devices() -> list[dict]:
     """Every platform and device with its main properties (no context is made); [] when
-    no platform is installed."""
+    no platform is installed.
+
+    Examples
+    --------
+    >>> devs = list_devices()
+    >>> {"platform", "device", "type", "compute_units", "opencl_c"} <= set(devs[0])
+    True
+    >>> any(d["device"] == get_context().devices[0].name for d in devs)   # the one in use is listed
+    True
+    """
     cl = _cl()
     out = []
     for pi, p in enumerate(_platforms(cl)):
@@ -148,7 +176,13 @@ def list_devices() -> list[dict]:
 
 
 def device_problem() -> str | None:
-    """Why no device can be used (the :class:`NoDeviceError` message), or None when one can."""
+    """Why no device can be used (the :class:`NoDeviceError` message), or None when one can.
+
+    Examples
+    --------
+    >>> device_problem() is None                  # a device is usable (else: why not, in one line)
+    True
+    """
     try:
         get_context()
     except NoDeviceError as e:
@@ -162,6 +196,14 @@ def device_report(*, say_problem: bool = True) -> str:
     Never raises: when no device can be used, the last line says why
     (see :func:`device_problem`), unless ``say_problem=False`` (the caller
     reports it itself, as the CLI does on stderr: said once, not twice).
+
+    Examples
+    --------
+    >>> report = device_report()
+    >>> "* [" in report                          # '* [P:D]': the platform:device in use
+    True
+    >>> "in use: " + get_context().devices[0].name in report
+    True
     """
     try:
         devs = list_devices()

@@ -33,11 +33,27 @@ build_stats = {"builds": 0, "seconds": 0.0}
 
 
 class KernelBuildError(RuntimeError):
-    """An OpenCL program failed to build; the message holds the compiler log."""
+    """An OpenCL program failed to build; the message holds the compiler log.
+
+    Examples
+    --------
+    >>> try:
+    ...     build_program("__kernel void k(void) { oops; }", from_text=True)
+    ... except KernelBuildError as e:              # the message carries the options and compiler log
+    ...     print(str(e).startswith("OpenCL build of <text> failed"))
+    True
+    """
 
 
 def cache_dir() -> Path:
-    """Where built binaries are kept between processes."""
+    """Where built binaries are kept between processes.
+
+    Examples
+    --------
+    >>> d = cache_dir()                           # under $PBRVIZ_CACHE_DIR (~/.cache/pbrviz by default)
+    >>> d.name, d.is_dir()
+    ('pyopencl', True)
+    """
     d = Path(os.environ.get("PBRVIZ_CACHE_DIR", Path.home() / ".cache" / "pbrviz")) / "pyopencl"
     d.mkdir(parents=True, exist_ok=True)
     return d
@@ -55,7 +71,7 @@ def inline_builtins() -> bool:
 
     Examples
     --------
-    >>> isinstance(inline_builtins(), bool)             # doctest: +SKIP
+    >>> isinstance(inline_builtins(), bool)
     True
     """
     env = os.environ.get("PBRVIZ_INLINE_BUILTINS", "")
@@ -103,6 +119,16 @@ def build_program(source: str, defines: dict | None = None, options: tuple[str, 
     ------
     KernelBuildError
         With the compiler log, when the program does not build.
+
+    Examples
+    --------
+    >>> prg = build_program("ndf.cl")             # kernels/ndf.cl with the constants' -D guards
+    >>> build_program("ndf.cl") is prg            # the second call is a dictionary look-up
+    True
+    >>> k = get_kernel(build_program("__kernel void twice(__global float *x) { x[0] *= 2; }",
+    ...                              from_text=True), "twice")
+    >>> k.function_name
+    'twice'
     """
     ctx = get_context()
     # a frame asks for its programs every time: by file name that is one dict
@@ -197,7 +223,14 @@ def grid_launch(width: int, height: int, local: tuple[int, int] = LOCAL_2D):
 
 def get_kernel(program, name: str):
     """The kernel ``name`` of a built program, made once and reused (making a
-    kernel object per launch is expensive, and PyOpenCL warns about it)."""
+    kernel object per launch is expensive, and PyOpenCL warns about it).
+
+    Examples
+    --------
+    >>> prg = build_program("__kernel void twice(__global float *x) { x[0] *= 2; }", from_text=True)
+    >>> get_kernel(prg, "twice") is get_kernel(prg, "twice")   # made once, then reused
+    True
+    """
     import pyopencl as cl
 
     key = (id(program), name)
@@ -294,8 +327,14 @@ def call_function(name: str, *args, options: tuple[str, ...] = ()) -> np.ndarray
 
     Examples
     --------
-    >>> call_function("D_ggx", [1.0], [0.0], [0.5])    # doctest: +SKIP
-    array([1.2732395], dtype=float32)
+    >>> d = call_function("D_ggx", [1.0, 0.8], [0.0, 0.36], [0.5, 0.5])   # float32, on the device
+    >>> d.dtype.name
+    'float32'
+    >>> from pbrviz.brdf import D_ggx                 # the float64 twin agrees to float32 rounding
+    >>> bool(np.allclose(d, D_ggx([1.0, 0.8], [0.0, 0.36], 0.5), rtol=1e-6))
+    True
+    >>> bool(np.isclose(d[0], 1 / (np.pi * 0.5**2)))    # the peak 1/(pi alpha^2)
+    True
     """
     import pyopencl as cl
 
