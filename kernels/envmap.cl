@@ -114,7 +114,7 @@ static PBRVIZ_FN REAL3 env_texel(global const float* env, int width, RINT row, R
     return vload3(row * width + col, env);
 }
 #else
-/* 8 or 16 pixels read a map in its bilinear-cell layout (pbrviz.cl.frame.bilinear_cells):
+/* 8 or 16 pixels read a map in its bilinear-cell layout (pbrviz.cl.fused.bilinear_cells):
  * cell (y0 + 1) * W + x0, y0 in [-1, H - 1], holds the 4 texels a bilinear read at
  * (x0, y0) mixes (t00, t01, t10, t11: RGB each, wrap in u and clamp in v applied;
  * 4 floats of padding): one 64-byte load per pixel instead of 12 scalar ones, the same

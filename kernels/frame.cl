@@ -15,7 +15,7 @@
  * many, SPHERE_TILES) with the float64 refinement of raycast.cl, planes, and
  * meshes through the BVH (HAS_MESH: bvh_packet.h, a packet traversal, and
  * raycast.cl's mesh_surface per hit lane). Shadows take the G-buffer path
- * (pbrviz/cl/frame.py decides).
+ * (pbrviz/cl/fused.py decides).
  * New per-pixel lighting terms belong in shade_point (shade.cl): both paths
  * call it.
  *
@@ -30,7 +30,7 @@
  *
  * FRAME_GBUFFER=1: no shading; the work-item writes raycast.cl's G-buffer of
  * its W pixels instead (gb_position, gb_normal, gb_material, gb_depth over
- * row-padded images; pbrviz.cl.frame.gbuffer_wide_cl): the values the frame
+ * row-padded images; pbrviz.cl.fused.gbuffer_wide_cl): the values the frame
  * shades are the ones the scalar ray caster stores (tests/test_frame.py
  * compares them exactly), W pixels a work-item.
  */

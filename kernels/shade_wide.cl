@@ -155,7 +155,7 @@ __kernel void shade_wide_kernel(int n_groups,
 
 /* Linear radiance -> displayed 8-bit pixels, W at a time: shade_wide_kernel's own
  * display_u8 (the G-buffer path's composite of an environment frame,
- * pbrviz.ibl.shading.composite, gets the fused frame's bytes). */
+ * pbrviz.render.shading.composite, gets the fused frame's bytes). */
 __kernel void display_wide_kernel(global const float* linear, int n_groups, global const float* frame,
                                   global uchar* rgb8_out, global const uint* display_lut)
 {

@@ -148,7 +148,7 @@ FURNACE_MU = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 
 def white_furnace(*, presets=None, modes=("none", "kulla-conty", "scale"), backend="numpy",
                   rs=FURNACE_R, mus=FURNACE_MU, samples=2 * 48 * 48):
-    """max |E(mu) - 1| over the grid for each microfacet preset and compensation.
+    """max ``|E(mu) - 1|`` over the grid for each microfacet preset and compensation.
 
     E by :func:`pbrviz.directional_albedo` (``method="gauss"``, error ~1e-7)
     with F = 1 and no diffuse (the white furnace). Returns

@@ -26,13 +26,16 @@ A texel (row, col) covers the solid angle
 
 Built-in maps (made in code, no download; :data:`BUILTIN_MAPS`):
 
-``uniform``  constant radiance ``color`` (the white furnace as a scene).
-``studio``   a few soft rectangular light panels over a dark vertical gradient.
-``sky``      a smooth sky gradient over a dark ground and a sun disc of angular
-             radius ``sun_radius`` (degrees) toward ``sun_direction``, whose
-             irradiance at normal incidence is exactly ``sun_irradiance``
-             (texels partly inside the disc get their covered fraction, so a
-             sun smaller than a texel still carries its energy).
+``uniform``
+    constant radiance ``color`` (the white furnace as a scene).
+``studio``
+    a few soft rectangular light panels over a dark vertical gradient.
+``sky``
+    a smooth sky gradient over a dark ground and a sun disc of angular
+    radius ``sun_radius`` (degrees) toward ``sun_direction``, whose
+    irradiance at normal incidence is exactly ``sun_irradiance``
+    (texels partly inside the disc get their covered fraction, so a
+    sun smaller than a texel still carries its energy).
 
 Files: ``.hdr`` (Radiance RGBE, read with OpenCV) and ``.exr`` (read with the
 official OpenEXR bindings); both are resampled to nothing, used as they are

@@ -82,7 +82,7 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     import pbrviz
     from .crosscheck import delta_e_2000
     from .ibl import Lighting
-    from .ibl.shading import environment_pass
+    from .ibl.passes import environment_pass
     from .render.api import parse_size
     from .render.shading import composite, shade
     from .render.visibility import gbuffer
@@ -127,7 +127,7 @@ def split_sum_error_grid(env, *, model="filament", roughness=(0.05, 0.25, 0.5, 0
     Kulla-Conty compensated BRDF (pbrviz's ``multiscatter``) where the model has a table."""
     import pbrviz
     from .ibl import Lighting
-    from .ibl.shading import environment_pass
+    from .ibl.passes import environment_pass
     from .models import Material
     from .render.gbuffer import GBuffer
     from .scene import Scene

@@ -150,7 +150,7 @@ def no_work(monkeypatch):
     def reached(*a, **k):
         raise AssertionError("the work started before the input was refused")
 
-    for module, name in (("pbrviz.render.vtk_backend.frame", "render_vtk_frame"),
+    for module, name in (("pbrviz.render.vtk_backend.vtk_render", "render_vtk_frame"),
                          ("pbrviz.render.vtk_backend", "render_vtk_frame"),
                          ("pbrviz.render.shading", "shade")):
         monkeypatch.setattr(importlib.import_module(module), name, reached)

@@ -124,23 +124,23 @@ def test_renderer_draws_changed_lights_and_objects():
 @needs_fused
 def test_renderer_keeps_a_frames_launch_until_something_it_depends_on_changes(monkeypatch):
     """A warm frame of an unchanged scene is launched from the kept plan
-    (FrameKernel.prepare is not called again); a new plan is made for another
+    (FusedKernel.prepare is not called again); a new plan is made for another
     size, model, scene, rgba, a changed scene, a changed build knob (an environment
     variable the build reads, here PBRVIZ_DISPLAY_LUT) and after clear_program_cache;
     the last few plans are kept (a frame drawn before is launched again as it was).
     Expected bytes: the G-buffer path's render (which keeps no plan), or the first
     frame's where only the knob changed (the display tables give the computed bytes).
     Kernel variants as test_display_lut's and the rgba test's (no new binaries)."""
-    from pbrviz.cl import frame as cf
+    from pbrviz.cl import fused as cf
     from pbrviz.cl.program import clear_program_cache
     from pbrviz.render.api import Renderer
 
     calls = []
-    prepare = cf.FrameKernel.prepare
-    monkeypatch.setattr(cf.FrameKernel, "prepare", lambda self, *a, **k: calls.append(self) or prepare(self, *a, **k))
+    prepare = cf.FusedKernel.prepare
+    monkeypatch.setattr(cf.FusedKernel, "prepare", lambda self, *a, **k: calls.append(self) or prepare(self, *a, **k))
     r = Renderer()
 
-    class Made:  # the plans r's own FrameKernel made (the G-buffer references use another)
+    class Made:  # the plans r's own FusedKernel made (the G-buffer references use another)
         def __len__(self):
             return sum(c is r._frame_kernel for c in calls)
 
@@ -189,7 +189,7 @@ def test_wide_gbuffer_equals_the_scalar_ray_caster(scene_name):
     holds exactly what raycast.cl's one-pixel kernel writes (expected: raycast_cl's
     arrays, compared bit for bit: position, normal, material id, depth), perspective
     and parallel, at a size with row padding and one without."""
-    from pbrviz.cl.frame import gbuffer_wide_cl
+    from pbrviz.cl.fused import gbuffer_wide_cl
     from pbrviz.cl.raycast import raycast_cl
     from pbrviz.render.visibility import scene_geometry
 
@@ -211,7 +211,7 @@ def test_wide_gbuffer_arrays_are_the_callers():
     """The G-buffer arrays come from a pool: a result (or a view of it) still held is
     never written by a later G-buffer; dropped ones are reused (expected: the first
     G-buffer's values, copied before the later calls)."""
-    from pbrviz.cl.frame import gbuffer_wide_cl
+    from pbrviz.cl.fused import gbuffer_wide_cl
     from pbrviz.render.visibility import scene_geometry
 
     scene = load_scene("spheres")

@@ -22,7 +22,7 @@ from pbrviz.brdf import compose
 from pbrviz.envmap import Environment, texel_directions
 from pbrviz.ibl import Lighting, ibl_np
 from pbrviz.ibl.precompute import prepare
-from pbrviz.ibl.shading import environment_pass
+from pbrviz.ibl.passes import environment_pass
 from pbrviz.ibl.table import brdf_table, brdf_table_entry, table_lookup, table_model
 from pbrviz.models import Material, material_params
 from pbrviz.render.gbuffer import GBuffer

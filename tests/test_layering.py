@@ -401,5 +401,5 @@ def test_the_layer_check_catches_upward_and_sideways_imports():
     assert upward("pbrviz.envmap", {"pbrviz.texture.io"}) == ["pbrviz.texture.io (pbrviz.texture)"]
     assert upward("pbrviz.texture.io", {"pbrviz.texture.procedural"}) == [
         "pbrviz.texture.procedural (pbrviz.texture.procedural)"]
-    assert upward("pbrviz.render.api", {"pbrviz.scene", "pbrviz.ibl.shading", "pbrviz.render.result"}) == []
+    assert upward("pbrviz.render.api", {"pbrviz.scene", "pbrviz.ibl.passes", "pbrviz.render.result"}) == []
     assert upward("pbrviz.models", {"pbrviz"}) == ["pbrviz (pbrviz.render)"]

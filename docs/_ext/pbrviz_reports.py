@@ -307,7 +307,7 @@ WHAT_MAKES_A_FRAME_FAST = """\
   `pbrviz stress` checks every float32 for the built-in displays (the
   stability report), and `PBRVIZ_DISPLAY_LUT=0` turns the tables off.
 - **Little host work per frame**: a `Renderer` keeps each frame's launch
-  (`FrameKernel.prepare` → `FramePlan`) per checked scene, model, size and
+  (`FusedKernel.prepare` → `FusedPlan`) per checked scene, model, size and
   options; the scene's check is kept by one pickle of the scene; the fused
   kernel's arguments are set only where they changed
   (`pbrviz.cl.program.enqueue_kept`); `pbrviz.render` hands out the kernel's

@@ -35,7 +35,7 @@ def ibl_paths(report: BenchReport, quick: bool, repeat: int):
     from ..envmap import Environment
     from ..ibl import cache
     from ..ibl.precompute import prepare
-    from ..ibl.shading import environment_pass
+    from ..ibl.passes import environment_pass
     from ..ibl.table import TABLE_SIZE, brdf_table
     from ..render.shading import composite
 
@@ -102,7 +102,7 @@ def reference_pareto(report: BenchReport, quick: bool):
     import pbrviz
     from ..crosscheck import delta_e_2000
     from ..ibl import Lighting
-    from ..ibl.shading import environment_pass
+    from ..ibl.passes import environment_pass
     from ..render.shading import composite, shade
     from ..render.visibility import gbuffer
     from ..scene import load_scene

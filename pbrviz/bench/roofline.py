@@ -67,10 +67,10 @@ def frame_parts(report: BenchReport, quick: bool, repeat: int):
     profiling events) and the host's share (wall time of the same calls minus
     their device time), for the fused and the G-buffer path."""
     import pbrviz
-    from ..cl.frame import FrameKernel
+    from ..cl.fused import FusedKernel
     from ..cl.microbench import kernel_times
     from ..render.api import Renderer
-    from ..render.shading import display_defines, frame_constants, light_table
+    from ..render.shading import display_defines, view_constants, light_table
     from ..render.visibility import scene_geometry
     from ..models import material_table
     from ..scene import load_scene
@@ -84,9 +84,9 @@ def frame_parts(report: BenchReport, quick: bool, repeat: int):
     k_f = kernel_times(lambda: r.render(scene, size=size, copy=False), repeat=rep)
     t_f = k_f.pop("wall")
     # the fused kernel with its shading compiled out: visibility alone
-    fk, geo = FrameKernel(), scene_geometry(scene)
+    fk, geo = FusedKernel(), scene_geometry(scene)
     kw = dict(table=material_table(m, [scene.materials[n] for n in scene.material_names()]), lights=light_table(scene),
-              frame=frame_constants(scene, scene.camera.position), model=m, display_defines=display_defines(scene),
+              frame=view_constants(scene, scene.camera.position), model=m, display_defines=display_defines(scene),
               copy=False)
     k_v = kernel_times(lambda: fk.render(geo, scene.camera, size, size, extra_defines={"FRAME_RAYS_ONLY": "1"},
                                          **kw), repeat=rep)

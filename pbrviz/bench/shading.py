@@ -20,10 +20,10 @@ __all__ = ["shade_inputs", "shading_paths", "energy_paths"]
 
 def shade_inputs(scene, gb, m):
     from ..models import material_table
-    from ..render.shading import display_defines, frame_constants, light_table
+    from ..render.shading import display_defines, view_constants, light_table
 
     table = material_table(m, [scene.materials[n] for n in scene.material_names()])
-    return table, light_table(scene), frame_constants(scene, gb.camera_position), display_defines(scene)
+    return table, light_table(scene), view_constants(scene, gb.camera_position), display_defines(scene)
 
 
 def shading_paths(report: BenchReport, quick: bool, repeat: int):

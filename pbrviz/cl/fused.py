@@ -1,6 +1,6 @@
 """The fused frame kernel (kernels/frame.cl) with persistent, zero-copy buffers.
 
-:class:`FrameKernel` keeps, between frames: the output arrays per image size
+:class:`FusedKernel` keeps, between frames: the output arrays per image size
 (host memory the device writes in place: ``USE_HOST_PTR`` buffers are
 zero-copy on a CPU device, so a frame neither allocates nor page-faults),
 the small per-scene tables as device buffers keyed by their bytes, the
@@ -11,8 +11,8 @@ the result owns them: no copy), reused once nothing refers to them (a fresh
 array page-faults as the kernel first touches it).
 Launches use a fixed local size over a padded global size, so a new image
 size never recompiles the kernel and never drops to local size 1.
-A frame is :meth:`FrameKernel.prepare` (kernel, launch size, arguments: a
-:class:`FramePlan` a caller may keep) then :meth:`FrameKernel.launch`; the
+A frame is :meth:`FusedKernel.prepare` (kernel, launch size, arguments: a
+:class:`FusedPlan` a caller may keep) then :meth:`FusedKernel.launch`; the
 same kernel with ``FRAME_GBUFFER=1`` writes the G-buffer instead
 (:func:`gbuffer_wide_cl`).
 
@@ -36,7 +36,7 @@ from .program import (LOCAL_2D, build_program, enqueue_kept, get_kernel, grid_la
 from .raycast import SPHERE_TILE_MIN, _defines as _raycast_defines, _has_fp64, _mesh_buffers, sphere_tiles
 from .shade import TILE, light_kinds, wide_width
 
-__all__ = ["FrameKernel", "FramePlan", "FrameEnvironment", "frame_knobs", "gbuffer_wide_cl",
+__all__ = ["FusedKernel", "FusedPlan", "FusedEnvironment", "frame_knobs", "gbuffer_wide_cl",
            "fused_unsupported", "bilinear_cells", "LOCAL_SIZE"]
 
 #: work-items per work-group (groups of W pixels x rows): the 2-D launch size of
@@ -56,12 +56,12 @@ def _new_outputs(width_pad: int, height: int, rgba: bool) -> list:
 
 
 @dataclass(frozen=True, eq=False)
-class FrameEnvironment:
+class FusedEnvironment:
     """What the fused kernel reads of an environment: the split sum's and the background's
     arrays (those split_sum_kernel and background_kernel read, kernels/ibl.cl) and flags.
 
-    Made by :func:`pbrviz.ibl.shading.fused_environment`; compared by identity (a
-    :class:`FramePlan` made with one is valid for that object: arrays are not compared).
+    Made by :func:`pbrviz.ibl.passes.fused_environment`; compared by identity (a
+    :class:`FusedPlan` made with one is valid for that object: arrays are not compared).
 
     Attributes
     ----------
@@ -90,8 +90,8 @@ class FrameEnvironment:
     ms: int = 0
 
 
-class FramePlan:
-    """A frame's launch but its output buffers (:meth:`FrameKernel.prepare`): the kernel, its
+class FusedPlan:
+    """A frame's launch but its output buffers (:meth:`FusedKernel.prepare`): the kernel, its
     (global, local) size, the arguments before and after the two outputs, the image size,
     its padded width and ``rgba``. Valid while :func:`frame_knobs` is what it was when made."""
 
@@ -108,7 +108,7 @@ _KNOB_VARS = ("PBRVIZ_INLINE_BUILTINS", "PBRVIZ_WIDE_WIDTH", "PBRVIZ_NO_FP64", "
 
 
 def frame_knobs() -> tuple:
-    """What a :class:`FramePlan` depends on beside its inputs: the context (a new device), the
+    """What a :class:`FusedPlan` depends on beside its inputs: the context (a new device), the
     environment variables the build reads (tests and tools set them at run time) and the
     program cache's generation (:func:`pbrviz.cl.program.clear_program_cache` after an edit)."""
     import os
@@ -165,12 +165,12 @@ def _level_cells(levels, level_info):
     return np.concatenate(parts), np.asarray(info, np.int32)
 
 
-class FrameKernel:
+class FusedKernel:
     """Fused ray cast + shade + display on the OpenCL device, buffers kept between frames.
 
     Examples
     --------
-    >>> fk = FrameKernel()                                           # doctest: +SKIP
+    >>> fk = FusedKernel()                                           # doctest: +SKIP
     >>> rgb, mask = fk.render(geo, camera, 1024, 1024, table=..., ...)  # doctest: +SKIP
     """
 
@@ -271,7 +271,7 @@ class FrameKernel:
             self._small.put(key, got)
         return got[2]
 
-    def _environment_args(self, env: FrameEnvironment | None):
+    def _environment_args(self, env: FusedEnvironment | None):
         """frame_kernel's ibl_* arguments (placeholders when the frame has no environment);
         the maps go in their cell layout (:func:`bilinear_cells`)."""
         i32 = np.int32
@@ -303,7 +303,7 @@ class FrameKernel:
     # ---- a frame --------------------------------------------------------------
     def render(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
                copy: bool = True, extra_defines: dict | None = None, rgba: bool = False,
-               environment: FrameEnvironment | None = None, basis=None):
+               environment: FusedEnvironment | None = None, basis=None):
         """Draw one frame; returns rgb8 (H, W, 3) uint8 and mask (H, W) bool.
 
         ``rgba=True``: the kernel writes one RGBA8 stream (kernels/frame_out.h;
@@ -314,7 +314,7 @@ class FrameKernel:
         visibility-only variant: normals as colours, no shading).
 
         ``environment``: the split sum and/or the environment background, a
-        :class:`FrameEnvironment`.
+        :class:`FusedEnvironment`.
 
         ``copy=False`` returns views of the persistent output arrays, valid
         until the next frame of the same size (what an interactive loop wants).
@@ -330,7 +330,7 @@ class FrameKernel:
 
     def prepare(self, geo, camera, width: int, height: int, *, table, lights, frame, model, display_defines,
                 extra_defines: dict | None = None, rgba: bool = False,
-                environment: FrameEnvironment | None = None, basis=None) -> FramePlan:
+                environment: FusedEnvironment | None = None, basis=None) -> FusedPlan:
         """Everything a frame's launch needs but its output buffers, arguments as :meth:`render`.
 
         The kernel (built or looked up by its defines), its launch size and its
@@ -412,9 +412,9 @@ class FrameKernel:
                 *self._cull_table(lights, defines.get("FRAME_CULL") == "1"))
         z = self._dummy(np.float32)   # FRAME_GBUFFER's outputs (gbuffer_launch passes its own)
         after = (*self._environment_args(env), self._big_buf(lut, np.uint32), z, z, self._dummy(np.int32), z)
-        return FramePlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba))
+        return FusedPlan(kern, launch, args, after, width, height, groups_x * vw, bool(rgba))
 
-    def launch(self, plan: FramePlan, *, copy: bool = True, alpha_mask: bool = True):
+    def launch(self, plan: FusedPlan, *, copy: bool = True, alpha_mask: bool = True):
         """Draw a frame :meth:`prepare` made: (rgb8 or rgba8, mask) as :meth:`render` returns them.
 
         ``alpha_mask=False``: an RGBA8 frame comes with None for its mask (reading it
@@ -441,7 +441,7 @@ class FrameKernel:
                 self._copy_out(cov.view(bool))
         return img, cov.view(bool)
 
-    def gbuffer_launch(self, plan: FramePlan) -> dict:
+    def gbuffer_launch(self, plan: FusedPlan) -> dict:
         """raycast.cl's G-buffer from a plan :meth:`prepare` made with
         ``FRAME_GBUFFER=1``: position, normal (H, W, 3) float32, material (H, W)
         int32 (-1 background) and depth (H, W) float32 (inf background), as
@@ -508,9 +508,9 @@ def gbuffer_wide_cl(geo, camera, width: int, height: int, *, basis=None) -> dict
 
     fk = _gbuffer_kernels.get("fk")
     if fk is None:
-        fk = _gbuffer_kernels["fk"] = FrameKernel()
+        fk = _gbuffer_kernels["fk"] = FusedKernel()
     frame = np.zeros(11, np.float32)
-    frame[9], frame[10] = 1.0, 1.0 / 2.2
+    frame[9], frame[10] = 1.0, 1.0 / 2.2   # exposure, 1/gamma (render.shading.VIEW_*)
     plan = fk.prepare(geo, camera, width, height, table=np.zeros((1, 1), np.float32),
                       lights=np.zeros((0, 16), np.float32), frame=frame, model=get_model(_GBUFFER_MODEL),
                       display_defines=_GBUFFER_DISPLAY, extra_defines={"FRAME_GBUFFER": "1"}, basis=basis)

@@ -184,7 +184,7 @@ _generation = 0
 
 def program_generation() -> int:
     """How many times :func:`clear_program_cache` ran: a kernel kept beside a frame's
-    arguments (pbrviz.cl.frame.FramePlan) is stale once this moves."""
+    arguments (pbrviz.cl.fused.FusedPlan) is stale once this moves."""
     return _generation
 
 

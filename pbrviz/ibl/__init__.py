@@ -4,7 +4,7 @@
 y-up, row 0 at the top) and the maps; :mod:`pbrviz.envmap_np` and
 ``kernels/envmap.cl`` hold the mapping, once per language. This package holds
 the passes over them: the precomputation (:mod:`~.precompute`, :mod:`~.table`),
-the environment's light on a G-buffer (:mod:`~.shading`, lit as a
+the environment's light on a G-buffer (:mod:`~.passes`, lit as a
 :class:`~.lighting.Lighting` says) and VTK's IBL reproduced (:mod:`~.vtk_model`).
 It sits below :mod:`pbrviz.render`, which composes the frames.
 

@@ -4,7 +4,7 @@
 line (``--ibl``, ``--ibl-samples``, ``--irradiance``), :func:`pbrviz.render`'s
 keywords (``ibl``, ``ibl_samples``, ``ibl_batches``, ``ibl_seed``, ``irradiance``)
 or the explorer to the kernels: the mode (:data:`IBL_MODES`, described in
-:mod:`pbrviz.ibl.shading`), the split sum's irradiance (:data:`IRRADIANCE_MODES`)
+:mod:`pbrviz.ibl.passes`), the split sum's irradiance (:data:`IRRADIANCE_MODES`)
 and the Monte Carlo reference's samples, batches and seed. Making one checks
 every field; :meth:`Lighting.resolve` fills in the default mode for a scene and
 model; :meth:`Lighting.fused_reason` says whether the fused pass can draw it and

@@ -241,7 +241,7 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
 
 
 def fused_environment(env, model: BRDFModel, *, split_sum: bool):
-    """The fused kernel's environment for ``model``: a :class:`pbrviz.cl.frame.FrameEnvironment`
+    """The fused kernel's environment for ``model``: a :class:`pbrviz.cl.fused.FusedEnvironment`
     with the map and its frame and, with ``split_sum``, the prefiltered levels, the
     irradiance map, its SH-9 and the BRDF table (:func:`prepare`, cached on disk).
 
@@ -249,7 +249,7 @@ def fused_environment(env, model: BRDFModel, *, split_sum: bool):
     caller sets them from the environment and :meth:`Lighting.kernel_flags`
     (``dataclasses.replace``), so one preparation serves every flag.
     """
-    from ..cl.frame import FrameEnvironment
+    from ..cl.fused import FusedEnvironment
     from .table import TABLE_SIZE
 
     data = prepare(env, model, backend="opencl", split_sum=split_sum)
@@ -258,5 +258,5 @@ def fused_environment(env, model: BRDFModel, *, split_sum: bool):
         arrays = dict(levels=data.levels, level_info=np.asarray(data.level_info, np.int32),
                       brdf_table=np.asarray(brdf_table(model, size=TABLE_SIZE), np.float32),
                       irradiance=data.irradiance, sh=data.sh)
-    return FrameEnvironment(frame=np.asarray(data.frame, np.float32), env=data.env, light=bool(split_sum),
+    return FusedEnvironment(frame=np.asarray(data.frame, np.float32), env=data.env, light=bool(split_sum),
                             **arrays)

@@ -221,7 +221,7 @@ def importance_sample_ggx(rd, N, roughness):
 
     alpha = roughness², cos theta = sqrt((1 - y)/(1 + (alpha² - 1) y)),
     phi = 2 pi x; tangent = normalize(cross(up, N)) with up = +z unless
-    |N.z| >= 0.999 (then +x), bitangent = cross(N, tangent).
+    ``|N.z| >= 0.999`` (then +x), bitangent = cross(N, tangent).
     """
     rd = np.asarray(rd, dtype=np.float64)
     N = np.asarray(N, dtype=np.float64)
@@ -747,7 +747,7 @@ def vtk_background_linear(scene, width: int, height: int) -> np.ndarray | None:
 
     vtkOpenGLSkybox's spherical projection: the pixel's view ray d, looked up
     at M d in the map's level 0 (``textureLod(..., 0.0)``, bilinear, repeat)
-    with u = atan(z, x)/2pi + 1/2, v = atan(y, |xz|)/pi + 1/2.
+    with u = atan(z, x)/2pi + 1/2, v = atan(y, ``|xz|``)/pi + 1/2.
     """
     env = getattr(scene, "environment", None)
     if env is None or not environment_parts(env)[2]:

@@ -3,7 +3,7 @@
 Every frame's recipe is here, in :class:`Renderer`: the fused pass where it can
 draw the frame, else the G-buffer (:func:`~pbrviz.render.visibility.gbuffer`),
 direct light (:func:`~pbrviz.render.shading.shade`), the environment pass
-(:func:`pbrviz.ibl.shading.environment_pass`) and the composite
+(:func:`pbrviz.ibl.passes.environment_pass`) and the composite
 (:func:`~pbrviz.render.shading.composite`), into a
 :class:`~pbrviz.render.result.RenderResult`. How the environment lights the frame
 is one :class:`pbrviz.ibl.Lighting` value, made from :func:`render`'s keywords
@@ -135,7 +135,7 @@ class Renderer:
     """Draws frames and keeps what consecutive frames share.
 
     Kept between calls: the fused kernel's output buffers per image size and
-    its device tables (:class:`pbrviz.cl.frame.FrameKernel`), the material
+    its device tables (:class:`pbrviz.cl.fused.FusedKernel`), the material
     tables per (model, materials) and the sphere tile lists per camera, so a
     warm frame allocates nothing and compiles nothing. An interactive loop
     keeps one ``Renderer``; :func:`render` uses a shared one.
@@ -288,7 +288,7 @@ class Renderer:
         lin, img = shade(gb, scene, m, backend=backend, table=table)
         ep = None
         if lighting is not None:
-            from ..ibl.shading import environment_pass
+            from ..ibl.passes import environment_pass
 
             ep = environment_pass(gb, scene, m, lighting, backend=backend)
             lin, img = composite(lin, ep, gb, scene, model=m, backend=backend)
@@ -314,7 +314,7 @@ class Renderer:
         return scene, self._warnings.get_or_make(scene, lambda: scene_warnings(scene))
 
     def _fused_check(self, scene):
-        from ..cl.frame import fused_unsupported
+        from ..cl.fused import fused_unsupported
         from .visibility import scene_geometry
 
         # a scene is frozen: its geometry (0.7 ms a frame for spheres) and light table are
@@ -326,11 +326,11 @@ class Renderer:
         return fused_unsupported(geo, scene), geo
 
     def _fused_environment(self, scene, m, lighting):
-        """The fused kernel's environment (a :class:`pbrviz.cl.frame.FrameEnvironment`), kept per
+        """The fused kernel's environment (a :class:`pbrviz.cl.fused.FusedEnvironment`), kept per
         environment and model: a warm frame neither rebuilds the map nor hashes it; the same
         object for the same flags (a kept frame plan knows it by identity)."""
         from ..envmap import environment_key
-        from ..ibl.shading import fused_environment
+        from ..ibl.passes import fused_environment
 
         env = scene.environment
         light = lighting.split_sum
@@ -344,12 +344,12 @@ class Renderer:
         return out
 
     def _render_fused(self, scene, m, wh, geo, t0, copy, rgba=False, lighting=None):
-        from ..cl.frame import FrameKernel, frame_knobs
-        from .shading import display_defines, frame_constants
+        from ..cl.fused import FusedKernel, frame_knobs
+        from .shading import display_defines, view_constants
 
         environment = None if lighting is None else self._fused_environment(scene, m, lighting)
         if self._frame_kernel is None:
-            self._frame_kernel = FrameKernel()
+            self._frame_kernel = FusedKernel()
         w, h = wh
         # the launch, kept by the scene and the model (frozen values: by value), size, rgba,
         # environment arrays and the build's knobs; a few at a time (a loop may alternate
@@ -366,7 +366,7 @@ class Renderer:
                                  "be parallel to the view direction")
             plan = self._frame_kernel.prepare(
                 geo, scene.camera, w, h, table=self._material_table(scene, m), lights=self._light_table(scene),
-                frame=frame_constants(scene, scene.camera.position), model=m,
+                frame=view_constants(scene, scene.camera.position), model=m,
                 display_defines=display_defines(scene), rgba=rgba, environment=environment, basis=basis)
             self._plans.put(key, (environment, plan))
         img, mask = self._frame_kernel.launch(plan, copy=copy, alpha_mask=False)   # RGBA8: from alpha if read
@@ -434,7 +434,7 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
     ibl : {"split-sum", "split-sum-ms", "reference", "vtk", "off"}, optional
-        How the scene's environment lights it (:mod:`pbrviz.ibl.shading`); default
+        How the scene's environment lights it (:mod:`pbrviz.ibl.passes`); default
         ``split-sum`` when the scene has one. The split sums and ``off`` (the
         environment as background only) run in the fused pass where it applies
         (same bytes as the G-buffer path); ``reference`` and ``vtk`` take the G-buffer path

@@ -2,7 +2,7 @@
 
 Both backends get the same tables (lights, materials, frame constants) built
 here in float64; OpenCL rounds them to float32. :func:`shade` is the direct
-light; :func:`composite` adds an environment pass (:mod:`pbrviz.ibl.shading`)
+light; :func:`composite` adds an environment pass (:mod:`pbrviz.ibl.passes`)
 and displays the sum.
 """
 
@@ -18,7 +18,8 @@ from ..tiles import cull_lights
 from . import shade_np
 from .gbuffer import GBuffer
 
-__all__ = ["light_table", "frame_constants", "shade", "composite", "display_defines"]
+__all__ = ["light_table", "view_constants", "VIEW_CAMERA", "VIEW_AMBIENT", "VIEW_BACKGROUND",
+           "VIEW_EXPOSURE", "VIEW_INV_GAMMA", "shade", "composite", "display_defines"]
 
 
 def _unit(v):
@@ -52,8 +53,26 @@ def light_table(scene: Scene) -> np.ndarray:
     return np.stack(rows) if rows else np.zeros((0, shade_np.LIGHT_STRIDE))
 
 
-def frame_constants(scene: Scene, camera_position) -> np.ndarray:
-    """camera position, ambient, background (as displayed), exposure, 1/gamma."""
+#: where each value sits in the row :func:`view_constants` makes (the kernels' ``frame``
+#: argument reads the same layout)
+VIEW_CAMERA = slice(0, 3)
+VIEW_AMBIENT = slice(3, 6)
+VIEW_BACKGROUND = slice(6, 9)
+VIEW_EXPOSURE = 9
+VIEW_INV_GAMMA = 10
+
+
+def view_constants(scene: Scene, camera_position) -> np.ndarray:
+    """The 11 view and display constants of a frame, float64: camera position,
+    ambient, background (as displayed), exposure, 1/gamma (``VIEW_*`` name the slots).
+
+    Examples
+    --------
+    >>> from pbrviz.scene import builtin_scene
+    >>> row = view_constants(builtin_scene("spheres"), (0.0, 0.0, 20.0))
+    >>> row.shape, tuple(row[VIEW_CAMERA])
+    ((11,), (0.0, 0.0, 20.0))
+    """
     amb = np.broadcast_to(np.asarray(scene.ambient, dtype=np.float64), (3,))
     bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
     return np.concatenate([np.asarray(camera_position, dtype=np.float64), amb, bg,
@@ -94,7 +113,7 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     if table is None:
         table = material_table(model, [scene.materials[n] for n in scene.material_names()])
     lights = light_table(scene)
-    frame = frame_constants(scene, gb.camera_position)
+    frame = view_constants(scene, gb.camera_position)
     H, W = gb.shape
     if backend not in ("numpy", "opencl"):
         raise ValueError(f"shading backend must be 'numpy' or 'opencl', got {backend!r}")
@@ -123,11 +142,11 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
     if cov.any():
         P = np.asarray(gb.position, dtype=np.float64).reshape(-1, 3)[cov]
         N = np.asarray(gb.normal, dtype=np.float64).reshape(-1, 3)[cov]
-        lin[cov] = shade_np.shade_point(P, N, frame[0:3], table[ids[cov]], frame[3:6], lights,
+        lin[cov] = shade_np.shade_point(P, N, frame[VIEW_CAMERA], table[ids[cov]], frame[VIEW_AMBIENT], lights,
                                         len(lights), None, None if vis is None else vis[cov], model)
-    disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
+    disp = shade_np.display_color(lin, frame[VIEW_EXPOSURE], frame[VIEW_INV_GAMMA], scene.display)
     rgb8 = shade_np.quantize8(disp)
-    rgb8[~cov] = shade_np.quantize8(frame[6:9])
+    rgb8[~cov] = shade_np.quantize8(frame[VIEW_BACKGROUND])
     return lin.reshape(H, W, 3).astype(np.float32), rgb8.reshape(H, W, 3)
 
 
@@ -135,13 +154,13 @@ def composite(direct_linear, env_pass, gb: GBuffer, scene: Scene, *, model: BRDF
               backend: str = "numpy"):
     """Direct light + environment light, the environment behind, displayed (linear, rgb8).
 
-    ``env_pass`` is a :class:`pbrviz.ibl.shading.EnvironmentPass` of ``gb``.
+    ``env_pass`` is a :class:`pbrviz.ibl.passes.EnvironmentPass` of ``gb``.
     ``backend="opencl"`` (with ``model``; scenes without shadows): the sum in float32 and
     the display by the device's wide display kernel, the fused frame's operations, so the
     G-buffer path gives the fused path's bytes; else the sum and display in float64.
     """
     cov = gb.material_id >= 0
-    frame = frame_constants(scene, gb.camera_position)
+    frame = view_constants(scene, gb.camera_position)
     if backend == "opencl" and model is not None and not scene.shadows:
         from ..cl.shade import display_wide_cl
 
@@ -152,16 +171,16 @@ def composite(direct_linear, env_pass, gb: GBuffer, scene: Scene, *, model: BRDF
         rgb8 = np.array(display_wide_cl(lin, frame, model, display_defines(scene), lights,
                                         cull=cull_lights(lights)))   # as shade() chose
         if env_pass.background is None:
-            rgb8[~cov] = shade_np.quantize8(frame[6:9])
+            rgb8[~cov] = shade_np.quantize8(frame[VIEW_BACKGROUND])
         return lin, rgb8
     lin = np.asarray(direct_linear, np.float64) + env_pass.linear
-    disp = shade_np.display_color(lin, frame[9], frame[10], scene.display)
+    disp = shade_np.display_color(lin, frame[VIEW_EXPOSURE], frame[VIEW_INV_GAMMA], scene.display)
     rgb8 = shade_np.quantize8(disp)
     if env_pass.background is not None:
         lin = np.where(cov[..., None], lin, env_pass.background)
         rgb8 = np.where(cov[..., None], rgb8,
-                        shade_np.quantize8(shade_np.display_color(env_pass.background, frame[9],
-                                                                  frame[10], scene.display)))
+                        shade_np.quantize8(shade_np.display_color(env_pass.background, frame[VIEW_EXPOSURE],
+                                                                  frame[VIEW_INV_GAMMA], scene.display)))
     else:
-        rgb8[~cov] = shade_np.quantize8(frame[6:9])
+        rgb8[~cov] = shade_np.quantize8(frame[VIEW_BACKGROUND])
     return lin.astype(np.float32), rgb8.astype(np.uint8)

@@ -249,7 +249,7 @@ def gbuffer(scene, *, backend: str = "opencl", width: int | None = None,
     geo = scene_geometry(scene)
     if backend == "numpy":
         return _gbuffer_numpy(geo, scene.camera, w, h)
-    from ..cl.frame import gbuffer_wide_cl
+    from ..cl.fused import gbuffer_wide_cl
     from ..cl.program import inline_builtins
     from ..cl.raycast import raycast_cl
 
