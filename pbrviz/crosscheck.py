@@ -85,7 +85,16 @@ REPORT_KEYS = ("identical_fraction", "max_byte_diff", "delta_e_mean", "delta_e_p
 
 
 def consistent_model():
-    """The ``vtk`` model with alpha = r² in the visibility term too (VTK's one inconsistency fixed)."""
+    """The ``vtk`` model with alpha = r² in the visibility term too (VTK's one inconsistency fixed).
+
+    Examples
+    --------
+    >>> m = consistent_model()
+    >>> m.name, m.alpha_g                   # VTK's model, with alpha = r^2 in V as in D
+    ('vtk-consistent', 'alpha')
+    >>> get_model("vtk").alpha_g            # VTK itself hands V the roughness r
+    'roughness'
+    """
     return get_model("vtk").replace(alpha_g="alpha", name="vtk-consistent")
 
 
@@ -105,6 +114,12 @@ class CrosscheckReport:
     byte_diff_histogram : list of int — interior pixel counts by max channel difference
     scene_name, size, model, not_matched, quantized, timings
     vtk_image, pbrviz_image, interior, delta_e : the arrays (not in the JSON)
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> [f.name for f in dataclasses.fields(CrosscheckReport)][:4]   # what crosscheck() measures
+    ['identical_fraction', 'max_byte_diff', 'delta_e_mean', 'delta_e_p99']
     """
 
     identical_fraction: float
@@ -259,6 +274,13 @@ def delta_e_2000(rgb8_a, rgb8_b) -> np.ndarray:
     """CIE ΔE 2000 between two 8-bit images encoded with pure gamma 2.2 (as VTK writes).
 
     Bytes -> (b/255)^2.2 linear RGB (sRGB primaries) -> XYZ (D65) -> Lab (D65) -> ΔE2000.
+
+    Examples
+    --------
+    >>> a = np.array([[10, 20, 30], [0, 0, 0]], dtype=np.uint8)
+    >>> b = np.array([[10, 20, 30], [255, 255, 255]], dtype=np.uint8)
+    >>> delta_e_2000(a, b).round(3).tolist()   # equal bytes: 0; black to white: L* 0 -> 100
+    [0.0, 100.0]
     """
     import colour
 
@@ -329,6 +351,14 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     Returns
     -------
     CrosscheckReport
+
+    Examples
+    --------
+    >>> rep = crosscheck("spheres", size=64)                 # VTK offscreen vs the vtk-bytes model
+    >>> bool(rep.interior_pixels > 0 and rep.max_byte_diff <= 1)   # VTK's bytes within one level
+    True
+    >>> rep.model, rep.vtk_image.shape == rep.pbrviz_image.shape == (64, 64, 3)
+    ('vtk-bytes', True)
     """
     from .constants import RENDER_BYTES_PER_PIXEL, SPHERE_RESOLUTION_RANGE
     from .memory import check_memory

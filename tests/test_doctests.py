@@ -24,7 +24,7 @@ PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
-           "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program"]
+           "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck"]
 
 
 def _modules():
@@ -56,7 +56,7 @@ def test_some_examples_exist():
 #: the modules whose every public function and class must carry an example that runs
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
-                  "pbrviz.render.api", "pbrviz.cl")
+                  "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck")
 
 
 def _public_objects():
