@@ -20,7 +20,7 @@ import pbrviz
 PRINT_DEFAULTS = dict(precision=8, threshold=1000, edgeitems=3, linewidth=75, suppress=False,
                       nanstr="nan", infstr="inf", sign="-", floatmode="maxprec", legacy=False)
 
-PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz.texture"]
+PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz.texture", "pbrviz.stress"]
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
@@ -56,7 +56,7 @@ def test_some_examples_exist():
 #: the modules whose every public function and class must carry an example that runs
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
-                  "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck")
+                  "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress")
 
 
 def _public_objects():

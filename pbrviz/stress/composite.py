@@ -184,6 +184,13 @@ def composite_tolerance(mname, mat) -> float:
     alpha is the model's D width (after its clamps); for Phong models the GGX
     width of about the same lobe, sqrt(2 / (shininess + 2)). Near the mirror
     direction the half vector's float32 rounding is amplified ~1/alpha.
+
+    Examples
+    --------
+    >>> round(composite_tolerance("exact", Material(roughness=0.5)), 12)   # 1e-5 + 1e-6 / alpha, alpha 0.25
+    1.4e-05
+    >>> composite_tolerance("exact", Material(roughness=0.1)) > composite_tolerance("exact", Material(roughness=0.5))
+    True
     """
     m = get_model(mname)
     if m.kind == "microfacet":

@@ -161,6 +161,15 @@ def write_heatmaps(out_dir, *, dpi: int = 110) -> list:
 
     Uses matplotlib's Agg ``Figure`` API (no pyplot state, no display needed).
     Returns the list of written paths.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> paths = write_heatmaps(tempfile.mkdtemp(), dpi=20)     # five Agg figures, no display needed
+    >>> [p.name for p in paths][:2]
+    ['stress_D_textbook_vs_cancellation_free.png', 'stress_D_seed_guard.png']
+    >>> all(p.stat().st_size > 0 for p in paths), len(paths)
+    (True, 5)
     """
     from matplotlib.figure import Figure
 

@@ -20,7 +20,17 @@ COS_DOMAIN_MIN = 1e-4
 
 @dataclass
 class Case:
-    """One regime's inputs: natural variables (float64) and per-sample masks."""
+    """One regime's inputs: natural variables (float64) and per-sample masks.
+
+    Examples
+    --------
+    >>> from pbrviz.stress import TERM_FUNCTIONS
+    >>> cases = TERM_FUNCTIONS[0].cases(np.random.default_rng(0), 8)   # D_ggx's regimes
+    >>> [c.regime for c in cases]
+    ['random', 'near_peak', 'roughness', 'grazing']
+    >>> sorted(cases[0].nat), cases[0].valid.shape, cases[0].valid.dtype.name
+    (['r', 'theta'], (8,), 'bool')
+    """
 
     regime: str
     nat: dict

@@ -21,7 +21,19 @@ from .composite import COMPENSATED_MODELS, _eval_model_item, _model_regimes, com
 
 @dataclass
 class StressReport:
-    """Everything :func:`run_stress` measured. ``rows`` holds one dict per (function, backend, regime)."""
+    """Everything :func:`run_stress` measured. ``rows`` holds one dict per (function, backend, regime).
+
+    Examples
+    --------
+    >>> row = dict(function="D_ggx", backend="opencl", regime="near_peak", max_rel=2e-7,
+    ...            max_rel_domain=1e-7, flagged=False)          # one row of run_stress's sweep
+    >>> rep = StressReport(rows=[row], energy={}, guards={}, approximations={}, seconds=0.0,
+    ...                    quick=True, seed=0)
+    >>> rep.max_rel_err()                       # {function: {backend: worst error in the domain}}
+    {'D_ggx': {'opencl': 1e-07}}
+    >>> rep.is_flagged("D_ggx"), rep.unstable()    # no error beyond what conditioning explains
+    (False, [])
+    """
 
     rows: list
     energy: dict
@@ -261,6 +273,15 @@ def run_stress(*, quick: bool = False, seed: int = 0, progress: Callable | None 
     See Also
     --------
     pbrviz.eval_terms, pbrviz.directional_albedo
+
+    Examples
+    --------
+    >>> # skipped: even the quick sweep takes about 20 s on two cores (tests/test_stress.py runs it)
+    >>> rep = run_stress(quick=True)     # doctest: +SKIP
+    >>> print(rep.table())               # doctest: +SKIP
+    >>> # what it returns, built by hand in no time: see StressReport's example
+    >>> StressReport.__dataclass_fields__["rows"].type    # one dict per (function, backend, regime)
+    'list'
     """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)

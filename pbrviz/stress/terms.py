@@ -16,7 +16,19 @@ from .regimes import _cases_conductor, _cases_dielectric, _cases_falloff, _cases
 
 @dataclass(frozen=True)
 class TermSpec:
-    """A kernel term, its twin, and how its arguments come from the natural variables."""
+    """A kernel term, its twin, and how its arguments come from the natural variables.
+
+    Examples
+    --------
+    >>> from pbrviz.stress import TERM_FUNCTIONS
+    >>> spec = TERM_FUNCTIONS[0]
+    >>> spec.name, spec.note
+    ('D_ggx', 'natural inputs: theta_h, roughness')
+    >>> case = spec.cases(np.random.default_rng(0), 8)[0]       # the 'random' regime, 8 samples
+    >>> cos_h, sin2_h, alpha = spec.args(case.nat)              # natural variables -> the twin's args
+    >>> bool(np.allclose(cos_h**2 + sin2_h, 1.0)), spec.twin(cos_h, sin2_h, alpha).shape
+    (True, (8,))
+    """
 
     name: str
     twin: Callable
