@@ -285,7 +285,16 @@ def env_frame(up=(0.0, 1.0, 0.0), rotation=0.0) -> np.ndarray:
 
 
 def texel_directions(height: int, frame=None) -> np.ndarray:
-    """World directions (H, 2H, 3) through the texel centres of an H-row map."""
+    """World directions (H, 2H, 3) through the texel centres of an H-row map.
+
+    Examples
+    --------
+    >>> d = texel_directions(4)
+    >>> d.shape                                   # one unit direction per texel of a 4 x 8 map
+    (4, 8, 3)
+    >>> bool(np.allclose(np.linalg.norm(d, axis=-1), 1.0)), bool((d[0, :, 1] > 0).all())  # top row: up (+y)
+    (True, True)
+    """
     from .envmap_np import env_uv_to_dir
 
     H, W = int(height), 2 * int(height)
@@ -297,14 +306,31 @@ def texel_directions(height: int, frame=None) -> np.ndarray:
 
 
 def texel_solid_angles(height: int) -> np.ndarray:
-    """Solid angle of each texel row, (H,): (2 pi / W)(cos theta_top - cos theta_bottom)."""
+    """Solid angle of each texel row, (H,): (2 pi / W)(cos theta_top - cos theta_bottom).
+
+    Examples
+    --------
+    >>> w = texel_solid_angles(16)
+    >>> bool(np.isclose(w.sum() * 32, 4 * np.pi))     # the rows x 2H texels cover the sphere
+    True
+    >>> bool(w[0] < w[8])                         # texels shrink toward the poles
+    True
+    """
     H = int(height)
     t = np.arange(H + 1) * np.pi / H
     return (2.0 * np.pi / (2 * H)) * (np.cos(t[:-1]) - np.cos(t[1:]))
 
 
 def luminance(rgb) -> np.ndarray:
-    """Rec. 709 luminance of linear RGB (..., 3)."""
+    """Rec. 709 luminance of linear RGB (..., 3).
+
+    Examples
+    --------
+    >>> round(float(luminance([1.0, 1.0, 1.0])), 12)     # Rec. 709 weights sum to 1
+    1.0
+    >>> luminance([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).tolist()   # green dominates, blue least
+    [0.7152, 0.0722]
+    """
     return np.asarray(rgb, dtype=np.float64) @ np.asarray(LUMINANCE)
 
 
@@ -411,6 +437,20 @@ def read_map(path) -> np.ndarray:
 
     Raises ValueError (one line naming the file) for a missing, unreadable or
     non-equirectangular file.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pbrviz.render.exr import write_exr
+    >>> path = os.path.join(tempfile.mkdtemp(), "tiny.exr")
+    >>> write_exr(path, np.full((4, 8, 3), 0.5))
+    >>> m = read_map(path)
+    >>> m.shape, m.dtype.name, float(m.max())      # the float32 map as written
+    ((4, 8, 3), 'float32', 0.5)
+    >>> read_map(os.path.join(tempfile.mkdtemp(), "missing.hdr"))   # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: ...missing.hdr...
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -464,6 +504,14 @@ def environment_map(env: Environment) -> np.ndarray:
 
     Built-ins are made at ``env.resolution`` rows; files are read (cached by
     path and modification time); ``env.data`` is used as it is.
+
+    Examples
+    --------
+    >>> L = environment_map(Environment(map="uniform", color=(1.0, 0.5, 0.25), intensity=2.0, resolution=4))
+    >>> L.shape, L.dtype.name                     # (H, 2H, 3) float32
+    ((4, 8, 3), 'float32')
+    >>> L[0, 0].tolist()                          # uniform: color x intensity in every texel
+    [2.0, 1.0, 0.5]
     """
     if env.data is not None:
         base = env.data

@@ -56,7 +56,8 @@ def test_some_examples_exist():
 #: the modules whose every public function and class must carry an example that runs
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
-                  "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress")
+                  "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
+                  "pbrviz.ibl", "pbrviz.envmap")
 
 
 def _public_objects():

@@ -78,6 +78,21 @@ class Lighting:
     ------
     ValueError
         A field out of its range, in one line naming it and what is allowed.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> light = Lighting()                           # mode None: chosen per scene and model
+    >>> light.resolve(environment=True, model=pbrviz.model("exact")).mode   # microfacet: split sum
+    'split-sum'
+    >>> light.resolve(environment=True, model=pbrviz.model("phong")).mode   # Phong: the MC reference
+    'reference'
+    >>> light.resolve(environment=False, model=pbrviz.model("exact")) is None   # nothing to light with
+    True
+    >>> Lighting(samples=0)
+    Traceback (most recent call last):
+    ...
+    ValueError: samples must be an integer >= 1, got 0
     """
 
     mode: str | None = None
