@@ -24,7 +24,8 @@ PACKAGES = ["pbrviz.brdf", "pbrviz.scene", "pbrviz.ibl", "pbrviz.bench", "pbrviz
 MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pbrviz.validate", "pbrviz.cache",
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
-           "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck"]
+           "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck",
+           "pbrviz.figures", "pbrviz.figures.common"]
 
 
 def _modules():
@@ -57,7 +58,7 @@ def test_some_examples_exist():
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
                   "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
-                  "pbrviz.ibl", "pbrviz.envmap")
+                  "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures")
 
 
 def _public_objects():

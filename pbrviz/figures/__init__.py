@@ -22,8 +22,8 @@ returning a :class:`Figure` and list it in :data:`FIGURES`.
 Examples
 --------
 >>> from pbrviz.figures import FIGURES, make_figure
->>> sorted(FIGURES)[:2]                                  # doctest: +SKIP
-['crosscheck', 'energy']
+>>> sorted(FIGURES)[:2]
+['bench', 'crosscheck']
 >>> rec = make_figure("radiometry", "out/figures")       # doctest: +SKIP
 >>> rec.files                                            # doctest: +SKIP
 """
@@ -66,6 +66,15 @@ FIGURES: dict[str, Callable[..., Figure]] = {
 
 
 def figure_names() -> list[str]:
+    """The names :func:`make_figure` takes, in :data:`FIGURES`' order.
+
+    Examples
+    --------
+    >>> figure_names()[:3]
+    ['lobes', 'sphere-grid', 'phong-vs-pbr']
+    >>> len(figure_names()) == len(FIGURES)
+    True
+    """
     return list(FIGURES)
 
 
@@ -74,6 +83,20 @@ def make_figure(name: str, out_dir, *, size: int = 384, formats=FORMATS) -> Figu
 
     ``formats``: the files of the 2D plots, a subset of ``("png", "pdf", "svg")``
     (None: all); PNG is always written (rendered panels are PNG only).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rec = make_figure("phong-vs-pbr", tempfile.mkdtemp(), size=16, formats="png")   # ~1 s
+    >>> [Path(f).name for f in rec.files]          # the image and its NAME.json sidecar
+    ['phong_vs_pbr.png', 'phong-vs-pbr.json']
+    >>> rec.params["size"]
+    16
+    >>> make_figure("nope", tempfile.mkdtemp())    # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown figure 'nope'; the figures are: lobes, sphere-grid, ...
     """
     if name not in FIGURES:
         raise ValueError(f"unknown figure {name!r}; the figures are: {', '.join(FIGURES)}")

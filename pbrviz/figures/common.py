@@ -17,7 +17,14 @@ from ..atomic import write_atomic
 
 @dataclass
 class Figure:
-    """What a figure function made: files, caption and the parameters used."""
+    """What a figure function made: files, caption and the parameters used.
+
+    Examples
+    --------
+    >>> rec = Figure("demo", files=["out/demo.png"], caption="A demo.", params={"size": 16})
+    >>> rec.sidecar()                       # what NAME.json holds: file names, not paths
+    {'name': 'demo', 'caption': 'A demo.', 'params': {'size': 16}, 'files': ['demo.png']}
+    """
 
     name: str
     files: list = field(default_factory=list)
