@@ -116,6 +116,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..cache import LRU
+
 __all__ = ["VTK_IBL", "vtk_environment_matrix", "hammersley", "importance_sample_ggx",
            "vtk_lut_rows", "vtk_lut_lookup", "vtk_brdf_lut", "vtk_sh9", "vtk_sh_uniforms",
            "vtk_sh_irradiance", "equirect_mips", "equirect_sample_lod", "cube_face_dirs",
@@ -636,7 +638,8 @@ class VTKIBLTables:
         self.matrix = np.asarray(matrix, dtype=np.float64)
 
 
-_TABLE_CACHE: dict = {}
+#: the last few maps' tables (a map's SH and prefilter take seconds; a cross-check reuses them)
+_TABLE_CACHE = LRU(8)
 
 
 def vtk_ibl_tables(L, *, frame=None, levels: int = 5, max_samples: int = 512) -> VTKIBLTables:
@@ -645,12 +648,8 @@ def vtk_ibl_tables(L, *, frame=None, levels: int = 5, max_samples: int = 512) ->
 
     L = np.ascontiguousarray(np.asarray(L, dtype=np.float32))
     key = (hashlib.sha256(L.tobytes()).hexdigest(), L.shape, int(levels), int(max_samples))
-    if key not in _TABLE_CACHE:
-        if len(_TABLE_CACHE) > 8:
-            _TABLE_CACHE.clear()
-        _TABLE_CACHE[key] = _disk_cached(key, lambda: (
-            vtk_sh9(L), vtk_prefilter(L, levels=levels, max_samples=max_samples)))
-    sh, pre = _TABLE_CACHE[key]
+    sh, pre = _TABLE_CACHE.get_or_make(key, lambda: _disk_cached(key, lambda: (
+        vtk_sh9(L), vtk_prefilter(L, levels=levels, max_samples=max_samples))))
     return VTKIBLTables(sh, pre, vtk_environment_matrix(frame))
 
 
