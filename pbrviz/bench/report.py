@@ -25,7 +25,13 @@ __all__ = ["pareto_front", "plot_report", "plot_roofline", "write_outputs"]
 
 
 def pareto_front(points):
-    """Indices of points not dominated in (time, error) (both smaller is better)."""
+    """Indices of points not dominated in (time, error) (both smaller is better).
+
+    Examples
+    --------
+    >>> pareto_front([(1.0, 1e-3), (2.0, 1e-7), (3.0, 1e-3), (0.5, 1e-2)])   # (time, error)
+    [0, 1, 3]
+    """
     idx = []
     for i, (t, e) in enumerate(points):
         if not any((t2 <= t and e2 <= e) and (t2 < t or e2 < e) for j, (t2, e2) in enumerate(points) if j != i):
@@ -34,7 +40,18 @@ def pareto_front(points):
 
 
 def plot_report(report: BenchReport):
-    """Run time against error per group, Pareto front marked (matplotlib Figure)."""
+    """Run time against error per group, Pareto front marked (matplotlib Figure).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> _ = rep.add("D_ggx: numpy64", "terms", 1e-3, 0.0)
+    >>> _ = rep.add("D_ggx: opencl", "terms", 2.5e-4, 3e-7)
+    >>> fig = plot_report(rep)                    # one panel per group (matplotlib Agg Figure)
+    >>> [ax.get_title() for ax in fig.axes]
+    ['terms']
+    """
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
@@ -81,7 +98,19 @@ def plot_report(report: BenchReport):
 
 def plot_roofline(report: BenchReport):
     """Roofline (achieved flop/s against flop/byte, peak and bandwidth of the same run)
-    and the frame's parts as stacked bars (matplotlib Figure)."""
+    and the frame's parts as stacked bars (matplotlib Figure).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport(ratios={"peak_flops": 1e11, "memory_bandwidth": 1e10}, meta={
+    ...     "frame_stats": dict(pixels=64, covered=32, sphere_hits=32, sphere_tests=64, lights=1, shaded=32),
+    ...     "frame_parts": {"size": 8, "kernels": {"fused": {"frame_kernel": 1e-3}, "gbuffer": {}},
+    ...                     "seconds": {"fused": {"frame_kernel": 1e-3, "host": 2e-4}}}})
+    >>> fig = plot_roofline(rep)                  # the roofline, and the frame's parts as bars
+    >>> [ax.get_title()[:30] for ax in fig.axes]
+    ['kernels of a warm spheres fram', 'where a warm spheres 8x8 frame']
+    """
     from matplotlib.figure import Figure
 
     pts = roofline_points(report)
@@ -134,6 +163,21 @@ def plot_roofline(report: BenchReport):
 
 
 def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | None):
+    """Write the plots into ``out_dir`` and the JSON to ``json_path`` (either None: skipped).
+
+    The roofline figure only when the report has ``frame_parts``; returns the written paths.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> _ = rep.add("D_ggx: opencl", "terms", 2.5e-4, 3e-7)
+    >>> out = Path(tempfile.mkdtemp())
+    >>> [p.name for p in write_outputs(rep, out, out / "bench.json")]   # no frame_parts: no roofline
+    ['bench_time_vs_error.png', 'bench.json']
+    """
     written = []
     if out_dir is not None:
         p = out_dir / "bench_time_vs_error.png"

@@ -26,7 +26,14 @@ __all__ = ["BenchReport", "PathResult", "rel_err"]
 
 @dataclass
 class PathResult:
-    """One timed path: median seconds per call and its error against the reference."""
+    """One timed path: median seconds per call and its error against the reference.
+
+    Examples
+    --------
+    >>> p = PathResult("D_ggx: opencl", "terms", seconds=2.5e-4, error=3e-7, note="float32")
+    >>> p.group, p.error
+    ('terms', 3e-07)
+    """
 
     name: str
     group: str
@@ -43,6 +50,18 @@ class BenchReport:
     ``outputs``: the raw arrays every reported error, flag and count was
     computed from (images, masks, inputs), so a reader can recompute them;
     filled only by ``run_bench(keep_outputs=True)`` and never written to JSON.
+
+    Examples
+    --------
+    >>> rep = BenchReport()
+    >>> _ = rep.add("D_ggx: numpy64", "terms", 1e-3, 0.0)          # error 0.0: the reference
+    >>> _ = rep.add("D_ggx: opencl", "terms", 2.5e-4, 3e-7)
+    >>> rep.get("D_ggx: opencl").seconds
+    0.00025
+    >>> rep.table().splitlines()[2].split()          # path, group, time, error: formatted
+    ['D_ggx:', 'opencl', 'terms', '250.0', 'us', '3.00e-07']
+    >>> [p["name"] for p in rep.to_json()["paths"]]
+    ['D_ggx: numpy64', 'D_ggx: opencl']
     """
 
     paths: list = field(default_factory=list)
@@ -92,6 +111,14 @@ def _fmt_t(s: float) -> str:
 
 
 def rel_err(got, ref, floor=1e-6):
-    """Largest relative error ``max |got - ref| / max(|ref|, floor)`` (0 for empty arrays)."""
+    """Largest relative error ``max |got - ref| / max(|ref|, floor)`` (0 for empty arrays).
+
+    Examples
+    --------
+    >>> rel_err([1.0, 2.2], [1.0, 2.0])         # max |got - ref| / max(|ref|, floor)
+    0.10000000000000009
+    >>> rel_err([1e-9], [0.0])                  # a zero reference: against the floor 1e-6
+    0.001
+    """
     got, ref = np.asarray(got, np.float64), np.asarray(ref, np.float64)
     return float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), floor))) if ref.size else 0.0

@@ -137,6 +137,18 @@ def roofline_points(report: BenchReport) -> list[dict]:
     (covered pixels, sphere tests from its tile lists, lights); bytes are what
     each kernel must read and write in DRAM (G-buffer 32 B/pixel, 8-bit RGB +
     coverage 4 B/pixel, ...), ignoring the small tables.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> roofline_points(BenchReport())             # nothing measured yet
+    []
+    >>> rep = BenchReport(meta={
+    ...     "frame_stats": dict(pixels=64, covered=32, sphere_hits=32, sphere_tests=64, lights=1, shaded=32),
+    ...     "frame_parts": {"kernels": {"fused": {"frame_kernel": 1e-3}, "gbuffer": {}}}})
+    >>> p, = roofline_points(rep)
+    >>> p["kernel"], p["path"], p["bytes"], p["bytes_per_s"]   # the fused frame writes 4 B/pixel
+    ('frame_kernel', 'fused', 256, 256000.0)
     """
     fp = report.meta.get("frame_parts")
     st = report.meta.get("frame_stats")

@@ -19,6 +19,19 @@ __all__ = ["shade_inputs", "shading_paths", "energy_paths"]
 
 
 def shade_inputs(scene, gb, m):
+    """What the shading paths take for ``scene`` drawn with model ``m``: (material table,
+    light table, view constants at ``gb``'s camera, display defines).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> scene = pbrviz.load_scene("spheres")
+    >>> gb = gbuffer(scene, width=8, height=8)
+    >>> table, lights, frame, defines = shade_inputs(scene, gb, pbrviz.model("learnopengl"))
+    >>> table.shape == (len(scene.material_names()), 36)       # one material row per material
+    True
+    """
     from ..models import material_table
     from ..render.shading import display_defines, view_constants, light_table
 

@@ -22,7 +22,15 @@ __all__ = ["time_call", "time_interleaved", "balanced_orders"]
 
 
 def time_call(fn, *, repeat: int = 5, warmup: int = 1) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` calls after ``warmup`` calls."""
+    """Median wall time of ``fn()`` over ``repeat`` calls after ``warmup`` calls.
+
+    Examples
+    --------
+    >>> import time
+    >>> t = time_call(lambda: time.sleep(0.002), repeat=3)      # the median of 3 timed calls
+    >>> 0.002 <= t < 1.0
+    True
+    """
     for _ in range(warmup):
         fn()
     ts = []
@@ -70,6 +78,13 @@ def time_interleaved(paths: dict, *, repeat: int = 7, warmup: int = 2, settle: b
     frame read 11.2-12.9 ms beside render()'s 9.4-10.3 ms for the same frame without
     it, in the rounds' order the boundaries between rounds still repeat). Slow drift
     of the machine still reaches every path alike through the interleaving.
+
+    Examples
+    --------
+    >>> import time
+    >>> t = time_interleaved({"sleep": lambda: time.sleep(0.002), "none": lambda: None}, repeat=3)
+    >>> sorted(t), t["none"] < 0.002 <= t["sleep"]                # median seconds per path
+    (['none', 'sleep'], True)
     """
     for _ in range(warmup):
         for fn in paths.values():
