@@ -58,7 +58,8 @@ def test_some_examples_exist():
 #: (not skipped): what users call first, and what the documentation's API pages open with
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
                   "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
-                  "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench")
+                  "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench",
+                  "pbrviz.texture")
 
 
 def _public_objects():

@@ -263,6 +263,17 @@ def load_texture(path, *, role: str = "colour", colour_space: str | None = None,
         to convert), a normal map that is not RGB or not linear, NaN texels,
         too large; :class:`pbrviz.memory.MemoryLimitError` when the load would
         not fit in memory (checked before decoding).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "rough.png")
+    >>> write_png(path, np.full((4, 4), 255, np.uint8))          # a white 4x4 grey PNG
+    >>> tex = load_texture(path, role="data")                     # data: linear, no sRGB decode
+    >>> tex.name, tex.size, tex.channels, tex.colour_space
+    ('rough.png', (4, 4), 1, 'linear')
+    >>> float(tex.levels[0][0, 0, 0])
+    1.0
     """
     path = Path(path)
     px, info = read_image(path)

@@ -102,6 +102,16 @@ def build_levels(image, *, n_levels: int | None = None) -> tuple[np.ndarray, ...
     -------
     tuple of numpy.ndarray
         (H_k, W_k, 4) float32 levels, read-only.
+
+    Examples
+    --------
+    >>> levels = build_levels(np.ones((4, 8)))       # grey (H, W): RGB = grey, alpha 1
+    >>> [lv.shape for lv in levels]                  # down to 1 x 1, each RGBA float32
+    [(4, 8, 4), (2, 4, 4), (1, 2, 4), (1, 1, 4)]
+    >>> levels[-1][0, 0].tolist(), levels[0].flags.writeable   # a box filter keeps a constant
+    ([1.0, 1.0, 1.0, 1.0], False)
+    >>> len(build_levels(np.ones((4, 8)), n_levels=1))
+    1
     """
     level = to_rgba(image)
     sizes = level_sizes(level.shape[1], level.shape[0])

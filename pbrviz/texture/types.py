@@ -47,7 +47,17 @@ MAX_TEXTURE_SIZE = 16384
 
 
 class TextureError(ValueError):
-    """A texture that cannot be used: one line naming it, what is wrong and what is allowed."""
+    """A texture that cannot be used: one line naming it, what is wrong and what is allowed.
+
+    Examples
+    --------
+    >>> issubclass(TextureError, ValueError)
+    True
+    >>> wrap_code("sideways")                      # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pbrviz.texture.types.TextureError: wrap 'sideways' is not a glTF wrap mode; allowed: repeat (10497), ...
+    """
 
 
 def wrap_code(value, *, what: str = "wrap") -> int:
@@ -137,6 +147,16 @@ class Texture:
 
     Equality and hashing go by content (:attr:`digest`), so two loads of the
     same file are equal and can share device buffers.
+
+    Examples
+    --------
+    >>> from pbrviz.texture.mip import build_levels
+    >>> levels = build_levels(np.full((4, 8, 3), 0.5))
+    >>> tex = Texture("grey", levels, wrap_s="clamp_to_edge")
+    >>> tex.size, tex.n_levels, tex.wrap_s          # (width, height); 4x8 -> 2x4 -> 1x2 -> 1x1
+    ((8, 4), 4, 33071)
+    >>> tex == Texture("other name", build_levels(np.full((4, 8, 3), 0.5)), wrap_s=33071)  # by content
+    True
     """
 
     name: str
