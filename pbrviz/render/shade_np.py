@@ -22,7 +22,15 @@ LIGHT_POINT, LIGHT_DIRECTIONAL, LIGHT_SPOT = 0, 1, 2
 
 
 def window_falloff(dist2, radius):
-    """(1 - (d/r)^4)^2 clamped to [0, 1] (Karis 2013); radius <= 0: no window."""
+    """(1 - (d/r)^4)^2 clamped to [0, 1] (Karis 2013); radius <= 0: no window.
+
+    Examples
+    --------
+    >>> window_falloff(np.array([0.0, 0.25, 1.0, 4.0]), 1.0).tolist()   # (1 - (d/r)^4)^2: 1 at d=0, 0 from d=r
+    [1.0, 0.87890625, 0.0, 0.0]
+    >>> float(window_falloff(100.0, 0.0))            # radius <= 0: no window
+    1.0
+    """
     d2, r = f64(dist2), f64(radius)
     with np.errstate(divide="ignore", invalid="ignore"):
         x = d2 / (r * r)
@@ -31,36 +39,81 @@ def window_falloff(dist2, radius):
 
 
 def point_falloff(dist2, radius):
-    """window / max(d^2, POINT_LIGHT_MIN_DIST2): inverse square, finite at d = 0."""
+    """window / max(d^2, POINT_LIGHT_MIN_DIST2): inverse square, finite at d = 0.
+
+    Examples
+    --------
+    >>> float(point_falloff(4.0, 0.0))              # inverse square: 1 / d^2 at d = 2
+    0.25
+    >>> bool(np.isfinite(point_falloff(0.0, 0.0)))  # finite at the light itself
+    True
+    """
     return window_falloff(dist2, radius) / np.maximum(f64(dist2), POINT_LIGHT_MIN_DIST2)
 
 
 def spot_factor(cos_axis, cos_cutoff, exponent):
-    """VTK's cone: cos^exponent inside the cutoff, 0 outside (a hard edge)."""
+    """VTK's cone: cos^exponent inside the cutoff, 0 outside (a hard edge).
+
+    Examples
+    --------
+    >>> c = np.cos(np.radians([0.0, 20.0, 40.0]))   # cone cutoff 30 degrees, exponent 2
+    >>> spot_factor(c, np.cos(np.radians(30.0)), 2.0).round(6).tolist()   # cos^2 inside, 0 outside
+    [1.0, 0.883022, 0.0]
+    """
     c = f64(cos_axis)
     return np.where(c >= f64(cos_cutoff), np.power(np.maximum(c, 0.0), f64(exponent)), 0.0)
 
 
 def tonemap_reinhard(c):
-    """The seed's Reinhard c / (1 + c)."""
+    """The seed's Reinhard c / (1 + c).
+
+    Examples
+    --------
+    >>> tonemap_reinhard(np.array([0.0, 1.0, 3.0])).tolist()   # c / (1 + c): 1 maps to 1/2
+    [0.0, 0.5, 0.75]
+    """
     c = f64(c)
     return c / (1.0 + c)
 
 
 def tonemap_aces(c):
-    """Narkowicz 2015 ACES filmic fit, clamped to [0, 1]."""
+    """Narkowicz 2015 ACES filmic fit, clamped to [0, 1].
+
+    Examples
+    --------
+    >>> tonemap_aces(np.array([0.0, 100.0])).tolist()          # black stays black; highlights clip to 1
+    [0.0, 1.0]
+    >>> round(float(tonemap_aces(0.18)), 4)                    # mid grey
+    0.2669
+    """
     x = np.maximum(f64(c), 0.0)
     return np.clip((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0)
 
 
 def encode_srgb(c):
-    """IEC 61966-2-1 sRGB transfer function on [0, 1]-clamped values."""
+    """IEC 61966-2-1 sRGB transfer function on [0, 1]-clamped values.
+
+    Examples
+    --------
+    >>> encode_srgb(np.array([0.0, 1.0, 2.0])).round(12).tolist()   # clamped to [0, 1] first
+    [0.0, 1.0, 1.0]
+    >>> round(float(encode_srgb(0.18)), 4)                     # linear mid grey -> about 46 % signal
+    0.4614
+    >>> round(float(encode_srgb(0.001)), 12)                   # the linear toe: 12.92 x
+    0.01292
+    """
     x = np.clip(f64(c), 0.0, 1.0)
     return np.where(x < 0.0031308, 12.92 * x, 1.055 * np.power(x, 1.0 / 2.4) - 0.055)
 
 
 def encode_gamma(c, inv_gamma):
-    """Pure gamma c^(1/gamma) on [0, 1]-clamped values (the seed, VTK: gamma 2.2)."""
+    """Pure gamma c^(1/gamma) on [0, 1]-clamped values (the seed, VTK: gamma 2.2).
+
+    Examples
+    --------
+    >>> round(float(encode_gamma(0.18, 1 / 2.2)), 4)           # pure gamma 2.2 (the seed, VTK)
+    0.4587
+    """
     return np.power(np.clip(f64(c), 0.0, 1.0), f64(inv_gamma))
 
 
@@ -70,7 +123,16 @@ def quantize8(c):
 
 
 def shading_cosine(NoL, model):
-    """The cosine multiplying f_r: VTK's clamp to [1e-5, 1], else max(N.L, 0)."""
+    """The cosine multiplying f_r: VTK's clamp to [1e-5, 1], else max(N.L, 0).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> float(shading_cosine(-0.5, pbrviz.model("exact")))     # max(N.L, 0)
+    0.0
+    >>> float(shading_cosine(-0.5, pbrviz.model("vtk")))       # VTK clamps to [1e-5, 1]
+    1e-05
+    """
     NoL = f64(NoL)
     return np.clip(NoL, VTK_DOT_MIN, 1.0) if model.horizon == "vtk" else np.maximum(NoL, 0.0)
 
@@ -86,6 +148,20 @@ def shade_point(P, N, cam, params, ambient, lights, n_lights, light_index, vis, 
     ``light_index`` the indices of the lights to use (None: the first ``n_lights``,
     as the kernel without CULL_LIGHTS), ``vis`` (..., L) shadow-ray visibility
     (0/1) or None when shadows are off.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.models import material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, pbrviz.Material(base_color=0.8, roughness=0.5))
+    >>> sun = np.zeros(LIGHT_STRIDE)                 # one directional light shining straight down
+    >>> sun[LIGHT_TYPE], sun[LIGHT_DIR], sun[LIGHT_RADIANCE] = LIGHT_DIRECTIONAL, (0, 0, -1), (1, 1, 1)
+    >>> n = np.array([0.0, 0.0, 1.0])
+    >>> Lo = shade_point(np.zeros(3), n, (0, 0, 2), p, 0.0, sun, 1, None, None, m)
+    >>> f = compose.eval_model(n, n, n, p, m)[0]     # radiance 1, N.L = 1: Lo = f_r
+    >>> bool(np.allclose(Lo, f))
+    True
     """
     P, N, params = f64(P), f64(N), f64(params)
     lights = f64(lights).reshape(-1, LIGHT_STRIDE)
@@ -116,7 +192,18 @@ def shade_point(P, N, cam, params, ambient, lights, n_lights, light_index, vis, 
 
 
 def display_color(c, exposure, inv_gamma, display):
-    """Tone map (display.tonemap) then encode (display.encoding) linear colours."""
+    """Tone map (display.tonemap) then encode (display.encoding) linear colours.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> disp = SimpleNamespace(tonemap="reinhard", encoding="gamma")
+    >>> float(display_color(1.0, 1.0, 1.0, disp))              # Reinhard 1 -> 0.5, gamma 1: as is
+    0.5
+    >>> disp = SimpleNamespace(tonemap="none", encoding="srgb")
+    >>> round(float(display_color(0.5, 2.0, 1 / 2.2, disp)), 12)   # exposure 2: 0.5 -> 1 -> sRGB 1
+    1.0
+    """
     x = f64(c) * exposure
     if display.tonemap == "reinhard":
         x = tonemap_reinhard(x)
