@@ -37,6 +37,16 @@ class LRU:
     ----------
     maxsize : int
         Entries kept; a put past it drops the oldest.
+
+    Examples
+    --------
+    >>> c = LRU(2)
+    >>> c.put("a", 1); c.put("b", 2)
+    >>> c.get("a")                  # "a" is now the most recent
+    1
+    >>> c.put("c", 3)               # past maxsize: drops the least recently used, "b"
+    >>> c.get("b"), c.get("a"), c.get("c")
+    (None, 1, 3)
     """
 
     __slots__ = ("maxsize", "_d")

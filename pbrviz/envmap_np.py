@@ -41,6 +41,14 @@ def env_dir_to_uv(d, frame):
     """(u, v) in [0, 1) x [0, 1] of world directions ``d`` (..., 3) (unit length).
 
     Returns a pair of arrays of shape (...); the kernel returns them as a float2.
+
+    Examples
+    --------
+    >>> from pbrviz.envmap import env_frame
+    >>> f = env_frame()                             # y up, no rotation
+    >>> u, v = env_dir_to_uv(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), f)
+    >>> v.tolist(), u[1].item()                     # up: the top row v = 0; +x: the horizon, u = 1/2
+    ([0.0, 0.5], 0.5)
     """
     d, frame = _f64(d), _f64(frame)
     R = frame[:9].reshape(3, 3)
@@ -54,7 +62,17 @@ def env_dir_to_uv(d, frame):
 
 
 def env_uv_to_dir(u, v, frame):
-    """The world direction (..., 3) at map coordinates (u, v) (the inverse of env_dir_to_uv)."""
+    """The world direction (..., 3) at map coordinates (u, v) (the inverse of env_dir_to_uv).
+
+    Examples
+    --------
+    >>> from pbrviz.envmap import env_frame
+    >>> f = env_frame(rotation=30.0)
+    >>> d = np.array([0.6, 0.0, 0.8])
+    >>> u, v = env_dir_to_uv(d, f)
+    >>> bool(np.allclose(env_uv_to_dir(u, v, f), d))   # the inverse of env_dir_to_uv
+    True
+    """
     u, v, frame = _f64(u), _f64(v), _f64(frame)
     R = frame[:9].reshape(3, 3)
     phi = TWO_PI * (u - 0.5) - frame[9]
@@ -68,6 +86,13 @@ def env_lookup(env, width, height, frame, d):
     """Bilinear radiance (..., 3) of the map ``env`` (H*W*3 floats, row 0 = up) toward ``d``.
 
     Wraps in u (columns), clamps in v (rows); texel centres sit at half-integers.
+
+    Examples
+    --------
+    >>> from pbrviz.envmap import env_frame
+    >>> env = np.tile([1.0, 0.5, 0.25], 4 * 8)          # a constant 4 x 8 map, flat H*W*3
+    >>> env_lookup(env, 8, 4, env_frame(), np.array([0.0, 0.6, 0.8])).tolist()   # bilinear of a constant
+    [1.0, 0.5, 0.25]
     """
     W, H = int(width), int(height)
     L = _f64(env).reshape(H, W, 3)

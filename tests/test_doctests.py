@@ -59,7 +59,7 @@ def test_some_examples_exist():
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
                   "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
                   "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench",
-                  "pbrviz.texture", "pbrviz.render.shade_np")
+                  "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache")
 
 
 def _public_objects():
