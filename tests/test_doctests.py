@@ -25,7 +25,8 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.atomic", "pbrviz.tiles", "pbrviz.envmap", "pbrviz.envmap_np", "pbrviz.render.api", "pbrviz.render.result",
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
            "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck",
-           "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np"]
+           "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np",
+           "pbrviz.render.raycast_np"]
 
 
 def _modules():
@@ -59,7 +60,8 @@ def test_some_examples_exist():
 PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbrviz.lobes", "pbrviz.lobe_np",
                   "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
                   "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench",
-                  "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache")
+                  "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache",
+                  "pbrviz.render.raycast_np")
 
 
 def _public_objects():

@@ -29,18 +29,40 @@ def _dot(a, b) -> np.ndarray:
 
 
 def pixel_ndc(index, count):
-    """Pixel centre to [-1, 1]: ``(index + 0.5) / count * 2 - 1`` (rows: y = -pixel_ndc)."""
+    """Pixel centre to [-1, 1]: ``(index + 0.5) / count * 2 - 1`` (rows: y = -pixel_ndc).
+
+    Examples
+    --------
+    >>> pixel_ndc(np.arange(4), 4).tolist()        # pixel centres of a 4-pixel row
+    [-0.75, -0.25, 0.25, 0.75]
+    """
     return (_a(index) + 0.5) / _a(count) * 2.0 - 1.0
 
 
 def perspective_ray_direction(forward, right, up, sx, sy):
-    """``normalize(forward + sx right + sy up)``; sx = x tan(angle/2) aspect, sy = y tan(angle/2)."""
+    """``normalize(forward + sx right + sy up)``; sx = x tan(angle/2) aspect, sy = y tan(angle/2).
+
+    Examples
+    --------
+    >>> f, r, u = np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    >>> perspective_ray_direction(f, r, u, 0.0, 0.0).tolist()      # the centre ray is forward
+    [0.0, 0.0, -1.0]
+    >>> d = perspective_ray_direction(f, r, u, 1.0, 0.0)          # sx = 1: 45 degrees to the right
+    >>> d.round(6).tolist()
+    [0.707107, 0.0, -0.707107]
+    """
     d = _a(forward) + _a(sx)[..., None] * _a(right) + _a(sy)[..., None] * _a(up)
     return d / np.sqrt(_dot(d, d))[..., None]
 
 
 def parallel_ray_origin(position, right, up, sx, sy):
-    """``position + sx right + sy up``; sx = x parallel_scale aspect, sy = y parallel_scale."""
+    """``position + sx right + sy up``; sx = x parallel_scale aspect, sy = y parallel_scale.
+
+    Examples
+    --------
+    >>> parallel_ray_origin([0.0, 0.0, 5.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 2.0, -1.0).tolist()
+    [2.0, -1.0, 5.0]
+    """
     return _a(position) + _a(sx)[..., None] * _a(right) + _a(sy)[..., None] * _a(up)
 
 
@@ -49,6 +71,14 @@ def intersect_sphere(ro, rd, center, radius):
 
     Discriminant r^2 - |f + b rd|^2 and roots q, c/q with q = b + sign(b) sqrt(disc)
     (Haines et al., Ray Tracing Gems 2019, ch. 7): no catastrophic cancellation.
+
+    Examples
+    --------
+    >>> ro, rd = np.array([0.0, 0.0, 5.0]), np.array([0.0, 0.0, -1.0])
+    >>> float(intersect_sphere(ro, rd, np.zeros(3), 1.0))           # the near side: 5 - 1
+    4.0
+    >>> float(intersect_sphere(ro, np.array([0.0, 1.0, 0.0]), np.zeros(3), 1.0))   # a miss
+    inf
     """
     ro, rd, center, radius = _a(ro), _a(rd), _a(center), _a(radius)
     f = ro - center
@@ -68,7 +98,17 @@ def intersect_sphere(ro, rd, center, radius):
 
 def intersect_plane(ro, rd, point, normal, axis_u, half_size):
     """t > 0 on the plane (``inf`` on a miss); a half_size x half_size square about
-    ``point`` along axis_u and cross(normal, axis_u) when half_size > 0, infinite otherwise."""
+    ``point`` along axis_u and cross(normal, axis_u) when half_size > 0, infinite otherwise.
+
+    Examples
+    --------
+    >>> ro, rd = np.array([0.0, 2.0, 0.0]), np.array([0.0, -1.0, 0.0])
+    >>> n, au = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    >>> float(intersect_plane(ro, rd, np.zeros(3), n, au, 0.0))     # the infinite plane y = 0
+    2.0
+    >>> float(intersect_plane(ro + [5.0, 0.0, 0.0], rd, np.zeros(3), n, au, 1.0))   # outside the square
+    inf
+    """
     ro, rd, point, normal, axis_u, h = _a(ro), _a(rd), _a(point), _a(normal), _a(axis_u), _a(half_size)
     denom = _dot(rd, normal)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -95,6 +135,15 @@ def intersect_triangle(ro, rd, v0, v1, v2):
 
     Two-sided; a zero edge function counts as inside (so a ray through a shared
     edge hits a triangle on either side); det = 0 (degenerate, edge-on) misses.
+
+    Examples
+    --------
+    >>> v0, v1, v2 = np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    >>> ro, rd = np.array([0.25, 0.25, 1.0]), np.array([0.0, 0.0, -1.0])
+    >>> intersect_triangle(ro, rd, v0, v1, v2).tolist()             # (t, u, v): hit = 0.5 v0 + 0.25 v1 + 0.25 v2
+    [1.0, 0.25, 0.25]
+    >>> intersect_triangle(ro + [2.0, 0.0, 0.0], rd, v0, v1, v2).tolist()   # a miss
+    [inf, 0.0, 0.0]
     """
     ro, rd, v0, v1, v2 = np.broadcast_arrays(_a(ro), _a(rd), _a(v0), _a(v1), _a(v2))
     ad = np.abs(rd)
@@ -124,7 +173,16 @@ def intersect_triangle(ro, rd, v0, v1, v2):
 
 def interpolate_normal(n0, n1, n2, u, v):
     """``normalize((1-u-v) n0 + u n1 + v n2)``, the zero vector when its squared
-    length is not above ``LEN2_MIN`` (the caller then uses the geometric normal)."""
+    length is not above ``LEN2_MIN`` (the caller then uses the geometric normal).
+
+    Examples
+    --------
+    >>> z, x = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])
+    >>> interpolate_normal(z, z, z, 0.3, 0.3).tolist()             # equal normals: that normal
+    [0.0, 0.0, 1.0]
+    >>> interpolate_normal(z, -z, z, 0.5, 0.0).tolist()            # they cancel: the zero vector
+    [0.0, 0.0, 0.0]
+    """
     u, v = _a(u)[..., None], _a(v)[..., None]
     n = (1.0 - u - v) * _a(n0) + u * _a(n1) + v * _a(n2)
     l2 = _dot(n, n)[..., None]
@@ -134,6 +192,15 @@ def interpolate_normal(n0, n1, n2, u, v):
 
 
 def face_camera(n, ng, rd):
-    """``n`` flipped when the geometric normal faces away from the camera (dot(ng, rd) > 0)."""
+    """``n`` flipped when the geometric normal faces away from the camera (dot(ng, rd) > 0).
+
+    Examples
+    --------
+    >>> n = np.array([0.0, 0.0, 1.0])
+    >>> face_camera(n, n, np.array([0.0, 0.0, 1.0])).tolist()      # the ray leaves along ng: flipped
+    [-0.0, -0.0, -1.0]
+    >>> face_camera(n, n, np.array([0.0, 0.0, -1.0])).tolist()     # facing the camera: kept
+    [0.0, 0.0, 1.0]
+    """
     n = _a(n)
     return np.where((_dot(_a(ng), _a(rd)) > 0.0)[..., None], -n, n)
