@@ -50,7 +50,18 @@ __all__ = ["write_atomic", "output_set", "check_output_path", "check_output_dir"
 
 class OutputPathError(ValueError):
     """An output path that cannot be written: names the path and the reason (a ValueError,
-    so the CLI reports it in one line and exits 2)."""
+    so the CLI reports it in one line and exits 2).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> f = os.path.join(tempfile.mkdtemp(), "a-file")
+    >>> open(f, "w").close()
+    >>> check_output_path(os.path.join(f, "out.png"))     # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pbrviz.atomic.OutputPathError: ...: cannot write there: ...a-file is a file, not a folder
+    """
 
 
 class _Set:
@@ -93,6 +104,23 @@ def write_atomic(path, write, *, now: bool = False) -> Path:
     once all the same — for caches, which are not a command's outputs and which
     the rest of the same command reads back (``pbrviz bench`` times loading the
     IBL cache it has just written: inside the set every load recomputed).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> p = Path(tempfile.mkdtemp()) / "out.txt"
+    >>> write_atomic(p, lambda tmp: tmp.write_text("done")) == p
+    True
+    >>> def fails(tmp):
+    ...     tmp.write_text("half")
+    ...     raise RuntimeError("the writer failed")
+    >>> write_atomic(p.with_name("bad.txt"), fails)
+    Traceback (most recent call last):
+    ...
+    RuntimeError: the writer failed
+    >>> sorted(os.listdir(p.parent))                 # nothing left behind by the failed write
+    ['out.txt']
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -116,7 +144,21 @@ def write_atomic(path, write, *, now: bool = False) -> Path:
 def output_set():
     """Every :func:`write_atomic` inside the block is one set: renamed into place together
     when the block ends normally, all removed when it raises. Nested blocks join the
-    outer one."""
+    outer one.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> with output_set():
+    ...     _ = write_atomic(d / "a.txt", lambda t: t.write_text("a"))
+    ...     _ = write_atomic(d / "b.txt", lambda t: t.write_text("b"))
+    ...     print(sorted(p.name for p in d.iterdir() if not p.name.startswith(".")))   # not yet
+    []
+    >>> sorted(os.listdir(d))                        # both appear when the block ends
+    ['a.txt', 'b.txt']
+    """
     if _current.get() is not None:
         yield _current.get()
         return

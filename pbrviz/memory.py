@@ -16,7 +16,20 @@ __all__ = ["available_bytes", "check_memory", "MemoryLimitError"]
 
 class MemoryLimitError(ValueError):
     """A job that would need more memory than the machine has available (one line; the CLI
-    exits 2)."""
+    exits 2).
+
+    Examples
+    --------
+    >>> issubclass(MemoryLimitError, ValueError)      # the CLI reports it in one line, exits 2
+    True
+    >>> try:
+    ...     check_memory(1e18, "a huge job")           # an exabyte: more than any machine has
+    ... except MemoryLimitError as e:
+    ...     print(str(e).startswith("a huge job needs about"))
+    ... else:
+    ...     print(available_bytes() is None)           # (only where the memory is unknown)
+    True
+    """
 
 
 def available_bytes() -> int | None:
