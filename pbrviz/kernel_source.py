@@ -168,7 +168,16 @@ GENERATED_HEADERS = {"ms_tables.h": ("MODEL_MS_TABLE", ms_tables_source)}
 
 @dataclass(frozen=True)
 class DeviceFunction:
-    """A non-static, non-kernel OpenCL device function found in ``kernels/``."""
+    """A non-static, non-kernel OpenCL device function found in ``kernels/``.
+
+    Examples
+    --------
+    >>> f = {f.name: f for f in device_functions()}["D_ggx"]
+    >>> f.file, f.return_type, [name for _, name in f.params]
+    ('ndf.cl', 'float', ['cos_h', 'sin2_h', 'alpha'])
+    >>> f.scalar_signature                          # float/float3 only: pbrviz.cl.call_function runs it
+    True
+    """
 
     name: str
     return_type: str

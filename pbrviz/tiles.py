@@ -40,7 +40,16 @@ def cull_lights(lights) -> bool:
 
 def tile_bounds(position, covered, tile: int = TILE):
     """Per tile, the bounding box of its covered points: (lo, hi) (n_tiles, 3) float64
-    and ``empty`` (n_tiles,) bool. NumPy; :func:`pbrviz.cl.shade.tile_bounds_cl` is the same on the device."""
+    and ``empty`` (n_tiles,) bool. NumPy; :func:`pbrviz.cl.shade.tile_bounds_cl` is the same on the device.
+
+    Examples
+    --------
+    >>> pos = np.zeros((16, 32, 3)); pos[..., 0] = np.arange(32)      # two 16x16 tiles, x = column
+    >>> cov = np.ones((16, 32), bool); cov[:, 16:] = False            # the right tile shows nothing
+    >>> lo, hi, empty = tile_bounds(pos, cov)
+    >>> lo[0].tolist(), hi[0].tolist(), empty.tolist()               # left tile: x from 0 to 15
+    ([0.0, 0.0, 0.0], [15.0, 0.0, 0.0], [False, True])
+    """
     H, W = covered.shape
     th, tw = -(-H // tile), -(-W // tile)
     cov = np.zeros((th * tile, tw * tile), bool)
@@ -69,6 +78,18 @@ def tile_light_lists(position, covered, lights, tile: int = TILE, *, bounds=None
     :func:`pbrviz.cl.shade.tile_bounds_cl` (default: :func:`tile_bounds`).
 
     Returns (lists (n_tiles, max_per_tile) int32, counts (n_tiles,) int32, max_per_tile).
+
+    Examples
+    --------
+    >>> from pbrviz.render import shade_np as s
+    >>> pos = np.zeros((16, 32, 3)); pos[..., 0] = np.arange(32)
+    >>> cov = np.ones((16, 32), bool); cov[:, 16:] = False
+    >>> far = np.zeros(16); far[s.LIGHT_POS], far[s.LIGHT_RADIUS] = (100, 0, 0), 5.0   # window ends 95 away
+    >>> near = far.copy(); near[s.LIGHT_POS] = (8, 0, 1)
+    >>> sun = np.zeros(16); sun[s.LIGHT_TYPE], sun[s.LIGHT_DIR] = s.LIGHT_DIRECTIONAL, (0, 0, -1)
+    >>> lists, counts, most = tile_light_lists(pos, cov, np.stack([far, near, sun]))
+    >>> lists[0].tolist(), counts.tolist()           # left tile: near and sun; the empty tile: none
+    ([1, 2], [2, 0])
     """
     lo, hi, empty = bounds if bounds is not None else tile_bounds(position, covered, tile)
     # float32 positions: widen the box by their rounding so no reached light is dropped
@@ -104,6 +125,14 @@ def sphere_tiles(spheres, camera, width: int, height: int, tile: int = 16):
     behind the camera plane covers every tile. Lists are in ascending sphere
     index, so the kernel resolves equal t exactly as the full loop does.
     Returns (lists (n_tiles, max) int32, counts (n_tiles,) int32, max, tiles_x).
+
+    Examples
+    --------
+    >>> from pbrviz.scene import Camera
+    >>> cam = Camera(position=(0, 0, 10), focal_point=(0, 0, 0), view_up=(0, 1, 0), view_angle=30.0)
+    >>> lists, counts, most, tiles_x = sphere_tiles(np.array([[0.0, 0.0, 0.0, 1.0]]), cam, 64, 64)
+    >>> tiles_x, counts.reshape(4, 4).tolist()      # a small centred sphere: the four middle tiles
+    (4, [[0, 0, 0, 0], [0, 1, 1, 0], [0, 1, 1, 0], [0, 0, 0, 0]])
     """
     sp = np.asarray(spheres, np.float64).reshape(-1, 4)
     fwd, right, up = camera.basis()

@@ -61,7 +61,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.api", "pbrviz.cl", "pbrviz.crosscheck", "pbrviz.stress",
                   "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench",
                   "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache",
-                  "pbrviz.render.raycast_np", "pbrviz.atomic", "pbrviz.memory")
+                  "pbrviz.render.raycast_np", "pbrviz.atomic", "pbrviz.memory",
+                  "pbrviz.tiles", "pbrviz.kernel_source")
 
 
 def _public_objects():
