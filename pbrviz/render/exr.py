@@ -23,7 +23,17 @@ def _attr(name: str, typ: str, payload: bytes) -> bytes:
 
 
 def write_exr(path, rgb) -> None:
-    """Write an (H, W, 3) linear image as float32 OpenEXR."""
+    """Write an (H, W, 3) linear image as float32 OpenEXR.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "tiny.exr")
+    >>> img = np.arange(2 * 3 * 3, dtype=np.float32).reshape(2, 3, 3) / 8
+    >>> write_exr(path, img)
+    >>> bool((read_exr(path) == img).all())         # float32 round trip, bit for bit
+    True
+    """
     img = np.asarray(rgb, dtype=np.float32)
     if img.ndim != 3 or img.shape[2] != 3:
         raise ValueError(f"write_exr needs an (H, W, 3) image, got shape {img.shape}")
@@ -47,7 +57,17 @@ def write_exr(path, rgb) -> None:
 
 
 def read_exr(path) -> np.ndarray:
-    """Read back a file written by :func:`write_exr` (uncompressed float BGR)."""
+    """Read back a file written by :func:`write_exr` (uncompressed float BGR).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "grey.exr")
+    >>> write_exr(path, np.full((4, 8, 3), 0.25))
+    >>> im = read_exr(path)
+    >>> im.shape, im.dtype.name, float(im[0, 0, 0])
+    ((4, 8, 3), 'float32', 0.25)
+    """
     buf = Path(path).read_bytes()
     magic, _ = struct.unpack_from("<ii", buf, 0)
     if magic != _MAGIC:
