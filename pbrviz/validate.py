@@ -63,6 +63,12 @@ class Refused(Exception):
     infinite) or ``"range"`` (outside the range or another rule); ``got`` replaces
     the shown value in the message (``""`` for none) when the value itself is too big
     to show (an array).
+
+    Examples
+    --------
+    >>> e = Refused("must be a finite number >= 0")
+    >>> e.reason, e.message(-3)   # "range" by default; the given value appended
+    ('range', 'must be a finite number >= 0, got -3')
     """
 
     def __init__(self, allowed: str, *, reason: str = "range", got: str | None = None):
@@ -82,6 +88,12 @@ class Invalid(ValueError):
     A reader that knows more of where the value came from (a scene file's table) reads
     ``key`` and ``detail`` to say it in its own words
     (:class:`pbrviz.scene.SceneError` is the located kind).
+
+    Examples
+    --------
+    >>> e = Invalid("must be true or false, got 1", key="visible")
+    >>> e.key, e.detail == str(e)   # no detail given: the message is the detail
+    ('visible', True)
     """
 
     def __init__(self, message: str, *, key: str | None = None, detail: str | None = None):
@@ -107,6 +119,13 @@ def is_number(value) -> bool:
 
     A bool is not a number here (``true`` is never meant as 1 in a scene), nor is a
     string, even one that reads as a number.
+
+    Examples
+    --------
+    >>> is_number(2), is_number(np.float32(0.5)), is_number(np.array(1.0))
+    (True, True, True)
+    >>> is_number(True), is_number("1"), is_number(np.ones(2))   # a bool, a string, not 0-d
+    (False, False, False)
     """
     if isinstance(value, (bool, np.bool_)):
         return False
@@ -116,7 +135,18 @@ def is_number(value) -> bool:
 
 
 def check(value, parse, *, key: str | None = None):
-    """``parse(value)``, or one :class:`Invalid` saying what is allowed and what was given."""
+    """``parse(value)``, or one :class:`Invalid` saying what is allowed and what was given.
+
+    Examples
+    --------
+    >>> check(2, number(lo=0), key="intensity")   # accepted: normalised to a float
+    2.0
+    >>> try:
+    ...     check(-3, number(lo=0), key="intensity")
+    ... except Invalid as e:
+    ...     print(e.key, "|", e)
+    intensity | must be a finite number >= 0, got -3
+    """
     try:
         return parse(value)
     except Refused as e:
@@ -144,7 +174,22 @@ def named(value, parse, name: str):
 def store(obj, key: str, parse, fail):
     """Check field ``key`` of the frozen value ``obj`` with ``parse`` and store the normalised
     value (in ``__post_init__``); a refusal becomes ``fail(key, detail)``, the error the
-    value's class raises (``detail``: what is allowed and what was given)."""
+    value's class raises (``detail``: what is allowed and what was given).
+
+    Examples
+    --------
+    >>> class Light:
+    ...     intensity = 3
+    >>> light = Light()
+    >>> store(light, "intensity", number(lo=0), lambda key, detail: ValueError(key, detail))
+    >>> light.intensity   # normalised and stored back
+    3.0
+    >>> light.intensity = -1
+    >>> store(light, "intensity", number(lo=0), lambda key, detail: ValueError(key, detail))
+    Traceback (most recent call last):
+    ...
+    ValueError: ('intensity', 'must be a finite number >= 0, got -1')
+    """
     value = getattr(obj, key)
     try:
         out = parse(value)
@@ -227,14 +272,34 @@ def integer(*, lo, hi):
 
 
 def boolean(value):
-    """Checker for true / false (booleans only: 0 and 1 are refused)."""
+    """Checker for true / false (booleans only: 0 and 1 are refused).
+
+    Examples
+    --------
+    >>> boolean(np.bool_(True))
+    True
+    >>> check(1, boolean)
+    Traceback (most recent call last):
+    ...
+    pbrviz.validate.Invalid: must be true or false, got 1
+    """
     if not isinstance(value, (bool, np.bool_)):
         raise Refused("must be true or false", reason="type")
     return bool(value)
 
 
 def string(value):
-    """Checker for a non-empty string."""
+    """Checker for a non-empty string.
+
+    Examples
+    --------
+    >>> string("sphere")
+    'sphere'
+    >>> check("", string)
+    Traceback (most recent call last):
+    ...
+    pbrviz.validate.Invalid: must be a non-empty string, got ''
+    """
     if not isinstance(value, str) or not value:
         raise Refused("must be a non-empty string", reason="type")
     return value
@@ -259,7 +324,13 @@ def choice(options, *, what: str | None = None):
 
 
 def optional(parse):
-    """``parse``, with None accepted (and kept) as "not given"."""
+    """``parse``, with None accepted (and kept) as "not given".
+
+    Examples
+    --------
+    >>> optional(number(lo=0))(None) is None, optional(number(lo=0))(2)
+    (True, 2.0)
+    """
     def opt(value):
         return None if value is None else parse(value)
     return opt
@@ -267,7 +338,18 @@ def optional(parse):
 
 def custom(test, allowed: str):
     """Checker from a function: ``test(value)`` returns the parsed value or raises
-    ValueError / TypeError, which become ``must be`` ``allowed``."""
+    ValueError / TypeError, which become ``must be`` ``allowed``.
+
+    Examples
+    --------
+    >>> hexcolour = custom(lambda v: int(v, 16), "must be a hex number")
+    >>> hexcolour("ff")   # 0xff
+    255
+    >>> check("zz", hexcolour)
+    Traceback (most recent call last):
+    ...
+    pbrviz.validate.Invalid: must be a hex number, got 'zz'
+    """
     def parse(value):
         try:
             return test(value)
@@ -323,7 +405,17 @@ def vector(n: int = 3, *, nonzero: bool = False, limit: float | None = SCENE_COO
 
 def vec3(*, nonzero=False):
     """Checker for a point or direction ``[x, y, z]`` within +-``SCENE_COORD_MAX``
-    (:func:`vector` of 3)."""
+    (:func:`vector` of 3).
+
+    Examples
+    --------
+    >>> vec3()([1, 2, 3])
+    (1.0, 2.0, 3.0)
+    >>> vec3(nonzero=True)([0, 0, 0])
+    Traceback (most recent call last):
+    ...
+    pbrviz.validate.Refused: must be 3 numbers [x, y, z], not all zero (length at least 1e-06)
+    """
     return vector(3, nonzero=nonzero)
 
 

@@ -62,7 +62,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.ibl", "pbrviz.envmap", "pbrviz.figures", "pbrviz.bench",
                   "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache",
                   "pbrviz.render.raycast_np", "pbrviz.atomic", "pbrviz.memory",
-                  "pbrviz.tiles", "pbrviz.kernel_source", "pbrviz.render.exr")
+                  "pbrviz.tiles", "pbrviz.kernel_source", "pbrviz.render.exr",
+                  "pbrviz.validate")
 
 
 def _public_objects():
