@@ -109,7 +109,17 @@ def _rows(texels) -> np.ndarray:
 
 
 def texel_fetch(texels, width, height, wrap_s, wrap_t, x, y):
-    """The texel (..., 4) at column ``x``, row ``y`` (any integers), wrapped per axis."""
+    """The texel (..., 4) at column ``x``, row ``y`` (any integers), wrapped per axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tex = np.arange(16.0).reshape(4, 4)   # a 2 x 2 texture, texel i holds 4i .. 4i + 3
+    >>> texel_fetch(tex, 2, 2, 10497, 10497, 3, 0).tolist()   # column 3 repeats to column 1
+    [4.0, 5.0, 6.0, 7.0]
+    >>> texel_fetch(tex, 2, 2, 33071, 33071, -5, 9).tolist()  # clamped: column 0, row 1
+    [8.0, 9.0, 10.0, 11.0]
+    """
     col = texel_wrap(x, width, wrap_s)
     row = texel_wrap(y, height, wrap_t)
     return _rows(texels)[row * int(width) + col]
@@ -124,7 +134,15 @@ def _texel_coord(u, n, shift):
 # ------------------------------------------------------------------ filtering
 
 def texture_nearest(texels, width, height, wrap_s, wrap_t, u, v):
-    """The texel (..., 4) whose area holds (u, v): column floor(u w), row floor(v h), wrapped."""
+    """The texel (..., 4) whose area holds (u, v): column floor(u w), row floor(v h), wrapped.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ramp = np.zeros((4, 4)); ramp[:, 0] = [0.0, 1.0, 2.0, 3.0]   # 4 x 1, red = column
+    >>> texture_nearest(ramp, 4, 1, 10497, 10497, [0.1, 0.6, 1.3], 0.5)[:, 0].tolist()
+    [0.0, 2.0, 1.0]
+    """
     x = np.floor(_texel_coord(u, width, 0.0)).astype(np.int64)
     y = np.floor(_texel_coord(v, height, 0.0)).astype(np.int64)
     return texel_fetch(texels, width, height, wrap_s, wrap_t, x, y)
@@ -182,6 +200,14 @@ def texture_trilinear(texels, levels, n_levels, wrap_s, wrap_t, u, v, lod):
     kernel: a footprint without information reads level 0); at an integer
     level -- magnification (lod <= 0) included -- one bilinear read, else the
     two levels around it mixed by the fraction.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tex = np.zeros((5, 4)); tex[4] = 1.0     # level 0: 2 x 2 of zeros; level 1: 1 x 1 one
+    >>> levels = [[0, 2, 2], [4, 1, 1]]          # (offset, width, height) per level
+    >>> texture_trilinear(tex, levels, 2, 10497, 10497, 0.5, 0.5, [0.0, 0.25, 1.0, 7.0])[:, 0].tolist()
+    [0.0, 0.25, 1.0, 1.0]
     """
     l = np.fmin(np.fmax(_a(lod), 0.0), float(int(n_levels) - 1))
     l0 = np.floor(l)
@@ -197,7 +223,17 @@ def texture_trilinear(texels, levels, n_levels, wrap_s, wrap_t, u, v, lod):
 
 def texture_sample(texels, levels, n_levels, wrap_s, wrap_t, filter, u, v, lod):
     """One read (..., 4) with the texture's filter code (:data:`pbrviz.texture.types.FILTER_CODES`):
-    nearest or bilinear read level 0, trilinear reads the pyramid at ``lod``."""
+    nearest or bilinear read level 0, trilinear reads the pyramid at ``lod``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> tex = np.zeros((5, 4)); tex[4] = 1.0     # level 0: 2 x 2 of zeros; level 1: 1 x 1 one
+    >>> levels = [0, 2, 2, 4, 1, 1]              # (offset, width, height) per level, flat
+    >>> [float(texture_sample(tex, levels, 2, 10497, 10497, FILTER_CODES[f], 0.5, 0.5, 0.5)[0])
+    ...  for f in ("nearest", "bilinear", "trilinear")]   # only trilinear reads level 1
+    [0.0, 0.0, 0.5]
+    """
     code = int(filter)
     off, w, h = (int(x) for x in np.asarray(levels, dtype=np.int64)[:3])
     rows = _rows(texels)
@@ -226,7 +262,13 @@ def ray_cone_spread_angle(fov_y, height):
 
 
 def ray_cone_width(width, spread_angle, t):
-    """The cone's width after travelling ``t``: W = W_0 + gamma t."""
+    """The cone's width after travelling ``t``: W = W_0 + gamma t.
+
+    Examples
+    --------
+    >>> float(ray_cone_width(0.0, 0.002, 10.0))   # a pinhole's cone: 0 + 0.002 * 10
+    0.02
+    """
     return _a(width) + _a(spread_angle) * _a(t)
 
 
@@ -249,7 +291,13 @@ def triangle_uv_density(p0, p1, p2, uv0, uv1, uv2):
 
 
 def texture_lod_constant(uv_density, width, height):
-    """Delta_0 = 0.5 log2(rho w h) of a surface of uv density rho, for a width x height level 0."""
+    """Delta_0 = 0.5 log2(rho w h) of a surface of uv density rho, for a width x height level 0.
+
+    Examples
+    --------
+    >>> float(texture_lod_constant(0.25, 256, 256))   # 0.5 log2(2^14)
+    7.0
+    """
     with np.errstate(divide="ignore"):
         return 0.5 * np.log2(_a(uv_density) * float(width) * float(height))
 
@@ -310,6 +358,14 @@ def tangent_to_world(n_ts, normal, tangent):
     bitangent = cross(normal, tangent.xyz) * tangent.w); result
     normalize(T x + B y + N z). A tangent along the normal spans no tangent
     plane and gives N.
+
+    Examples
+    --------
+    >>> # tangent-space +x is the tangent; a negative w flips the bitangent
+    >>> tangent_to_world([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0]).tolist()
+    [1.0, 0.0, 0.0]
+    >>> tangent_to_world([0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0, -1.0]).tolist()
+    [0.0, -1.0, 0.0]
     """
     n_ts, tangent = _a(n_ts), _a(tangent)
     N = _normalize(_a(normal))
@@ -340,7 +396,13 @@ def shading_normal_from_map(texel, normal_scale, normal, tangent):
 
 
 def unpack_metallic_roughness(texel, metallic_factor, roughness_factor):
-    """(metallic, roughness) (..., 2) of a glTF metallicRoughnessTexture texel: blue, green, times the factors."""
+    """(metallic, roughness) (..., 2) of a glTF metallicRoughnessTexture texel: blue, green, times the factors.
+
+    Examples
+    --------
+    >>> unpack_metallic_roughness([1.0, 0.5, 0.25, 1.0], 1.0, 0.5).tolist()   # (0.25 * 1, 0.5 * 0.5)
+    [0.25, 0.25]
+    """
     t = _a(texel)
     return np.stack(np.broadcast_arrays(t[..., 2] * _a(metallic_factor), t[..., 1] * _a(roughness_factor)), -1)
 
