@@ -52,7 +52,24 @@ _SIGNATURES = (
 
 
 def sniff_format(path) -> str:
-    """"png", "jpeg" or "exr" from the file's first bytes; TextureError (one line) otherwise."""
+    """"png", "jpeg" or "exr" from the file's first bytes; TextureError (one line) otherwise.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> d = tempfile.mkdtemp()
+    >>> write_png(os.path.join(d, "a.tex"), np.zeros((2, 2), np.uint8))   # the name says nothing
+    >>> sniff_format(os.path.join(d, "a.tex"))
+    'png'
+    >>> with open(os.path.join(d, "b.ktx2"), "wb") as fh:
+    ...     _ = fh.write(b"\\xabKTX 20\\xbb\\r\\n\\x1a\\n")
+    >>> try:
+    ...     sniff_format(os.path.join(d, "b.ktx2"))
+    ... except TextureError as e:
+    ...     print(str(e).split(": ", 1)[1].split(";")[0])   # after the path; the fix follows
+    KTX2 textures are not supported
+    """
     path = Path(path)
     if not path.is_file():
         raise TextureError(f"{path}: texture file not found (looked at {path.absolute()})")
@@ -70,7 +87,17 @@ def sniff_format(path) -> str:
 
 
 def image_info(path) -> dict:
-    """{"format", "width", "height", "channels", "bits"} from the header alone (no pixels decoded)."""
+    """{"format", "width", "height", "channels", "bits"} from the header alone (no pixels decoded).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> path = os.path.join(tempfile.mkdtemp(), "rgba.png")
+    >>> write_png(path, np.zeros((2, 3, 4), np.uint8))        # 3 wide, 2 high, RGBA
+    >>> image_info(path)
+    {'format': 'png', 'width': 3, 'height': 2, 'channels': 4, 'bits': 8}
+    """
     path = Path(path)
     fmt = sniff_format(path)
     try:
@@ -114,7 +141,14 @@ def image_info(path) -> dict:
 def load_bytes(width: int, height: int, channels: int, bits: int) -> int:
     """Peak bytes of a load, per texel: the decoded samples, their float64 copy and its
     sRGB-decoded copy (16 per channel), two float64 RGBA working levels (64); plus the
-    float32 pyramid."""
+    float32 pyramid.
+
+    Examples
+    --------
+    >>> # 1 x 1 RGB 8-bit: 3 * (1 + 16) + 64 working bytes, plus one float32 RGBA texel (16)
+    >>> load_bytes(1, 1, 3, 8) - pyramid_bytes(1, 1), pyramid_bytes(1, 1)
+    (115, 16)
+    """
     sample = 1 if bits <= 8 else 2 if bits <= 16 else 4
     return width * height * (channels * (sample + 16) + 64) + pyramid_bytes(width, height)
 
@@ -137,6 +171,16 @@ def read_image(path) -> tuple[np.ndarray, dict]:
 
     Row 0 is the top row of the image; C is info["channels"] (1 grey, 2 grey +
     alpha, 3 RGB, 4 RGBA).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> path = os.path.join(tempfile.mkdtemp(), "grey16.png")
+    >>> write_png(path, np.array([[0, 65535]], np.uint16))    # 16-bit grey, 2 x 1
+    >>> px, info = read_image(path)
+    >>> px.shape, px[0, :, 0].tolist(), info["bits"]          # scaled to [0, 1]
+    ((1, 2, 1), [0.0, 1.0], 16)
     """
     path = Path(path)
     info = image_info(path)
@@ -286,7 +330,18 @@ def load_texture(path, *, role: str = "colour", colour_space: str | None = None,
 
 
 def write_png(path, image) -> None:
-    """Write an 8-bit (H, W), (H, W, 3) or (H, W, 4) uint8 image, or 16-bit grey (H, W) uint16, as PNG."""
+    """Write an 8-bit (H, W), (H, W, 3) or (H, W, 4) uint8 image, or 16-bit grey (H, W) uint16, as PNG.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> path = os.path.join(tempfile.mkdtemp(), "rgb.png")
+    >>> write_png(path, np.full((2, 2, 3), 128, np.uint8))
+    >>> px, _ = read_image(path)                     # read back: 128 / 255
+    >>> round(float(px[0, 0, 0]), 6)
+    0.501961
+    """
     from PIL import Image
 
     a = np.asarray(image)
