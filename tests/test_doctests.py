@@ -26,7 +26,8 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.paths", "pbrviz.kernel_source", "pbrviz.energy_tables", "pbrviz.lobes", "pbrviz.lobe_np",
            "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck",
            "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np",
-           "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr"]
+           "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
+           "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer"]
 
 
 def _modules():
@@ -63,6 +64,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.texture", "pbrviz.render.shade_np", "pbrviz.envmap_np", "pbrviz.cache",
                   "pbrviz.render.raycast_np", "pbrviz.atomic", "pbrviz.memory",
                   "pbrviz.tiles", "pbrviz.kernel_source", "pbrviz.render.exr",
+                  "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
                   "pbrviz.validate")
 
 

@@ -23,6 +23,18 @@ class GBuffer:
     depth : (H, W) — ray parameter t of the hit (inf for background)
     camera_position : (3,) — for view vectors V = normalize(camera - P), as VTK
         uses even with parallel projection
+
+    Examples
+    --------
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> g = gbuffer(Scene(objects=[Sphere()], width=9, height=7), backend="numpy")
+    >>> g.shape, bool((g.mask == (g.material_id >= 0)).all())   # coverage is material id >= 0
+    ((7, 9), True)
+    >>> bool(np.isinf(g.depth[0, 0])), round(float(g.depth[3, 4]), 9)   # camera at z=10, unit sphere: 10 - 1
+    (True, 9.0)
+    >>> g.normal[3, 4].round(9).tolist()   # the centre pixel sees the sphere's pole, facing the camera
+    [0.0, 0.0, 1.0]
     """
 
     position: np.ndarray

@@ -28,7 +28,18 @@ def _unit(v):
 
 
 def light_table(scene: Scene) -> np.ndarray:
-    """(L, 16) float64 rows in the layout of kernels/light.cl."""
+    """(L, 16) float64 rows in the layout of kernels/light.cl.
+
+    Examples
+    --------
+    >>> from pbrviz.render import shade_np
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> rows = light_table(Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5), intensity=2.0)]))
+    >>> rows.shape, bool(rows[0, shade_np.LIGHT_TYPE] == shade_np.LIGHT_POINT)
+    ((1, 16), True)
+    >>> rows[0, shade_np.LIGHT_RADIANCE].tolist()   # colour (white) x intensity
+    [2.0, 2.0, 2.0]
+    """
     rows = []
     for i, lt in enumerate(scene.lights):
         r = np.zeros(shade_np.LIGHT_STRIDE)
@@ -70,8 +81,8 @@ def view_constants(scene: Scene, camera_position) -> np.ndarray:
     --------
     >>> from pbrviz.scene import builtin_scene
     >>> row = view_constants(builtin_scene("spheres"), (0.0, 0.0, 20.0))
-    >>> row.shape, tuple(row[VIEW_CAMERA])
-    ((11,), (0.0, 0.0, 20.0))
+    >>> row.shape, row[VIEW_CAMERA].tolist()
+    ((11,), [0.0, 0.0, 20.0])
     """
     amb = np.broadcast_to(np.asarray(scene.ambient, dtype=np.float64), (3,))
     bg = np.broadcast_to(np.asarray(scene.background, dtype=np.float64), (3,))
@@ -80,6 +91,14 @@ def view_constants(scene: Scene, camera_position) -> np.ndarray:
 
 
 def display_defines(scene: Scene) -> dict[str, str]:
+    """The kernels' display ``-D`` defines of a scene: shadows, tone map, encoding.
+
+    Examples
+    --------
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> display_defines(Scene(objects=[Sphere()]))   # no lights: no shadows; the default display
+    {'SHADOWS': '0', 'TONEMAP': 'TONEMAP_NONE', 'ENCODING': 'ENCODING_GAMMA'}
+    """
     d = scene.display
     # no lights: nothing casts a shadow (and the wide kernel, which has none, can run)
     return {"SHADOWS": "1" if scene.shadows and scene.lights else "0",
@@ -109,6 +128,19 @@ def shade(gb: GBuffer, scene: Scene, model: BRDFModel, *, backend: str = "opencl
         ``scene.material_names()`` order, when the caller keeps it
         (:class:`pbrviz.render.Renderer` does: ~3 ms for the 49 of ``spheres``);
         made here by default.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5))], width=8, height=6)
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> lin, rgb8 = shade(gb, scene, pbrviz.model("exact"), backend="numpy")
+    >>> lin.shape, rgb8.dtype.name
+    ((6, 8, 3), 'uint8')
+    >>> bool((lin[gb.mask] > 0).all()), rgb8[0, 0].tolist()   # the lit sphere; background (0, 0, 0)
+    (True, [0, 0, 0])
     """
     if table is None:
         table = material_table(model, [scene.materials[n] for n in scene.material_names()])
@@ -158,6 +190,20 @@ def composite(direct_linear, env_pass, gb: GBuffer, scene: Scene, *, model: BRDF
     ``backend="opencl"`` (with ``model``; scenes without shadows): the sum in float32 and
     the display by the device's wide display kernel, the fused frame's operations, so the
     G-buffer path gives the fused path's bytes; else the sum and display in float64.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.ibl.passes import EnvironmentPass
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5))], width=8, height=6)
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> direct, rgb8 = shade(gb, scene, pbrviz.model("exact"), backend="numpy")
+    >>> dark = EnvironmentPass(linear=np.zeros((6, 8, 3)), background=None)
+    >>> lin, out = composite(direct, dark, gb, scene)
+    >>> bool((out == rgb8).all())   # a black environment adds nothing: shade()'s bytes
+    True
     """
     cov = gb.material_id >= 0
     frame = view_constants(scene, gb.camera_position)

@@ -54,6 +54,12 @@ def plane_axes(normal) -> tuple[np.ndarray, np.ndarray]:
     u = normalize(cross(n, e)) with e the world axis least aligned with n (the
     first such axis on ties), as the VTK backend builds the square, so both
     draw the same one. For n = +z the edges run along y and -x.
+
+    Examples
+    --------
+    >>> u, v = plane_axes((0, 0, 1))
+    >>> u.tolist(), v.tolist()   # y and -x, as said above
+    ([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0])
     """
     n = np.asarray(normal, np.float64).reshape(3)
     n = n / np.linalg.norm(n)
@@ -65,7 +71,17 @@ def plane_axes(normal) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class MeshGeometry:
-    """Every mesh triangle of a scene in BVH order (float64) and the BVH itself."""
+    """Every mesh triangle of a scene in BVH order (float64) and the BVH itself.
+
+    Examples
+    --------
+    >>> from pbrviz.scene.types import Mesh, Scene
+    >>> tri = Mesh(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0]], faces=[[0, 1, 2]],
+    ...            normals=[[0, 0, 1]] * 3)
+    >>> mg = scene_geometry(Scene(objects=[tri])).mesh
+    >>> mg.tris.shape, mg.tri_material.tolist()   # one triangle, material id 0
+    ((1, 3, 3), [0])
+    """
 
     tris: np.ndarray          # (F, 3, 3) vertex positions
     tri_normals: np.ndarray   # (F, 3, 3) unit vertex normals
@@ -77,7 +93,15 @@ class MeshGeometry:
 
 @dataclass
 class SceneGeometry:
-    """A scene's primitives as flat float64 tables (what both backends consume)."""
+    """A scene's primitives as flat float64 tables (what both backends consume).
+
+    Examples
+    --------
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> geo = scene_geometry(Scene(objects=[Sphere(radius=2.0)]))
+    >>> geo.spheres.tolist(), geo.features   # centre and radius; spheres only
+    ([[0.0, 0.0, 0.0, 2.0]], {'HAS_SPHERES': 1, 'HAS_PLANES': 0, 'HAS_MESH': 0})
+    """
 
     spheres: np.ndarray       # (S, 4) centre, radius
     sphere_material: np.ndarray
@@ -120,7 +144,15 @@ def _build_mesh_geometry(meshes, key) -> MeshGeometry:
 
 
 def scene_geometry(scene) -> SceneGeometry:
-    """The scene's objects packed into flat tables (material ids: :meth:`Scene.material_names`)."""
+    """The scene's objects packed into flat tables (material ids: :meth:`Scene.material_names`).
+
+    Examples
+    --------
+    >>> from pbrviz.scene.types import Plane, Scene
+    >>> geo = scene_geometry(Scene(objects=[Plane(normal=(0, 0, 2), size=4.0)]))
+    >>> geo.planes[0, 0, 3], geo.planes[0, 1, :3].tolist()   # half size; the unit normal
+    (np.float64(2.0), [0.0, 0.0, 1.0])
+    """
     ids = {name: i for i, name in enumerate(scene.material_names())}
     spheres, s_mat, planes, p_mat, meshes = [], [], [], [], []
     for obj in scene.objects:
