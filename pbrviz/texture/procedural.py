@@ -69,7 +69,13 @@ def _hash01(ix, iy, seed: int) -> np.ndarray:
 
 
 def checker(size, *, squares: int = 8) -> np.ndarray:
-    """(h, w) of 0 and 1 in ``squares`` x ``squares`` squares, 0 at the top left."""
+    """(h, w) of 0 and 1 in ``squares`` x ``squares`` squares, 0 at the top left.
+
+    Examples
+    --------
+    >>> checker(4, squares=2).astype(int).tolist()   # 2 x 2 squares of 2 x 2 texels
+    [[0, 0, 1, 1], [0, 0, 1, 1], [1, 1, 0, 0], [1, 1, 0, 0]]
+    """
     h, w = _size(size)
     r = (np.arange(h) * squares) // h
     c = (np.arange(w) * squares) // w
@@ -87,6 +93,15 @@ def value_noise(size, *, cells: int = 8, octaves: int = 4, persistence: float = 
 
     ``stretch`` = (sx, sy) multiplies the cell counts across columns and rows
     (integers keep it tileable), e.g. (1, 4) for streaks along the columns.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> n = value_noise(8, cells=2, octaves=2)
+    >>> n.shape, bool(n.min() >= 0.0 and n.max() <= 1.0)
+    ((8, 8), True)
+    >>> bool(np.array_equal(n, value_noise(8, cells=2, octaves=2)))   # the same seed, the same noise
+    True
     """
     h, w = _size(size)
     out = np.zeros((h, w))
@@ -120,6 +135,14 @@ def bricks(size, *, rows: int = 8, columns: int = 4, mortar: float = 0.012, beve
     over ``bevel`` uv units at the brick edges, smoothstep), ``mortar``
     (bool), ``brick`` (an integer id per brick, tileable). ``mortar`` is the
     joint width in uv units.
+
+    Examples
+    --------
+    >>> wall = bricks(16, rows=2, columns=2, mortar=0.1)
+    >>> sorted(wall), len(set(wall["brick"].ravel().tolist()))   # 2 x 2 bricks
+    (['brick', 'height', 'mortar'], 4)
+    >>> float(wall["height"][4, 4]), bool(wall["mortar"][0, 0])  # inside a brick; at a joint
+    (1.0, True)
     """
     h, w = _size(size)
     y = _centres(h)[:, None] * rows
@@ -159,7 +182,13 @@ def height_to_normal_map(height, *, scale: float = 1.0) -> np.ndarray:
 
 
 def quantize8(x) -> np.ndarray:
-    """Values in [0, 1] to 8-bit levels: rint(clip(x, 0, 1) * 255)."""
+    """Values in [0, 1] to 8-bit levels: rint(clip(x, 0, 1) * 255).
+
+    Examples
+    --------
+    >>> quantize8([-1.0, 0.0, 0.5, 1.0, 2.0]).tolist()   # clipped; 0.5 * 255 = 127.5 rounds to even
+    [0, 0, 128, 255, 255]
+    """
     return np.rint(np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
