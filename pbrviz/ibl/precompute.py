@@ -52,6 +52,14 @@ class IBLData:
 
     ``timings`` holds the seconds of each part that was computed (0 when it
     came from the cache) and ``cached`` which parts came from the disk cache.
+
+    Examples
+    --------
+    >>> levels, info = pack_levels([np.ones((2, 4, 3)), np.full((1, 2, 3), 2.0)])
+    >>> d = IBLData(env=np.ones((2, 4, 3)), frame=np.zeros(10), cdf_marg=np.zeros(3),
+    ...             cdf_cond=np.zeros((2, 5)), env_sampling=1, levels=levels, level_info=info)
+    >>> d.n_levels, d.level(1).tolist()   # level 1 is the second map, back in (h, w, 3)
+    (2, [[[2.0, 2.0, 2.0], [2.0, 2.0, 2.0]]])
     """
 
     env: np.ndarray                 # (H, W, 3) radiance (intensity and tint applied)
@@ -117,7 +125,16 @@ def _reduce(L):
 
 
 def mip_chain(L, *, min_rows: int = 2) -> list[np.ndarray]:
-    """The map and its 2 x 2 reductions (float64) while the height stays even and >= min_rows."""
+    """The map and its 2 x 2 reductions (float64) while the height stays even and >= min_rows.
+
+    Examples
+    --------
+    >>> chain = mip_chain(np.full((8, 16, 3), 0.5))
+    >>> [m.shape[:2] for m in chain]   # halved while the height stays >= 2
+    [(8, 16), (4, 8), (2, 4)]
+    >>> bool(np.allclose(chain[-1], 0.5))   # a constant map stays constant (weighted mean)
+    True
+    """
     out = [np.asarray(L, dtype=np.float64)]
     while out[-1].shape[0] % 2 == 0 and out[-1].shape[0] // 2 >= min_rows:
         out.append(_reduce(out[-1]))
@@ -133,7 +150,14 @@ def _reduced_to(L, rows):
 
 
 def pack_levels(maps) -> tuple[np.ndarray, np.ndarray]:
-    """Concatenate (h, w, 3) maps into (texels, 3) float32 and (n, 3) int32 (offset, w, h)."""
+    """Concatenate (h, w, 3) maps into (texels, 3) float32 and (n, 3) int32 (offset, w, h).
+
+    Examples
+    --------
+    >>> levels, info = pack_levels([np.zeros((4, 8, 3)), np.zeros((2, 4, 3))])
+    >>> levels.shape, info.tolist()   # 32 + 8 texels; the second starts at offset 32
+    ((40, 3), [[0, 8, 4], [32, 4, 2]])
+    """
     info, parts, off = [], [], 0
     for m in maps:
         h, w = m.shape[:2]
@@ -144,7 +168,16 @@ def pack_levels(maps) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sh9_project(L) -> np.ndarray:
-    """The 9 SH coefficients (9, 3) of a map in its own frame: sum L Y_lm dOmega (float64)."""
+    """The 9 SH coefficients (9, 3) of a map in its own frame: sum L Y_lm dOmega (float64).
+
+    Examples
+    --------
+    >>> c = sh9_project(np.ones((16, 32, 3)))
+    >>> round(float(c[0, 0]), 6), round(float(2 * np.sqrt(np.pi)), 6)   # L = 1: Y00 x 4 pi
+    (3.544908, 3.544908)
+    >>> bool(np.abs(c[1:4]).max() < 1e-12)   # no band 1 (odd: it cancels by symmetry)
+    True
+    """
     from .ibl_np import sh9_basis
 
     L = np.asarray(L, dtype=np.float64)
