@@ -42,6 +42,13 @@ def to_rgba(image) -> np.ndarray:
     """(H, W, 4) float64 of an (H, W), (H, W, 1), (H, W, 2), (H, W, 3) or (H, W, 4) image.
 
     Grey goes to R, G and B (so any channel reads it); missing alpha is 1.
+
+    Examples
+    --------
+    >>> to_rgba([[0.25]]).tolist()                 # grey: R = G = B, alpha 1
+    [[[0.25, 0.25, 0.25, 1.0]]]
+    >>> to_rgba([[[0.25, 0.5]]]).tolist()          # grey + alpha keeps its alpha
+    [[[0.25, 0.25, 0.25, 0.5]]]
     """
     a = np.asarray(image, dtype=np.float64)
     if a.ndim == 2:

@@ -51,7 +51,14 @@ def _dot(a, b) -> np.ndarray:
 
 
 def sphere_uv(position, center):
-    """(u, v) (..., 2) of points of the sphere about ``center``; u in [0, 1), v in [0, 1]."""
+    """(u, v) (..., 2) of points of the sphere about ``center``; u in [0, 1), v in [0, 1].
+
+    Examples
+    --------
+    >>> # -y is three quarters east of +x; the south pole is the bottom row (v = 1)
+    >>> sphere_uv([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0]], [0.0, 0.0, 0.0]).tolist()
+    [[0.75, 0.5], [0.0, 1.0]]
+    """
     d = _a(position) - _a(center)
     rxy = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1])
     u = np.arctan2(d[..., 1], d[..., 0]) * (0.5 / np.pi)   # arctan2(0, 0) = 0: u = 0 on the axis
@@ -111,12 +118,24 @@ def plane_uv(position, point, normal, axis_u, scale):
 
 
 def plane_tangent(axis_u):
-    """(T, w) (4,) or (..., 4) of the plane: T = axis_u, w = +1 (B = cross(N, T) = axis_v, image up)."""
+    """(T, w) (4,) or (..., 4) of the plane: T = axis_u, w = +1 (B = cross(N, T) = axis_v, image up).
+
+    Examples
+    --------
+    >>> plane_tangent([1.0, 0.0, 0.0]).tolist()
+    [1.0, 0.0, 0.0, 1.0]
+    """
     a = _a(axis_u)
     return np.concatenate([a, np.ones(a.shape[:-1] + (1,))], -1)
 
 
 def plane_uv_density(scale):
-    """uv area per world area of the plane, 1 / scale^2."""
+    """uv area per world area of the plane, 1 / scale^2.
+
+    Examples
+    --------
+    >>> float(plane_uv_density(4.0))   # one repeat per 4 x 4 world units: 1 / 16
+    0.0625
+    """
     s = _a(scale)
     return 1.0 / (s * s)
