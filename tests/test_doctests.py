@@ -65,6 +65,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.raycast_np", "pbrviz.atomic", "pbrviz.memory",
                   "pbrviz.tiles", "pbrviz.kernel_source", "pbrviz.render.exr",
                   "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
+                  "pbrviz.ibl.precompute", "pbrviz.ibl.passes",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip")
 

@@ -71,6 +71,12 @@ class EnvironmentPass:
     background : (H, W, 3) float64 or None, the environment through background pixels
     stderr : (H, W, 3) or None, the reference's per-pixel standard error
     timings : seconds: ``precompute`` (cache hits are cheap), ``shading``, ``background``
+
+    Examples
+    --------
+    >>> black = EnvironmentPass(linear=np.zeros((6, 8, 3)), background=None)
+    >>> black.linear.shape, black.background is None, black.timings   # nothing behind, no timings
+    ((6, 8, 3), True, {})
     """
 
     linear: np.ndarray
@@ -81,12 +87,28 @@ class EnvironmentPass:
 
 
 def batch_seed(seed: int, batch: int) -> int:
-    """The 32-bit seed of batch ``batch`` of a run seeded ``seed``."""
+    """The 32-bit seed of batch ``batch`` of a run seeded ``seed``.
+
+    Examples
+    --------
+    >>> batch_seed(0, 1) == batch_seed(0, 1), batch_seed(0, 0) != batch_seed(0, 1)   # fixed; per batch
+    (True, True)
+    >>> 0 <= batch_seed(7, 3) < 2 ** 32
+    True
+    """
     return int(ibl_np.pcg_hash(np.uint32((int(seed) * 1000003 + int(batch)) & 0xFFFFFFFF)))
 
 
 def camera_row(camera, width, height) -> np.ndarray:
-    """position, forward, right, up, tan(view angle / 2), aspect, parallel (15 floats)."""
+    """position, forward, right, up, tan(view angle / 2), aspect, parallel (15 floats).
+
+    Examples
+    --------
+    >>> from pbrviz.scene.types import Camera
+    >>> row = camera_row(Camera(position=(0, 0, 10), view_angle=90.0), 8, 4)
+    >>> row[3:6].tolist(), row[12:].round(12).tolist()   # looks down -z; tan(45 deg) = 1, aspect 2
+    ([0.0, 0.0, -1.0], [1.0, 2.0, 0.0])
+    """
     fwd, right, up = camera.basis()
     t = np.tan(np.radians(camera.view_angle) / 2.0)
     return np.concatenate([np.asarray(camera.position, float), fwd, right, up,
@@ -95,7 +117,23 @@ def camera_row(camera, width, height) -> np.ndarray:
 
 def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed: int, samples: int,
                     pixel_index=None, chunk: int = 1 << 16):
-    """One batch of the reference in float64: the kernel's estimator point for point. (M, 3)."""
+    """One batch of the reference in float64: the kernel's estimator point for point. (M, 3).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.models import Material, material_params
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> data = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", split_sum=False,
+    ...                use_cache=False)
+    >>> params = np.tile(material_params(m, Material(base_color=1.0, metallic=1.0, roughness=0.5)), (2, 1))
+    >>> P, N = np.zeros((2, 3)), np.array([[0.0, 0.0, 1.0]] * 2)
+    >>> est = reference_numpy(P, N, (0.0, 0.0, 5.0), params, data, m, seed=batch_seed(0, 0), samples=64)
+    >>> est.shape, bool(((est > 0.8) & (est < 1.0)).all())   # white furnace: single scattering loses a little
+    ((2, 3), True)
+    """
     M = len(P)
     V = np.asarray(cam, float) - P
     V = V / np.linalg.norm(V, axis=-1, keepdims=True)
@@ -141,6 +179,22 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
     backend : "opencl" | "numpy"
     data : IBLData, optional — precomputed data to reuse (else :func:`prepare`, cached)
     table_size : int, optional — the BRDF table's size (default: the table's own)
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.models import Material
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], materials={"default": Material(base_color=1.0, roughness=1.0)},
+    ...               width=9, height=7, environment=Environment(map="uniform", resolution=8))
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> env = environment_pass(gb, scene, pbrviz.model("exact"), "split-sum", backend="numpy")
+    >>> env.background[0, 0].tolist()   # the uniform map (radiance 1) behind the sphere
+    [1.0, 1.0, 1.0]
+    >>> bool(0.9 < env.linear[3, 4, 0] <= 1.0)   # a white surface in a furnace: about 1, never more
+    True
     """
     env = scene.environment
     if env is None:
@@ -248,6 +302,14 @@ def fused_environment(env, model: BRDFModel, *, split_sum: bool):
     Its flags (``background``, ``irr_mode``, ``ms``) are left at their defaults: the
     caller sets them from the environment and :meth:`Lighting.kernel_flags`
     (``dataclasses.replace``), so one preparation serves every flag.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> fe = fused_environment(Environment(map="uniform", resolution=8), pbrviz.model("exact"), split_sum=False)
+    >>> fe.env.shape, fe.frame.dtype.name, fe.light   # the map (H, 2H, 3); no split-sum tables
+    ((8, 16, 3), 'float32', False)
     """
     from ..cl.fused import FusedEnvironment
     from .table import TABLE_SIZE
