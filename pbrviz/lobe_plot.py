@@ -32,6 +32,12 @@ def font_file() -> str | None:
     """A TrueType font with Greek letters (matplotlib's DejaVu Sans) for VTK text; None if absent.
 
     VTK's built-in fonts have no θ or φ.
+
+    Examples
+    --------
+    >>> f = font_file()                   # matplotlib ships DejaVu Sans
+    >>> f is None or f.endswith("DejaVuSans.ttf")
+    True
     """
     from pathlib import Path
 
@@ -45,7 +51,14 @@ def font_file() -> str | None:
 
 
 def incident_arrow(wi, *, length: float = 1.25):
-    """An arrow from ``length * wi`` to the origin: the light arriving."""
+    """An arrow from ``length * wi`` to the origin: the light arriving.
+
+    Examples
+    --------
+    >>> arrow = incident_arrow([0.0, 0.0, 1.0])   # light from straight above
+    >>> [round(b, 3) for b in arrow.bounds[4:]]  # z from the origin up to length 1.25
+    [0.0, 1.25]
+    """
     pv = pyvista()
 
     w = check_wi(wi)
@@ -58,6 +71,13 @@ def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
 
     It starts outside the unit hemisphere so that it points at a narrow specular
     lobe (drawn to radius 1) without hiding it.
+
+    Examples
+    --------
+    >>> # wi = (0.6, 0, 0.8) mirrors to (-0.6, 0, 0.8): from radius 1 to 1.25 along it
+    >>> b = mirror_arrow([0.6, 0.0, 0.8]).bounds
+    >>> [round(b[0], 3), round(b[1], 3), round(b[4], 3), round(b[5], 3)]
+    [-0.75, -0.592, 0.794, 1.0]
     """
     pv = pyvista()
 
@@ -67,7 +87,14 @@ def mirror_arrow(wi, *, length: float = 1.25, start: float = 1.0):
 
 
 def surface_disc(radius: float = 1.3, *, resolution: int = 96):
-    """The surface: a disc in the z = 0 plane around the origin."""
+    """The surface: a disc in the z = 0 plane around the origin.
+
+    Examples
+    --------
+    >>> disc = surface_disc(1.3, resolution=8)
+    >>> [round(b, 3) for b in disc.bounds]       # radius 1.3, flat in z = 0
+    [-1.3, 1.3, -1.3, 1.3, 0.0, 0.0]
+    """
     pv = pyvista()
 
     return pv.Disc(center=(0.0, 0.0, 0.0), inner=0.0, outer=radius, normal=(0.0, 0.0, 1.0),
@@ -80,6 +107,12 @@ def hemisphere_grid(radius: float = 1.0, *, theta_step: float = 15.0, phi_step: 
 
     Note: these are the BRDF angles (theta polar from z, phi azimuth), not
     ``pyvista.Sphere``'s (there ``theta`` is the azimuth and ``phi`` the polar angle).
+
+    Examples
+    --------
+    >>> grid = hemisphere_grid(theta_step=45.0, phi_step=90.0, resolution=4)
+    >>> grid.n_lines                             # 2 parallels (45, 90 degrees) + 4 meridians
+    6
     """
     pv = pyvista()
 
@@ -105,6 +138,12 @@ def angle_labels(radius: float = 1.0, *, theta_step: float = 30.0, phi_step: flo
     """Label positions and texts: theta along the meridian at ``phi_label`` and phi on the rim.
 
     Returns ``(points (K, 3), labels list[str])``.
+
+    Examples
+    --------
+    >>> pts, text = angle_labels(1.0)
+    >>> pts.shape, text                          # theta 30, 60, 90; phi every 90 degrees
+    ((7, 3), ['θ 30°', 'θ 60°', 'θ 90°', 'φ 0°', 'φ 90°', 'φ 180°', 'φ 270°'])
     """
     pts, labels = [], []
     pl = math.radians(phi_label)
@@ -127,6 +166,14 @@ def add_context(plotter, wi, *, radius: float = 1.0, labels: bool = True, font_s
     the angle labels (``labels``, an :class:`AngleLabels`), none of them pickable. To follow a new ``wi``, copy
     :func:`incident_arrow` / :func:`mirror_arrow` into the arrows' datasets
     (``actors["incident"].mapper.dataset.copy_from(...)``).
+
+    Examples
+    --------
+    >>> import pyvista as pv
+    >>> p = pv.Plotter(off_screen=True, window_size=(64, 64))
+    >>> sorted(add_context(p, [0.0, 0.0, 1.0], labels=False))
+    ['disc', 'grid', 'incident', 'mirror']
+    >>> p.close()
     """
     out = {}
     out["disc"] = plotter.add_mesh(surface_disc(1.3 * radius), color="#9aa3ad", opacity=0.30,
@@ -170,10 +217,12 @@ class AngleLabels:
 
     Examples
     --------
-    >>> import pyvista as pv                                           # doctest: +SKIP
-    >>> p = pv.Plotter(off_screen=True)                                # doctest: +SKIP
-    >>> labels = AngleLabels(p, *angle_labels(1.0))                    # doctest: +SKIP
-    >>> p.render(); labels.placed                                      # doctest: +SKIP
+    >>> import pyvista as pv
+    >>> p = pv.Plotter(off_screen=True, window_size=(64, 64))
+    >>> labels = AngleLabels(p, *angle_labels(1.0))
+    >>> len(labels.actors), labels.placed        # one actor per label; placed at the first render
+    (7, [])
+    >>> p.close()
     """
 
     def __init__(self, plotter, points, texts, *, font_size: int = 12, color="#dde3ea",
@@ -289,8 +338,13 @@ class FlatLitColour:
 
     Examples
     --------
-    >>> ctx = add_context(p, wi)                                       # doctest: +SKIP
-    >>> flat = FlatLitColour(ctx["disc"], p.renderer, (0.0, 0.0, 1.0))  # doctest: +SKIP
+    >>> import pyvista as pv
+    >>> p = pv.Plotter(off_screen=True, window_size=(64, 64))
+    >>> ctx = add_context(p, [0.0, 0.0, 1.0], labels=False)
+    >>> flat = FlatLitColour(ctx["disc"], p.renderer, (0.0, 0.0, 2.0))
+    >>> flat.normal.tolist(), bool(flat.actor.GetProperty().GetLighting())   # unit normal; unlit
+    ([0.0, 0.0, 1.0], False)
+    >>> p.close()
     """
 
     def __init__(self, actor, renderer, normal):
@@ -357,7 +411,21 @@ class FlatLitColour:
 
 def add_lobe(plotter, mesh, *, cmap: str = "inferno", clim=None, scalar_bar: bool = True,
              name: str = "lobe", **kwargs):
-    """Add a lobe coloured by its value (smooth shading); returns the actor."""
+    """Add a lobe coloured by its value (smooth shading); returns the actor.
+
+    Examples
+    --------
+    >>> import pyvista as pv
+    >>> from pbrviz.lobes import lobe
+    >>> mesh = lobe("learnopengl", Material(), "F", [0.0, 0.0, 1.0], resolution=(8, 16))
+    >>> p = pv.Plotter(off_screen=True, window_size=(64, 64))
+    >>> actor = add_lobe(p, mesh, scalar_bar=False)
+    >>> # colours span 0 .. the largest value; F >= F0 = ((1.5 - 1) / (1.5 + 1))^2 = 0.04
+    >>> lo, hi = actor.mapper.scalar_range
+    >>> lo, bool(hi == mesh.point_data["value"].max() and mesh.point_data["value"].min() >= 0.04 - 1e-12)
+    (0.0, True)
+    >>> p.close()
+    """
     v = np.asarray(mesh.point_data["value"])
     top = float(v.max()) if v.size else 1.0
     clim = clim or (0.0, top if top > 0 else 1.0)

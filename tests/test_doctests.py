@@ -27,7 +27,8 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.cl", "pbrviz.cl.device", "pbrviz.cl.program", "pbrviz.crosscheck",
            "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np",
            "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
-           "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer"]
+           "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
+           "pbrviz.lobe_plot"]
 
 
 def _modules():
@@ -67,7 +68,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
                   "pbrviz.ibl.precompute", "pbrviz.ibl.passes",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
-                  "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip")
+                  "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
+                  "pbrviz.lobe_plot")
 
 
 def _public_objects():
