@@ -67,6 +67,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.tiles", "pbrviz.kernel_source", "pbrviz.render.exr",
                   "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
                   "pbrviz.ibl.precompute", "pbrviz.ibl.passes",
+                  "pbrviz.scene.types", "pbrviz.scene._environment", "pbrviz.scene.gltf",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot")

@@ -55,6 +55,16 @@ def parse_environment(top: ck.Table, *, base_dir: Path):
 
     A map file is found relative to ``base_dir`` and read now (a bad file is the
     scene's error); every other value is the Environment's to check.
+
+    Examples
+    --------
+    >>> top = ck.Table({"environment": {"map": "sky", "intensity": 2.0}}, source="s.toml", name=None,
+    ...                allowed=["environment"])
+    >>> env = parse_environment(top, base_dir=Path("."))
+    >>> env.map, env.intensity, env.rotation   # the rest at the Environment's defaults
+    ('sky', 2.0, 0.0)
+    >>> parse_environment(ck.Table({}, source="s.toml", name=None, allowed=[]), base_dir=Path(".")) is None
+    True
     """
     if "environment" not in top.data:
         return None
@@ -76,7 +86,14 @@ def parse_environment(top: ck.Table, *, base_dir: Path):
 
 
 def environment_to_dict(env, *, base_dir=None) -> dict:
-    """The environment as TOML-ready values (a map given as ``data`` cannot be written)."""
+    """The environment as TOML-ready values (a map given as ``data`` cannot be written).
+
+    Examples
+    --------
+    >>> d = environment_to_dict(Environment(map="uniform", color=(0.5, 0.5, 0.5)))
+    >>> d["map"], d["color"], sorted(d) == sorted(ENVIRONMENT_KEYS)   # every key a file may give
+    ('uniform', [0.5, 0.5, 0.5], True)
+    """
     if env.data is not None:
         raise ValueError(f"environment {env.map!r} was given as an array in code; "
                          "save it as .exr or .hdr to write the scene")

@@ -185,6 +185,17 @@ def read_gltf_json(path) -> dict:
     ------
     ValueError
         When the file is neither.
+
+    Examples
+    --------
+    >>> import tempfile, trimesh
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Path(tmp.name) / "tri.glb"
+    >>> _ = trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0]], faces=[[0, 1, 2]]).export(path)
+    >>> j = read_gltf_json(path)   # a .glb: its first chunk, the JSON
+    >>> j["asset"]["version"], len(j["meshes"])
+    ('2.0', 1)
+    >>> tmp.cleanup()
     """
     data = Path(path).read_bytes()
     if data[:4] == _GLB_MAGIC:
@@ -275,6 +286,17 @@ def load_gltf(path) -> Scene:
     ------
     SceneError
         For a missing or unreadable file, or one without triangles.
+
+    Examples
+    --------
+    >>> import tempfile, trimesh
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Path(tmp.name) / "tri.glb"
+    >>> _ = trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0]], faces=[[0, 1, 2]]).export(path)
+    >>> scene = load_gltf(path)
+    >>> scene.name, len(scene.objects), scene.objects[0].faces.tolist()   # named after the file; one triangle
+    ('tri', 1, [[0, 1, 2]])
+    >>> tmp.cleanup()
     """
     import trimesh  # lazy: keeps `import pbrviz` cheap
 

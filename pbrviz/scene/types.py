@@ -380,16 +380,45 @@ def _normal_array(value, n_vertices) -> np.ndarray:
 #: a mesh's arrays as a scene file gives them (lists) or Python code (arrays), checked and copied
 mesh_vertices = v.custom(_vertex_array, f"must be a list of [x, y, z] finite numbers within "
                                         f"+-{SCENE_COORD_MAX:g} (at least 3 vertices)")
+mesh_vertices.__doc__ = """Checker for a mesh's vertices: (N, 3) finite float64, N >= 3, a copy.
+
+Examples
+--------
+>>> from pbrviz import validate as v
+>>> from pbrviz.scene.types import mesh_vertices
+>>> v.check([[0, 0, 0], [1, 0, 0], [0, 1, 0]], mesh_vertices).dtype.name   # ints become floats
+'float64'
+>>> v.check([[0, 0, 0], [1, 0, 0]], mesh_vertices)   # a triangle needs 3
+Traceback (most recent call last):
+...
+pbrviz.validate.Invalid: must be a list of [x, y, z] finite numbers within +-1e+06 (at least 3 vertices), got [[0, 0, 0], [1, 0, 0]]
+"""
 
 
 def mesh_faces(n_vertices: int):
-    """Checker for the faces of a mesh of ``n_vertices`` vertices."""
+    """Checker for the faces of a mesh of ``n_vertices`` vertices.
+
+    Examples
+    --------
+    >>> v.check([[0.0, 1.0, 2.0]], mesh_faces(3)).tolist()   # whole floats become int64 indices
+    [[0, 1, 2]]
+    >>> v.check([[0, 1, 3]], mesh_faces(3))
+    Traceback (most recent call last):
+    ...
+    pbrviz.validate.Invalid: must be a list of [i, j, k] integers in [0, 2] (at least 1 face), got [[0, 1, 3]]
+    """
     return v.custom(lambda x: _face_array(x, n_vertices),
                     f"must be a list of [i, j, k] integers in [0, {n_vertices - 1}] (at least 1 face)")
 
 
 def mesh_normals(n_vertices: int):
-    """Checker for the normals of a mesh of ``n_vertices`` vertices (normalised)."""
+    """Checker for the normals of a mesh of ``n_vertices`` vertices (normalised).
+
+    Examples
+    --------
+    >>> v.check([[0, 0, 2], [3, 4, 0]], mesh_normals(2)).tolist()   # unit rows: (3, 4, 0) / 5
+    [[0.0, 0.0, 1.0], [0.6, 0.8, 0.0]]
+    """
     return v.custom(lambda x: _normal_array(x, n_vertices),
                     f"must be {n_vertices} non-zero [nx, ny, nz], one per vertex")
 
