@@ -39,7 +39,14 @@ QUAD_SAMPLES = 2 * 64 * 64
 
 def variant_model(name):
     """The model whose white furnace a table holds: the variant's lobe, Schlick F
-    with f90 = 1 (so F0 = 1 gives E and F0 = 0 gives B), no diffuse."""
+    with f90 = 1 (so F0 = 1 gives E and F0 = 0 gives B), no diffuse.
+
+    Examples
+    --------
+    >>> m = variant_model("exact")
+    >>> m.name, m.F, m.f90, m.diffuse
+    ('ms-table-exact', 'schlick', 'one', 'none')
+    """
     return BRDFModel(f"ms-table-{name}", F="schlick", f90="one", diffuse="none", **VARIANTS[name])
 
 
@@ -49,6 +56,14 @@ def compute_entries(name, mu, r, *, samples=QUAD_SAMPLES):
 
     One material per roughness, base colour (1, 0, 0), metallic 1: channel 0
     has F = 1 (E), channel 1 has F = (1 - v.h)^5 (B).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> E, B, err = compute_entries("exact", [1.0], [1.0])
+    >>> # head on at r = 1 the exact lobe keeps 1 - ln 2 of the light (the furnace loss is ln 2)
+    >>> bool(abs(E[0, 0] - (1.0 - np.log(2.0))) < 1e-12), bool(err[0, 0] < 1e-8)
+    (True, True)
     """
     m = variant_model(name)
     mu_eval = np.maximum(np.asarray(mu, dtype=np.float64), MU_NODE0)
@@ -77,7 +92,20 @@ def e_average(E):
 
 
 def compute_table(name, *, samples=QUAD_SAMPLES, progress=None) -> dict:
-    """All arrays of one variant, as stored in ``data/ms_albedo.npz``."""
+    """All arrays of one variant, as stored in ``data/ms_albedo.npz``.
+
+    Examples
+    --------
+    A whole table is 64 x 64 quadratures (seconds even at the lowest order, minutes at
+    the default), so this shows its building block: an entry of the shipped table is
+    :func:`compute_entries` at its node.
+
+    >>> from pbrviz.brdf.multiscatter import albedo_table
+    >>> t = albedo_table("exact")
+    >>> E, B, _ = compute_entries("exact", t.mu[-1:], t.r[-1:])
+    >>> bool(abs(E[0, 0] - t.E[-1, -1]) < 1e-12 and abs(B[0, 0] - t.B[-1, -1]) < 1e-12)
+    True
+    """
     mu, r = mu_grid(), r_grid()
     E = np.empty((N_MU, N_R))
     B = np.empty_like(E)
@@ -96,6 +124,18 @@ def write_tables(*, data_dir=None, variants=None, samples=QUAD_SAMPLES, progress
 
     ``variants`` (default all) are recomputed; the others are kept from the
     existing file. ``progress(i, n, variant)`` is told of each roughness column.
+
+    Examples
+    --------
+    >>> import shutil, tempfile
+    >>> import numpy as np
+    >>> from pbrviz.brdf.multiscatter import TABLE_FILE, albedo_table
+    >>> d = tempfile.mkdtemp()
+    >>> _ = shutil.copy(shipped_data_dir() / TABLE_FILE, d)
+    >>> path = write_tables(data_dir=d, variants=[])       # nothing recomputed: the others kept
+    >>> with np.load(path) as z:
+    ...     path.name, bool(np.array_equal(z["exact/E"], albedo_table("exact").E))
+    ('ms_albedo.npz', True)
     """
     from .atomic import write_atomic
 
@@ -128,7 +168,14 @@ def _read(path) -> dict:
 
 def check_tables(*, n_points=6, seed=0):
     """Recompute ``n_points`` random shipped entries per variant; the largest
-    difference and the largest of their quadrature error estimates (float64)."""
+    difference and the largest of their quadrature error estimates (float64).
+
+    Examples
+    --------
+    >>> worst, err = check_tables(n_points=1)     # the shipped tables are converged
+    >>> bool(worst < 1e-8), bool(err < 1e-3)
+    (True, True)
+    """
     rng = np.random.default_rng(seed)
     worst, err = 0.0, 0.0
     for name in VARIANTS:

@@ -70,7 +70,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.scene.types", "pbrviz.scene._environment", "pbrviz.scene.gltf",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
-                  "pbrviz.lobe_plot")
+                  "pbrviz.lobe_plot", "pbrviz.energy_tables")
 
 
 def _public_objects():
