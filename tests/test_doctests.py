@@ -28,7 +28,7 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np",
            "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
            "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
-           "pbrviz.lobe_plot"]
+           "pbrviz.lobe_plot", "pbrviz._pyvista"]
 
 
 def _modules():
@@ -68,9 +68,10 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
                   "pbrviz.ibl.precompute", "pbrviz.ibl.passes",
                   "pbrviz.scene.types", "pbrviz.scene._environment", "pbrviz.scene.gltf",
+                  "pbrviz.ibl.ibl_np",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
-                  "pbrviz.lobe_plot", "pbrviz.energy_tables")
+                  "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista")
 
 
 def _public_objects():

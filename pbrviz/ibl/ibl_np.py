@@ -49,7 +49,13 @@ def _normalize(a):
 # ------------------------------------------------------------------ random numbers
 
 def pcg_hash(x):
-    """PCG-RXS-M-XS 32-bit hash (Jarzynski & Olano 2020), uint32 arithmetic."""
+    """PCG-RXS-M-XS 32-bit hash (Jarzynski & Olano 2020), uint32 arithmetic.
+
+    Examples
+    --------
+    >>> int(pcg_hash(0)), pcg_hash([1, 2]).tolist()   # fixed values: the kernels' hash, bit for bit
+    (129708002, [2831084092, 2055130248])
+    """
     x = np.asarray(x, dtype=np.uint32)
     with np.errstate(over="ignore"):
         state = x * np.uint32(747796405) + np.uint32(2891336453)
@@ -58,7 +64,14 @@ def pcg_hash(x):
 
 
 def rand_u01(seed, pixel, dim):
-    """Uniform in [0, 1) from (seed, pixel, dimension), 24 bits."""
+    """Uniform in [0, 1) from (seed, pixel, dimension), 24 bits.
+
+    Examples
+    --------
+    >>> u = rand_u01(1, np.arange(1000), 0)
+    >>> bool(((u >= 0) & (u < 1)).all()), round(float(u.mean()), 1)   # uniform: mean about 1/2
+    (True, 0.5)
+    """
     seed, pixel, dim = (np.asarray(a, dtype=np.uint32) for a in (seed, pixel, dim))
     with np.errstate(over="ignore"):
         h = pcg_hash(seed ^ pcg_hash(pixel ^ pcg_hash(dim + np.uint32(2654435769))))
@@ -66,7 +79,13 @@ def rand_u01(seed, pixel, dim):
 
 
 def radical_inverse2(i):
-    """Van der Corput radical inverse in base 2, 24 bits."""
+    """Van der Corput radical inverse in base 2, 24 bits.
+
+    Examples
+    --------
+    >>> radical_inverse2(np.arange(4, dtype=np.uint32)).tolist()   # bits of i mirrored: 0, .1, .01, .11
+    [0.0, 0.5, 0.25, 0.75]
+    """
     i = np.asarray(i, dtype=np.uint32)
     i = (i << np.uint32(16)) | (i >> np.uint32(16))
     i = ((i & np.uint32(0x00ff00ff)) << np.uint32(8)) | ((i & np.uint32(0xff00ff00)) >> np.uint32(8))
@@ -89,7 +108,14 @@ def _onb(n):
 
 
 def sample_ggx_vndf(wo_local, alpha, u1, u2):
-    """Heitz 2018: a visible GGX normal (..., 3) for wo_local (z up), isotropic alpha."""
+    """Heitz 2018: a visible GGX normal (..., 3) for wo_local (z up), isotropic alpha.
+
+    Examples
+    --------
+    >>> h = sample_ggx_vndf(np.array([0.0, 0.0, 1.0]), 0.5, np.array([0.3, 0.7]), np.array([0.2, 0.9]))
+    >>> np.linalg.norm(h, axis=-1).round(12).tolist(), bool((h[:, 2] > 0).all())   # unit, upper hemisphere
+    ([1.0, 1.0], True)
+    """
     wo = _f(wo_local)
     shape = np.broadcast_shapes(wo.shape[:-1], np.shape(alpha), np.shape(u1), np.shape(u2))
     wo = np.broadcast_to(wo, shape + (3,))
@@ -113,7 +139,14 @@ def sample_ggx_vndf(wo_local, alpha, u1, u2):
 
 
 def pdf_ggx_vndf(NoV, NoH, sin2_h, alpha):
-    """G1(v) D(h) / (4 NoV): the solid-angle pdf of l reflected about a VNDF sample."""
+    """G1(v) D(h) / (4 NoV): the solid-angle pdf of l reflected about a VNDF sample.
+
+    Examples
+    --------
+    >>> a = 0.5   # normal incidence, h = n: G1 = 1, D = 1 / (pi a^2), so 1 / (4 pi a^2)
+    >>> bool(np.isclose(pdf_ggx_vndf(1.0, 1.0, 0.0, a), 1 / (4 * np.pi * a * a)))
+    True
+    """
     NoV = _f(NoV)
     return G1_smith_ggx(NoV, alpha) * D_ggx(NoH, sin2_h, alpha) / (4.0 * NoV)
 
@@ -132,7 +165,16 @@ def _sampling(params, model):
 
 
 def brdf_strategy_pdf(N, V, l, alpha, p_spec):
-    """Solid-angle pdf of the BRDF strategy: p_spec VNDF + (1 - p_spec) cosine."""
+    """Solid-angle pdf of the BRDF strategy: p_spec VNDF + (1 - p_spec) cosine.
+
+    Examples
+    --------
+    >>> z = [0.0, 0.0, 1.0]
+    >>> bool(np.isclose(brdf_strategy_pdf(z, z, z, 0.5, 0.0), 1 / np.pi))   # p_spec 0: cosine, cos / pi
+    True
+    >>> float(brdf_strategy_pdf(z, z, [0.0, 0.0, -1.0], 0.5, 0.5))   # below the surface: 0
+    0.0
+    """
     N, V, l, alpha, p_spec = _f(N), _f(V), _f(l), _f(alpha), _f(p_spec)
     NoL, NoV = _dot(N, l), _dot(N, V)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -154,7 +196,22 @@ def _cdf_find(cdf, n, u):
 
 
 def env_sample(cdf_marg, cdf_cond, width, height, frame, u1, u2):
-    """A direction (..., 3) from the luminance x sin(theta) CDF and its solid-angle pdf (...)."""
+    """A direction (..., 3) from the luminance x sin(theta) CDF and its solid-angle pdf (...).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> l, pdf = env_sample(d.cdf_marg, d.cdf_cond, W, H, d.frame, np.array([0.3]), np.array([0.6]))
+    >>> np.linalg.norm(l, axis=-1).round(12).tolist(), bool(0.8 < pdf[0] * 4 * np.pi < 1.2)
+    ([1.0], True)
+
+    A uniform map: about 1 / (4 pi), piecewise constant over the 8 rows.
+    """
     W, H = int(width), int(height)
     cm = _f(cdf_marg).reshape(H + 1)
     cc = _f(cdf_cond).reshape(H, W + 1)
@@ -177,7 +234,20 @@ def env_sample(cdf_marg, cdf_cond, width, height, frame, u1, u2):
 
 
 def env_pdf(cdf_marg, cdf_cond, width, height, frame, l):
-    """The solid-angle pdf with which :func:`env_sample` draws directions l (..., 3)."""
+    """The solid-angle pdf with which :func:`env_sample` draws directions l (..., 3).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> l, pdf = env_sample(d.cdf_marg, d.cdf_cond, W, H, d.frame, np.array([0.3]), np.array([0.6]))
+    >>> bool(np.isclose(env_pdf(d.cdf_marg, d.cdf_cond, W, H, d.frame, l), pdf).all())   # env_sample's pdf
+    True
+    """
     W, H = int(width), int(height)
     cm = _f(cdf_marg).reshape(H + 1)
     cc = _f(cdf_cond).reshape(H, W + 1)
@@ -197,6 +267,24 @@ def ibl_reference_estimate(N, V, params, env, width, height, frame, cdf_marg, cd
     """One BRDF and one environment sample, balance heuristic: sum f L cos / (p_b + p_e).
 
     Points are rows of N, V (..., 3), params (..., MAT_STRIDE) and u1..u5 (...).
+    
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> from pbrviz.models import Material, material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, Material(base_color=1.0, metallic=1.0, roughness=0.5))[None]
+    >>> N = V = np.array([[0.0, 0.0, 1.0]])
+    >>> u = [np.array([x]) for x in (0.1, 0.2, 0.3, 0.4, 0.5)]
+    >>> est = ibl_reference_estimate(N, V, p, d.env, W, H, d.frame, d.cdf_marg, d.cdf_cond, d.env_sampling,
+    ...                              *u, m)
+    >>> est.shape, bool((0.8 < est).all() and (est < 1.0).all())   # white furnace: one sample, near 1
+    ((1, 3), True)
     """
     N, V, p = _f(N), _f(V), _f(params)
     shape = np.broadcast_shapes(N.shape[:-1], V.shape[:-1], p.shape[:-1], np.shape(u1))
@@ -243,7 +331,24 @@ def _mip(mips, mip_info, k):
 
 
 def prefilter_texel(mips, mip_info, n_mips, frame, R, alpha, n_samples):
-    """GGX-prefiltered radiance toward R (..., 3) with n = v = R, mip level per sample."""
+    """GGX-prefiltered radiance toward R (..., 3) with n = v = R, mip level per sample.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> from pbrviz.ibl.precompute import mip_chain, pack_levels
+    >>> chain = mip_chain(d.env)
+    >>> mips, info = pack_levels(chain)
+    >>> prefilter_texel(mips, info, len(chain), d.frame, np.array([[0.0, 0.0, 1.0]]), 0.25, 16).round(12).tolist()
+    [[1.0, 1.0, 1.0]]
+
+    A normalised filter of a constant map is the constant.
+    """
     R = _f(R)
     alpha = float(alpha)
     n = int(n_samples)
@@ -284,7 +389,20 @@ def prefilter_texel(mips, mip_info, n_mips, frame, R, alpha, n_samples):
 
 
 def irradiance_texel(env, width, height, frame, n):
-    """E(n) (..., 3) = sum over texels of L max(0, n.l) dOmega (direct convolution)."""
+    """E(n) (..., 3) = sum over texels of L max(0, n.l) dOmega (direct convolution).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> E = irradiance_texel(d.env, W, H, d.frame, np.array([[0.0, 1.0, 0.0]]))
+    >>> bool(abs(E[0, 0] - np.pi) < 0.1)   # L = 1: E = pi (up to the 8-row quadrature)
+    True
+    """
     W, H = int(width), int(height)
     L = _f(env).reshape(H, W, 3)
     v = (np.arange(H) + 0.5) / H
@@ -311,7 +429,20 @@ def sh9_basis(d):
 
 
 def sh9_irradiance(n, sh, frame):
-    """Irradiance (..., 3) from 9 SH coefficients (9 RGB triples) over the map's local axes."""
+    """Irradiance (..., 3) from 9 SH coefficients (9 RGB triples) over the map's local axes.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> E = sh9_irradiance(np.array([[0.0, 1.0, 0.0]]), d.sh, d.frame)
+    >>> bool(abs(E[0, 0] - np.pi) < 0.1)   # L = 1: E = pi
+    True
+    """
     n, frame = _f(n), _f(frame)
     d = n @ frame[:9].reshape(3, 3).T
     e = (sh9_basis(d) * _SH_A) @ _f(sh).reshape(9, 3)
@@ -322,14 +453,39 @@ def sh9_irradiance(n, sh, frame):
 
 def brdf_table_lookup(table, size, mu, roughness):
     """Bilinear (A, B) (..., 2) of the BRDF table at (mu, roughness): the layout of
-    :func:`pbrviz.ibl.table.table_lookup` (one rule, used here)."""
+    :func:`pbrviz.ibl.table.table_lookup` (one rule, used here).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.ibl.table import brdf_table
+    >>> t = brdf_table(pbrviz.model("exact"), size=16)
+    >>> ab = brdf_table_lookup(t, 16, np.array([1.0]), np.array([0.0]))
+    >>> round(float(ab.sum()), 6)   # a mirror seen head-on loses nothing: A + B = 1
+    1.0
+    """
     n = int(size)
     return table_lookup(_f(table).reshape(n, n, 2), mu, roughness)
 
 
 def prefiltered_lookup(levels, level_info, n_levels, frame, R, roughness):
     """Prefiltered radiance (..., 3) toward R at roughness r: the two nearest levels
-    (r_k = k / (n - 1)) mixed by alpha = r^2, the lobe's width."""
+    (r_k = k / (n - 1)) mixed by alpha = r^2, the lobe's width.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> R = np.array([[0.0, 0.0, 1.0]])
+    >>> prefiltered_lookup(d.levels, d.level_info, d.n_levels, d.frame, R, np.array([0.5])).round(6).tolist()
+    [[1.0, 1.0, 1.0]]
+
+    Every level of a constant map is the constant, so any mix of two is too.
+    """
     n = int(n_levels)
     rr = np.clip(_f(roughness), 0.0, 1.0)
     lod = rr * (n - 1)
@@ -351,7 +507,28 @@ def prefiltered_lookup(levels, level_info, n_levels, frame, R, roughness):
 
 def ibl_split_sum(N, V, params, levels, level_info, n_levels, table, table_size, irr, irr_width,
                   irr_height, sh, frame, irr_mode, ms, model):
-    """Split-sum radiance (..., 3) toward V (kernels/ibl.cl ibl_split_sum, branch for branch)."""
+    """Split-sum radiance (..., 3) toward V (kernels/ibl.cl ibl_split_sum, branch for branch).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> d = prepare(Environment(map="uniform", resolution=8), pbrviz.model("exact"), backend="numpy",
+    ...             prefilter_samples=16, use_cache=False)   # radiance 1 everywhere
+    >>> H, W = d.env.shape[:2]
+    >>> from pbrviz.models import Material, material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, Material(base_color=1.0, metallic=1.0, roughness=0.5))[None]
+    >>> N = V = np.array([[0.0, 0.0, 1.0]])
+    >>> from pbrviz.ibl.table import brdf_table
+    >>> t = brdf_table(m, size=16)
+    >>> irr = d.irradiance
+    >>> c = ibl_split_sum(N, V, p, d.levels, d.level_info, d.n_levels, t, 16, irr, irr.shape[1], irr.shape[0],
+    ...                   d.sh, d.frame, 0, 0, m)
+    >>> bool((0.8 < c).all() and (c < 1.0).all())   # white metal in a furnace: just under 1 (single scattering)
+    True
+    """
     N, V, p = _f(N), _f(V), _f(params)
     M = compose.MAT
     NoV = np.clip(_dot(N, V), IBL_MU_MIN, 1.0)
