@@ -28,6 +28,7 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.figures", "pbrviz.figures.common", "pbrviz.render.shade_np",
            "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
            "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
+           "pbrviz.render.bvh", "pbrviz.render.shadows",
            "pbrviz.lobe_plot", "pbrviz._pyvista"]
 
 
@@ -69,6 +70,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.ibl.precompute", "pbrviz.ibl.passes",
                   "pbrviz.scene.types", "pbrviz.scene._environment", "pbrviz.scene.gltf",
                   "pbrviz.ibl.ibl_np",
+                  "pbrviz.render.bvh", "pbrviz.render.shadows", "pbrviz.ibl.cache",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista")

@@ -33,7 +33,16 @@ def _dir() -> Path:
 
 
 def content_key(kind: str, params: dict, arrays=()) -> str:
-    """SHA-256 over the kind, JSON of ``params`` and the raw bytes of ``arrays``."""
+    """SHA-256 over the kind, JSON of ``params`` and the raw bytes of ``arrays``.
+
+    Examples
+    --------
+    >>> k = content_key("demo", {"size": 8}, [np.zeros(3)])
+    >>> len(k), k == content_key("demo", {"size": 8}, [np.zeros(3)])   # 24 hex digits, the same inputs' key
+    (24, True)
+    >>> k == content_key("demo", {"size": 8}, [np.ones(3)])   # other bytes: another key
+    False
+    """
     h = hashlib.sha256()
     h.update(f"{kind}:{CACHE_VERSION}:".encode())
     h.update(json.dumps(params, sort_keys=True, default=str).encode())
@@ -45,6 +54,14 @@ def content_key(kind: str, params: dict, arrays=()) -> str:
 
 
 def cache_path(kind: str, key: str) -> Path:
+    """Where the arrays of ``kind`` under ``key`` are stored (``$PBRVIZ_CACHE_DIR/ibl``).
+
+    Examples
+    --------
+    >>> p = cache_path("brdf-table", "abc")
+    >>> p.name, p.parent.name
+    ('brdf-table-abc.npz', 'ibl')
+    """
     return _dir() / f"{kind}-{key}.npz"
 
 
@@ -65,6 +82,22 @@ def cached(kind: str, params: dict, arrays, compute, *, use_cache: bool = True,
         False: compute, do not read or write the disk (benchmarks).
     memory : bool
         Keep an in-process copy as well.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> tmp, old = tempfile.TemporaryDirectory(), os.environ.get("PBRVIZ_CACHE_DIR")
+    >>> os.environ["PBRVIZ_CACHE_DIR"] = tmp.name
+    >>> calls = []
+    >>> def compute():
+    ...     calls.append(1)
+    ...     return {"x": np.arange(3.0)}
+    >>> cached("demo", {"n": 3}, [], compute, memory=False)["x"].tolist()
+    [0.0, 1.0, 2.0]
+    >>> cached("demo", {"n": 3}, [], compute, memory=False)["x"].tolist(), len(calls)   # read back: computed once
+    ([0.0, 1.0, 2.0], 1)
+    >>> _ = os.environ.pop("PBRVIZ_CACHE_DIR") if old is None else os.environ.update(PBRVIZ_CACHE_DIR=old)
+    >>> tmp.cleanup()
     """
     if not use_cache:
         return compute()

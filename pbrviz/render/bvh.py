@@ -40,7 +40,16 @@ __all__ = ["BVH", "build_bvh", "intersect_bvh", "BVH_TFAR_SCALE_F32", "BVH_TFAR_
 
 @dataclass
 class BVH:
-    """A flattened BVH (see the module docstring for the layout)."""
+    """A flattened BVH (see the module docstring for the layout).
+
+    Examples
+    --------
+    >>> b = build_bvh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 1, 2], [0, 1, 3]])
+    >>> b.n_nodes, b.bounds_min[0].tolist(), b.bounds_max[0].tolist()   # 2 triangles: one leaf, their box
+    (1, [0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+    >>> b.packed_nodes().shape   # what the device reads
+    (1, 8)
+    """
 
     bounds_min: np.ndarray
     bounds_max: np.ndarray
@@ -210,6 +219,16 @@ def intersect_bvh(bvh: BVH, tris, ro, rd, t_max=None, *, chunk: int = 8192):
     -------
     t : (N,) (inf for no hit closer than t_max), index : (N,) int (position in
     BVH order, -1 for none), u, v : (N,) barycentrics of the hit.
+
+    Examples
+    --------
+    >>> v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    >>> f = np.array([[0, 1, 2]])
+    >>> b = build_bvh(v, f)
+    >>> ro, rd = np.array([[0.25, 0.25, 5.0], [2.0, 2.0, 5.0]]), np.array([[0.0, 0.0, -1.0]] * 2)
+    >>> t, idx, u, w = intersect_bvh(b, v[f[b.order]], ro, rd)
+    >>> t.tolist(), idx.tolist()   # the first ray hits the z = 0 triangle at t = 5; the second misses
+    ([5.0, inf], [0, -1])
     """
     ro = np.asarray(ro, np.float64).reshape(-1, 3)
     rd = np.asarray(rd, np.float64).reshape(-1, 3)

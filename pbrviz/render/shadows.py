@@ -20,7 +20,16 @@ __all__ = ["shadow_offset", "shadow_visibility"]
 
 
 def shadow_offset(geo: SceneGeometry) -> float:
-    """SHADOW_RAY_OFFSET times the diagonal of the scene's finite geometry."""
+    """SHADOW_RAY_OFFSET times the diagonal of the scene's finite geometry.
+
+    Examples
+    --------
+    >>> from pbrviz.render.visibility import scene_geometry
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> geo = scene_geometry(Scene(objects=[Sphere(radius=5.0)]))   # a 10-wide box: diagonal 10 sqrt(3)
+    >>> bool(np.isclose(shadow_offset(geo), SHADOW_RAY_OFFSET * 10 * np.sqrt(3)))
+    True
+    """
     pts = [geo.spheres[:, :3] - geo.spheres[:, 3:], geo.spheres[:, :3] + geo.spheres[:, 3:]]
     finite = geo.planes[:, 0, 3] > 0
     pts.append(geo.planes[finite, 0, :3])
@@ -60,7 +69,20 @@ def _visibility_numpy(geo, gb, lights, offset):
 
 
 def shadow_visibility(scene, gb: GBuffer, lights: np.ndarray, *, backend: str = "opencl") -> np.ndarray:
-    """(H*W, L) uint8: 1 where light l reaches the pixel, 0 where it is blocked."""
+    """(H*W, L) uint8: 1 where light l reaches the pixel, 0 where it is blocked.
+
+    Examples
+    --------
+    >>> from pbrviz.render.shading import light_table
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Plane, PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Plane(), Sphere(center=(0, 0, 2), radius=0.5)],
+    ...               lights=[PointLight(position=(0, 0, 5))], width=9, height=7, shadows=True)
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> vis = shadow_visibility(scene, gb, light_table(scene), backend="numpy")
+    >>> vis.shape, vis[:, 0].reshape(7, 9)[2:5, 3:6].tolist()   # the lit sphere, its shadow ring on the plane
+    ((63, 1), [[1, 0, 1], [0, 1, 0], [1, 0, 1]])
+    """
     from .visibility import scene_geometry
 
     geo = scene_geometry(scene)
