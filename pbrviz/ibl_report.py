@@ -38,6 +38,17 @@ __all__ = ["PathReport", "compare_paths", "split_sum_error_grid", "error_stats"]
 
 @dataclass
 class PathReport:
+    """What :func:`compare_paths` measured: the images, linear radiance and ΔE2000 maps per
+    path (``"reference"`` among the images), their :func:`error_stats`, and timings.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = PathReport("s", "filament", (1, 1), images={}, linear={}, delta_e={}, stats={})
+    >>> r.timings, r.mask is None              # filled in by compare_paths
+    ({}, True)
+    """
+
     scene: str
     model: str
     size: tuple
@@ -51,6 +62,20 @@ class PathReport:
 
 
 def error_stats(dE, lin, ref, mask) -> dict:
+    """Percentiles of the ΔE2000 map ``dE`` and of the relative radiance error
+    sum|lin - ref| / sum ref over the pixels of ``mask``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> dE = np.array([[0.0, 1.0], [2.0, 3.0]])
+    >>> lin, ref = np.ones((2, 2, 3)), np.ones((2, 2, 3))
+    >>> lin[0, 1] *= 1.5                                  # one pixel 50 % too bright
+    >>> mask = np.array([[True, True], [False, True]])   # pixel (1, 0) not covered
+    >>> s = error_stats(dE, lin, ref, mask)
+    >>> s["pixels"], s["dE_max"], s["dE_p50"], round(s["rel_mean"], 6)   # rel: (0 + 0.5 + 0) / 3
+    (3, 3.0, 1.0, 0.166667)
+    """
     m = mask
     d = dE[m]
     rel = np.abs(lin[m] - ref[m]).sum(-1) / np.maximum(ref[m].sum(-1), 1e-6)
@@ -76,6 +101,15 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
     ``paths``: ``split-sum``, ``split-sum-ms`` (compensated), ``split-sum-sh``
     (SH-9 irradiance). Only the environment lights the scene unless
     ``direct_light``.
+
+    Examples
+    --------
+    >>> rep = compare_paths("spheres-studio", size=8, samples=8, batches=2, backend="numpy",
+    ...                     paths=("split-sum",))
+    >>> sorted(rep.images), rep.size, rep.delta_e["split-sum"].shape
+    (['reference', 'split-sum'], (8, 8), (8, 8))
+    >>> rep.stats["split-sum"]["pixels"] == int(rep.mask.sum())
+    True
     """
     import dataclasses
 
@@ -124,7 +158,18 @@ def split_sum_error_grid(env, *, model="filament", roughness=(0.05, 0.25, 0.5, 0
     """Mean relative error |split sum - reference| / reference over ``normals`` normals
     spread over the sphere, per (roughness, mu): arrays (len(r), len(mu)), plus the
     reference's mean relative standard error. ``split-sum-ms`` is compared with the
-    Kulla-Conty compensated BRDF (pbrviz's ``multiscatter``) where the model has a table."""
+    Kulla-Conty compensated BRDF (pbrviz's ``multiscatter``) where the model has a table.
+
+    Examples
+    --------
+    >>> from pbrviz.envmap import Environment
+    >>> err, se = split_sum_error_grid(Environment(map="uniform", resolution=8), roughness=(0.5,),
+    ...                                mus=(0.5, 1.0), normals=4, samples=16, batches=2,
+    ...                                backend="numpy")
+    >>> # a uniform environment leaves only the table's discretisation: within the reference's noise
+    >>> err.shape, bool((err < 2 * se).all())
+    ((1, 2), True)
+    """
     import pbrviz
     from .ibl import Lighting
     from .ibl.passes import environment_pass

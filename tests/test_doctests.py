@@ -29,7 +29,7 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
            "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
            "pbrviz.render.bvh", "pbrviz.render.shadows",
-           "pbrviz.lobe_plot", "pbrviz._pyvista"]
+           "pbrviz.lobe_plot", "pbrviz._pyvista", "pbrviz.ibl_report"]
 
 
 def _modules():
@@ -73,7 +73,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.bvh", "pbrviz.render.shadows", "pbrviz.ibl.cache",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
-                  "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista")
+                  "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report")
 
 
 def _public_objects():
