@@ -29,7 +29,8 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.render.raycast_np", "pbrviz.memory", "pbrviz.render.exr",
            "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
            "pbrviz.render.bvh", "pbrviz.render.shadows",
-           "pbrviz.lobe_plot", "pbrviz._pyvista", "pbrviz.ibl_report"]
+           "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
+           "pbrviz.lobe_plot", "pbrviz._pyvista", "pbrviz.ibl_report", "pbrviz.plots"]
 
 
 def _modules():
@@ -71,9 +72,11 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.scene.types", "pbrviz.scene._environment", "pbrviz.scene.gltf",
                   "pbrviz.ibl.ibl_np",
                   "pbrviz.render.bvh", "pbrviz.render.shadows", "pbrviz.ibl.cache",
+                  "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
-                  "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report")
+                  "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",
+                  "pbrviz.plots")
 
 
 def _public_objects():

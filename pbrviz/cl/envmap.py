@@ -57,7 +57,15 @@ def _run(name, out_cols, n, *args):
 
 
 def env_dir_to_uv_cl(d, frame):
-    """(u, v) of directions (..., 3) in float32 on the device: (..., 2)."""
+    """(u, v) of directions (..., 3) in float32 on the device: (..., 2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pbrviz.envmap import env_frame
+    >>> env_dir_to_uv_cl(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), env_frame()).tolist()   # up: v = 0
+    [[0.5, 0.0], [0.5, 0.5]]
+    """
     d = np.asarray(d, np.float32)
     shape = d.shape[:-1]
     n = int(np.prod(shape, dtype=np.int64))
@@ -65,14 +73,32 @@ def env_dir_to_uv_cl(d, frame):
 
 
 def env_uv_to_dir_cl(u, v, frame):
-    """Directions (..., 3) at (u, v) in float32 on the device."""
+    """Directions (..., 3) at (u, v) in float32 on the device.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pbrviz.envmap import env_frame
+    >>> d = env_uv_to_dir_cl(np.array([0.5]), np.array([0.5]), env_frame())
+    >>> (np.round(d, 6) + 0.0).tolist()   # the inverse of env_dir_to_uv_cl: (0.5, 0.5) is +x
+    [[1.0, 0.0, 0.0]]
+    """
     u, v = np.broadcast_arrays(np.asarray(u, np.float32), np.asarray(v, np.float32))
     n = u.size
     return _run("k_uv_to_dir", 3, n, _buf(np.stack([u, v], -1)), _buf(frame)).reshape(u.shape + (3,))
 
 
 def env_lookup_cl(env, frame, d):
-    """Bilinear radiance (..., 3) of the (H, W, 3) map toward directions d (..., 3), on the device."""
+    """Bilinear radiance (..., 3) of the (H, W, 3) map toward directions d (..., 3), on the device.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pbrviz.envmap import env_frame
+    >>> env = np.full((4, 8, 3), 0.25, np.float32)
+    >>> env_lookup_cl(env, env_frame(), np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])).tolist()   # constant map
+    [[0.25, 0.25, 0.25], [0.25, 0.25, 0.25]]
+    """
     env = np.asarray(env, np.float32)
     H, W = env.shape[:2]
     d = np.asarray(d, np.float32)

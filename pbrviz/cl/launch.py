@@ -23,6 +23,16 @@ def eval_brdf_cl(model, params, mat_id, wi, wo, *, options: tuple[str, ...] = ()
     Returns
     -------
     f : (N, 3) float32, terms : (N, 5) float32 (D, G, F.r, F.g, F.b)
+    Examples
+    --------
+    >>> import numpy as np, pbrviz
+    >>> from pbrviz.models import material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, pbrviz.Material(base_color=0.8, roughness=1.0))[None]
+    >>> z = np.array([[0.0, 0.0, 1.0]])
+    >>> f, terms = eval_brdf_cl(m, p, np.array([0]), z, z)
+    >>> terms[0, :3].astype(float).round(6).tolist()   # head-on, alpha = 1: D = 1/pi, G = 1, F = F0 = 0.04
+    [0.31831, 1.0, 0.04]
     """
     import pyopencl as cl
 

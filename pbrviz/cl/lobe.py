@@ -21,6 +21,15 @@ def lobe_cl(model, params, term: str, wi, dirs, *, cosine: bool = False, log_sca
 
     The program is compiled for the model and the term only (``-D LOBE_TERM``),
     built once and cached (:func:`pbrviz.cl.build_program`).
+    Examples
+    --------
+    >>> import numpy as np, pbrviz
+    >>> from pbrviz.models import material_params
+    >>> m = pbrviz.model("exact")
+    >>> p = material_params(m, pbrviz.Material(roughness=0.5))   # alpha = 0.25
+    >>> d = lobe_cl(m, p, "D", np.array([0.0, 0.0, 1.0]), np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8]]))
+    >>> bool(np.isclose(d[0], 1 / (np.pi * 0.25**2), rtol=1e-6)), bool(d[1] < d[0])   # the GGX peak at the pole
+    (True, True)
     """
     import pyopencl as cl
 

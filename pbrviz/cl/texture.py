@@ -64,6 +64,12 @@ def call_texture_function(name: str, *args) -> np.ndarray:
     tables as int32); value parameters take arrays broadcast against each
     other: ``float`` / ``int`` (N,), ``floatK`` (N, K). Returns (N,) or (N, K)
     (float32, or int32 for an int result).
+    Examples
+    --------
+    >>> call_texture_function("texel_wrap", np.array([-1, 0, 4, 5], np.int32), 4, 10497).tolist()
+    [3, 0, 0, 1]
+
+    10497 is glTF's REPEAT: indices wrap modulo the width 4.
     """
     import pyopencl as cl
 
