@@ -19,6 +19,15 @@ def plane_of_incidence(theta_i_deg: float, n: int = 721):
 
     Returns ``wi`` (n, 3) repeated, ``wo`` (n, 3) over theta_o in [-90°, 90°]
     (negative on the side of the light) and theta_o in degrees.
+
+    Examples
+    --------
+    >>> wi, wo, deg = plane_of_incidence(45.0, n=5)
+    >>> deg.tolist()
+    [-90.0, -45.0, 0.0, 45.0, 90.0]
+    >>> # the light at -45 degrees: wo at +45 is its mirror (x negated, z kept)
+    >>> bool(np.allclose(wo[3], wi[3] * [-1.0, 1.0, 1.0]))
+    True
     """
     ti = np.radians(theta_i_deg)
     wi = np.array([-np.sin(ti), 0.0, np.cos(ti)])
@@ -44,8 +53,11 @@ def plot_lobe_slices(models=("learnopengl", "vtk", "filament", "exact"), *,
 
     Examples
     --------
-    >>> fig = plot_lobe_slices(roughness=(0.3,))   # doctest: +SKIP
-    >>> fig.savefig("lobes.png")                   # doctest: +SKIP
+    >>> fig = plot_lobe_slices(("exact", "learnopengl"), roughness=(0.3, 0.6))
+    >>> len(fig.axes), [line.get_label() for line in fig.axes[0].get_lines()]   # a panel per roughness
+    (2, ['exact', 'learnopengl'])
+    >>> fig.axes[1].get_title()
+    'roughness 0.6'
     """
     from matplotlib.figure import Figure
 
@@ -104,10 +116,11 @@ def plot_lobe_polar(lobes, *, labels=None, title: str | None = None, ax=None):
 
     Examples
     --------
-    >>> from pbrviz.lobes import lobe, incident_direction        # doctest: +SKIP
-    >>> import pbrviz                                             # doctest: +SKIP
-    >>> m = lobe("exact", pbrviz.Material(roughness=0.3), "f_r", incident_direction(45))  # doctest: +SKIP
-    >>> plot_lobe_polar(m).savefig("slice.png")                   # doctest: +SKIP
+    >>> from pbrviz.lobes import lobe, incident_direction
+    >>> m = lobe("exact", Material(roughness=0.3), "f_r", incident_direction(45), resolution=(8, 16))
+    >>> fig = plot_lobe_polar(m)                                  # fig.savefig("slice.png") to print
+    >>> [line.get_label() for line in fig.axes[0].get_lines()]   # default label: model and term
+    ['exact f_r']
     """
     from matplotlib.figure import Figure
 
