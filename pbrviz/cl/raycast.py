@@ -66,6 +66,14 @@ def raycast_cl(geo, camera, width: int, height: int, *, options: tuple[str, ...]
     -------
     dict with ``position``, ``normal`` (H, W, 3) float32, ``material`` (H, W)
     int32 (-1 background) and ``depth`` (H, W) float32 (inf background).
+    Examples
+    --------
+    >>> from pbrviz.render.visibility import scene_geometry
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()])   # camera at z = 10 toward a unit sphere
+    >>> out = raycast_cl(scene_geometry(scene), scene.camera, 9, 7)
+    >>> float(out["depth"][3, 4]), int(out["material"][0, 0])   # the centre ray: 10 - 1; a corner misses
+    (9.0, -1)
     """
     import pyopencl as cl
     from pyopencl import cltypes

@@ -15,7 +15,24 @@ __all__ = ["shade_cl", "display_wide_cl"]
 
 
 def shade_cl(gb, table, lights, frame, model, display_defines, *, vis=None, options=()):
-    """Shade a G-buffer in float32; returns linear (N, 3) float32 and rgb8 (N, 3) uint8."""
+    """Shade a G-buffer in float32; returns linear (N, 3) float32 and rgb8 (N, 3) uint8.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.models import material_table
+    >>> from pbrviz.render.shading import display_defines, light_table, shade, view_constants
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5))], width=9, height=7)
+    >>> m, gb = pbrviz.model("exact"), gbuffer(scene, backend="numpy")
+    >>> table = material_table(m, [scene.materials[n] for n in scene.material_names()])
+    >>> lin, rgb8 = shade_cl(gb, table, light_table(scene), view_constants(scene, gb.camera_position), m,
+    ...                      display_defines(scene))
+    >>> ref_lin, ref_rgb8 = shade(gb, scene, m, backend="numpy")   # the float64 twin
+    >>> lin.shape, bool(np.allclose(lin.reshape(7, 9, 3), ref_lin, atol=1e-5))
+    ((63, 3), True)
+    """
     import pyopencl as cl
 
     ctx, q = get_context(), get_queue()
@@ -210,7 +227,20 @@ def _wide_defines(model, display_defines, lights, *, specialize: bool = True, cu
 def display_wide_cl(linear, frame, model, display_defines, lights, *, cull: bool = False) -> np.ndarray:
     """Displayed 8-bit pixels (H, W, 3) of linear radiance (H, W, 3), by shade_wide.cl's
     display_wide_kernel: the display of shade_wide_kernel and of the fused frame, bit for
-    bit (built with the frame's shading defines: the same program as its shading)."""
+    bit (built with the frame's shading defines: the same program as its shading).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.render.shading import display_defines, light_table, view_constants
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight()])   # the default display: gamma 2.2
+    >>> frame = view_constants(scene, (0.0, 0.0, 10.0))
+    >>> rgb8 = display_wide_cl(np.full((7, 9, 3), 0.5, np.float32), frame, pbrviz.model("exact"),
+    ...                        display_defines(scene), light_table(scene))
+    >>> rgb8.shape, rgb8[0, 0].tolist(), round(255 * 0.5 ** (1 / 2.2))   # 255 x 0.5^(1/2.2), rounded
+    ((7, 9, 3), [186, 186, 186], 186)
+    """
     import pyopencl as cl
 
     ctx, q = get_context(), get_queue()
