@@ -16,6 +16,14 @@ _PRECOMPUTE_MODEL = "exact"
 
 
 def ibl_program(model):
+    """ibl.cl built for ``model`` (a BRDFModel or its name), cached by its defines.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> ibl_program("exact") is ibl_program(pbrviz.model("exact"))   # built once per model
+    True
+    """
     from ..models import model as get_model
 
     return build_program("ibl.cl", get_model(model).cl_defines())
@@ -51,7 +59,22 @@ def _identity_frame():
 
 
 def prefilter_level_cl(mips_packed, mip_info, rows, alpha, samples):
-    """One prefiltered level (rows, 2 rows, 3) float32 in the map's own frame."""
+    """One prefiltered level (rows, 2 rows, 3) float32 in the map's own frame.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> from pbrviz.ibl.precompute import mip_chain, pack_levels
+    >>> mips, info = pack_levels(mip_chain(d.env))
+    >>> lvl = prefilter_level_cl(mips, info, 4, 0.25, 16)
+    >>> lvl.shape, bool(np.allclose(lvl, 1.0))   # a normalised filter of a constant map: the constant
+    ((4, 8, 3), True)
+    """
     prg = ibl_program(_PRECOMPUTE_MODEL)
     W, H = 2 * int(rows), int(rows)
     host, ob = _out(W * H)
@@ -63,7 +86,20 @@ def prefilter_level_cl(mips_packed, mip_info, rows, alpha, samples):
 
 
 def irradiance_map_cl(src, rows):
-    """The convolution irradiance map (rows, 2 rows, 3) of ``src`` (h, 2h, 3), own frame."""
+    """The convolution irradiance map (rows, 2 rows, 3) of ``src`` (h, 2h, 3), own frame.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> E = irradiance_map_cl(d.env, 4)
+    >>> E.shape, bool(np.allclose(E, np.pi, atol=0.05))   # L = 1: E = pi (up to the 8-row quadrature)
+    ((4, 8, 3), True)
+    """
     prg = ibl_program(_PRECOMPUTE_MODEL)
     W, H = 2 * int(rows), int(rows)
     host, ob = _out(W * H)
@@ -81,7 +117,29 @@ def _gbuf(gb):
 
 
 def reference_cl(gb, table, model, data, *, seed: int, samples: int):
-    """One batch of the Monte Carlo reference: mean of ``samples`` MIS pairs per pixel, (N, 3)."""
+    """One batch of the Monte Carlo reference: mean of ``samples`` MIS pairs per pixel, (N, 3).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> from pbrviz.models import Material, material_table
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], width=9, height=7,
+    ...               materials={"default": Material(base_color=1.0, metallic=1.0, roughness=0.5)})
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> table = material_table(m, [scene.materials[n] for n in scene.material_names()])
+    >>> est = reference_cl(gb, table, m, d, seed=1, samples=64)
+    >>> est.shape, est[0].tolist(), bool((0.8 < est[31]).all() and (est[31] < 1.0).all())
+    ((63, 3), [0.0, 0.0, 0.0], True)
+
+    Background pixels get 0; white metal in the furnace reflects just under 1 (single scattering).
+    """
     prg = ibl_program(model)
     pos, nrm, ids = _gbuf(gb)
     n = ids.size
@@ -97,7 +155,28 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int):
 
 def split_sum_cl(gb, table, model, data, brdf_table, *, irr_mode: int = 0, ms: int = 0):
     """Split-sum radiance (N, 3) of every covered pixel (0 elsewhere); ``irr_mode`` and ``ms``
-    as :meth:`pbrviz.ibl.lighting.Lighting.kernel_flags` gives them."""
+    as :meth:`pbrviz.ibl.lighting.Lighting.kernel_flags` gives them.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> from pbrviz.models import Material, material_table
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], width=9, height=7,
+    ...               materials={"default": Material(base_color=1.0, metallic=1.0, roughness=0.5)})
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> table = material_table(m, [scene.materials[n] for n in scene.material_names()])
+    >>> from pbrviz.ibl.table import brdf_table
+    >>> c = split_sum_cl(gb, table, m, d, np.asarray(brdf_table(m, size=32), np.float32))
+    >>> c.shape, c[0].tolist(), bool((0.8 < c[31]).all() and (c[31] < 1.0).all())   # as reference_cl
+    ((63, 3), [0.0, 0.0, 0.0], True)
+    """
     prg = ibl_program(model)
     pos, nrm, ids = _gbuf(gb)
     n = ids.size
@@ -113,7 +192,24 @@ def split_sum_cl(gb, table, model, data, brdf_table, *, irr_mode: int = 0, ms: i
 
 
 def background_cl(mat_id, cam_row, data):
-    """Environment radiance (H*W, 3) through every background pixel (0 on covered ones)."""
+    """Environment radiance (H*W, 3) through every background pixel (0 on covered ones).
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> m = pbrviz.model("exact")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> from pbrviz.ibl.passes import camera_row
+    >>> from pbrviz.scene.types import Camera
+    >>> ids = np.full((7, 9), -1, np.int32)
+    >>> ids[3, 4] = 0   # one covered pixel
+    >>> bg = background_cl(ids, camera_row(Camera(), 9, 7), d)
+    >>> bg.shape, bg[0].tolist(), bg[31].tolist()   # the uniform map behind; 0 on the covered pixel
+    ((63, 3), [1.0, 1.0, 1.0], [0.0, 0.0, 0.0])
+    """
     prg = ibl_program(_PRECOMPUTE_MODEL)
     ids = np.ascontiguousarray(mat_id, np.int32)
     Hh, Ww = ids.shape
