@@ -27,7 +27,16 @@ def _display(L):
 
 
 def fig_ibl(out: Path, *, size: int = 384) -> Figure:
-    """Reference vs split sum vs split sum + compensation (+ SH) with ΔE2000 maps."""
+    """Reference vs split sum vs split sum + compensation (+ SH) with ΔE2000 maps.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rec = fig_ibl(Path(tempfile.mkdtemp()), size=16)    # 48 x 48, 16 x 8 samples: ~3 s
+    >>> [Path(f).name for f in rec.files], sorted(rec.params["stats"])
+    (['ibl.png'], ['split-sum', 'split-sum-ms', 'split-sum-sh'])
+    """
     from matplotlib.figure import Figure as MplFigure
 
     from ..ibl_report import compare_paths
@@ -68,7 +77,16 @@ def fig_ibl(out: Path, *, size: int = 384) -> Figure:
 
 
 def fig_ibl_table(out: Path, *, size: int = 384) -> Figure:
-    """The BRDF table (A, B, A + B) of three models and the prefiltered levels."""
+    """The BRDF table (A, B, A + B) of three models and the prefiltered levels.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rec = fig_ibl_table(Path(tempfile.mkdtemp()), size=16)   # a 16 x 16 table, a 32 map: ~2 s
+    >>> rec.name, rec.params["table_size"], rec.params["models"]
+    ('ibl-table', 16, ['learnopengl', 'filament', 'vtk'])
+    """
     from matplotlib.figure import Figure as MplFigure
 
     from ..envmap import Environment
@@ -116,7 +134,16 @@ def fig_ibl_table(out: Path, *, size: int = 384) -> Figure:
 
 
 def fig_ibl_error(out: Path, *, size: int = 384) -> Figure:
-    """Split-sum relative error against roughness and view angle (studio and sky)."""
+    """Split-sum relative error against roughness and view angle (studio and sky).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rec = fig_ibl_error(Path(tempfile.mkdtemp()), size=16)   # 2 roughnesses x 2 views: ~2 s
+    >>> [len(v) for v in rec.params["error_percent"].values()]  # a row per roughness, 3 panels
+    [2, 2, 2]
+    """
     from matplotlib.figure import Figure as MplFigure
 
     from ..envmap import Environment
@@ -158,7 +185,17 @@ def fig_ibl_error(out: Path, *, size: int = 384) -> Figure:
 
 
 def fig_ibl_furnace(out: Path, *, size: int = 384) -> Figure:
-    """The white furnace: split sum (darkens), compensated (vanishes), reference."""
+    """The white furnace: split sum (darkens), compensated (vanishes), reference.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> rec = fig_ibl_furnace(Path(tempfile.mkdtemp()), size=16)   # 96 x 30 renders: ~2 s
+    >>> d = rec.params["darkest"]     # mean radiance over the spheres, the environment's is 1
+    >>> round(d["split-sum-ms"], 3), d["split-sum"] < 1.0, d["reference"] < 1.0   # compensated: 1
+    (1.0, True, True)
+    """
     import pbrviz
     from ..render.montage import side_by_side
     from ..scene import builtin_scene
