@@ -52,14 +52,29 @@ _tables: dict = {}
 
 
 def lut_enabled() -> bool:
-    """Whether the wide kernels look their display bytes up (``PBRVIZ_DISPLAY_LUT``, default on)."""
+    """Whether the wide kernels look their display bytes up (``PBRVIZ_DISPLAY_LUT``, default on).
+
+    Examples
+    --------
+    >>> import os
+    >>> lut_enabled() == (os.environ.get("PBRVIZ_DISPLAY_LUT", "1") != "0")   # on unless set to 0
+    True
+    """
     return os.environ.get("PBRVIZ_DISPLAY_LUT", "1") != "0"
 
 
 def display_lut_args(display_defines: dict, frame) -> tuple[dict, np.ndarray]:
     """What a wide kernel takes for its display: the ``DISPLAY_LUT`` define and the
     table (a 4-word dummy the kernel never reads when there is none), from the
-    frame's ``ENCODING`` define and its inverse gamma (frame constant 10)."""
+    frame's ``ENCODING`` define and its inverse gamma (frame constant 10).
+
+    Examples
+    --------
+    >>> frame = np.r_[np.zeros(10), 1 / 2.2]   # frame constant 10: 1/gamma
+    >>> defines, lut = display_lut_args({"ENCODING": "ENCODING_GAMMA"}, frame)
+    >>> defines == {"DISPLAY_LUT": "1" if lut is not _DUMMY else "0"}   # the table, or the 4-word dummy
+    True
+    """
     enc = "srgb" if display_defines.get("ENCODING") == "ENCODING_SRGB" else "gamma"
     lut = display_lut(enc, float(np.asarray(frame, np.float32).reshape(-1)[10])) if lut_enabled() else None
     if lut is None:
@@ -101,12 +116,29 @@ def _run(encoding: str, name: str, x, inv_gamma: float, *extra):
 
 def encode_u8(x, encoding: str, inv_gamma: float) -> np.ndarray:
     """The displayed bytes of tone-mapped values ``x``, computed by the device
-    (display_lut.h ``encode_u8``: what the kernels write without a table)."""
+    (display_lut.h ``encode_u8``: what the kernels write without a table).
+
+    Examples
+    --------
+    >>> x = np.float32([0.0, 0.5, 1.0])
+    >>> encode_u8(x, "gamma", 1 / 2.2).tolist()   # round(255 x^(1/2.2)): 255 x 0.5^(1/2.2) = 186.4
+    [0, 186, 255]
+    """
     return _run(encoding, "encode_u8_kernel", x, inv_gamma)
 
 
 def encode_u8_lut(x, encoding: str, inv_gamma: float, lut: np.ndarray) -> np.ndarray:
-    """The same bytes looked up by the device in ``lut`` (``encode_u8_lut``, as the kernels)."""
+    """The same bytes looked up by the device in ``lut`` (``encode_u8_lut``, as the kernels).
+
+    Examples
+    --------
+    >>> x = np.float32([0.0, 0.5, 1.0])
+    >>> lut = display_lut("srgb", 1 / 2.2)
+    >>> lut is None or encode_u8_lut(x, "srgb", 1 / 2.2, lut).tolist() == encode_u8(x, "srgb", 1 / 2.2).tolist()
+    True
+
+    The table's bytes are the computed ones (sRGB: 0.5 displays as 188).
+    """
     import pyopencl as cl
 
     b = cl.Buffer(get_context(), cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR,
@@ -132,7 +164,17 @@ def display_lut(encoding: str, inv_gamma: float) -> np.ndarray | None:
     ("srgb" or "gamma") with ``inv_gamma`` (as float32, frame constant 10) on
     this device, or None where no table gives encode_u8's bytes (the kernels
     compute then). Made once per process and choice (~5 ms), or read from the disk;
-    the array is shared (the frames' device buffer is keyed by it): never change it in place."""
+    the array is shared (the frames' device buffer is keyed by it): never change it in place.
+
+    Examples
+    --------
+    >>> x = np.float32([0.0, 0.5, 1.0])
+    >>> lut = display_lut("gamma", 1 / 2.2)
+    >>> lut is None or lut_bytes(x, lut)[0].tolist() == [0, 186, 255]   # 255 x 0.5^(1/2.2) = 186.4
+    True
+    >>> lut is None or lut is display_lut("gamma", 1 / 2.2)   # made once, shared
+    True
+    """
     from .shade import wide_width
 
     g = float(np.float32(inv_gamma))
@@ -211,7 +253,16 @@ def _build(encoding: str, inv_gamma: float) -> np.ndarray | None:
 def lut_bytes(x, lut) -> tuple[np.ndarray, np.ndarray]:
     """NumPy's reading of a display table: (bytes, in_band) of float32 ``x``, where
     ``in_band`` marks the values the kernels compute instead (their bytes here are
-    the table's guess). The kernels' ``encode_u8_lut`` step by step."""
+    the table's guess). The kernels' ``encode_u8_lut`` step by step.
+
+    Examples
+    --------
+    >>> x = np.float32([0.0, 0.5, 1.0])
+    >>> lut = display_lut("gamma", 1 / 2.2)
+    >>> b, in_band = lut_bytes(x, lut) if lut is not None else (encode_u8(x, "gamma", 1 / 2.2), x < 0)
+    >>> b.tolist(), in_band.tolist()   # NumPy reads the table as the kernels do
+    ([0, 186, 255], [False, False, False])
+    """
     lut = np.asarray(lut, np.uint32).astype(np.int64)
     base, n, band = int(lut[0]), int(lut[1]), int(lut[2])
     x = np.clip(np.asarray(x, np.float32), 0.0, 1.0)     # NaN stays NaN: its bits go to the sentinel
@@ -226,7 +277,15 @@ def lut_bytes(x, lut) -> tuple[np.ndarray, np.ndarray]:
 
 def check_exhaustive(encoding: str, inv_gamma: float, *, progress=None) -> dict:
     """Every float32 bit pattern (2^32) through encode_u8 and encode_u8_lut on the
-    device: the mismatch count (must be 0) and the first few. ~10 s per choice here."""
+    device: the mismatch count (must be 0) and the first few. ~10 s per choice here.
+
+    Examples
+    --------
+    Skipped: 2^32 floats take ~10 s (``pbrviz stress`` runs it).
+
+    >>> check_exhaustive("gamma", 1 / 2.2)["mismatches"]   # doctest: +SKIP
+    0
+    """
     import pyopencl as cl
 
     lut = display_lut(encoding, inv_gamma)
@@ -264,7 +323,14 @@ def check_exhaustive(encoding: str, inv_gamma: float, *, progress=None) -> dict:
 def check_thresholds(encoding: str, inv_gamma: float, *, ulps: int = 2 * WINDOW_ULPS) -> dict:
     """encode_u8 against encode_u8_lut on the device for the floats ``ulps`` either
     side of every threshold, the specials (NaN, infinities, signed zeros, negative
-    values, denormals) and 2^18 random bit patterns: the mismatch count (must be 0)."""
+    values, denormals) and 2^18 random bit patterns: the mismatch count (must be 0).
+
+    Examples
+    --------
+    >>> r = check_thresholds("gamma", 1 / 2.2, ulps=8)   # 8 ulps either side of each step
+    >>> r["mismatches"]   # the table gives encode_u8's byte for every float checked
+    0
+    """
     lut = display_lut(encoding, inv_gamma)
     if lut is None:
         return {"encoding": encoding, "inv_gamma": float(np.float32(inv_gamma)), "table": False, "mismatches": 0}
@@ -292,7 +358,13 @@ BUILTIN_DISPLAYS = (("gamma", 1 / 2.2), ("srgb", 1 / 2.2))
 def display_lut_checks(*, quick: bool = False, progress=None) -> list[dict]:
     """``pbrviz stress``'s check of the display tables: every float32 (2^32) for each
     built-in display choice (~20 s each), or around every threshold when ``quick``.
-    ``progress(fraction)`` is told as the exhaustive checks advance."""
+    ``progress(fraction)`` is told as the exhaustive checks advance.
+
+    Examples
+    --------
+    >>> [(r["encoding"], r["mismatches"]) for r in display_lut_checks(quick=True)]   # around the steps only
+    [('gamma', 0), ('srgb', 0)]
+    """
     out = []
     for i, (e, g) in enumerate(BUILTIN_DISPLAYS):
         tell = None if progress is None else (
