@@ -78,7 +78,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",
-                  "pbrviz.plots", "pbrviz.figures.ibl")
+                  "pbrviz.plots", "pbrviz.figures.ibl",
+                  "pbrviz.bench.roofline")
 
 
 def _public_objects():

@@ -34,7 +34,16 @@ RAY_FLOPS, SPHERE_TEST_FLOPS, FP64_REFINE_FLOPS, DISPLAY_FLOPS = 20, 25, 90, 45
 
 
 def peak_flops(report: BenchReport, quick: bool):
-    """float32 peak from explicit float8 multiply-adds (2 flops each)."""
+    """float32 peak from explicit float8 multiply-adds (2 flops each).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> flops = peak_flops(rep, quick=True)        # 2^14 work-items x 1024 iterations: ~0.3 s
+    >>> bool(flops > 0), rep.ratios["peak_flops"] == flops
+    (True, True)
+    """
     from ..cl.microbench import peak_fma_runner
     from ..cl.shade import wide_width
 
@@ -50,7 +59,16 @@ def peak_flops(report: BenchReport, quick: bool):
 
 
 def bandwidth(report: BenchReport, quick: bool):
-    """Memory bandwidth: a float16 scale-copy over buffers far larger than the caches."""
+    """Memory bandwidth: a float16 scale-copy over buffers far larger than the caches.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> bw = bandwidth(rep, quick=True)            # 16 MiB read + written: ~0.2 s
+    >>> bool(bw > 0), rep.ratios["memory_bandwidth"] == bw
+    (True, True)
+    """
     from ..cl.microbench import stream_runner
 
     n_bytes = (16 if quick else 128) << 20
@@ -65,7 +83,18 @@ def bandwidth(report: BenchReport, quick: bool):
 def frame_parts(report: BenchReport, quick: bool, repeat: int):
     """Where a warm spheres frame's time goes: device time per kernel (OpenCL
     profiling events) and the host's share (wall time of the same calls minus
-    their device time), for the fused and the G-buffer path."""
+    their device time), for the fused and the G-buffer path.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> parts = frame_parts(rep, quick=True, repeat=1)    # warm 256^2 frames: ~0.5 s
+    >>> sorted(parts), rep.meta["frame_parts"]["size"]
+    (['fused', 'gbuffer'], 256)
+    >>> all(v >= 0.0 for p in parts.values() for v in p.values())   # seconds, none negative
+    True
+    """
     import pbrviz
     from ..cl.fused import FusedKernel
     from ..cl.microbench import kernel_times
@@ -109,7 +138,17 @@ def frame_parts(report: BenchReport, quick: bool, repeat: int):
 
 
 def frame_stats(report: BenchReport, quick: bool):
-    """Pixel counts of the spheres frame the roofline's flop model needs."""
+    """Pixel counts of the spheres frame the roofline's flop model needs.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> frame_stats(rep, quick=True)               # a 256^2 G-buffer: ~0.2 s
+    >>> st = rep.meta["frame_stats"]
+    >>> st["pixels"], st["lights"], st["covered"] == st["sphere_hits"] <= st["pixels"]   # 256^2
+    (65536, 4, True)
+    """
     from ..render.visibility import gbuffer, scene_geometry
     from ..scene import load_scene
     from ..tiles import sphere_tiles
