@@ -30,7 +30,7 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.render.shading", "pbrviz.render.visibility", "pbrviz.render.gbuffer",
            "pbrviz.render.bvh", "pbrviz.render.shadows",
            "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
-           "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl", "pbrviz.cl.display_lut",
+           "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl", "pbrviz.cl.display_lut", "pbrviz.cl.fused",
            "pbrviz.lobe_plot", "pbrviz._pyvista", "pbrviz.ibl_report", "pbrviz.plots", "pbrviz.figures.ibl"]
 
 
@@ -74,7 +74,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.ibl.ibl_np",
                   "pbrviz.render.bvh", "pbrviz.render.shadows", "pbrviz.ibl.cache",
                   "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
-                  "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl",
+                  "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl", "pbrviz.cl.fused",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",

@@ -75,6 +75,12 @@ class FusedEnvironment:
     sh : (9, 3) float32, its 9 spherical-harmonic coefficients
     irr_mode : 0 the irradiance map, 1 SH-9 (:meth:`pbrviz.ibl.lighting.Lighting.kernel_flags`)
     ms : 0 or 1, Fdez-Aguera's multiple-scattering compensation
+    Examples
+    --------
+    >>> from pbrviz.envmap import env_frame
+    >>> fe = FusedEnvironment(frame=np.asarray(env_frame(), np.float32), env=np.ones((4, 8, 3), np.float32))
+    >>> fe.light, fe.background, fe.irr_mode, fe.ms   # the map only: no split sum, nothing behind
+    (False, False, 0, 0)
     """
 
     frame: np.ndarray
@@ -93,7 +99,27 @@ class FusedEnvironment:
 class FusedPlan:
     """A frame's launch but its output buffers (:meth:`FusedKernel.prepare`): the kernel, its
     (global, local) size, the arguments before and after the two outputs, the image size,
-    its padded width and ``rgba``. Valid while :func:`frame_knobs` is what it was when made."""
+    its padded width and ``rgba``. Valid while :func:`frame_knobs` is what it was when made.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.models import material_table
+    >>> from pbrviz.render.shading import display_defines, light_table, view_constants
+    >>> from pbrviz.render.visibility import gbuffer, scene_geometry
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5))], width=9, height=7)
+    >>> m, geo = pbrviz.model("exact"), scene_geometry(scene)
+    >>> kw = dict(table=material_table(m, [scene.materials[n] for n in scene.material_names()]),
+    ...           lights=light_table(scene), frame=view_constants(scene, scene.camera.position), model=m,
+    ...           display_defines=display_defines(scene))
+    >>> fk = FusedKernel()
+    >>> plan = fk.prepare(geo, scene.camera, 9, 7, **kw)
+    >>> plan.width, plan.height, plan.width_pad >= plan.width, plan.rgba   # the width padded to whole work-items
+    (9, 7, True, False)
+    >>> bool((fk.launch(plan)[0] == fk.render(geo, scene.camera, 9, 7, **kw)[0]).all())   # render = launch(prepare)
+    True
+    """
 
     __slots__ = ("kernel", "launch", "args", "after", "width", "height", "width_pad", "rgba")
 
@@ -110,14 +136,35 @@ _KNOB_VARS = ("PBRVIZ_INLINE_BUILTINS", "PBRVIZ_WIDE_WIDTH", "PBRVIZ_NO_FP64", "
 def frame_knobs() -> tuple:
     """What a :class:`FusedPlan` depends on beside its inputs: the context (a new device), the
     environment variables the build reads (tests and tools set them at run time) and the
-    program cache's generation (:func:`pbrviz.cl.program.clear_program_cache` after an edit)."""
+    program cache's generation (:func:`pbrviz.cl.program.clear_program_cache` after an edit).
+
+    Examples
+    --------
+    >>> k = frame_knobs()
+    >>> k == frame_knobs(), len(k)   # unchanged between calls; context, generation, 4 variables
+    (True, 6)
+    """
     import os
 
     return (id(get_context()), program_generation(), *(os.environ.get(k) for k in _KNOB_VARS))
 
 
 def fused_unsupported(geo, scene) -> str | None:
-    """Why the fused kernel cannot draw this frame byte-identically (None: it can)."""
+    """Why the fused kernel cannot draw this frame byte-identically (None: it can).
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from pbrviz.cl.program import inline_builtins
+    >>> from pbrviz.render.visibility import scene_geometry
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight()], shadows=True)
+    >>> why = fused_unsupported(scene_geometry(scene), scene)
+    >>> why == ("shadows take the G-buffer path" if inline_builtins() else fused_unsupported(None, scene))
+    True
+    >>> fused_unsupported(None, dataclasses.replace(scene, shadows=False)) is None or not inline_builtins()
+    True
+    """
     if not inline_builtins():
         return "the fused kernel's bit-identity needs the inlined built-ins (PoCL CPU devices)"
     if scene.shadows:
@@ -170,8 +217,22 @@ class FusedKernel:
 
     Examples
     --------
-    >>> fk = FusedKernel()                                           # doctest: +SKIP
-    >>> rgb, mask = fk.render(geo, camera, 1024, 1024, table=..., ...)  # doctest: +SKIP
+    >>> import pbrviz
+    >>> from pbrviz.models import material_table
+    >>> from pbrviz.render.shading import display_defines, light_table, view_constants
+    >>> from pbrviz.render.visibility import gbuffer, scene_geometry
+    >>> from pbrviz.scene.types import PointLight, Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], lights=[PointLight(position=(0, 0, 5))], width=9, height=7)
+    >>> m, geo = pbrviz.model("exact"), scene_geometry(scene)
+    >>> kw = dict(table=material_table(m, [scene.materials[n] for n in scene.material_names()]),
+    ...           lights=light_table(scene), frame=view_constants(scene, scene.camera.position), model=m,
+    ...           display_defines=display_defines(scene))
+    >>> fk = FusedKernel()
+    >>> rgb8, mask = fk.render(geo, scene.camera, 9, 7, **kw)
+    >>> rgb8.shape, bool((mask == gbuffer(scene, backend="numpy").mask).all())   # the twin's coverage
+    ((7, 9, 3), True)
+    >>> rgb8[0, 0].tolist(), bool(rgb8[mask].max() > 0)   # black background, the lit sphere
+    ([0, 0, 0], True)
     """
 
     def __init__(self, *, max_cached: int = 64):
@@ -500,9 +561,12 @@ def gbuffer_wide_cl(geo, camera, width: int, height: int, *, basis=None) -> dict
 
     Examples
     --------
-    >>> out = gbuffer_wide_cl(scene_geometry(scene), scene.camera, 64, 48)   # doctest: +SKIP
-    >>> out["position"].shape, out["material"].dtype
-    ((48, 64, 3), dtype('int32'))
+    >>> from pbrviz.render.visibility import scene_geometry
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()])
+    >>> out = gbuffer_wide_cl(scene_geometry(scene), scene.camera, 64, 48)
+    >>> out["position"].shape, out["material"].dtype.name
+    ((48, 64, 3), 'int32')
     """
     from ..models import model as get_model
 
