@@ -20,8 +20,10 @@ def peak_fma_runner(*, iters: int, n: int, width: int):
 
     Examples
     --------
-    >>> run = peak_fma_runner(iters=16, n=64, width=4)   # doctest: +SKIP
-    >>> run()                                             # doctest: +SKIP
+    >>> from pbrviz.cl.shade import wide_width
+    >>> run = peak_fma_runner(iters=16, n=64, width=wide_width())   # the device's native float width
+    >>> run() is None   # launches and waits; time it with pbrviz.bench's timers
+    True
     """
     import pyopencl as cl
 
@@ -44,9 +46,10 @@ def pow5_runner(x: np.ndarray, kernel: str):
 
     Examples
     --------
-    >>> run, fetch = pow5_runner(np.float32([0.5]), "pow5_mul")   # doctest: +SKIP
-    >>> run(); fetch()                                             # doctest: +SKIP
-    array([0.03125], dtype=float32)
+    >>> run, fetch = pow5_runner(np.float32([0.5, 2.0]), "pow5_mul")
+    >>> run()
+    >>> fetch().tolist()   # x^5: 1/32 and 32, exact in float32
+    [0.03125, 32.0]
     """
     import pyopencl as cl
 
@@ -74,8 +77,9 @@ def stream_runner(*, n_bytes: int):
 
     Examples
     --------
-    >>> run = stream_runner(n_bytes=1 << 20)     # doctest: +SKIP
-    >>> run()                                     # doctest: +SKIP
+    >>> run = stream_runner(n_bytes=1 << 16)
+    >>> run() is None   # 64 KiB read and written; time it with pbrviz.bench's timers
+    True
     """
     import pyopencl as cl
 
@@ -108,8 +112,12 @@ def kernel_times(fn, *, repeat: int = 5) -> dict[str, float]:
 
     Examples
     --------
-    >>> kernel_times(lambda: pbrviz.render("spheres"))   # doctest: +SKIP
-    {'frame_kernel': 0.0101}
+    >>> t = kernel_times(lambda: pow5_runner(np.float32([0.5]), "pow5_mul")[0](), repeat=3)
+    >>> sorted(t), all(v >= 0 for v in t.values())   # the kernel's device seconds and the wall seconds
+    (['pow5_mul', 'wall'], True)
+
+    ``fn`` makes its launches while the profiling queue is in place (a runner made
+    before the call keeps the queue it was made with).
     """
     import statistics
 

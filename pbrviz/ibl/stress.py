@@ -32,6 +32,18 @@ def _level_energy(level):
 
 
 def ibl_edges(*, quick: bool = False) -> dict:
+    """The IBL at its edges: the prefilter as r -> 0 against the mirror lookup, the BRDF
+    table as mu -> 0 and r -> 0, and very bright small suns (irradiance map, SH-9 and
+    the prefiltered levels' energy). ``quick``: smaller maps and fewer samples.
+
+    Examples
+    --------
+    >>> res = ibl_edges(quick=True)
+    >>> sorted(res)
+    ['bright_suns', 'mirror', 'table_mu0', 'table_r0']
+    >>> all(row[m]["finite_in_0_1"] for row in res["table_mu0"].values() for m in row)   # A, B in [0, 1]
+    True
+    """
     from . import ibl_np
     from ..envmap import Environment, env_frame, texel_directions
     from .precompute import mip_chain, pack_levels, prepare
@@ -97,7 +109,14 @@ def ibl_edges(*, quick: bool = False) -> dict:
 
 
 def summary_lines(res: dict) -> list[str]:
-    """The table lines of :func:`ibl_edges`' result (``pbrviz stress`` prints them)."""
+    """The table lines of :func:`ibl_edges`' result (``pbrviz stress`` prints them).
+
+    Examples
+    --------
+    >>> lines = summary_lines(ibl_edges(quick=True))
+    >>> lines[0], lines[1].startswith("  prefilter alpha 1e-04 vs the mirror lookup")
+    ('image-based lighting at the edges', True)
+    """
     L = ["image-based lighting at the edges"]
     for a, e in res["mirror"].items():
         L.append(f"  prefilter alpha {a} vs the mirror lookup: max rel {e['numpy_max_rel']:.1e} (numpy), "
