@@ -81,7 +81,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",
                   "pbrviz.plots", "pbrviz.figures.ibl",
-                  "pbrviz.bench.roofline")
+                  "pbrviz.bench.roofline",
+                  "pbrviz.bench.terms")
 
 
 def _public_objects():

@@ -14,7 +14,19 @@ __all__ = ["approximation_paths", "lobe_paths", "albedo_paths"]
 
 
 def approximation_paths(report: BenchReport, quick: bool, repeat: int):
-    """Approximations against their exact forms, on the same 1M inputs."""
+    """Approximations against their exact forms, on the same 1M inputs.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> approximation_paths(rep, quick=True, repeat=1)      # ~0.8 s
+    >>> [p.name for p in rep.paths][:2]                      # each approximation, then its exact form
+    ['Fresnel: F_schlick', 'Fresnel: F_dielectric']
+    >>> # the exact forms agree with the float64 reference to float32 precision; Schlick does not
+    >>> rep.paths[1].error < 1e-5 < rep.paths[0].error
+    True
+    """
     from .. import brdf
     from ..cl import call_function
 
@@ -62,7 +74,17 @@ def approximation_paths(report: BenchReport, quick: bool, repeat: int):
 def lobe_paths(report: BenchReport, quick: bool):
     """Lobe resolution: time to build the D lobe mesh, and the error of the
     projected integral of D (exactly 1) by the midpoint rule on a grid of that
-    resolution (the numbers a coarse lobe is drawn from)."""
+    resolution (the numbers a coarse lobe is drawn from).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> lobe_paths(rep, quick=True)                          # ~0.4 s
+    >>> errors = [p.error for p in rep.paths]                # |integral of D cos - 1| per grid
+    >>> [p.name for p in rep.paths][0], errors[0] > errors[1] > errors[2]   # finer grids converge
+    ('lobe D: 16x32 grid', True)
+    """
     import pbrviz
     from ..lobes import incident_direction, lobe, lobe_values
 
@@ -82,7 +104,16 @@ def lobe_paths(report: BenchReport, quick: bool):
 
 
 def albedo_paths(report: BenchReport, quick: bool):
-    """Directional albedo: sample count against error (reference: 4x the largest count)."""
+    """Directional albedo: sample count against error (reference: 4x the largest count).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> albedo_paths(rep, quick=True)                        # ~0.2 s
+    >>> [p.name for p in rep.paths][-1], bool(rep.paths[-1].error < rep.paths[0].error)   # more samples
+    ('directional albedo: 4096 samples', True)
+    """
     import pbrviz
 
     mat = pbrviz.Material(base_color=1.0, metallic=1.0, roughness=0.2)
