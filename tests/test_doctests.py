@@ -76,7 +76,7 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.render.bvh", "pbrviz.render.shadows", "pbrviz.ibl.cache",
                   "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
                   "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl", "pbrviz.cl.fused",
-                  "pbrviz.cl.microbench", "pbrviz.ibl.stress",
+                  "pbrviz.cl.microbench", "pbrviz.ibl.stress", "pbrviz.ibl.vtk_model",
                   "pbrviz.validate", "pbrviz.texture.texture_np", "pbrviz.texture.io",
                   "pbrviz.texture.procedural", "pbrviz.texture.uv_np", "pbrviz.texture.mip",
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",

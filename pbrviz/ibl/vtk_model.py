@@ -224,6 +224,11 @@ def importance_sample_ggx(rd, N, roughness):
     alpha = roughness², cos theta = sqrt((1 - y)/(1 + (alpha² - 1) y)),
     phi = 2 pi x; tangent = normalize(cross(up, N)) with up = +z unless
     ``|N.z| >= 0.999`` (then +x), bitangent = cross(N, tangent).
+    Examples
+    --------
+    >>> h = importance_sample_ggx(np.array([[0.3, 0.6], [0.9, 0.1]]), np.array([[0.0, 0.0, 1.0]] * 2), 0.5)
+    >>> np.linalg.norm(h, axis=-1).round(12).tolist(), bool((h[:, 2] > 0).all())   # unit, around N
+    ([1.0, 1.0], True)
     """
     rd = np.asarray(rd, dtype=np.float64)
     N = np.asarray(N, dtype=np.float64)
@@ -285,6 +290,13 @@ def vtk_lut_rows(rows, *, size: int = 512, samples: int = 1024) -> np.ndarray:
 
     Row j is roughness (j + 0.5)/size, column i is NdV = (i + 0.5)/size.
     Only the rows a render needs are computed (and cached).
+    Examples
+    --------
+    >>> rows = vtk_lut_rows([0, 7], size=8, samples=64)
+    >>> rows.shape, bool((rows.sum(-1) <= 1 + 1e-6).all())   # A + B = E <= 1
+    ((2, 8, 2), True)
+    >>> bool(rows[0, -1, 0] > 0.99)   # smooth (r = 1/16) and head-on: nearly all of F0's scale
+    True
     """
     return np.stack([_lut_row(int(j), int(size), int(samples)) for j in rows])
 
@@ -293,6 +305,11 @@ def vtk_brdf_lut(*, size: int = 512, samples: int = 1024) -> np.ndarray:
     """VTK's whole BRDF table (size, size, 2): [roughness row, NdV column, (A, B)].
 
     The full 512² x 1024 table takes minutes in NumPy; figures use smaller sizes.
+    Examples
+    --------
+    >>> t = vtk_brdf_lut(size=8, samples=64)
+    >>> t.shape, bool(np.allclose(t[[0, 7]], vtk_lut_rows([0, 7], size=8, samples=64)))   # its rows
+    ((8, 8, 2), True)
     """
     return vtk_lut_rows(range(size), size=size, samples=samples)
 
@@ -301,6 +318,11 @@ def vtk_lut_lookup(ndv, roughness, *, size: int = 512, samples: int = 1024) -> n
     """Bilinear, clamp-to-edge (A, B) at (NdV, roughness), as ``texture(brdfTex, ...)``.
 
     ``ndv`` is an array (...); ``roughness`` a scalar (one material).
+    Examples
+    --------
+    >>> ab = vtk_lut_lookup(np.array([0.99]), 0.1, size=8, samples=64)
+    >>> ab.shape, bool(ab[0, 0] > 0.99)   # smooth and head-on: A near 1
+    ((1, 2), True)
     """
     ndv = np.asarray(ndv, dtype=np.float64)
     y = float(roughness) * size - 0.5
@@ -326,6 +348,12 @@ def vtk_sh9(L) -> np.ndarray:
     ``L`` is the equirectangular radiance (H, W, 3) in the pbrviz convention
     (row 0 = up); VTK reads it bottom-first (row i from the bottom at
     theta = (i + 0.5)/H pi, direction y = -cos theta), which is the same sphere.
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> sh = vtk_sh9(L)
+    >>> sh.shape, round(float(sh[0, 0]), 4), round(float(2 * np.sqrt(np.pi)), 4)   # Y00 x 4 pi
+    ((3, 9), 3.5449, 3.5449)
     """
     L = np.asarray(L, dtype=np.float64)
     H, W = L.shape[:2]
@@ -351,12 +379,28 @@ _SH_UNIFORM = np.array([0.282095, -0.488603 * (2.0 / 3.0), 0.488603 * (2.0 / 3.0
 
 
 def vtk_sh_uniforms(sh) -> np.ndarray:
-    """The shRed/shGreen/shBlue uniforms (3, 9): coefficients x basis constant x A_l/pi (float32)."""
+    """The shRed/shGreen/shBlue uniforms (3, 9): coefficients x basis constant x A_l/pi (float32).
+
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> u = vtk_sh_uniforms(vtk_sh9(L))
+    >>> u.shape, u.dtype.name, bool(abs(u[0, 0] - 1.0) < 0.02)   # L = 1: E / pi = 1, all in band 0
+    ((3, 9), 'float32', True)
+    """
     return (np.asarray(sh, dtype=np.float32) * _SH_UNIFORM[None]).astype(np.float32)
 
 
 def vtk_sh_irradiance(uniforms, n) -> np.ndarray:
-    """The fragment shader's ComputeSH at world normals n (..., 3): E(n)/pi (..., 3), >= 0."""
+    """The fragment shader's ComputeSH at world normals n (..., 3): E(n)/pi (..., 3), >= 0.
+
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> e = vtk_sh_irradiance(vtk_sh_uniforms(vtk_sh9(L)), np.array([[0.0, 1.0, 0.0]]))
+    >>> bool(abs(e[0, 0] - 1.0) < 0.02)   # L = 1: E / pi = 1 (up to the 8-row quadrature)
+    True
+    """
     u = np.asarray(uniforms, dtype=np.float64)
     n = np.asarray(n, dtype=np.float64)
     x, y, z = n[..., 0], n[..., 1], n[..., 2]
@@ -373,6 +417,11 @@ def equirect_mips(L) -> list:
     Level 0 is the map with rows reversed (GL's row 0 = VTK's image row 0 =
     the bottom); each next level is glGenerateMipmap's 2 x 2 box filter (a
     dimension of 1 stays 1 and is averaged in pairs along the other).
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> [m.shape[:2] for m in equirect_mips(L)]   # halved down to 1 x 1
+    [(8, 16), (4, 8), (2, 4), (1, 2), (1, 1)]
     """
     a = np.asarray(L, dtype=np.float64)[::-1].copy()
     levels = [a]
@@ -435,7 +484,14 @@ def _trilinear(levels, lod, fetch):
 
 
 def equirect_sample_lod(mips, d, lod):
-    """``textureLod(inputTex, p(dir), lod)`` of vtkPBRPrefilterTexture's equirect path."""
+    """``textureLod(inputTex, p(dir), lod)`` of vtkPBRPrefilterTexture's equirect path.
+
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> equirect_sample_lod(equirect_mips(L), np.array([[0.0, 1.0, 0.0]]), 1.0).tolist()   # a constant map
+    [[1.0, 1.0, 1.0]]
+    """
     s, t = _equirect_st(d)
     lod = np.broadcast_to(np.asarray(lod, dtype=np.float64), s.shape)
     return _trilinear(mips, lod, lambda img, sel: _bilinear_repeat(img, s[sel], t[sel]))
@@ -449,6 +505,11 @@ def cube_face_dirs(face: int, s, t):
     Faces +X, -X, +Y, -Y, +Z, -Z as ``GL_TEXTURE_CUBE_MAP_POSITIVE_X + face``,
     written as vtkPBRPrefilterTexture's n_px .. n_nz (which agree with the GL
     specification's face table).
+    Examples
+    --------
+    >>> c = np.array([0.5])
+    >>> (cube_face_dirs(0, c, c) + 0.0).tolist(), (cube_face_dirs(4, c, c) + 0.0).tolist()   # face centres: +X, +Z
+    ([[1.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]])
     """
     s, t = np.broadcast_arrays(np.asarray(s, np.float64), np.asarray(t, np.float64))
     a, b = 2.0 * s - 1.0, 2.0 * t - 1.0
@@ -526,7 +587,15 @@ def _cube_bilinear(level, face, s, t):
 
 
 def cube_sample_lod(levels, d, lod):
-    """``textureLod(samplerCube, d, lod)``: trilinear, seamless, over levels [(6, n, n, 3)]."""
+    """``textureLod(samplerCube, d, lod)``: trilinear, seamless, over levels [(6, n, n, 3)].
+
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> levels = vtk_prefilter(L, levels=3, max_samples=16)
+    >>> cube_sample_lod(levels, np.array([[0.0, 1.0, 0.0]]), 1.0).tolist()   # a constant map
+    [[1.0, 1.0, 1.0]]
+    """
     d = np.asarray(d, dtype=np.float64)
     face, s, t = _cube_face_st(d)
     lod = np.broadcast_to(np.asarray(lod, dtype=np.float64), s.shape)
@@ -576,6 +645,14 @@ def vtk_prefilter(L, *, levels: int = 5, max_samples: int = 512) -> list:
 
     Level k has faces of H >> k texels (H = map height), roughness k/levels
     and :func:`prefilter_samples` samples.
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> levels = vtk_prefilter(L, levels=3, max_samples=16)
+    >>> [lv.shape for lv in levels]   # faces of H >> k texels
+    [(6, 8, 8, 3), (6, 4, 4, 3), (6, 2, 2, 3)]
+    >>> bool(all(np.allclose(lv, 1.0) for lv in levels))   # a normalised filter of a constant map
+    True
     """
     L = np.asarray(L, dtype=np.float64)
     H = L.shape[0]
@@ -629,6 +706,12 @@ class VTKIBLTables:
     sh_uniforms : (3, 9) float32 — what the shader evaluates (E/pi)
     prefilter : list of (6, n, n, 3) — the prefiltered cube levels (half floats)
     matrix : (3, 3) — the environment rotation matrix (lookups at matrix @ d)
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> t = VTKIBLTables(vtk_sh9(L), vtk_prefilter(L, levels=2, max_samples=16), np.eye(3))
+    >>> t.sh_uniforms.shape, len(t.prefilter), t.matrix.tolist()[0]   # the uniforms are made from sh
+    ((3, 9), 2, [1.0, 0.0, 0.0])
     """
 
     def __init__(self, sh, prefilter, matrix):
@@ -643,7 +726,15 @@ _TABLE_CACHE = LRU(8)
 
 
 def vtk_ibl_tables(L, *, frame=None, levels: int = 5, max_samples: int = 512) -> VTKIBLTables:
-    """SH and prefilter of the map ``L`` (H, 2H, 3) as VTK computes them (cached per content)."""
+    """SH and prefilter of the map ``L`` (H, 2H, 3) as VTK computes them (cached per content).
+
+    Examples
+    --------
+    >>> L = np.ones((8, 16, 3), np.float32)   # radiance 1 everywhere
+    >>> t = vtk_ibl_tables(L, levels=3, max_samples=16)
+    >>> t.sh.shape, len(t.prefilter), t.matrix.tolist()   # no frame: the identity
+    ((3, 9), 3, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    """
     import hashlib
 
     L = np.ascontiguousarray(np.asarray(L, dtype=np.float32))
@@ -719,6 +810,20 @@ def vtk_ibl_radiance(scene, N, V, material_id, *, tables: VTKIBLTables | None = 
     -------
     (H, W, 3) float64
         To be added to the lights' radiance before VTK's pow(x, 1/2.2).
+    Examples
+    --------
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.models import Material
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], materials={"default": Material(base_color=1.0, roughness=1.0)},
+    ...               width=9, height=7, environment=Environment(map="uniform", resolution=32))
+    >>> gb = gbuffer(scene, backend="numpy")
+    >>> V = scene.camera.position - gb.position
+    >>> V /= np.linalg.norm(V, axis=-1, keepdims=True)
+    >>> rad = vtk_ibl_radiance(scene, gb.normal, V, gb.material_id)
+    >>> rad.shape, bool(0.9 < rad[3, 4, 0] <= 1.0)   # a white surface in a furnace: about 1, never more
+    ((7, 9, 3), True)
     """
     env = getattr(scene, "environment", None)
     if env is None:
@@ -747,6 +852,17 @@ def vtk_background_linear(scene, width: int, height: int) -> np.ndarray | None:
     vtkOpenGLSkybox's spherical projection: the pixel's view ray d, looked up
     at M d in the map's level 0 (``textureLod(..., 0.0)``, bilinear, repeat)
     with u = atan(z, x)/2pi + 1/2, v = atan(y, ``|xz|``)/pi + 1/2.
+    Examples
+    --------
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.models import Material
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], materials={"default": Material(base_color=1.0, roughness=1.0)},
+    ...               width=9, height=7, environment=Environment(map="uniform", resolution=32))
+    >>> bg = vtk_background_linear(scene, 9, 7)
+    >>> bg.shape, bg[0, 0].tolist()   # the uniform map (radiance 1) behind the scene
+    ((7, 9, 3), [1.0, 1.0, 1.0])
     """
     env = getattr(scene, "environment", None)
     if env is None or not environment_parts(env)[2]:
@@ -765,6 +881,17 @@ def vtk_environment_pass(gb, scene):
     For a render path choosing VTK's IBL (``ibl="vtk"``): V = normalize(camera
     position - P), :func:`vtk_ibl_radiance` on covered pixels, and the
     skybox's linear background (:func:`vtk_background_linear`) where nothing is hit.
+    Examples
+    --------
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.models import Material
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> scene = Scene(objects=[Sphere()], materials={"default": Material(base_color=1.0, roughness=1.0)},
+    ...               width=9, height=7, environment=Environment(map="uniform", resolution=32))
+    >>> lin, bg = vtk_environment_pass(gbuffer(scene, backend="numpy"), scene)
+    >>> lin[0, 0].tolist(), bg[0, 0].tolist(), bool(0.9 < lin[3, 4, 0] <= 1.0)   # 0 / map behind; ~1 on the sphere
+    ([0.0, 0.0, 0.0], [1.0, 1.0, 1.0], True)
     """
     cov = np.asarray(gb.material_id) >= 0
     P = np.asarray(gb.position, dtype=np.float64)
@@ -784,6 +911,11 @@ def environment_parts(env):
     ``env`` is a :class:`pbrviz.ibl.Environment` (its ``radiance()`` already
     includes ``intensity``) or a bare (H, 2H, 3) array (up = +y, no rotation,
     no background).
+    Examples
+    --------
+    >>> L, frame, background = environment_parts(np.ones((4, 8, 3)))
+    >>> L.dtype.name, frame, background   # a bare array: no frame, no background
+    ('float32', None, False)
     """
     if isinstance(env, np.ndarray):
         L, frame, bg = env, None, False
