@@ -82,7 +82,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.lobe_plot", "pbrviz.energy_tables", "pbrviz._pyvista", "pbrviz.ibl_report",
                   "pbrviz.plots", "pbrviz.figures.ibl",
                   "pbrviz.bench.roofline",
-                  "pbrviz.bench.terms")
+                  "pbrviz.bench.terms",
+                  "pbrviz.bench.culling")
 
 
 def _public_objects():

@@ -21,7 +21,14 @@ __all__ = ["windowed_lights_scene", "culling_paths", "culled_frame_paths"]
 
 def windowed_lights_scene(n_lights: int):
     """The sphere grid lit by ``n_lights`` windowed point lights (radius 2.5, 1.6 above
-    it) at uniform random positions over it (seed 5): the scene of both culling entries."""
+    it) at uniform random positions over it (seed 5): the scene of both culling entries.
+
+    Examples
+    --------
+    >>> sc = windowed_lights_scene(8)
+    >>> sc.name, len(sc.lights), sc.lights[0].radius, sc.lights[0].position[2]   # 1.6 above the grid
+    ('spheres', 8, 2.5, 1.6)
+    """
     from ..scene import load_scene
     from ..scene.types import PointLight
 
@@ -37,6 +44,16 @@ def culling_paths(report: BenchReport, quick: bool, repeat: int):
     the same G-buffer (the wide kernel, light count and types compiled in
     without culling, light types with it), writing into the same persistent
     output arrays (as an interactive loop does), timed interleaved.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> culling_paths(rep, quick=True, repeat=1)             # 64 lights, 384^2: ~1 s
+    >>> [p.name for p in rep.paths]
+    ['64 windowed lights: no culling', '64 windowed lights: per-tile culling']
+    >>> rep.meta["culling_bytes_identical"]                  # culling leaves out only zero terms
+    True
     """
     import pbrviz
     from ..cl.shade import shade_wide_cl
@@ -79,7 +96,16 @@ def culled_frame_paths(report: BenchReport, quick: bool, repeat: int):
     """Whole frames of the culling entry's many-light scene (256 windowed lights
     over the sphere grid): the fused pass, culling per work-item from the box
     of its 16 points (kernels/frame_cull.h), against the G-buffer path with the
-    device's per-tile lists; interleaved, with the load average."""
+    device's per-tile lists; interleaved, with the load average.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> culled_frame_paths(rep, quick=True, repeat=1)        # 64 lights, 384^2: ~0.7 s
+    >>> len(rep.paths), rep.meta["culled_frame_fused_bytes_identical"]   # both paths, same bytes
+    (2, True)
+    """
     import pbrviz
 
     n_l = 64 if quick else 256
