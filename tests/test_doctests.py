@@ -31,7 +31,7 @@ MODULES = ["pbrviz", "pbrviz.models", "pbrviz.evaluate", "pbrviz.constants", "pb
            "pbrviz.render.bvh", "pbrviz.render.shadows",
            "pbrviz.cl.launch", "pbrviz.cl.lobe", "pbrviz.cl.envmap", "pbrviz.cl.texture",
            "pbrviz.cl.raycast", "pbrviz.cl.shade", "pbrviz.cl.ibl", "pbrviz.cl.display_lut", "pbrviz.cl.fused",
-           "pbrviz.cl.microbench",
+           "pbrviz.cl.microbench", "pbrviz.cl.binaries",
            "pbrviz.lobe_plot", "pbrviz._pyvista", "pbrviz.ibl_report", "pbrviz.plots", "pbrviz.figures.ibl"]
 
 

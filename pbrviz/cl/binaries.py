@@ -37,8 +37,14 @@ def count_calls(so_path) -> tuple[int, dict[str, int]]:
 
     Examples
     --------
-    >>> count_calls("shade_wide_kernel.so")                          # doctest: +SKIP
-    (28, {'_Z8_cl_exp2Dv16_f': 9, '_Z8_cl_log2Dv16_f': 9, ...})
+    >>> import math, shutil
+    >>> so = math.__file__   # any shared object: here CPython's math extension
+    >>> n, callees = count_calls(so) if shutil.which("objdump") else (0, {})
+    >>> n == sum(callees.values())   # every call counted once, under its callee
+    True
+
+    A kernel binary from PoCL's cache reads like
+    ``(28, {'_Z8_cl_exp2Dv16_f': 9, '_Z8_cl_log2Dv16_f': 9, ...})``.
     """
     out = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(so_path)], capture_output=True, text=True,
                          check=True).stdout
@@ -68,8 +74,10 @@ def binary_call_counts(*, inline: bool, timeout: float = 600.0) -> dict | None:
 
     Examples
     --------
-    >>> binary_call_counts(inline=True)["raycast"]["calls"]        # doctest: +SKIP
-    0
+    Skipped: two renders in a fresh process and kernel cache take ~12 s.
+
+    >>> sorted(binary_call_counts(inline=True))        # doctest: +SKIP
+    ['encode_u8_kernel', 'encode_u8_thresholds_kernel', 'frame_kernel', 'shade_wide_kernel']
     """
     if shutil.which("objdump") is None:
         return None
