@@ -83,7 +83,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.plots", "pbrviz.figures.ibl",
                   "pbrviz.bench.roofline",
                   "pbrviz.bench.terms",
-                  "pbrviz.bench.culling")
+                  "pbrviz.bench.culling",
+                  "pbrviz.bench.frames")
 
 
 def _public_objects():

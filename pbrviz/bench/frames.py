@@ -28,6 +28,23 @@ def frame_paths(report: BenchReport, quick: bool, repeat: int):
     Paths are timed interleaved (one frame of each in turn, medians), VTK's
     render among them, so a busy machine slows them alike and the ratio to VTK
     compares frames of the same rounds.
+
+    Examples
+    --------
+    A run renders VTK and NumPy frames too (~13 s at ``quick``), so this shows its
+    building blocks: frames timed interleaved, and the fused pass's bytes against
+    the G-buffer path's.
+
+    >>> import numpy as np
+    >>> import pbrviz
+    >>> from pbrviz.bench.timing import time_interleaved
+    >>> paths = {"fused": lambda: pbrviz.render("spheres", size=32),
+    ...          "gbuffer": lambda: pbrviz.render("spheres", size=32, path="gbuffer")}
+    >>> sorted(time_interleaved(paths, repeat=1))            # a median per path
+    ['fused', 'gbuffer']
+    >>> a, b = (f() for f in paths.values())
+    >>> bool(np.array_equal(a.image, b.image))               # the same bytes either way
+    True
     """
     import pbrviz
     from ..render.api import Renderer
@@ -77,7 +94,20 @@ def mesh_frame_paths(report: BenchReport, quick: bool, repeat: int):
     """Whole frames of the mesh scene `knot` (10240 triangles through the BVH): the
     fused pass (packet traversal, kernels/bvh_packet.h) against the G-buffer
     path, timed interleaved in the same run; the load average beside them (the
-    machine may be shared: the ratio is what compares)."""
+    machine may be shared: the ratio is what compares).
+
+    Examples
+    --------
+    A run is seven interleaved rounds of 256^2 frames (~3 s), so this shows its building
+    block: the fused pass's bytes against the G-buffer path's, on a small frame.
+
+    >>> import numpy as np
+    >>> import pbrviz
+    >>> a = pbrviz.render("knot", size=32)
+    >>> b = pbrviz.render("knot", size=32, path="gbuffer")
+    >>> bool(np.array_equal(a.image, b.image) and np.array_equal(a.mask, b.mask))
+    True
+    """
     import pbrviz
     from ..scene import load_scene
 
@@ -104,7 +134,16 @@ def mesh_frame_paths(report: BenchReport, quick: bool, repeat: int):
 def rgba_frame_paths(report: BenchReport, quick: bool, repeat: int):
     """The fused pass writing RGB8 + a coverage byte (two streams) against one RGBA8
     stream (kernels/frame_out.h), warm `spheres` frames through a kept Renderer
-    (copy=False: the persistent buffers themselves), interleaved."""
+    (copy=False: the persistent buffers themselves), interleaved.
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> rgba_frame_paths(rep, quick=True, repeat=1)          # 256^2, 7 rounds: ~0.4 s
+    >>> len(rep.paths), rep.meta["rgba8_frame_bytes_identical"]   # RGBA8 = RGB8 + coverage
+    (2, True)
+    """
     from ..render.api import Renderer
     from ..scene import load_scene
 
@@ -129,7 +168,16 @@ def rgba_frame_paths(report: BenchReport, quick: bool, repeat: int):
 
 def memory_paths(report: BenchReport, quick: bool):
     """RSS and page faults over many warm frames (a Renderer, as the explorer keeps one;
-    and pbrviz.render, which copies each frame out)."""
+    and pbrviz.render, which copies each frame out).
+
+    Examples
+    --------
+    >>> from pbrviz.bench import BenchReport
+    >>> rep = BenchReport()
+    >>> memory_paths(rep, quick=True)                        # 2 x 100 frames of 128^2: ~0.5 s
+    >>> sorted(rep.meta["memory"]), rep.meta["memory"]["pbrviz.render"]["frames"]
+    (['Renderer(copy=False)', 'pbrviz.render'], 100)
+    """
     import resource
 
     import pbrviz
@@ -171,7 +219,17 @@ def memory_paths(report: BenchReport, quick: bool):
 
 
 def first_frame(report: BenchReport):
-    """A fresh process with the kernel cache warm: seconds beyond Python imports."""
+    """A fresh process with the kernel cache warm: seconds beyond Python imports.
+
+    Examples
+    --------
+    A run starts two Python processes (over a second), so this shows what each one
+    times, in this process: one render of `spheres`.
+
+    >>> import pbrviz
+    >>> pbrviz.render("spheres", size=(32, 32)).image.shape
+    (32, 32, 3)
+    """
     code = ("import time, pbrviz, pbrviz.render.api, pbrviz.render.visibility, pbrviz.render.shading, "
             "pbrviz.scene, pyopencl\nt0 = time.perf_counter()\n"
             "pbrviz.render('spheres', size=(512, 512))\nprint(time.perf_counter() - t0)\n")
