@@ -84,7 +84,8 @@ PUBLIC_MODULES = ("pbrviz", "pbrviz.scene", "pbrviz.brdf", "pbrviz.models", "pbr
                   "pbrviz.bench.roofline",
                   "pbrviz.bench.terms",
                   "pbrviz.bench.culling",
-                  "pbrviz.bench.frames")
+                  "pbrviz.bench.frames",
+                  "pbrviz.bench.shading", "pbrviz.bench.ibl", "pbrviz.bench.scaling", "pbrviz.bench.binaries")
 
 
 def _public_objects():

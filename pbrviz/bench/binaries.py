@@ -8,7 +8,19 @@ __all__ = ["binary_paths"]
 
 
 def binary_paths(report: BenchReport):
-    """Call instructions left in the compiled kernels, with and without kernels/inline.h."""
+    """Call instructions left in the compiled kernels, with and without kernels/inline.h.
+
+    Examples
+    --------
+    A run renders in two fresh PoCL caches (~20 s), so this shows its building block,
+    :func:`pbrviz.cl.binaries.count_calls`, on a shared object at hand.
+
+    >>> import math, shutil
+    >>> from pbrviz.cl.binaries import count_calls
+    >>> n, callees = count_calls(math.__file__) if shutil.which("objdump") else (0, {})
+    >>> n == sum(callees.values())                 # every call counted once, under its callee
+    True
+    """
     from ..cl.binaries import binary_call_counts
 
     got = {}

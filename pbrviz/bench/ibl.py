@@ -31,6 +31,20 @@ __all__ = ["ibl_paths", "reference_pareto", "split_sum_frame_paths"]
 
 
 def ibl_paths(report: BenchReport, quick: bool, repeat: int):
+    """The IBL entries: precomputation, the BRDF table and their disk cache, the split-sum
+    frame against point lights (:func:`split_sum_frame_paths`), the reference's convergence
+    (:func:`reference_pareto`) and each environment pass's ΔE2000 p99 against it.
+
+    Examples
+    --------
+    A run takes over 10 s at ``quick``, so this shows its first building block: the
+    precomputation of a (small) studio map.
+
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> prepare(Environment(map="studio", resolution=16)).n_levels   # prefiltered roughness levels
+    8
+    """
     from ..crosscheck import delta_e_2000
     from ..envmap import Environment
     from ..ibl import cache
@@ -144,9 +158,11 @@ def split_sum_frame_paths(report: BenchReport, quick: bool, repeat: int):
 
     Examples
     --------
-    >>> from pbrviz.bench import BenchReport                               # doctest: +SKIP
-    >>> r = BenchReport(); split_sum_frame_paths(r, quick=False, repeat=7)  # doctest: +SKIP
-    >>> r.ratios["ibl_split_sum_vs_point_lights"]                          # doctest: +SKIP
+    >>> from pbrviz.bench import BenchReport
+    >>> r = BenchReport()
+    >>> split_sum_frame_paths(r, quick=True, repeat=1)    # 128^2 frames: ~1 s
+    >>> len(r.paths), sorted(r.ratios)
+    (3, ['ibl_split_sum_gbuffer_vs_point_lights', 'ibl_split_sum_vs_point_lights'])
     """
     import os
 

@@ -14,7 +14,21 @@ __all__ = ["scaling_paths"]
 
 
 def scaling_paths(report: BenchReport, quick: bool):
-    """Time against pixel count, light count and triangle count."""
+    """Time against pixel count, light count and triangle count.
+
+    Examples
+    --------
+    A run renders, shades and ray-casts at up to 512^2 (~5 s at ``quick``), so this
+    shows its building block: the median time of one frame size.
+
+    >>> import pbrviz
+    >>> from pbrviz.bench import BenchReport
+    >>> BenchReport().scaling                      # filled in by a run: seconds per pixels / lights / triangles
+    {}
+    >>> scene = pbrviz.load_scene("spheres")
+    >>> time_call(lambda: pbrviz.render(scene, size=32), repeat=3) > 0.0
+    True
+    """
     import trimesh
 
     import pbrviz

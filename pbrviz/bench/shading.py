@@ -40,7 +40,24 @@ def shade_inputs(scene, gb, m):
 
 
 def shading_paths(report: BenchReport, quick: bool, repeat: int):
-    """Shading one fixed G-buffer (the `spheres` scene, 4 point lights, learnopengl)."""
+    """Shading one fixed G-buffer (the `spheres` scene, 4 point lights, learnopengl).
+
+    Examples
+    --------
+    A run shades 480x270 six ways (~1.5 s at ``quick``), so this shows its building
+    block: one small G-buffer shaded by NumPy (float64) and OpenCL (float32).
+
+    >>> import numpy as np
+    >>> import pbrviz
+    >>> from pbrviz.render.shading import shade
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> scene, m = pbrviz.load_scene("spheres"), pbrviz.model("learnopengl")
+    >>> gb = gbuffer(scene, width=16, height=16)
+    >>> ref, _ = shade(gb, scene, m, backend="numpy")
+    >>> cl, _ = shade(gb, scene, m, backend="opencl")
+    >>> bool(np.abs(cl - ref).max() <= 1e-5 * ref.max())   # float32 rounding only
+    True
+    """
     import pbrviz
     from ..brdf._util import working_dtype
     from ..cl.program import build_stats
@@ -107,7 +124,23 @@ def shading_paths(report: BenchReport, quick: bool, repeat: int):
 
 def energy_paths(report: BenchReport, quick: bool, repeat: int):
     """Energy compensation: the 4-light sphere grid frame shaded by the
-    specialised wide kernel with each compensation, against "none" (same run)."""
+    specialised wide kernel with each compensation, against "none" (same run).
+
+    Examples
+    --------
+    A run shades 480x270 five ways (~2.6 s at ``quick``), so this shows what it
+    compares, on a small G-buffer: Kulla-Conty compensation only adds light.
+
+    >>> import pbrviz
+    >>> from pbrviz.render.shading import shade
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> scene, m = pbrviz.load_scene("spheres"), pbrviz.model("learnopengl")
+    >>> gb = gbuffer(scene, width=16, height=16)
+    >>> none, _ = shade(gb, scene, m, backend="numpy")
+    >>> kc, _ = shade(gb, scene, m.replace(multiscatter="kulla-conty"), backend="numpy")
+    >>> bool(kc.sum() > none.sum())                # the energy single scattering loses, put back
+    True
+    """
     import pbrviz
     from ..cl.shade import shade_wide_cl
     from ..render.visibility import gbuffer
