@@ -41,6 +41,9 @@ Files: ``.hdr`` (Radiance RGBE, read with OpenCV) and ``.exr`` (read with the
 official OpenEXR bindings); both are resampled to nothing, used as they are
 (a map whose width is not twice its height is refused).
 
+Length: the Environment value with its checks, the built-in maps made in code and the
+.hdr/.exr readers belong together; most lines are docstrings with examples.
+
 Examples
 --------
 >>> env = Environment(map="sky", resolution=32)

@@ -7,6 +7,9 @@ plus ``model`` where the kernel reads compile-time model choices; outputs
 through pointers are returned. Random numbers are arguments (u1 ... u5), so
 kernel and twin can be compared point by point.
 
+Length: one twin per function of ``kernels/ibl.cl``, kept in one module as the kernel
+file is (the twin rule pairs them by file); most lines are docstring examples.
+
 Examples
 --------
 >>> import numpy as np
