@@ -15,11 +15,23 @@ from pbrviz.figures import FIGURES, make_figure
 TINY = 48
 
 
-#: the second run writes every figure's PNG (each figure's content), and PDF and SVG
-#: for a few whose plots cover the writers (images, log axes, text): matplotlib's
+#: the first run writes PDF and SVG only for these two, whose plots cover what the
+#: vector writers draw (images, log axes, text); the others write PNG: matplotlib's
 #: vector writers take most of a figure's time, and their determinism (no dates,
 #: fixed SVG ids) is the writer's, not the figure's
-VECTOR_TWICE = ("radiometry", "sphere-grid", "bench")
+VECTOR = ("radiometry", "sphere-grid")
+
+#: the quick suite builds these a second time and compares the bytes: each source of
+#: a figure's numbers is among them (OpenCL renders, the Monte Carlo reference with and
+#: without occlusion, VTK, textures, layered lobes, matplotlib line and image plots).
+#: The five left out (lobes, energy, stability, bench, ibl-table: 15 of the second
+#: run's 25 s of CPU, measured with the fixture's calls on a warm cache) are rebuilt by
+#: the slow test below.
+TWICE_QUICK = tuple(n for n in FIGURES if n not in ("lobes", "energy", "stability", "bench", "ibl-table"))
+
+
+def _formats(name):
+    return None if name in VECTOR else ("png",)
 
 
 @pytest.fixture(scope="module")
@@ -27,9 +39,25 @@ def two_runs(tmp_path_factory):
     a, b = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
     recs = {}
     for name in FIGURES:
-        recs[name] = make_figure(name, a, size=TINY)
-        make_figure(name, b, size=TINY, formats=None if name in VECTOR_TWICE else ("png",))
+        recs[name] = make_figure(name, a, size=TINY, formats=_formats(name))
+        if name in TWICE_QUICK:
+            make_figure(name, b, size=TINY, formats=_formats(name))
     return a, b, recs
+
+
+def _same_bytes(a, b, recs, names, suffixes=(".png", ".pdf", ".svg")):
+    """Every file of these suffixes the first run wrote for ``names`` (and their sidecars)
+    was written to ``b`` too, byte for byte."""
+    written_twice = sorted(p.name for p in b.iterdir())
+    assert written_twice == sorted({Path(f).name for n in names for f in recs[n].files
+                                    if Path(f).suffix in suffixes} | {f"{n}.json" for n in names})
+    for f in written_twice:
+        if f.endswith(".json") and suffixes == (".png",):   # it lists the files written
+            ja, jb = (json.loads((d / f).read_text()) for d in (a, b))
+            assert [x for x in ja.pop("files") if x.endswith((".png", ".json"))] == jb.pop("files") and ja == jb, f
+            continue
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+    return written_twice
 
 
 def test_every_figure_builds_with_caption_and_params(two_runs):
@@ -45,18 +73,20 @@ def test_every_figure_builds_with_caption_and_params(two_runs):
 
 def test_same_command_twice_gives_the_same_bytes(two_runs):
     a, b, recs = two_runs
-    written_twice = sorted(p.name for p in b.iterdir())
-    # every PNG and sidecar, and all the files of VECTOR_TWICE, were written twice
-    assert written_twice == sorted({p.name for p in a.iterdir() if p.suffix in (".png", ".json")}
-                                   | {Path(f).name for n in VECTOR_TWICE for f in recs[n].files})
-    assert {Path(f).suffix for f in written_twice} >= {".png", ".pdf", ".svg", ".json"}
-    for f in written_twice:
-        if f.endswith(".json") and f[:-5] not in VECTOR_TWICE:
-            # the sidecar lists the files written (PNG only the second time); the rest is the same
-            ja, jb = (json.loads((d / f).read_text()) for d in (a, b))
-            assert [x for x in ja.pop("files") if x.endswith((".png", ".json"))] == jb.pop("files") and ja == jb, f
-            continue
-        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+    written = _same_bytes(a, b, recs, TWICE_QUICK)
+    assert {Path(f).suffix for f in written} >= {".png", ".pdf", ".svg", ".json"}
+
+
+@pytest.mark.slow
+def test_every_figure_twice_gives_the_same_bytes(two_runs, tmp_path):
+    """Every figure's PNGs a second time. PNG only: a vector file written again after
+    other figures in one process can differ from the first (seen: one id inside
+    radiometry.svg), while two ``pbrviz figures --only radiometry`` commands write the
+    same SVG bytes; the quick test above writes the VECTOR figures twice in a row."""
+    a, _, recs = two_runs
+    for name in FIGURES:
+        make_figure(name, tmp_path, size=TINY, formats=("png",))
+    _same_bytes(a, tmp_path, recs, FIGURES, suffixes=(".png",))
 
 
 def test_png_metadata_holds_the_caption(two_runs):
