@@ -115,8 +115,13 @@ def compare_paths(scene="spheres-studio", *, model=None, size=128, samples=256, 
 
     Examples
     --------
-    >>> rep = compare_paths("spheres-studio", size=8, samples=8, batches=2, backend="numpy",
-    ...                     paths=("split-sum",))
+    A scene object works as its name does; here spheres-studio on a 32-row map (the NumPy
+    prefilter of its own 256-row map takes ~10 s):
+
+    >>> import dataclasses
+    >>> sc = pbrviz.load_scene("spheres-studio")
+    >>> sc = dataclasses.replace(sc, environment=sc.environment.replace(resolution=32))
+    >>> rep = compare_paths(sc, size=8, samples=8, batches=2, backend="numpy", paths=("split-sum",))
     >>> sorted(rep.images), rep.size, rep.delta_e["split-sum"].shape
     (['reference', 'split-sum'], (8, 8), (8, 8))
     >>> rep.stats["split-sum"]["pixels"] == int(rep.mask.sum())
