@@ -42,6 +42,16 @@ FEW_MODELS = ("learnopengl", "blinn-phong", "vtk")
 EVERY_MODEL_SCENE = "spheres"
 
 
+def _few_models(scene_name):
+    """Two of FEW_MODELS per scene, turning with the scene's place in BUILTIN_SCENES: each
+    scene's features with a microfacet model and a Phong-type one, each of FEW_MODELS on
+    some scene (every (scene, model) pair is a fused build and a G-buffer build; the full
+    product is the slow ``every-model`` cases)."""
+    k = list(BUILTIN_SCENES).index(scene_name)
+    micro, phong_type = (FEW_MODELS[0], FEW_MODELS[2])[k % 2], FEW_MODELS[1]
+    return micro, phong_type
+
+
 def _textured(scene) -> bool:
     from pbrviz.render.texturing import needs_material_pass
 
@@ -57,7 +67,7 @@ def _textured(scene) -> bool:
     for every in (False, True) if not (every and n == EVERY_MODEL_SCENE)])
 def test_fused_bytes_equal_gbuffer_path_every_model(scene_name, every):
     scene = load_scene(scene_name)
-    for m in (MODELS if every or scene_name == EVERY_MODEL_SCENE else FEW_MODELS):
+    for m in (MODELS if every or scene_name == EVERY_MODEL_SCENE else _few_models(scene_name)):
         a = pbrviz.render(scene, model=m, size=(96, 64), path="gbuffer")
         b = pbrviz.render(scene, model=m, size=(96, 64))
         assert b.path == "fused", (scene_name, m)       # meshes too (kernels/bvh_packet.h)
@@ -384,22 +394,29 @@ def _same_bytes(a, b, what):
 
 
 @needs_fused
-@pytest.mark.parametrize("scene_name", ENV_SCENES)
-def test_fused_environment_bytes_equal_gbuffer_path(scene_name):
+@pytest.mark.parametrize("scene_name, every", [pytest.param(n, n == "spheres-studio", id=n) for n in ENV_SCENES] + [
+    pytest.param(n, True, marks=pytest.mark.slow, id=f"{n}-every-part") for n in ENV_SCENES if n != "spheres-studio"])
+def test_fused_environment_bytes_equal_gbuffer_path(scene_name, every):
     """The split sum (ibl.cl's ibl_split_sum, one definition for both paths) and the
     environment background in the fused pass give the G-buffer path's bytes: every
     split-sum model on spheres-studio, the scene's own model elsewhere; the SH-9
-    irradiance, the compensated split sum and the background alone (ibl="off") on the
-    scene's model. Size and models as the tests of the G-buffer path (no new binaries
-    there); the fused variants add one per (scene features, model, environment part)."""
+    irradiance, the compensated split sum, the background alone (ibl="off") and the
+    scene's background colour on spheres-studio's model. Size and models as the tests of
+    the G-buffer path (no new binaries there); the fused variants add one per (scene
+    features, model, environment part)."""
     scene = load_scene(scene_name)
+    # every model and every environment part on spheres-studio; the other maps (another
+    # environment, the furnace's constant one) with the scene's own model and split sum
+    # (their every part: slow)
     runs = [dict(model=m) for m in (SPLIT_SUM_MODELS if scene_name == "spheres-studio" else [None])]
-    runs += [dict(irradiance="sh"), dict(ibl="split-sum-ms"), dict(ibl="off")]
+    runs += [dict(irradiance="sh"), dict(ibl="split-sum-ms"), dict(ibl="off")] if every else []
     for kw in runs:
         a = pbrviz.render(scene, size=(96, 64), path="gbuffer", **kw)
         b = pbrviz.render(scene, size=(96, 64), **kw)
         assert b.path == "fused", (scene_name, kw)
         _same_bytes(a, b, f"{scene_name} {kw}")
+    if not every:
+        return
     # the scene's background colour instead of the environment behind
     scene = dataclasses.replace(scene, environment=scene.environment.replace(background=False))
     _same_bytes(pbrviz.render(scene, size=(96, 64), path="gbuffer"), pbrviz.render(scene, size=(96, 64)),

@@ -170,8 +170,23 @@ def _all_models():
     return list(pbrviz.MODELS) + [vtk_bytes_model()]
 
 
-@pytest.mark.parametrize("term", TERMS)
-@pytest.mark.parametrize("model", _all_models(), ids=lambda m: getattr(m, "name", m))
+#: the quick suite's (model, term) pairs besides every model's f_r (which runs its D, G
+#: and F together): each term on the models whose form of it is their own. Every pair
+#: is a kernel build (LOBE_TERM is a define): the full product, 72 builds, is slow
+QUICK_TERMS = {("vtk-bytes", "D"), ("learnopengl", "D"), ("filament", "G1"), ("vtk", "G1"),
+               ("learnopengl", "G"), ("exact", "G"), ("exact", "F"), ("filament", "f_base"),
+               ("vtk", "f_coat"), ("exact", "f_coat"), ("exact", "f_sheen"), ("filament", "f_sheen")}
+
+
+def _model_terms():
+    for m in _all_models():
+        name = getattr(m, "name", m)
+        for term in TERMS:
+            quick = term == "f_r" or (name, term) in QUICK_TERMS
+            yield pytest.param(m, term, id=f"{name}-{term}", marks=() if quick else pytest.mark.slow)
+
+
+@pytest.mark.parametrize("model, term", _model_terms())
 def test_every_model_every_term_opencl_matches_numpy(model, term):
     """Every preset (and vtk-bytes) x every term: the float32 kernel (lobe.cl, terms from
     eval_model) against the float64 twin (lobe_np, terms from compose.eval_model), on the
@@ -287,14 +302,15 @@ def test_nan_free_at_extremes():
                         assert (mesh.point_data["value"] >= 0).all()
 
 
-def test_nan_free_at_extremes_opencl():
-    for model in ("learnopengl", "vtk", "exact"):
-        for r in (0.0, 1.0):
-            for theta in (0.0, 90.0):
-                for term in TERMS:
-                    mesh = lobe(model, _mat(r, 1.0), term, incident_direction(theta), backend="opencl",
-                                resolution=(12, 24))
-                    assert np.isfinite(mesh.points).all() and int(mesh.field_data["nonfinite"][0]) == 0
+@pytest.mark.parametrize("model, term", _model_terms())
+def test_nan_free_at_extremes_opencl(model, term):
+    """The kernels of test_every_model_every_term_opencl_matches_numpy's pairs (the same
+    builds), at roughness 0 and 1 with the light at the normal and on the horizon."""
+    for r in (0.0, 1.0):
+        for theta in (0.0, 90.0):
+            mesh = lobe(model, _mat(r, 1.0), term, incident_direction(theta), backend="opencl",
+                        resolution=(12, 24))
+            assert np.isfinite(mesh.points).all() and int(mesh.field_data["nonfinite"][0]) == 0
 
 
 def test_mesh_layout():
