@@ -85,8 +85,21 @@
 #endif
 #include "multiscatter.cl"
 
-/* flat material table layout, MAT_STRIDE floats per material (pbrviz.models.MAT_*) */
+/* flat material table layout, MAT_STRIDE floats per material (pbrviz.models.MAT_*).
+ * A model that reads the albedo tables has its material's E(mu) curve after the 36
+ * fields (pbrviz.brdf.multiscatter.row_length): 1 - E at the table's MS_N_MU nodes
+ * and the material's roughness, with B beside each node for the layered diffuse. */
+#if MODEL_MS_TABLE != 0
+#if MODEL_DIFFUSE == DIFFUSE_LAYERED
+#define MS_CURVE_STEP 2
+#else
+#define MS_CURVE_STEP 1
+#endif
+#define MAT_MS_CURVE 36
+#define MAT_STRIDE (MAT_MS_CURVE + MS_N_MU * MS_CURVE_STEP)
+#else
 #define MAT_STRIDE 36
+#endif
 #define MAT_ALBEDO 0
 #define MAT_METALLIC 3
 #define MAT_ALPHA_D 4
@@ -118,6 +131,10 @@ typedef struct {
     REAL metallic, alpha_d, alpha_g, ior, kd, ks, shininess, ambient, ao;
     REAL3 ms_kc, ms_f0;                       /* energy compensation (0 without it) */
     REAL ms_r, ld_f0, ld_f90, ld_fms, ld_norm;
+#if MODEL_MS_TABLE != 0
+    global const float* ms_tab;               /* the material table and, per pixel, where */
+    RINT ms_at;                               /* its row's curve starts (ms_curve) */
+#endif
 } MaterialParams;
 
 /* The fields of a material row, read with ONE(offset) / THREE(offset): the one
@@ -142,6 +159,9 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, int id)
     MATERIAL_FIELDS(m, SC1, SC3);
 #undef SC1
 #undef SC3
+#if MODEL_MS_TABLE != 0
+    m.ms_tab = table; m.ms_at = id * MAT_STRIDE + MAT_MS_CURVE;
+#endif
     return m;
 }
 #else
@@ -171,6 +191,9 @@ static PBRVIZ_FN MaterialParams load_material(global const float* table, IDX id)
     int2 h2 = max(h4.lo, h4.hi);
     int top = max(max(h2.x, h2.y), 0);
     IDX row = select(id, (IDX)(top), id < 0) * MAT_STRIDE;
+#if MODEL_MS_TABLE != 0
+    m.ms_tab = table; m.ms_at = row + MAT_MS_CURVE;
+#endif
     if (all(row == (IDX)(row.s0))) {
         global const float* p = table + row.s0;
 #define LD1(k) ((REAL)(p[k]))
@@ -242,6 +265,56 @@ static PBRVIZ_FN REAL model_G_vis(REAL NoL, REAL NoV, MaterialParams m, REAL* Vi
     *Vis_out = Vis;
     return G;
 }
+
+#if MODEL_MS_TABLE != 0
+/* The material's curve at cosine mu: 1 - E (returned) and, for the layered diffuse, B
+ * (*B_out), lerped between the two nodes around x = sqrt(mu) (uniform nodes, mu clamped
+ * to [0, 1], NaN -> 0): the 2D table's bilinear lookup with its roughness step done on
+ * the host (pbrviz.brdf.multiscatter.curve_lerp is the NumPy side). x >= 0, so
+ * truncation is floor, inline (PoCL's floor is an out-of-line call). Width-generic: a
+ * gather of each lane's nodes from its row, (1 - E_i, 1 - E_i+1) or
+ * (1 - E_i, B_i, 1 - E_i+1, B_i+1), adjacent floats. `pbrviz bench --only energy`
+ * measures it against the frame without compensation. */
+#if MS_CURVE_STEP == 2
+typedef float4 MS_NODES;
+#define MS_NODES_AT(t, k) ((float4)((t)[k], (t)[(k) + 1], (t)[(k) + 2], (t)[(k) + 3]))
+#else
+typedef float2 MS_NODES;
+#define MS_NODES_AT(t, k) ((float2)((t)[k], (t)[(k) + 1]))
+#endif
+static PBRVIZ_FN REAL ms_curve(MaterialParams m, REAL mu, REAL* B_out)
+{
+    REAL x = sqrt(fmin(fmax(mu, 0.0f), 1.0f)) * (REAL)(MS_N_MU - 1);
+    RINT ix = min(MS_INT(x), (RINT)(MS_N_MU - 2));
+    REAL tx = x - MS_REAL(ix);
+    RINT at = m.ms_at + ix * MS_CURVE_STEP;
+    global const float* t = m.ms_tab;
+#if PBRVIZ_WIDTH == 1
+    MS_NODES q = MS_NODES_AT(t, at);
+#define MS_Q(c) (q.c)
+#elif PBRVIZ_WIDTH == 8
+    MS_NODES q[8] = {MS_NODES_AT(t, at.s0), MS_NODES_AT(t, at.s1), MS_NODES_AT(t, at.s2), MS_NODES_AT(t, at.s3),
+                     MS_NODES_AT(t, at.s4), MS_NODES_AT(t, at.s5), MS_NODES_AT(t, at.s6), MS_NODES_AT(t, at.s7)};
+#define MS_Q(c) ((REAL)(q[0].c, q[1].c, q[2].c, q[3].c, q[4].c, q[5].c, q[6].c, q[7].c))
+#else
+    MS_NODES q[16] = {MS_NODES_AT(t, at.s0), MS_NODES_AT(t, at.s1), MS_NODES_AT(t, at.s2), MS_NODES_AT(t, at.s3),
+                      MS_NODES_AT(t, at.s4), MS_NODES_AT(t, at.s5), MS_NODES_AT(t, at.s6), MS_NODES_AT(t, at.s7),
+                      MS_NODES_AT(t, at.s8), MS_NODES_AT(t, at.s9), MS_NODES_AT(t, at.sa), MS_NODES_AT(t, at.sb),
+                      MS_NODES_AT(t, at.sc), MS_NODES_AT(t, at.sd), MS_NODES_AT(t, at.se), MS_NODES_AT(t, at.sf)};
+#define MS_Q(c) ((REAL)(q[0].c, q[1].c, q[2].c, q[3].c, q[4].c, q[5].c, q[6].c, q[7].c, \
+                        q[8].c, q[9].c, q[10].c, q[11].c, q[12].c, q[13].c, q[14].c, q[15].c))
+#endif
+#if MS_CURVE_STEP == 2
+    REAL c0 = MS_Q(x), b0 = MS_Q(y), c1 = MS_Q(z), b1 = MS_Q(w);
+    *B_out = b0 + (b1 - b0) * tx;
+#else
+    REAL c0 = MS_Q(x), c1 = MS_Q(y);
+    *B_out = 0.0f;
+#endif
+#undef MS_Q
+    return c0 + (c1 - c0) * tx;                        /* OpenCL mix(a, b, t) = a + (b - a) t */
+}
+#endif
 
 #if MODEL_DIFFUSE == DIFFUSE_LAYERED
 /* the dielectric specular albedo under which the layered diffuse sits:
@@ -379,8 +452,9 @@ static PBRVIZ_FN REAL3 eval_model_frame(REAL3 wi, REAL3 wo, REAL3 n, MaterialPar
     REAL3 fr = r3_scale(F, D * Vis);
 #if MODEL_MS_TABLE != 0
     /* energy compensation: 1 - E of the tabulated single-scattering albedo at
-     * both cosines (the table holds 1 - E: exact where E is close to 1) */
-    REAL cEo = ms_bilinear(MS_1ME, NoV, m.ms_r), cEi = ms_bilinear(MS_1ME, NoL, m.ms_r);
+     * both cosines, from the material's curve (1 - E: exact where E is close to 1) */
+    REAL Bo, Bi;
+    REAL cEo = ms_curve(m, NoV, &Bo), cEi = ms_curve(m, NoL, &Bi);
 #endif
 #if MODEL_MS == MS_KULLA_CONTY
     fr = r3_add(fr, r3_scale(m.ms_kc, cEo * cEi));                    /* Kulla & Conty 2017 */
@@ -397,7 +471,6 @@ static PBRVIZ_FN REAL3 eval_model_frame(REAL3 wi, REAL3 wo, REAL3 n, MaterialPar
     fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
 #elif MODEL_DIFFUSE == DIFFUSE_LAYERED
     {
-        REAL Bo = ms_bilinear(MS_B, NoV, m.ms_r), Bi = ms_bilinear(MS_B, NoL, m.ms_r);
         /* 1 - Es >= 0: VTK's clamps give E > 1 (and B > E) at mu -> 0 */
         REAL w = (1.0f - m.metallic) * fmax(1.0f - ms_layered_spec(cEo, Bo, m), 0.0f)
                                      * fmax(1.0f - ms_layered_spec(cEi, Bi, m), 0.0f);

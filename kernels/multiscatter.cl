@@ -7,7 +7,9 @@
  * so a program without compensation carries no table. ms_bilinear reads one with
  * bilinear interpolation in (sqrt(mu), sqrt(r)), the same lookup as its NumPy twin
  * pbrviz.brdf.multiscatter.ms_bilinear. Width-generic (common.h): 1, 8 or 16
- * pixels, a gather of four entries per pixel.
+ * pixels, a gather of four entries per pixel. The BRDF's compensation reads the
+ * material's own E(mu) curve instead (brdf.cl's ms_curve: the roughness step done
+ * on the host, two loads per pixel); the tables stay for ms_bilinear's other users.
  */
 #ifndef PBRVIZ_MULTISCATTER_CL
 #define PBRVIZ_MULTISCATTER_CL
@@ -22,13 +24,16 @@
 
 #if PBRVIZ_WIDTH == 1
 #define MS_INT(x) convert_int(x)
+#define MS_REAL(i) convert_float(i)
 #define MS_FETCH(t, i) (t[i])
 #elif PBRVIZ_WIDTH == 8
 #define MS_INT(x) convert_int8(x)
+#define MS_REAL(i) convert_float8(i)
 #define MS_FETCH(t, i) ((float8)(t[(i).s0], t[(i).s1], t[(i).s2], t[(i).s3], \
                                  t[(i).s4], t[(i).s5], t[(i).s6], t[(i).s7]))
 #else
 #define MS_INT(x) convert_int16(x)
+#define MS_REAL(i) convert_float16(i)
 #define MS_FETCH(t, i) ((float16)(t[(i).s0], t[(i).s1], t[(i).s2], t[(i).s3], \
                                   t[(i).s4], t[(i).s5], t[(i).s6], t[(i).s7], \
                                   t[(i).s8], t[(i).s9], t[(i).sa], t[(i).sb], \
@@ -42,10 +47,11 @@ PBRVIZ_FN REAL ms_bilinear(const constant float* t, REAL mu, REAL r)
 {
     REAL x = sqrt(fmin(fmax(mu, 0.0f), 1.0f)) * (REAL)(MS_N_MU - 1);
     REAL y = sqrt(fmin(fmax(r, 0.0f), 1.0f)) * (REAL)(MS_N_R - 1);
-    REAL x0 = fmin(floor(x), (REAL)(MS_N_MU - 2));
-    REAL y0 = fmin(floor(y), (REAL)(MS_N_R - 2));
+    /* x, y >= 0: truncation is floor, inline (PoCL's floor is an out-of-line call) */
+    RINT ix = min(MS_INT(x), (RINT)(MS_N_MU - 2)), iy = min(MS_INT(y), (RINT)(MS_N_R - 2));
+    REAL x0 = MS_REAL(ix), y0 = MS_REAL(iy);
     REAL tx = x - x0, ty = y - y0;
-    RINT i = MS_INT(x0) * MS_N_R + MS_INT(y0);
+    RINT i = ix * MS_N_R + iy;
     REAL e00 = MS_FETCH(t, i), e01 = MS_FETCH(t, i + 1);
     REAL e10 = MS_FETCH(t, i + MS_N_R), e11 = MS_FETCH(t, i + MS_N_R + 1);
     REAL a = e00 + (e01 - e00) * ty;                  /* OpenCL mix(a, b, t) = a + (b - a) t */

@@ -568,7 +568,8 @@ def gulbrandsen_eta_k(reflectivity, edge_tint):
 
 
 def material_params(model_, material: Material) -> np.ndarray:
-    """The flat float64 parameter row (``MAT_STRIDE`` floats) both backends shade with.
+    """The flat float64 parameter row both backends shade with: ``MAT_STRIDE`` floats, and
+    for a model that compensates its E(mu) curve after them (:func:`pbrviz.brdf.multiscatter.row_length`).
 
     Everything derived from a material for a model is computed here once, in
     float64: alpha, what G receives, F0, F90 and the conductor index. The
@@ -590,7 +591,7 @@ def material_params(model_, material: Material) -> np.ndarray:
     array([1.  , 0.78, 0.34])
     """
     m = model(model_)
-    p = np.zeros(MAT_STRIDE, dtype=np.float64)
+    p = np.zeros(ms_.row_length(m), dtype=np.float64)
     base = np.asarray(material.base_color)
     metal = material.metallic
     r = max(material.roughness, m.min_roughness)
@@ -636,11 +637,21 @@ def ms_row(m, material, p):
     roughness coordinate, ``ms_kc`` = F_ms / (pi (1 - E_avg)) (kulla-conty),
     ``ms_f0`` = F at normal incidence (scale), and for the layered diffuse the
     Schlick bound (F0', f90') of the dielectric Fresnel, its F_ms and
-    1 / (pi (1 - Es_avg)). Rows of models without compensation keep zeros there.
+    1 / (pi (1 - Es_avg)), and after the 36 fields the curve the kernels lerp in mu:
+    1 - E at the table's ``N_MU`` nodes and this roughness (B beside each for the layered
+    diffuse), :func:`pbrviz.brdf.multiscatter.table_column`. Rows of models without
+    compensation keep zeros there and have no curve.
     """
     t = ms_.albedo_table(ms_.variant_of(m))
     r = max(material.roughness, m.min_roughness)
     p[MAT["ms_r"]] = r
+    # the E(mu) curve at this roughness (and B beside it for the layered diffuse): the
+    # 2D tables' own interpolant, so the kernels lerp in mu only
+    step = ms_.curve_step(m)
+    at = ms_.CURVE_AT
+    p[at:at + step * ms_.N_MU:step] = ms_.table_column(ms_.one_minus_E(t.variant), r)
+    if step == 2:
+        p[at + 1:at + 2 * ms_.N_MU:2] = ms_.table_column(t.B, r)
     sr, sg = np.sqrt(r), np.sqrt(t.r)             # linear in sqrt(r): exact for the bilinear interpolant
     E_avg = float(np.interp(sr, sg, t.E_avg))
     B_avg = float(np.interp(sr, sg, t.B_avg))
@@ -701,7 +712,7 @@ def material_table(model_, materials) -> np.ndarray:
     (0, 36)
     """
     rows = [material_params(model_, mat) for mat in materials]
-    return np.stack(rows) if rows else np.zeros((0, MAT_STRIDE))
+    return np.stack(rows) if rows else np.zeros((0, ms_.row_length(model(model_))))
 
 
 def check_material_layers(model_, material: Material) -> None:

@@ -14,7 +14,7 @@ import numpy as np
 
 import pbrviz
 from .results import BenchReport, rel_err
-from .timing import time_call
+from .timing import time_call, time_interleaved
 from ..brdf._util import working_dtype
 from ..cl.program import build_stats
 from ..cl.shade import shade_cl, shade_wide_cl, wide_width
@@ -147,12 +147,14 @@ def energy_paths(report: BenchReport, quick: bool, repeat: int):
     variants = {"none": base, "kulla-conty": base.replace(multiscatter="kulla-conty"),
                 "scale": base.replace(multiscatter="scale"), "layered diffuse": base.replace(diffuse="layered"),
                 "kulla-conty + layered": base.replace(multiscatter="kulla-conty", diffuse="layered")}
-    times = {}
+    paths = {}
     for label, m in variants.items():
         table, lights, frame, dd = shade_inputs(scene, gb, m)
-        fn = lambda: shade_wide_cl(gb, table, lights, frame, m, dd)  # noqa: E731
-        fn()  # build
-        times[label] = time_call(fn, repeat=repeat, warmup=0)
+        out = (np.empty((h * w, 3), np.float32), np.empty((h * w, 3), np.uint8))   # as an interactive loop
+        paths[label] = (lambda m=m, table=table, lights=lights, frame=frame, dd=dd, out=out:
+                        shade_wide_cl(gb, table, lights, frame, m, dd, out=out))
+        paths[label]()  # build
+    times = time_interleaved(paths, repeat=max(repeat, 7))   # same rounds: the ratios compare
     for label, t in times.items():
         report.add(f"energy: learnopengl, multiscatter/diffuse {label}", "energy", t, None,
                    f"{w}x{h} spheres, 4 point lights, wide specialised; {t / times['none']:.3f} x none")

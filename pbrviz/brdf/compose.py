@@ -233,11 +233,11 @@ def eval_model_frame(wi, wo, n, params, model, frame=None):
     F = model_fresnel(model, VoH, p)
 
     f = col(D * Vis) * F
-    if model.uses_albedo_table:  # energy compensation (pbrviz.brdf.multiscatter)
-        variant = ms_.variant_of(model)
-        cE, tB = ms_.one_minus_E(variant), ms_.albedo_table(variant).B
-        r = p[..., MAT["ms_r"]]
-        cEo, cEi = ms_.ms_bilinear(cE, NoV, r), ms_.ms_bilinear(cE, NoL, r)   # 1 - E(mu)
+    if model.uses_albedo_table:  # energy compensation: the row's E(mu) curve (pbrviz.brdf.multiscatter)
+        step = ms_.curve_step(model)
+        curve = p[..., ms_.CURVE_AT:ms_.CURVE_AT + step * ms_.N_MU]
+        cE = curve[..., 0::step]
+        cEo, cEi = ms_.curve_lerp(cE, NoV), ms_.curve_lerp(cE, NoL)   # 1 - E(mu)
     ms = model.multiscatter
     if ms == "kulla-conty":
         f = f + p[..., MAT["ms_kc"]] * col(cEo * cEi)
@@ -252,7 +252,7 @@ def eval_model_frame(wi, wo, n, params, model, frame=None):
     elif dn == "seed":
         f = f + diffuse.kD_seed(F, metallic) * diffuse.f_lambert(albedo)
     elif dn == "layered":
-        Bo, Bi = ms_.ms_bilinear(tB, NoV, r), ms_.ms_bilinear(tB, NoL, r)
+        Bo, Bi = ms_.curve_lerp(curve[..., 1::2], NoV), ms_.curve_lerp(curve[..., 1::2], NoL)
         f0, f90, fms = p[..., MAT["ld_f0"]], p[..., MAT["ld_f90"]], p[..., MAT["ld_fms"]]
         Es_o = ms_.layered_spec_albedo(model, cEo, Bo, f0, f90, fms)
         Es_i = ms_.layered_spec_albedo(model, cEi, Bi, f0, f90, fms)

@@ -30,6 +30,14 @@ roughness r in [0, 1] (the knee of E at small r). Lookup: bilinear in
 mu = 0 holds E at mu = ``MU_NODE0`` (mu = 0 exactly is a direction in the
 surface, where the integral is 0/0).
 
+A material's roughness is fixed, so the shading kernels do the roughness step
+once per material, on the host: the material row of a compensated model holds
+its curve, 1 - E (and B, for the layered diffuse) at the ``N_MU`` mu nodes
+interpolated to its roughness (:func:`table_column`, :func:`row_length`), and a
+lookup lerps between two nodes of it (:func:`curve_lerp`; brdf.cl's
+``ms_curve``): the same interpolant as the bilinear lookup (equal to ~1e-16 in
+float64), two loads per pixel instead of four and no roughness arithmetic.
+
 The compensations (``BRDFModel.multiscatter``; ``diffuse="layered"``):
 
 * ``"kulla-conty"`` (Kulla & Conty 2017, "Revisiting Physically Based Shading
@@ -205,6 +213,73 @@ def ms_bilinear(t, mu, r):
     a = e00 + (e01 - e00) * ty          # OpenCL mix(a, b, t) = a + (b - a) t
     b = e10 + (e11 - e10) * ty
     return (a + (b - a) * tx).astype(mu.dtype)
+
+
+# ------------------------------------------------------------------ per-material curves
+
+#: where a compensated model's material row holds its E(mu) curve (after the 36 fields)
+CURVE_AT = 36
+
+
+def curve_step(model) -> int:
+    """Floats per mu node of a row's curve: 1 - E, and B beside it for the layered diffuse."""
+    return 2 if model.diffuse == "layered" else 1
+
+
+def row_length(model) -> int:
+    """Floats in a material row of ``model``: 36, plus the curve (N_MU nodes) where it compensates.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> m = pbrviz.model("learnopengl")
+    >>> row_length(m), row_length(m.replace(multiscatter="kulla-conty")), row_length(m.replace(diffuse="layered"))
+    (36, 100, 164)
+    """
+    return CURVE_AT + (N_MU * curve_step(model) if model.uses_albedo_table else 0)
+
+
+def table_column(t, r):
+    """A (N_MU, N_R) table interpolated in roughness at ``r``: (N_MU,) float64.
+
+    Step one of :func:`ms_bilinear` (linear in y = sqrt(r), the same clamps), so
+    lerping this column in x = sqrt(mu) between its nodes is the bilinear lookup
+    itself: a material's curve reproduces the 2D table's interpolant exactly.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.random.default_rng(0).random((N_MU, N_R))
+    >>> mu = np.linspace(0.0, 1.0, 7)
+    >>> c = table_column(t, 0.3)
+    >>> bool(np.allclose(curve_lerp(c, mu), ms_bilinear(t, mu, np.full(7, 0.3)), rtol=0, atol=1e-15))
+    True
+    """
+    t = np.asarray(t, dtype=np.float64)
+    y = np.sqrt(np.fmin(np.fmax(float(r), 0.0), 1.0)) * (N_R - 1)
+    y0 = min(np.floor(y), N_R - 2)
+    j, ty = int(y0), y - y0
+    return t[:, j] + (t[:, j + 1] - t[:, j]) * ty          # OpenCL mix(a, b, t) = a + (b - a) t
+
+
+def curve_cell(mu):
+    """The cell index and weight of cosines ``mu`` on the curve's nodes (x = sqrt(mu)
+    uniform; mu clamped to [0, 1], NaN to 0): brdf.cl's ms_curve arithmetic."""
+    mu = f64(mu)
+    x = np.sqrt(np.fmin(np.fmax(mu, 0.0), 1.0)) * (N_MU - 1)
+    i = np.minimum(x.astype(np.int64), N_MU - 2)              # x >= 0: truncation is floor
+    return i, x - i.astype(x.dtype)
+
+
+def curve_lerp(c, mu):
+    """A curve ``c`` (..., N_MU) of node values lerped at ``mu`` (...,): c_i + (c_{i+1} - c_i) t."""
+    mu = f64(mu)
+    c = np.asarray(c, dtype=mu.dtype)
+    i, tx = curve_cell(mu)
+    c = np.broadcast_to(c, np.shape(tx) + c.shape[-1:])
+    c0 = np.take_along_axis(c, i[..., None], axis=-1)[..., 0]
+    c1 = np.take_along_axis(c, i[..., None] + 1, axis=-1)[..., 0]
+    return c0 + (c1 - c0) * tx
 
 
 # ------------------------------------------------------------------ averages

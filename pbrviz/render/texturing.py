@@ -43,7 +43,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..brdf.compose import MAT, MAT_STRIDE
+from ..brdf.compose import MAT
 from ..brdf.geometry import k_schlick_direct, k_schlick_ibl
 from ..constants import ALPHA_MIN
 from ..models import TEXTURE_SLOTS, gulbrandsen_eta_k, model as get_model
@@ -339,7 +339,7 @@ def material_pass(gb: GBuffer, scene, model_, geo, *, backend: str = "numpy") ->
     cidx = np.flatnonzero(cov)
     cids = ids[cov]
     nP = len(cidx)
-    table = base_table[cids] if nP else np.zeros((0, MAT_STRIDE))
+    table = base_table[cids] if nP else np.zeros((0, base_table.shape[1]))
     normal = np.asarray(gb.normal, np.float64).reshape(-1, 3).copy()
     emission = np.zeros((H * W, 3))
     occlusion = np.ones(H * W)
