@@ -70,6 +70,25 @@ compares the two level-of-detail rules where the texture is minified: VTK's
 from screen-space derivatives (the longer axis of the footprint), pbrviz's from
 the isotropic ray cone.
 
+Layers
+------
+A material's clear coat and anisotropy go to VTK as VTK's own settings
+(``SetCoatStrength``, ``SetCoatRoughness``, ``SetCoatIOR``, ``SetCoatColor``,
+``SetAnisotropy``, ``SetAnisotropyRotation``), an anisotropic object with its point
+tangents (a sphere's dP/du, a plane's axis, a mesh's own), read back with the surface
+as VTK's shader interpolates them; pbrviz shades the ``vtk`` coat and anisotropy
+(:mod:`pbrviz.brdf.layer`) with those tangents. Term by term against VTK's shader
+(vtkOpenGLPolyDataMapper, vtkPBRFunctions.glsl): the coat lobe c D V F_c with VTK's D
+and its visibility of alpha = r, n.h and h.l clamped as the base's; Fc = c F_c; base
+diffuse x (1 - Fc), base specular x (1 - Fc)², both x mix(1, coat colour, c); the base
+F0 from ``ComputeReflectanceOfBaseLayer``; anisotropy's aspect sqrt(1 - 0.9 a) with
+alpha / aspect and alpha aspect floored at 0.001, the anisotropic visibility with
+those widths (not r), the tangent turned by the rotation about the normal, then made
+orthogonal to it (pbrviz: the other order, the same frame). The differences left:
+pbrviz keeps the coat's alpha >= ``ALPHA_MIN`` (VTK's D has no floor: one pixel one
+level off at coat roughness 0); VTK has no sheen (dropped, and said); VTK reads no
+coat normal map here (pbrviz has none).
+
 The physically consistent model
 -------------------------------
 VTK's visibility term uses alpha = r where its D uses alpha = r².
@@ -108,6 +127,7 @@ from .validate import integer
 from .render.texturing import needs_material_pass
 from .render.texturing import PLANE, SPHERE, material_pass
 from .render.visibility import scene_geometry
+from .render.layered import TANGENT_PIXEL, check_layered_scene, layer_tables, needs_layers
 from .render.vtk_backend import VTKUnsupported
 from .scene.types import Plane, Sphere
 
@@ -433,6 +453,9 @@ def crosscheck(scene, *, size=None, erode: int = 2, sphere_resolution: int = 96,
     if needs_material_pass(s2):   # the material pass on VTK's surface, in world coordinates
         (lin, img), (lin_c, img_c), (lin_f, img_f) = (
             _textured_shade(gb, s2, svc, fr, mm) for mm in (m, cm, get_model("filament")))
+    elif needs_layers(s2):        # clear coat and anisotropy, VTK's tangents
+        (lin, img), (lin_c, img_c), (lin_f, img_f) = (
+            _layered_shade(gb, s2, svc, fr, mm) for mm in (m, cm, get_model("filament")))
     else:
         lin, img = shade(gb, svc, m, backend="opencl")
         lin_c, img_c = shade(gb, svc, cm, backend="opencl")
@@ -514,6 +537,25 @@ def _textured_shade(gb, s2, svc, fr, m):
     lin, img = shade(gv, svc, m, backend="opencl", table=mp.table)
     lin = np.asarray(lin, np.float64) + mp.emission
     return lin, _vtk_bytes(lin, img, cov)
+
+
+def _layered_shade(gb, s2, svc, fr, m):
+    """(linear, bytes) of a scene with layered materials on VTK's surface: the layer rows of
+    model ``m`` and, for anisotropic materials, VTK's own interpolated tangents (view
+    coordinates; pbrviz makes them orthogonal to the normal and turns them by the material's
+    rotation, as VTK's shader does in the other order: the same frame)."""
+    check_layered_scene(s2)
+    rows, lay = layer_tables(m, s2)
+    rules = np.zeros((len(rows) + 1, 4))
+    for i, name in enumerate(s2.material_names()):
+        if s2.materials[name].anisotropy != 0.0:
+            rules[i, 3] = TANGENT_PIXEL
+    if fr.tangent_vc is None:
+        rules[:, 3] = 0.0
+        g = gb
+    else:
+        g = dataclasses.replace(gb, tangent=np.where(gb.mask[..., None], np.nan_to_num(fr.tangent_vc), 0.0))
+    return shade(g, svc, m, backend="opencl", table=rows, layers=lay, tangent_rules=rules)
 
 
 def _vtk_bytes(linear, image, cov):

@@ -252,13 +252,3 @@ def test_a_layer_the_model_has_not_is_refused_when_rendering():
     sc = dataclasses.replace(_scene("filament"), model="learnopengl")
     with pytest.raises(ValueError, match="needs a model with a anisotropy layer; model 'learnopengl' has none"):
         pbrviz.render(sc)
-
-
-def test_the_vtk_comparison_draws_the_base_of_layered_materials_and_says_so():
-    """pbrviz's VTK backend passes no layer to VTK's mapper: the cross-check compares both
-    renderers on the base material, with one change line per layered material."""
-    from pbrviz.render.vtk_backend import vtk_expressible
-
-    s2, changes = vtk_expressible(_scene("vtk", shadows=False))
-    assert all(not m.layers for m in s2.materials.values())
-    assert "materials['car']: layers (clearcoat) are not passed to VTK here (compared without)" in changes

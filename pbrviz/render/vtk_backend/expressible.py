@@ -37,8 +37,8 @@ def vtk_expressible(scene: Scene, model=None, *, shadow_maps: bool = False) -> t
     VTK's shadow-map pass, which casts shadows of spot and directional lights
     only: each point light is listed); light radius windows -> none; sphere lights ->
     point lights of the same intensity at their centres (VTK has no area lights);
-    infinite planes -> a large finite square; layered materials -> their base (this
-    backend passes no layer to VTK);
+    infinite planes -> a large finite square; sheen -> none (VTK has clear coat and
+    anisotropy, which it gets, but no sheen);
     no lights -> one zero-intensity light; a non-VTK model -> ``vtk``.
 
     Returns
@@ -108,10 +108,9 @@ def _expressible(scene: Scene, model=None, shadow_maps: bool = False) -> tuple[S
     materials = dict(scene.materials)
     for name in sorted({ob.material for ob in scene.objects}):
         mat = materials[name]
-        if mat.layers:   # this backend passes no layer to VTK's mapper: both draw the base
-            changes.append(f"materials[{name!r}]: layers ({', '.join(mat.layers)}) are not passed to VTK "
-                           "here (compared without)")
-            materials[name] = mat.replace(anisotropy=0.0, clearcoat=0.0, sheen_color=(0.0, 0.0, 0.0))
+        if "sheen" in mat.layers:   # clear coat and anisotropy go to VTK's mapper (vtk_render)
+            changes.append(f"materials[{name!r}]: sheen: VTK's PBR mode has no sheen layer (compared without)")
+            materials[name] = mat.replace(sheen_color=(0.0, 0.0, 0.0))
     s2 = dataclasses.replace(scene, lights=lights, objects=objects, ambient=(0.0, 0.0, 0.0), materials=materials,
                              display=Display(tonemap="none", encoding="gamma", gamma=2.2,
                                              exposure=1.0),

@@ -33,7 +33,7 @@ from ...scene.types import Mesh, Plane, Sphere
 from ...texture import uv_np
 from ..visibility import plane_axes
 
-__all__ = ["texture_bytes", "vertex_uv_tangents", "apply_textures"]
+__all__ = ["texture_bytes", "vertex_uv_tangents", "vertex_tangents", "apply_textures"]
 
 
 def _encode_srgb(c):
@@ -123,6 +123,31 @@ def vertex_uv_tangents(ob, pts: np.ndarray, ref):
     if ref.has_transform:
         uv = ref.apply(uv)
     return uv, tan
+
+
+def vertex_tangents(ob, pts: np.ndarray) -> np.ndarray:
+    """(N, 3) tangents at the polydata points of one object, as pbrviz's layered shading
+    takes them: a plane's axis_u, a sphere's dP/du (``uv_np.sphere_tangent``), a mesh's own
+    (VTK builds B = cross(N, T): a left-handed one is refused).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pbrviz.scene.types import Sphere
+    >>> vertex_tangents(Sphere(), np.array([[1.0, 0.0, 0.0]])).tolist()   # +x on the equator: dP/du = +y
+    [[-0.0, 1.0, 0.0]]
+    """
+    if isinstance(ob, Plane):
+        n = np.asarray(ob.normal, np.float64)
+        u, _ = plane_axes(n / np.linalg.norm(n))
+        return np.tile(u, (len(pts), 1))
+    if isinstance(ob, Sphere):
+        return uv_np.sphere_tangent(pts, ob.center)[:, :3]
+    if isinstance(ob, Mesh) and ob.tangents is not None:
+        if np.any(ob.tangents[:, 3] < 0):
+            raise VTKUnsupported("a left-handed tangent (w = -1): VTK's PBR mode builds B = cross(N, T) only")
+        return np.asarray(ob.tangents[:, :3], np.float64)
+    raise VTKUnsupported(f"{type(ob).__name__} without tangents: VTK's anisotropy needs point tangents")
 
 
 def _one_uv_frame(refs: dict) -> object:

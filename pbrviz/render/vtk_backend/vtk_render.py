@@ -22,7 +22,7 @@ from ..api import parse_size, scene_argument
 from ..gbuffer import GBuffer
 from ..result import RenderResult
 from .environment import apply_environment, remove_environment
-from .textures import apply_textures
+from .textures import apply_textures, vertex_tangents
 
 
 # ---------------------------------------------------------------------------- rendering
@@ -40,6 +40,9 @@ class VTKFrame:
     triangle : (H, W) int — triangle index within that object, -1 for background
     view_matrix : (4, 4) float64 — world -> view coordinates (VTK's model-view matrix)
     vtk_version, timings
+    tangent_vc : (H, W, 3) float64 or None — the interpolated view-coordinate point tangents
+        (VTK's ``tangentVCVSOutput``, not normalised) where an object's material has
+        anisotropy, 0 on other objects, NaN off the surface; None when no material has it
     """
 
     image: np.ndarray
@@ -50,6 +53,7 @@ class VTKFrame:
     view_matrix: np.ndarray
     vtk_version: str
     timings: dict = field(default_factory=dict)
+    tangent_vc: np.ndarray | None = None
 
 def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = True,
                      sphere_resolution: int = 96, mipmap: bool = False,
@@ -107,8 +111,9 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
             prop.SetEdgeTint(*map(float, mat.edge_tint))
             if mat.is_textured or mat.is_emissive:
                 apply_textures(prop, poly, ob, pts, scene, mat, mipmap=mipmap, anisotropy=anisotropy)
+            tan = _apply_layers(prop, poly, ob, pts, mat)
             ren.AddActor(actor)
-            objs.append((poly, pts, tris, nrm, actor))
+            objs.append((poly, pts, tris, nrm, actor, tan))
         for lt in scene.lights:
             ren.AddLight(_vtk_light(lt))
         env = getattr(scene, "environment", None)
@@ -149,14 +154,20 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
         all_nrm = np.concatenate([o[3] for o in objs]) if objs else np.zeros((0, 3))
         all_tri = (np.concatenate([o[2] + n_pts[k] for k, o in enumerate(objs)])
                    if objs else np.zeros((0, 3), np.int64))
+        aniso = any(o[5] is not None for o in objs)   # VTK's tangentVC too, where it has one
+        all_tan = (np.concatenate([o[5] if o[5] is not None else np.zeros_like(o[1]) for o in objs])
+                   if aniso else None)
         merged = pv.PolyData.from_regular_faces(all_pts, all_tri)
         vc_all = all_pts @ R.T + Mv[:3, 3]
         nvc_all = all_nrm @ R.T            # the normal matrix of a rotation is itself
+        tvc_all = None if all_tan is None else all_tan @ R.T   # VTK: normalMatrix * tangentMC
         for c in range(3):
             merged.point_data[f"_pbrviz_p{c}"] = vc_all[:, c]
             merged.point_data[f"_pbrviz_n{c}"] = nvc_all[:, c]
+            if tvc_all is not None:
+                merged.point_data[f"_pbrviz_t{c}"] = tvc_all[:, c]
         merged.cell_data["_pbrviz_tri"] = np.arange(len(all_tri), dtype=np.float64)
-        for *_, pbr_actor in objs:
+        for *_, pbr_actor, _tan in objs:
             ren.RemoveActor(pbr_actor)
         if env is not None:
             remove_environment(pl)
@@ -177,7 +188,7 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
         ren.SetPass(cpass)
         reads = {}
         jobs = [(f"_pbrviz_{a}{c}", vtk.VTK_SCALAR_MODE_USE_POINT_FIELD_DATA)
-                for a in "pn" for c in range(3)]
+                for a in ("pnt" if aniso else "pn") for c in range(3)]
         jobs.append(("_pbrviz_tri", vtk.VTK_SCALAR_MODE_USE_CELL_FIELD_DATA))
         for name, mode in jobs:
             vp.SetInputArrayToProcess(mode, name)
@@ -211,9 +222,32 @@ def render_vtk_frame(scene: Scene, width: int, height: int, *, surface: bool = T
     P[~cov] = np.nan
     N[~cov] = np.nan
     frame.position_vc, frame.normal_vc = P, N
+    if aniso:
+        T = np.stack([reads[f"_pbrviz_t{c}"] for c in range(3)], axis=-1)
+        T[~cov] = np.nan
+        frame.tangent_vc = T
     frame.actor, frame.triangle = actor.astype(np.int32), local.astype(np.int64)
     frame.timings["vtk_surface"] = t2 - t1
     return frame
+
+
+def _apply_layers(prop, poly, ob, pts, mat):
+    """Hand VTK a material's clear coat and anisotropy (vtkProperty's coat and anisotropy
+    settings; the object's point tangents for anisotropy, as the texture cross-check hands
+    them for normal maps). Returns those tangents (world coordinates), or None."""
+    if mat.clearcoat > 0.0:
+        prop.SetCoatStrength(float(mat.clearcoat))
+        prop.SetCoatRoughness(float(mat.clearcoat_roughness))
+        prop.SetCoatIOR(float(mat.clearcoat_ior))
+        prop.SetCoatColor(*map(float, mat.clearcoat_color))
+    if mat.anisotropy == 0.0:
+        return None
+    tan = vertex_tangents(ob, pts)
+    poly.point_data["Tangents"] = np.ascontiguousarray(tan, np.float32)
+    poly.GetPointData().SetActiveTangents("Tangents")
+    prop.SetAnisotropy(float(mat.anisotropy))
+    prop.SetAnisotropyRotation(float(mat.anisotropy_rotation))
+    return np.asarray(poly.point_data["Tangents"], np.float64)   # as VTK reads them (float32)
 
 
 def render_vtk(scene, *, size=None, model=None, strict: bool = True, surface: bool = True,
