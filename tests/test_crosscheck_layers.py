@@ -5,12 +5,12 @@ VTK gets the materials' coat (``SetCoatStrength``, ``SetCoatRoughness``, ``SetCo
 spheres' point tangents dP/du (pbrviz.render.vtk_backend.vtk_render); the cross-check
 reads VTK's interpolated tangents back with the surface and shades the layer rows of
 the ``vtk-bytes`` model with them (pbrviz.brdf.layer, the ``vtk`` coat and anisotropy
-conventions). Measured on VTK 9.7.2 / Mesa llvmpipe with the scene below: 100 % of the
-interior pixels identical at 64 x 48, 160 x 120 and 320 x 240, also with a coat of
-roughness 0.02, anisotropy 0.5 to 1 and rotation 0.3; a coat of roughness 0 puts 1
-of 3388 pixels one level off at 160 x 120 (pbrviz keeps the coat's alpha >= ALPHA_MIN,
-VTK's D has no floor). The bound below is the cross-check's usual one: identical, or
-one level on rounding ties.
+conventions). Measured on VTK 9.7.2 / Mesa llvmpipe with these spheres and a second
+light: 100 % of the interior pixels identical at 64 x 48, 160 x 120 and 320 x 240, also
+with a coat of roughness 0.01 to 0.5, anisotropy 0.3 to 1 and rotation 0.3; a coat of
+roughness 0.005 or 0 puts 1 of 3388 pixels one level off at 160 x 120 (there pbrviz's
+coat alpha is floored at ALPHA_MIN = 0.01^2, VTK's D has no floor). The bound below is
+the cross-check's usual one: identical, or one level on rounding ties.
 """
 
 from __future__ import annotations
