@@ -222,7 +222,14 @@ CURVE_AT = 36
 
 
 def curve_step(model) -> int:
-    """Floats per mu node of a row's curve: 1 - E, and B beside it for the layered diffuse."""
+    """Floats per mu node of a row's curve: 1 - E, and B beside it for the layered diffuse.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> curve_step(pbrviz.model("exact")), curve_step(pbrviz.model("exact").replace(diffuse="layered"))
+    (1, 2)
+    """
     return 2 if model.diffuse == "layered" else 1
 
 
@@ -264,7 +271,14 @@ def table_column(t, r):
 
 def curve_cell(mu):
     """The cell index and weight of cosines ``mu`` on the curve's nodes (x = sqrt(mu)
-    uniform; mu clamped to [0, 1], NaN to 0): brdf.cl's ms_curve arithmetic."""
+    uniform; mu clamped to [0, 1], NaN to 0): brdf.cl's ms_curve arithmetic.
+
+    Examples
+    --------
+    >>> i, t = curve_cell([0.0, 0.25, 1.0, float("nan")])     # x = 0, 31.5, 63 (the last cell), 0
+    >>> i.tolist(), t.tolist()
+    ([0, 31, 62, 0], [0.0, 0.5, 1.0, 0.0])
+    """
     mu = f64(mu)
     x = np.sqrt(np.fmin(np.fmax(mu, 0.0), 1.0)) * (N_MU - 1)
     i = np.minimum(x.astype(np.int64), N_MU - 2)              # x >= 0: truncation is floor
@@ -272,7 +286,15 @@ def curve_cell(mu):
 
 
 def curve_lerp(c, mu):
-    """A curve ``c`` (..., N_MU) of node values lerped at ``mu`` (...,): c_i + (c_{i+1} - c_i) t."""
+    """A curve ``c`` (..., N_MU) of node values lerped at ``mu`` (...,): c_i + (c_{i+1} - c_i) t.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = np.linspace(0.0, 1.0, N_MU)                      # linear in x = sqrt(mu)
+    >>> curve_lerp(c, [0.0, 0.25, 1.0]).tolist()
+    [0.0, 0.5, 1.0]
+    """
     mu = f64(mu)
     c = np.asarray(c, dtype=mu.dtype)
     i, tx = curve_cell(mu)
