@@ -410,6 +410,28 @@ def test_lookup_twin_edges():
     assert abs(ms.ms_bilinear(t, x, ms.r_grid()[5]) - t[7, 5]) < 1e-15
 
 
+@pytest.mark.parametrize("diffuse", ["seed", "layered"])
+def test_row_curve_is_the_table_interpolant(diffuse):
+    """The material row's E(mu) curve, lerped in x = sqrt(mu), is the 2D tables' bilinear
+    lookup at the material's roughness (the roughness step done once): equal to float64
+    rounding at random cosines and roughnesses, off-node and at the table's edges."""
+    m = pbrviz.model("learnopengl").replace(multiscatter="kulla-conty", diffuse=diffuse)
+    t = ms.albedo_table(ms.variant_of(m))
+    rng = np.random.default_rng(3)
+    mu = np.concatenate([rng.random(200), [0.0, 1.0, np.nan, 1e-6]])
+    step = ms.curve_step(m)
+    for r in (0.0, 0.05, 0.37, 1.0):
+        row = material_params(m, pbrviz.Material(roughness=r))
+        assert row.shape == (ms.row_length(m),) == (36 + 64 * step,)
+        curve = row[ms.CURVE_AT:]
+        rr = np.full(mu.shape, r)
+        got = ms.curve_lerp(curve[0::step], mu)
+        assert np.max(np.abs(got - ms.ms_bilinear(ms.one_minus_E(t.variant), mu, rr))) < 1e-15
+        if step == 2:
+            assert np.max(np.abs(ms.curve_lerp(curve[1::2], mu) - ms.ms_bilinear(t.B, mu, rr))) < 1e-15
+    assert material_params(pbrviz.model("learnopengl"), pbrviz.Material()).shape == (36,)   # no curve without
+
+
 # ------------------------------------------------------------------ command line
 
 def test_cli_multiscatter_and_tables(tmp_path, capsys):
