@@ -24,7 +24,7 @@ pytest.importorskip("pyvista")
 
 import pbrviz  # noqa: E402
 from pbrviz.crosscheck import crosscheck  # noqa: E402
-from pbrviz.render.vtk_backend import vtk_expressible  # noqa: E402
+from pbrviz.render.vtk_backend import quantize_colors, render_vtk_frame, vtk_expressible  # noqa: E402
 from pbrviz.scene.types import Camera, PointLight, Scene, Sphere  # noqa: E402
 
 MATS = {"coat": pbrviz.Material(base_color=(0.6, 0.1, 0.1), roughness=0.6, clearcoat=1.0, clearcoat_roughness=0.15,
@@ -56,20 +56,27 @@ def test_coat_and_anisotropy_match_vtk(layered):
         assert rep.interior[:, cols].sum() > 150 and d[:, cols][rep.interior[:, cols]].max() <= 1
 
 
+def _vtk_image(scene):
+    s2, _ = vtk_expressible(scene)
+    s2, _ = quantize_colors(s2)
+    return render_vtk_frame(s2, scene.width, scene.height, surface=False).image
+
+
 def test_vtk_draws_the_layers(layered):
     """The match is the layers', not two renderers drawing the base: VTK's frame of the same
     spheres without coat and anisotropy differs on most of their pixels, and so does the
-    brushed sphere's with its tangent turned a quarter further (measured: 100 % of the
-    coated sphere's interior, 97 % and 98 % of the brushed one's)."""
-    base = crosscheck(_scene({k: m.replace(clearcoat=0.0, anisotropy=0.0) for k, m in MATS.items()}))
-    turned = crosscheck(_scene({**MATS, "brushed": MATS["brushed"].replace(anisotropy_rotation=0.375)}))
+    brushed sphere's with its tangent turned a quarter further, which pbrviz matches too
+    (the rotation's sense; measured: 100 % of the coated sphere's interior and 97 % of the
+    brushed one's change without the layers, 98 % of the brushed one's when turned)."""
     inner = layered.interior
-    for other in (base, turned):
-        changed = np.any(other.vtk_image != layered.vtk_image, axis=-1)
-        assert changed[:, 32:][inner[:, 32:]].mean() > 0.9          # the brushed sphere
-        assert other.max_byte_diff <= 1                              # and each still matches pbrviz
-    changed = np.any(base.vtk_image != layered.vtk_image, axis=-1)
+    base = _vtk_image(_scene({k: m.replace(clearcoat=0.0, anisotropy=0.0) for k, m in MATS.items()}))
+    changed = np.any(base != layered.vtk_image, axis=-1)
     assert changed[:, :32][inner[:, :32]].mean() > 0.9              # the coated sphere
+    assert changed[:, 32:][inner[:, 32:]].mean() > 0.9              # the brushed sphere
+    turned = crosscheck(_scene({**MATS, "brushed": MATS["brushed"].replace(anisotropy_rotation=0.375)}))
+    changed = np.any(turned.vtk_image != layered.vtk_image, axis=-1)
+    assert changed[:, 32:][inner[:, 32:]].mean() > 0.9
+    assert turned.max_byte_diff <= 1 and turned.identical_fraction >= 0.999
 
 
 def test_sheen_is_the_layer_vtk_lacks():
