@@ -30,11 +30,11 @@ __all__ = ["kernel_dir", "read_source", "device_functions", "DeviceFunction", "T
 #: terms, ``pbrviz.render.raycast_np`` for ``raycast.cl`` and
 #: ``pbrviz.render.shade_np`` for ``shade.cl`` and the light/display helpers,
 #: ``pbrviz.lobe_np`` for ``lobe.cl`` (``pbrviz.lobe_layer_np`` for ``lobe_layer.cl``), ``pbrviz.envmap_np`` for ``envmap.cl``,
-#: ``pbrviz.ibl.ibl_np`` for ``ibl.cl``, ``pbrviz.texture.texture_np`` / ``uv_np`` for ``texture.cl`` / ``uv.cl``.
+#: ``pbrviz.ibl.ibl_np`` for ``ibl.cl`` (``pbrviz.ibl.ibl_layer_np`` for ``ibl_layer.cl``), ``pbrviz.texture.texture_np`` / ``uv_np`` for ``texture.cl`` / ``uv.cl``.
 #: ``tests/test_twins.py`` checks names and signatures in both directions.
 TWIN_MODULES = ("pbrviz.brdf", "pbrviz.render.raycast_np", "pbrviz.render.shade_np", "pbrviz.lobe_np",
                 "pbrviz.lobe_layer_np",
-                "pbrviz.envmap_np", "pbrviz.ibl.ibl_np", "pbrviz.texture.texture_np", "pbrviz.texture.uv_np")
+                "pbrviz.envmap_np", "pbrviz.ibl.ibl_np", "pbrviz.ibl.ibl_layer_np", "pbrviz.texture.texture_np", "pbrviz.texture.uv_np")
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$', re.M)
 

@@ -1,7 +1,8 @@
 """Rendering layered materials (anisotropy, clear coat, sheen) with direct lights: OpenCL
 against the float64 NumPy twin, a pixel against pbrviz.eval_terms by hand, materials without
-layers unchanged to the byte, and the refusals (environment light, textures, meshes without
-tangents, the fused path) in one line each."""
+layers unchanged to the byte, and the refusals (ibl='vtk', sphere lights, textures, meshes
+without tangents, the fused path) in one line each (the environment's light on the layers:
+tests/test_ibl_layered.py)."""
 
 from __future__ import annotations
 
@@ -174,18 +175,20 @@ def _check_tangents(sc, gb, geo, T):
         assert np.allclose(T[y, x], want, atol=1e-5)
 
 
-def test_environment_light_on_layered_materials_is_refused_in_one_line():
+def test_environment_light_on_layered_materials_takes_the_gbuffer_path_and_vtk_is_refused():
     sc = load_scene("furnace")
     name = sc.objects[0].material
     sc = dataclasses.replace(sc, model="filament",
                              materials={**sc.materials, name: sc.materials[name].replace(clearcoat=1.0)})
     with pytest.raises(ValueError) as e:
-        pbrviz.render(sc, size=(16, 12))                     # the default: the split sum
+        pbrviz.render(sc, size=(16, 12), path="fused")          # the default: the split sum
     msg = str(e.value)
-    assert "\n" not in msg and f"material {name!r} has layers (clearcoat)" in msg
-    assert "ibl='split-sum'" in msg and "ibl='off'" in msg
-    with pytest.raises(ValueError, match="ibl='reference'"):
-        pbrviz.render(sc, size=(16, 12), ibl="reference", ibl_samples=2, ibl_batches=2)
+    assert "\n" not in msg and "kernels/ibl_layer.cl" in msg and "path='gbuffer' draws it" in msg
+    assert pbrviz.render(sc, size=(16, 12)).path == "gbuffer"   # auto: the layered split sum
+    with pytest.raises(ValueError) as e:
+        pbrviz.render(sc, size=(16, 12), ibl="vtk")
+    msg = str(e.value)
+    assert "\n" not in msg and f"material {name!r} has layers (clearcoat)" in msg and "ibl='reference'" in msg
     res = pbrviz.render(sc, size=(16, 12), ibl="off")       # the environment as the background only
     assert res.path == "fused" and res.mask.any() and not res.mask.all()
     assert np.array_equal(res.image, pbrviz.render(sc, size=(16, 12), ibl="off", path="gbuffer").image)

@@ -11,9 +11,10 @@ from ..envmap import env_frame
 from ..models import model as get_model
 from .raycast import _defines
 from .raycast import _mesh_buffers
+from .shade import layered_defines
 
 __all__ = ["prefilter_level_cl", "irradiance_map_cl", "reference_cl", "split_sum_cl",
-           "background_cl", "ibl_program"]
+           "background_cl", "ibl_program", "ibl_layered_program", "reference_layered_cl", "split_sum_layered_cl"]
 
 #: any microfacet model compiles the precomputation kernels; they do not call eval_model
 _PRECOMPUTE_MODEL = "exact"
@@ -34,6 +35,27 @@ def ibl_program(model, geo=None):
     if geo is not None:
         d = {**d, **_defines(geo)}
     return build_program("ibl.cl", d)
+
+
+def ibl_layered_program(model, layers, geo=None):
+    """ibl_layer.cl built for ``model``, the layers its rows ``layers`` (M, LAYER_STRIDE) use
+    (:func:`pbrviz.cl.shade.layered_defines`) and, with ``geo``, the scene's primitives:
+    only frames with layered materials under an environment build it.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.models import layered_params
+    >>> m = pbrviz.model("filament")
+    >>> lay = layered_params(m, pbrviz.Material(clearcoat=1.0))[1][None]
+    >>> ibl_layered_program(m, lay) is ibl_layered_program(m, lay)   # built once per defines
+    True
+    """
+    m = get_model(model)
+    d = {**m.cl_defines(), **layered_defines(m, layers, None)}
+    if geo is not None:
+        d = {**d, **_defines(geo)}
+    return build_program("ibl_layer.cl", d)
 
 
 def _ro(a, dtype=np.float32):
@@ -157,23 +179,66 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int, px_offset: 
     pos, nrm, ids = _gbuf(gb)
     n = ids.size
     host, ob = _out(n)
+    get_kernel(prg, "reference_kernel")(
+        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
+        _ro(gb.camera_position), _ro(table), *_reference_args(data, seed, samples, px_offset), ob,
+        *_occluder_args(geo, offset))
+    return _read(host, ob, n)
+
+
+def _reference_args(data, seed, samples, px_offset):
+    """The reference kernels' environment and sampling arguments."""
     H, W = data.env.shape[:2]
+    return (_ro(data.env), np.int32(W), np.int32(H), _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond),
+            np.int32(data.env_sampling), np.uint32(seed & 0xFFFFFFFF), np.int32(samples), np.uint32(px_offset))
+
+
+def _occluder_args(geo, offset):
+    """The reference kernels' occlusion arguments (geo None: none is tested)."""
     if geo is not None and geo.mesh is not None:
         import pyopencl as cl
-
 
         nodes, tris, _, _ = _mesh_buffers(cl, get_context(), geo.mesh)
     else:
         nodes = tris = _ro(np.zeros(4))
     spheres = geo.spheres if geo is not None else np.zeros((0, 4))
     planes = geo.planes if geo is not None else np.zeros((0, 3, 4))
-    get_kernel(prg, "reference_kernel")(
-        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
-        _ro(gb.camera_position), _ro(table), _ro(data.env), np.int32(W), np.int32(H),
-        _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond), np.int32(data.env_sampling),
-        np.uint32(seed & 0xFFFFFFFF), np.int32(samples), np.uint32(px_offset), ob,
-        np.int32(geo is not None), np.float32(offset), np.int32(len(spheres)), _ro(spheres),
-        np.int32(len(planes)), _ro(planes), nodes, tris)
+    return (np.int32(geo is not None), np.float32(offset), np.int32(len(spheres)), _ro(spheres),
+            np.int32(len(planes)), _ro(planes), nodes, tris)
+
+
+def reference_layered_cl(gb, tangents, table, layers, model, data, *, seed: int, samples: int,
+                         px_offset: int = 0, geo=None, offset: float = 0.0):
+    """:func:`reference_cl` for layered materials (kernels/ibl_layer.cl): ``tangents``
+    (N, 3) each pixel's tangent, ``table`` and ``layers`` the base and layer rows of
+    :func:`pbrviz.models.layered_params`. (N, 3) float32.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> from pbrviz.models import layered_params
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> m = pbrviz.model("filament")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", split_sum=False,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> row, lay = layered_params(m, pbrviz.Material(base_color=1.0, metallic=1.0, roughness=0.5, clearcoat=1.0))
+    >>> gb = gbuffer(Scene(objects=[Sphere()], width=9, height=7), backend="numpy")
+    >>> T = np.tile([1.0, 0.0, 0.0], (63, 1))
+    >>> est = reference_layered_cl(gb, T, row[None], lay[None], m, d, seed=1, samples=64)
+    >>> est[0].tolist(), bool((0.8 < est[31]).all() and (est[31] < 1.0).all())   # background 0; furnace < 1
+    ([0.0, 0.0, 0.0], True)
+    """
+    prg = ibl_layered_program(model, layers, geo)
+    pos, nrm, ids = _gbuf(gb)
+    n = ids.size
+    host, ob = _out(n)
+    get_kernel(prg, "reference_layered_kernel")(
+        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(tangents), _ro(ids, np.int32), np.int32(n),
+        _ro(gb.camera_position), _ro(table), _ro(layers), *_reference_args(data, seed, samples, px_offset), ob,
+        *_occluder_args(geo, offset))
     return _read(host, ob, n)
 
 
@@ -209,6 +274,44 @@ def split_sum_cl(gb, table, model, data, brdf_table, *, irr_mode: int = 0, ms: i
     get_kernel(prg, "split_sum_kernel")(
         get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(ids, np.int32), np.int32(n),
         _ro(gb.camera_position), _ro(table), _ro(data.levels), _ro(data.level_info, np.int32),
+        np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
+        _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
+        np.int32(irr_mode), np.int32(ms), ob)
+    return _read(host, ob, n)
+
+
+def split_sum_layered_cl(gb, tangents, table, layers, model, data, brdf_table, *, irr_mode: int = 0,
+                         ms: int = 0):
+    """:func:`split_sum_cl` for layered materials (kernels/ibl_layer.cl; ``tangents``,
+    ``table``, ``layers`` as :func:`reference_layered_cl`). (N, 3) float32.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.envmap import Environment
+    >>> from pbrviz.ibl.precompute import prepare
+    >>> from pbrviz.ibl.table import brdf_table
+    >>> from pbrviz.models import layered_params
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> m = pbrviz.model("filament")
+    >>> d = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", prefilter_samples=16,
+    ...             use_cache=False)   # radiance 1 everywhere
+    >>> row, lay = layered_params(m, pbrviz.Material(base_color=1.0, metallic=1.0, roughness=0.5, clearcoat=1.0))
+    >>> gb = gbuffer(Scene(objects=[Sphere()], width=9, height=7), backend="numpy")
+    >>> T = np.tile([1.0, 0.0, 0.0], (63, 1))
+    >>> c = split_sum_layered_cl(gb, T, row[None], lay[None], m, d, np.asarray(brdf_table(m, size=32), np.float32))
+    >>> c[0].tolist(), bool((0.8 < c[31]).all() and (c[31] < 1.0).all())   # as reference_layered_cl
+    ([0.0, 0.0, 0.0], True)
+    """
+    prg = ibl_layered_program(model, layers)
+    pos, nrm, ids = _gbuf(gb)
+    n = ids.size
+    host, ob = _out(n)
+    ih, iw = data.irradiance.shape[:2]
+    get_kernel(prg, "split_sum_layered_kernel")(
+        get_queue(), *linear_launch(n), _ro(pos), _ro(nrm), _ro(tangents), _ro(ids, np.int32), np.int32(n),
+        _ro(gb.camera_position), _ro(table), _ro(layers), _ro(data.levels), _ro(data.level_info, np.int32),
         np.int32(data.n_levels), _ro(brdf_table), np.int32(brdf_table.shape[0]),
         _ro(data.irradiance), np.int32(iw), np.int32(ih), _ro(data.sh), _ro(data.frame),
         np.int32(irr_mode), np.int32(ms), ob)

@@ -58,7 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..models import BRDFModel, material_table
-from . import ibl_np
+from . import ibl_layer_np, ibl_np
 from .lighting import IBL_MODES, IRRADIANCE_MODES, NO_ENVIRONMENT, Lighting
 from .precompute import IBLData, prepare
 from .table import brdf_table, table_model, TABLE_SIZE
@@ -126,12 +126,13 @@ def camera_row(camera, width, height) -> np.ndarray:
 
 
 def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed: int, samples: int,
-                    pixel_index=None, chunk: int = 1 << 16, occluders=None):
+                    pixel_index=None, chunk: int = 1 << 16, occluders=None, layered=None):
     """One batch of the reference in float64: the kernel's estimator point for point. (M, 3).
 
     ``occluders``: the scene's (:func:`pbrviz.render.shadows.scene_occluders`); a sample
     whose ray from P + ``occluders.offset`` N meets them sees no environment (None:
-    nothing blocks).
+    nothing blocks). ``layered``: (layer rows (M, LAYER_STRIDE), tangents (M, 3)) of
+    layered materials, ``params`` their base rows (kernels/ibl_layer.cl's estimator).
 
     Examples
     --------
@@ -174,10 +175,16 @@ def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed:
 
             def occ(l, ro=ro):
                 return occluders.unoccluded(ro.reshape(-1, 3), np.asarray(l).reshape(-1, 3), np.inf)
-        est = ibl_np.ibl_reference_estimate(
-            N[sl][:, None], V[sl][:, None], params[sl][:, None], data.env, W, H, data.frame,
-            data.cdf_marg, data.cdf_cond, data.env_sampling, u(a, s[0]), u(b, s[1]), u(g, s[2]),
-            u(a, s[3]), u(b, s[4]), occ, model)
+        us = (u(a, s[0]), u(b, s[1]), u(g, s[2]), u(a, s[3]), u(b, s[4]))
+        if layered is None:
+            est = ibl_np.ibl_reference_estimate(
+                N[sl][:, None], V[sl][:, None], params[sl][:, None], data.env, W, H, data.frame,
+                data.cdf_marg, data.cdf_cond, data.env_sampling, *us, occ, model)
+        else:
+            est = ibl_layer_np.ibl_reference_layered(
+                N[sl][:, None], V[sl][:, None], np.asarray(layered[1])[sl][:, None], params[sl][:, None],
+                np.asarray(layered[0])[sl][:, None], data.env, W, H, data.frame, data.cdf_marg, data.cdf_cond,
+                data.env_sampling, *us, occ, model)
         acc[sl] = est.reshape(m, samples, 3).mean(axis=1)
     return acc
 
@@ -185,7 +192,7 @@ def reference_numpy(P, N, cam, params, data: IBLData, model: BRDFModel, *, seed:
 def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "split-sum", *,
                      backend: str = "opencl", data: IBLData | None = None,
                      table_size: int | None = None, table=None, client=None, progress=None,
-                     occluders=None) -> EnvironmentPass:
+                     occluders=None, layered=None) -> EnvironmentPass:
     """The environment's contribution to a G-buffer and its background (see the module docstring).
 
     Parameters
@@ -209,6 +216,10 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
     occluders : optional — the scene's geometry for the reference's samples
         (:func:`pbrviz.render.shadows.scene_occluders`, as :func:`pbrviz.render` passes
         it): a blocked sample sees no environment. None: nothing blocks.
+    layered : optional — (layer rows (M, LAYER_STRIDE), tangents (H, W, 3)) of layered
+        materials, ``table`` then their base rows (:func:`pbrviz.models.layered_params`,
+        the tangents by :mod:`pbrviz.render.layered`'s rules): the reference and the split
+        sum of kernels/ibl_layer.cl (``vtk`` is refused: VTK's IBL is the base lobe's).
 
     Examples
     --------
@@ -241,6 +252,9 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
     if client is not None and (mode != "reference" or backend != "opencl"):   # the only pass with tasks
         raise ValueError(f"client= runs the Monte Carlo reference on OpenCL workers (ibl='reference', "
                          f"backend='opencl'), got ibl={mode!r}, backend={backend!r}")
+    if layered is not None and mode == "vtk":
+        raise ValueError("ibl='vtk' reproduces VTK's IBL of the base lobe only; layered materials take "
+                         "ibl='reference', 'split-sum', 'split-sum-ms' or 'off'")
     split = lighting.split_sum
     if split:
         table_model(model)  # a clear error for Phong-type models before any work
@@ -276,18 +290,27 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
     elif backend == "opencl":
         if mode == "reference":   # tile by tile, here or as Dask tasks: the same bytes
             lin, stderr = reference_frame(gb, mt, model, data, lighting, client=client, progress=progress,
-                                          occluders=occ)
+                                          occluders=occ, layered=layered)
+        elif layered is not None:
+            lin = clibl.split_sum_layered_cl(gb, np.asarray(layered[1]).reshape(-1, 3), mt, layered[0], model,
+                                             data, np.asarray(T, np.float32),
+                                             **lighting.kernel_flags()).astype(np.float64)
         else:
             lin = clibl.split_sum_cl(gb, mt, model, data, T, **lighting.kernel_flags()).astype(np.float64)
     else:
         P = np.asarray(gb.position, np.float64).reshape(-1, 3)[cov]
         Nn = np.asarray(gb.normal, np.float64).reshape(-1, 3)[cov]
         prm = mt[ids[cov]]
+        lay = None
+        if layered is not None:   # each pixel's layer row and tangent
+            lay = (np.asarray(layered[0], np.float64)[ids[cov]],
+                   np.asarray(layered[1], np.float64).reshape(-1, 3)[cov])
         if mode == "reference":
             idx = np.flatnonzero(cov)
             runs = np.stack([reference_numpy(P, Nn, gb.camera_position, prm, data, model,
                                              seed=batch_seed(seed, k), samples=samples,
-                                             pixel_index=idx, occluders=occ) for k in range(batches)])
+                                             pixel_index=idx, occluders=occ, layered=lay)
+                             for k in range(batches)])
             lin[cov] = runs.mean(axis=0)
             se = np.zeros((H * W, 3))
             se[cov] = runs.std(axis=0, ddof=1) / np.sqrt(batches)
@@ -296,10 +319,13 @@ def environment_pass(gb, scene, model: BRDFModel, lighting: Lighting | str = "sp
             V = np.asarray(gb.camera_position, float) - P
             V = V / np.linalg.norm(V, axis=-1, keepdims=True)
             flags = lighting.kernel_flags()
-            lin[cov] = ibl_np.ibl_split_sum(
-                Nn, V, prm, data.levels, data.level_info, data.n_levels, T, T.shape[0],
-                data.irradiance, data.irradiance.shape[1], data.irradiance.shape[0], data.sh,
-                data.frame, flags["irr_mode"], flags["ms"], model)
+            args = (data.levels, data.level_info, data.n_levels, T, T.shape[0], data.irradiance,
+                    data.irradiance.shape[1], data.irradiance.shape[0], data.sh, data.frame,
+                    flags["irr_mode"], flags["ms"], model)
+            if lay is None:
+                lin[cov] = ibl_np.ibl_split_sum(Nn, V, prm, *args)
+            else:
+                lin[cov] = ibl_layer_np.ibl_split_sum_layered(Nn, V, lay[1], prm, lay[0], *args)
     timings["shading"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     bg = None

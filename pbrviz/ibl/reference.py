@@ -48,7 +48,8 @@ class PixelTile:
     """A run of a G-buffer's pixels, as the reference kernel reads them.
 
     position, normal : (n, 3) float32; material_id : (n,) int32 (-1: background);
-    camera_position : (3,) float32; offset : the frame index of the first pixel.
+    camera_position : (3,) float32; offset : the frame index of the first pixel;
+    tangent : (n, 3) float32 or None, each pixel's tangent (layered materials only).
     It has what :func:`pbrviz.cl.ibl.reference_cl` reads of a G-buffer.
     """
 
@@ -57,10 +58,12 @@ class PixelTile:
     material_id: np.ndarray
     camera_position: np.ndarray
     offset: int
+    tangent: np.ndarray | None = None
 
     @property
     def nbytes(self) -> int:
-        return int(self.position.nbytes + self.normal.nbytes + self.material_id.nbytes)
+        t = 0 if self.tangent is None else self.tangent.nbytes
+        return int(self.position.nbytes + self.normal.nbytes + self.material_id.nbytes + t)
 
 
 def pixel_tiles(n: int, *, tile: int = REFERENCE_TILE_PIXELS) -> list:
@@ -68,13 +71,16 @@ def pixel_tiles(n: int, *, tile: int = REFERENCE_TILE_PIXELS) -> list:
     return [(s, min(s + tile, n)) for s in range(0, n, tile)]
 
 
-def tiles_of(gb, *, tile: int = REFERENCE_TILE_PIXELS) -> list:
-    """The :class:`PixelTile` runs of a G-buffer (float32 copies of its pixels)."""
+def tiles_of(gb, *, tile: int = REFERENCE_TILE_PIXELS, tangents=None) -> list:
+    """The :class:`PixelTile` runs of a G-buffer (float32 copies of its pixels), with
+    ``tangents`` (H, W, 3) for layered materials."""
     pos = np.ascontiguousarray(gb.position, np.float32).reshape(-1, 3)
     nrm = np.ascontiguousarray(gb.normal, np.float32).reshape(-1, 3)
     ids = np.ascontiguousarray(gb.material_id, np.int32).reshape(-1)
+    tan = None if tangents is None else np.ascontiguousarray(tangents, np.float32).reshape(-1, 3)
     cam = np.asarray(gb.camera_position, np.float32)
-    return [PixelTile(pos[a:b].copy(), nrm[a:b].copy(), ids[a:b].copy(), cam, a)
+    return [PixelTile(pos[a:b].copy(), nrm[a:b].copy(), ids[a:b].copy(), cam, a,
+                      None if tan is None else tan[a:b].copy())
             for a, b in pixel_tiles(ids.size, tile=tile)]
 
 
@@ -97,28 +103,36 @@ def batch_mean_std(runs):
 
 
 def reference_tile(tile: PixelTile, *, data, table, model, samples: int, batches: int, seed: int,
-                   occluders=None):
+                   occluders=None, layers=None):
     """(mean, std) (n, 3) float32 over the batches of the reference on one tile (0 where no
     pixel is covered); the OpenCL kernel, built on first use in this process.
     ``occluders``: the scene's (:func:`pbrviz.render.shadows.scene_occluders`), which block
-    the samples; None: nothing blocks."""
+    the samples; None: nothing blocks. ``layers``: the layer rows of layered materials
+    (``table`` their base rows, the tile's tangents set): kernels/ibl_layer.cl's reference."""
     from .passes import batch_seed  # cycle: ibl.reference -> ibl.passes -> ibl.reference
 
     n = tile.material_id.size
     if not (tile.material_id >= 0).any():   # only background: nothing to estimate
         z = np.zeros((n, 3), np.float32)
         return z, z.copy()
-    runs = np.stack([clibl.reference_cl(tile, table, model, data, seed=batch_seed(seed, k), samples=samples,
-                                        px_offset=tile.offset, geo=None if occluders is None else occluders.geo,
-                                        offset=0.0 if occluders is None else occluders.offset)
-                     for k in range(batches)])
+    geo = None if occluders is None else occluders.geo
+    off = 0.0 if occluders is None else occluders.offset
+
+    def batch(k):
+        if layers is not None:
+            return clibl.reference_layered_cl(tile, tile.tangent, table, layers, model, data,
+                                              seed=batch_seed(seed, k), samples=samples, px_offset=tile.offset,
+                                              geo=geo, offset=off)
+        return clibl.reference_cl(tile, table, model, data, seed=batch_seed(seed, k), samples=samples,
+                                  px_offset=tile.offset, geo=geo, offset=off)
+    runs = np.stack([batch(k) for k in range(batches)])
     return batch_mean_std(runs)
 
 
-def _tile_task(tile, *, data, table, model, samples, batches, seed, occluders=None):
+def _tile_task(tile, *, data, table, model, samples, batches, seed, occluders=None, layers=None):
     """One Dask task: :func:`reference_tile` (module level: the workers unpickle it by name)."""
     return reference_tile(tile, data=data, table=table, model=model, samples=samples, batches=batches,
-                          seed=seed, occluders=occluders)
+                          seed=seed, occluders=occluders, layers=layers)
 
 
 def _reference_data(data):
@@ -129,18 +143,20 @@ def _reference_data(data):
 
 
 def reference_frame(gb, table, model, data, lighting, *, client=None, progress=None,
-                    tile: int = REFERENCE_TILE_PIXELS, occluders=None):
+                    tile: int = REFERENCE_TILE_PIXELS, occluders=None, layered=None):
     """(linear (H*W, 3) float64, stderr (H, W, 3)) of the reference over a G-buffer.
 
     ``occluders``: the scene's, which block the samples (sent to each worker once).
+    ``layered``: (layer rows (M, LAYER_STRIDE), tangents (H, W, 3)) of layered materials
+    (``table`` their base rows).
     ``client``: a ``distributed.Client``; the tiles run as its tasks
     (:func:`pbrviz.cluster.run_tasks`). ``progress(done, total, label)`` per tile.
     The same bytes with and without a client, for any ``tile``.
     """
     H, W = gb.shape
-    tiles = tiles_of(gb, tile=tile)
+    tiles = tiles_of(gb, tile=tile, tangents=None if layered is None else layered[1])
     kw = dict(table=np.asarray(table), model=model, samples=lighting.samples, batches=lighting.batches,
-              seed=lighting.seed)
+              seed=lighting.seed, layers=None if layered is None else np.asarray(layered[0]))
     if client is None:
         parts = []
         for i, t in enumerate(tiles):

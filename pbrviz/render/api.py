@@ -12,8 +12,9 @@ has (the explorer's). Scenes whose materials read textures or emit are drawn by
 the fused pass where it can (:mod:`pbrviz.cl.fused_textures`, kernels/frame_tex.h),
 else by the G-buffer path with the material pass (:mod:`pbrviz.render.texturing`)
 before the direct light; scenes with layered materials by their layer rows and
-tangent rules (:mod:`pbrviz.render.layered`), direct light only, in the fused pass where
-no tangent is needed per pixel (spheres and planes).
+tangent rules (:mod:`pbrviz.render.layered`), in the fused pass where no tangent is
+needed per pixel (spheres and planes) and no environment lights them, else on the
+G-buffer path (the environment's light on layers: kernels/ibl_layer.cl).
 
 Length: the render API in one place -- the scene argument's check, Renderer's
 per-frame memos beside the fused / G-buffer path choice they feed.
@@ -247,7 +248,7 @@ class Renderer:
         from .layered import check_layered_lighting  # import time: keeps `import pbrviz` light
 
         if self._has_layers(scene):
-            check_layered_lighting(scene, lighting)   # before any work: direct light only
+            check_layered_lighting(scene, lighting)   # before any work: no sphere light, no ibl='vtk'
         if client is not None:   # before any work: only the reference runs as tasks
             _check_client(client, lighting, backend)
         wh = override or (int(scene.width), int(scene.height))
@@ -261,6 +262,9 @@ class Renderer:
                 why = lighting.fused_reason(m)
             if why is None and sphere_ref is not None:
                 why = "the sphere lights' Monte Carlo reference takes the G-buffer path"
+            if why is None and lighting is not None and lighting.mode != "off" and self._has_layers(scene):
+                why = ("the environment's light on layered materials is per pixel (kernels/ibl_layer.cl), "
+                       "not in the fused pass; path='gbuffer' draws it")
             if why is None and self._textured(scene):
                 from ..cl.fused_textures import fused_texture_unsupported  # import time: loaded by the first render
 
@@ -381,8 +385,14 @@ class Renderer:
                 from .shadows import scene_occluders  # import time: keeps `import pbrviz` light
 
                 occ = scene_occluders(scene)
+            env_layers = None
+            if layers is not None and lighting.mode != "off":   # each pixel's tangent, its rule resolved
+                from .layered import environment_tangents  # import time: keeps `import pbrviz` light
+
+                env_layers = (layers, environment_tangents(gb, rules))
             ep = environment_pass(gb, scene, m, lighting, backend=backend, client=client,
-                                 progress=progress, occluders=occ)
+                                 progress=progress, occluders=occ, table=table if layers is not None else None,
+                                 layered=env_layers)
             lin, img = composite(lin, ep, gb, scene, model=m, backend=backend)
         t2 = time.perf_counter()
         timings = {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0}
@@ -650,8 +660,9 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
         sample pairs, :mod:`pbrviz.render.sphere_reference`), with or without an environment; ``irradiance``
         is ``map`` (convolution) or ``sh`` (9 spherical harmonics) for the split sum.
         These five make one :class:`pbrviz.ibl.Lighting`, checked before any work. A
-        scene with layered materials is lit by its direct lights only: any mode but
-        ``off`` is refused in one line.
+        scene with layered materials takes ``reference``, the split sums (Filament's
+        layered split sum, :mod:`pbrviz.ibl.ibl_layer_np`) and ``off``, on the G-buffer
+        path; ``vtk`` is refused in one line.
     lighting : Lighting, optional
         The same five as one value (``pbrviz.ibl.Lighting(mode="reference", samples=64)``),
         instead of the keywords above (not with them).

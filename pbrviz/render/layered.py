@@ -19,11 +19,15 @@ is needed per pixel; else the G-buffer path) or its float64 twin
   under an anisotropic material is refused (:func:`check_layered_scene`). Coat and sheen
   are isotropic: without anisotropy in the frame no tangent is made or read.
 
+An environment lights them by kernels/ibl_layer.cl (:mod:`pbrviz.ibl.ibl_layer_np`):
+the Monte Carlo reference samples every lobe and evaluates ``eval_layered``; the split
+sum is Filament's for its layers; both on the G-buffer path, the tangents found on the
+host (:func:`environment_tangents`).
+
 Refused, each in one line naming the material: layered materials in a frame with
 textured or emissive ones (the material pass derives per-pixel rows without the layer
-rows), an anisotropic mesh without tangents, and an environment
-lighting layered materials (the split sum's tables and the reference's sampling are
-the base lobe's; ``ibl="off"`` keeps the environment as the background).
+rows), an anisotropic mesh without tangents, a sphere light, and ``ibl="vtk"`` (VTK's
+IBL, reproduced, is its base lobe's).
 """
 
 from __future__ import annotations
@@ -35,9 +39,10 @@ from ..scene.errors import SceneError
 from ..scene.types import Mesh, SphereLight
 from ..texture import uv_np
 from .gbuffer import GBuffer
+from .shade_np import _layer_tangent
 from .texturing import surface_coordinates
 
-__all__ = ["needs_layers", "check_layered_scene", "check_layered_lighting", "layer_tables",
+__all__ = ["needs_layers", "check_layered_scene", "check_layered_lighting", "environment_tangents", "layer_tables",
            "tangent_rules", "pixel_tangents", "rule_tangents",
            "TANGENT_NONE", "TANGENT_SPHERE", "TANGENT_AXIS", "TANGENT_PIXEL"]
 
@@ -100,8 +105,10 @@ def check_layered_scene(scene) -> None:
 
 
 def check_layered_lighting(scene, lighting) -> None:
-    """Refuse an environment or a sphere light lighting layered materials, in one line
-    (``lighting`` resolved; None or mode ``off``: direct light only, which renders).
+    """Refuse, in one line, what cannot light layered materials: a sphere light, and the
+    ``vtk`` environment mode (VTK's IBL, reproduced, is its base lobe's). ``lighting``
+    resolved; None, ``off``, ``reference``, ``split-sum`` and ``split-sum-ms`` render
+    (the environment's light on the layers: :mod:`pbrviz.ibl.ibl_layer_np`).
 
     Examples
     --------
@@ -111,10 +118,11 @@ def check_layered_lighting(scene, lighting) -> None:
     >>> scene = Scene(objects=[Sphere(material="car")], lights=[PointLight()],
     ...               materials={"car": pbrviz.Material(clearcoat=1.0)})
     >>> check_layered_lighting(scene, None)                       # direct light: renders
-    >>> check_layered_lighting(scene, Lighting(mode="split-sum"))
+    >>> check_layered_lighting(scene, Lighting(mode="split-sum"))   # the layered split sum
+    >>> check_layered_lighting(scene, Lighting(mode="vtk"))
     Traceback (most recent call last):
     ...
-    ValueError: material 'car' has layers (clearcoat): the environment light (ibl='split-sum') is the base lobe's and would drop them; layered materials render with the direct lights (point, spot, directional) and ibl='off' (the environment as background only)
+    ValueError: material 'car' has layers (clearcoat): ibl='vtk' reproduces VTK's IBL of the base lobe only and would drop them; layered materials take ibl='reference', 'split-sum', 'split-sum-ms' or 'off'
     """
     if any(isinstance(lt, SphereLight) for lt in scene.lights):
         for _, name, mat in _used(scene):
@@ -122,14 +130,36 @@ def check_layered_lighting(scene, lighting) -> None:
                 raise ValueError(f"material {name!r} has layers ({', '.join(mat.layers)}): a sphere light's "
                                  "representative point is the base lobe's and would drop them; layered materials "
                                  "render with point, spot and directional lights")
-    if lighting is None or lighting.mode == "off":
+    if lighting is None or lighting.mode != "vtk":
         return
     for _, name, mat in _used(scene):
         if mat.layers:
-            raise ValueError(f"material {name!r} has layers ({', '.join(mat.layers)}): the environment light "
-                             f"(ibl={lighting.mode!r}) is the base lobe's and would drop them; layered materials "
-                             "render with the direct lights (point, spot, directional) and ibl='off' "
-                             "(the environment as background only)")
+            raise ValueError(f"material {name!r} has layers ({', '.join(mat.layers)}): ibl='vtk' reproduces "
+                             "VTK's IBL of the base lobe only and would drop them; layered materials take "
+                             "ibl='reference', 'split-sum', 'split-sum-ms' or 'off'")
+
+
+def environment_tangents(gb: GBuffer, rules) -> np.ndarray:
+    """(H, W, 3) float64: every pixel's tangent as the layered environment kernels read it
+    (kernels/ibl_layer.cl): its material's rule (:func:`rule_tangents`, ``gb.tangent``
+    where the rule is TANGENT_PIXEL), then shade.cl's layer_tangent (a perpendicular of
+    N where there is none), so the kernels need no rule of their own.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> from pbrviz.render.visibility import gbuffer
+    >>> from pbrviz.scene.types import Scene, Sphere
+    >>> gb = gbuffer(Scene(objects=[Sphere()], width=9, height=7), backend="numpy")
+    >>> rows = np.array([[0.0, 0.0, 0.0, TANGENT_SPHERE], [0.0, 0.0, 0.0, TANGENT_NONE]])  # material 0, background
+    >>> environment_tangents(gb, rows)[3, 4].tolist()          # the pole seen from +z: sphere_tangent's +y
+    [0.0, 1.0, 0.0]
+    """
+    N = np.asarray(gb.normal, np.float64)
+    T = np.zeros(N.shape) if gb.tangent is None else np.asarray(gb.tangent, np.float64)
+    rows = np.asarray(rules, np.float64)[np.asarray(gb.material_id)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.nan_to_num(_layer_tangent(N, rule_tangents(N, T, rows)))
 
 
 def layer_tables(model, scene) -> tuple[np.ndarray, np.ndarray]:
