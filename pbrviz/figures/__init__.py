@@ -38,7 +38,7 @@ from .common import FORMATS, Figure, _wanted
 from .bench import fig_bench, fig_roofline
 from .crosscheck import fig_crosscheck
 from .energy import fig_energy
-from .layered import fig_layered_lobes, fig_layered_render
+from .layered import fig_layered_ibl, fig_layered_lobes, fig_layered_render
 from .lobes import fig_lobes
 from .phong_vs_pbr import fig_phong_vs_pbr
 from .radiometry import fig_radiometry
@@ -71,6 +71,7 @@ FIGURES: dict[str, Callable[..., Figure]] = {
     "roughness-map": fig_roughness_map,
     "layered-lobes": fig_layered_lobes,
     "layered-render": fig_layered_render,
+    "layered-ibl": fig_layered_ibl,
 }
 
 

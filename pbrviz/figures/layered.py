@@ -1,14 +1,23 @@
 """Figures ``layered-lobes`` (an anisotropic lobe, its ellipse and tangent, and a coat's and a
-sheen's lobes) and ``layered-render`` (layered materials rendered with direct light).
+sheen's lobes), ``layered-render`` (layered materials rendered with direct light) and
+``layered-ibl`` (the layered split sum against the Monte Carlo reference).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
-from .common import Figure, _save_rgb
+from .common import Figure, _save_mpl, _save_rgb
+from .ibl import _display
+from ..envmap import Environment
+from ..ibl import Lighting
+from ..ibl.passes import environment_pass
+from ..render.layered import (environment_tangents, layer_tables, needs_layers, pixel_tangents,
+                              tangent_rules)
+from ..render.visibility import gbuffer, scene_geometry
 from .._pyvista import pyvista
 import pbrviz
 from pbrviz.lobe_plot import add_context, tangent_arrow
@@ -113,3 +122,108 @@ def fig_layered_render(out: Path, *, size: int = 384) -> Figure:
               "materials": {k: m.to_dict() for k, m in scene.materials.items() if k != "default"}}
     files = [_save_rgb(res.image, out / "layered_render", caption, params, "layered-render")]
     return Figure("layered-render", files, caption, params)
+
+
+def layered_ibl_scene(size: int = 384):
+    """The ``layered-ibl`` figure's scene: a clear-coated red paint, brushed steel (anisotropy
+    0.8) and blue cloth with a white sheen, lit only by the studio environment (Filament's
+    model), and the same spheres without their layers.
+
+    Examples
+    --------
+    >>> layered, bare = layered_ibl_scene(48)
+    >>> [layered.materials[o.material].layers for o in layered.objects], bare.materials["paint"].layers
+    ([('clearcoat',), ('anisotropy',), ('sheen',)], ())
+    """
+    mats = {"paint": pbrviz.Material(base_color=(0.7, 0.05, 0.04), roughness=0.5, clearcoat=1.0,
+                                     clearcoat_roughness=0.1),
+            "brushed": pbrviz.Material(base_color=(0.9, 0.9, 0.92), metallic=1.0, roughness=0.4, anisotropy=0.8),
+            "cloth": pbrviz.Material(base_color=(0.12, 0.16, 0.45), roughness=0.8, sheen_color=(0.9, 0.9, 0.9),
+                                     sheen_roughness=0.4)}
+    objects = [Sphere(center=(-2.4 + 2.4 * i, 0.0, 0.0), radius=1.0, material=n) for i, n in enumerate(mats)]
+    camera = Camera(position=(0.0, -9.0, 1.5), focal_point=(0.0, 0.0, 0.0), view_up=(0.0, 0.0, 1.0),
+                    view_angle=28.0)
+    layered = Scene(name="layered-ibl", objects=objects, materials=mats, lights=[], camera=camera, ambient=0.0,
+                    model="filament", width=size, height=max(size // 3, 16), shadows=False,
+                    environment=Environment(map="studio", resolution=64))
+    bare = dataclasses.replace(layered, name="layered-ibl-bare", materials={
+        k: m.replace(clearcoat=0.0, anisotropy=0.0, sheen_color=0.0) for k, m in mats.items()})
+    return layered, bare
+
+
+def _environment_light(scene, mode: str, samples: int, batches: int):
+    """(material ids (H, W), linear (H, W, 3) with the background, covered mask) of the
+    environment's light alone on ``scene`` (OpenCL, the G-buffer), no occlusion: the
+    reference traces no ray through the other spheres, as the split sum does not (the
+    ``ibl-occlusion`` figure shows that cost), so the error is the approximation's."""
+    m = pbrviz.model(scene.model)
+    gb = gbuffer(scene)
+    table = layered = None
+    if needs_layers(scene):   # the base and layer rows, each pixel's tangent (pbrviz.render's own)
+        geo = scene_geometry(scene)
+        table, layers = layer_tables(m, scene)
+        rules = tangent_rules(scene, geo, exact=gb.prim_kind is not None)
+        gb = dataclasses.replace(gb, tangent=pixel_tangents(gb, scene, geo, rules))
+        layered = (layers, environment_tangents(gb, rules))
+    ep = environment_pass(gb, scene, m, Lighting(mode=mode, samples=samples, batches=batches), table=table,
+                          layered=layered)
+    cov = np.asarray(gb.material_id) >= 0
+    lin = np.where(cov[..., None], ep.linear, 0.0 if ep.background is None else ep.background)
+    return np.asarray(gb.material_id), lin, cov
+
+
+def _per_sphere_rms(ids, lin, ref, scene):
+    """Relative RMS error (linear, all channels) over each sphere's pixels, by material name."""
+    names = scene.material_names()
+    out = {}
+    for o in scene.objects:
+        sel = ids == names.index(o.material)
+        d = lin[sel] - ref[sel]
+        out[o.material] = float(np.sqrt(np.mean(d * d)) / max(np.sqrt(np.mean(ref[sel] ** 2)), 1e-12))
+    return out
+
+
+def fig_layered_ibl(out: Path, *, size: int = 384) -> Figure:
+    """What the layered split sum costs: split sum against the Monte Carlo reference for a
+    clear-coated, an anisotropic and a sheen sphere under the studio environment, with the
+    same spheres' bases (layers removed) for comparison; relative RMS per sphere."""
+    from matplotlib.figure import Figure as MplFigure
+
+    px = max(48, min(size, 288))
+    samples, batches = (64, 8) if size >= 128 else (4, 4)
+    layered, bare = layered_ibl_scene(px)
+    rows, rms = [], {}
+    for label, sc in (("layered", layered), ("base only", bare)):
+        ids, ref, cov = _environment_light(sc, "reference", samples, batches)
+        _, ss, _ = _environment_light(sc, "split-sum", samples, batches)
+        rows.append((label, ref, ss, cov))
+        rms[label] = _per_sphere_rms(ids, ss, ref, sc)
+    fig = MplFigure(figsize=(12, 4.6), dpi=100, layout="constrained")
+    axs = fig.subplots(2, 3)
+    for i, (label, ref, ss, cov) in enumerate(rows):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.where(cov, (ss.sum(-1) - ref.sum(-1)) / np.maximum(ref.sum(-1), 1e-6), np.nan)
+        axs[i, 0].imshow(_display(ref))
+        axs[i, 0].set_title(f"{label}: reference ({samples} x {batches} pairs / px)", fontsize=9)
+        axs[i, 1].imshow(_display(ss))
+        axs[i, 1].set_title(f"{label}: split sum", fontsize=9)
+        im = axs[i, 2].imshow(rel, cmap="RdBu_r", vmin=-0.5, vmax=0.5)
+        axs[i, 2].set_title(f"{label}: (split sum - reference) / reference\nrel. RMS "
+                            + ", ".join(f"{k} {100 * v:.1f} %" for k, v in rms[label].items()), fontsize=9)
+        fig.colorbar(im, ax=axs[i, 2], shrink=0.8)
+        for ax in axs[i]:
+            ax.axis("off")
+    caption = ("The environment's light on layered materials (Filament's model, studio map only, no lights, "
+               "no occlusion between the spheres; OpenCL): the Monte Carlo reference, which samples the base's anisotropic "
+               "GGX visible normals, the coat's lobe and a cosine lobe and evaluates the full layered f_r, "
+               "against Filament's split sum for the layers (the coat's Fc(n.v) x a second prefiltered "
+               "lookup, the anisotropic reflection about the bent normal, the sheen's albedo x a lookup at "
+               "its roughness). Top: a clear-coated red paint, brushed steel (anisotropy 0.8), cloth with a "
+               "sheen; bottom: the same bases without their layers, the split sum's own error. Relative RMS "
+               "of the split sum: " + "; ".join(f"{lab}: " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in r.items())
+                                                for lab, r in rms.items()) + ".")
+    params = {"model": "filament", "size": [layered.width, layered.height], "samples": samples, "batches": batches,
+              "relative_rms": {lab: {k: round(v, 4) for k, v in r.items()} for lab, r in rms.items()},
+              "materials": {k: m.to_dict() for k, m in layered.materials.items() if k != "default"}}
+    files = _save_mpl(fig, out / "layered_ibl", caption, params, "layered-ibl")
+    return Figure("layered-ibl", files, caption, params)
