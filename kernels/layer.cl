@@ -161,7 +161,7 @@ static PBRVIZ_FN REAL charlie_L(REAL x, REAL alpha)
 
 PBRVIZ_FN REAL Lambda_charlie(REAL cos_t, REAL alpha)
 {
-    REAL c = fabs(cos_t);
+    REAL c = fmin(fabs(cos_t), 1.0f);   /* a rounded n.v of 1 + ulp: pow(1 - c < 0, .) would be NaN */
     return where(c < 0.5f, exp(charlie_L(c, alpha)),
                  exp(2.0f * charlie_L(0.5f, alpha) - charlie_L(1.0f - c, alpha)));
 }

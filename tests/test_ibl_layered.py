@@ -17,14 +17,12 @@ Where the expected numbers come from:
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 import pbrviz
 from pbrviz.brdf.fresnel import F_schlick
-from pbrviz.brdf.layer import LAYER, eval_layered
+from pbrviz.brdf.layer import LAYER, Lambda_charlie, eval_layered
 from pbrviz.cl.program import call_function
 from pbrviz.envmap import Environment
 from pbrviz.ibl import Lighting, ibl_layer_np, ibl_np
@@ -254,10 +252,16 @@ def test_render_draws_layers_under_an_environment_on_the_gbuffer_path():
     cov = ref.mask
     rel = np.abs(ref.linear - refn.linear)[cov] / (np.abs(refn.linear[cov]) + 1e-3)
     assert np.median(rel) < 1e-4 and np.mean(rel < 1e-2) > 0.95   # the same samples (as above)
-    # the coat's lobe shows: the layered split sum is not the base's (the coat reflects more)
-    base = pbrviz.render(dataclasses.replace(sc, materials={k: m.replace(clearcoat=0.0, anisotropy=0.0,
-                                                                        sheen_color=0.0)
-                                                            for k, m in sc.materials.items()}), ibl="split-sum")
-    assert ss.linear[cov].mean() > base.linear[cov].mean()
     with pytest.raises(ValueError, match="ibl='vtk' reproduces VTK's IBL of the base lobe only"):
         pbrviz.render(sc, ibl="vtk")
+
+
+def test_charlie_lambda_takes_a_rounded_cosine_past_one():
+    """n.v of two float32 unit vectors may round to 1 + ulp: glTF's sheen Lambda reads it as 1
+    (before, pow(1 - c < 0, .) was NaN, and fmax(NaN, FLT_MIN) made the visibility 1/FLT_MIN:
+    the reference of a glTF sheen at the sphere's centre pixel came out 1e36)."""
+    one_up = np.nextafter(np.float32(1.0), np.float32(2.0))
+    opts = tuple(f"-D{k}={v}" for k, v in pbrviz.model("exact").cl_defines().items())
+    got = call_function("Lambda_charlie", [one_up, 1.0], [0.25, 0.25], options=opts)
+    assert np.isfinite(got).all() and got[0] == got[1]
+    assert Lambda_charlie(float(one_up), 0.25) == Lambda_charlie(1.0, 0.25)

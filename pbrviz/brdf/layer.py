@@ -297,8 +297,10 @@ def Lambda_charlie(cos_t, alpha):
     --------
     >>> bool(Lambda_charlie(0.9, 0.3) < Lambda_charlie(0.1, 0.3))   # more masking toward grazing
     True
+    >>> bool(Lambda_charlie(1.0 + 2e-16, 0.3) == Lambda_charlie(1.0, 0.3))   # a rounded cosine past 1: as 1
+    True
     """
-    c, a = np.abs(f64(cos_t)), f64(alpha)
+    c, a = np.minimum(np.abs(f64(cos_t)), 1.0), f64(alpha)   # a rounded n.v of 1 + ulp: no NaN from 1 - c < 0
     with np.errstate(over="ignore"):
         return np.where(c < 0.5, np.exp(_charlie_L(c, a)),
                         np.exp(2.0 * _charlie_L(0.5, a) - _charlie_L(1.0 - c, a)))
