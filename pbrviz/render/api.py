@@ -641,9 +641,10 @@ def render(scene, *, model=None, backend: str = "opencl", size=None, path: str =
     path : {"auto", "fused", "gbuffer"}
         OpenCL only. ``fused``: ray cast, shading and display in one kernel
         writing 8-bit pixels (kernels/frame.cl; spheres, planes and meshes,
-        no Monte Carlo reference, layered materials but anisotropic meshes); ``gbuffer``: a
-        G-buffer, then shading (everything: shadows, the reference, linear output, every
-        layered material's direct light, :mod:`pbrviz.render.layered`). ``auto``: fused
+        no Monte Carlo reference, layered materials but anisotropic meshes and the
+        environment's light on them); ``gbuffer``: a G-buffer, then shading (everything:
+        shadows, the reference, linear output, every layered material under lights and
+        environments, :mod:`pbrviz.render.layered`). ``auto``: fused
         where it can draw the scene, else the G-buffer. Both give the same
         bytes; a fused frame's ``linear`` and ``gbuffer`` are drawn on first use.
     ibl : {"split-sum", "split-sum-ms", "reference", "vtk", "off"}, optional
