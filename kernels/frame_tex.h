@@ -4,16 +4,17 @@
  *
  * Per covered lane whose material reads a texture, what the G-buffer path's
  * material pass (pbrviz/render/texturing.py, the float64 reference) does per
- * pixel, in float32 and with the same functions:
- *  1. uv, tangent and uv density of the hit: uv.cl's sphere_* / plane_* (the W-lane
- *     form writes the same formulas out, its atan2 a polynomial: tx_atan2);
+ * pixel, in float32, W lanes at a time:
+ *  1. uv, tangent and uv density of the hit: uv.cl's sphere_* / plane_* formulas
+ *     written out for W lanes (atan2 a polynomial: tx_atan2);
  *  2. per slot: its KHR_texture_transform (the 2 x 3 matrix of TextureRef.matrix),
  *     the level of detail from the primary ray cone (texture.cl's
  *     texture_lod_constant + ray_cone_lod, W = ray_cone_width(0, gamma, t) or one
- *     pixel's height for a parallel camera), one texture_sample;
+ *     pixel's height for a parallel camera), one read with texture.cl's
+ *     arithmetic (texture_sample: nearest, bilinear or trilinear, its wrap modes);
  *  3. glTF's arithmetic (base colour x texel RGB, metallic and roughness x their
  *     channel, occlusion 1 + strength (texel - 1), emission x texel RGB, the
- *     normal map through shading_normal_from_map with normal_scale);
+ *     normal map as shading_normal_from_map with normal_scale);
  *  4. the lane's material row from those values with textured_rows' arithmetic.
  *     A value equal to its factor keeps the row's own numbers (derived on the host
  *     in float64), so a texel of 1 draws the untextured frame's bytes.
@@ -21,6 +22,15 @@
  * environment included); the texture's occlusion multiplies the split sum
  * (the row's ao the ambient term, as textured_rows has it) and the emission is
  * added before display, as the G-buffer path's composite.
+ *
+ * One code path: a group's lanes are taken one (material, object) at a time (the
+ * usual group has one), and the slots one after another in a loop that is not
+ * unrolled, so the footprint and the texel reads are compiled once (each inlined
+ * copy is CPU time in every cold build of a textured frame). The footprint
+ * (levels, texel indices, weights) is made once for the slots that share a
+ * texture size, filter, wrap and uv map, and a texture's texels read once for the
+ * slots that read it (the host merges a material's metallic, roughness and
+ * occlusion maps of one footprint into one texture).
  *
  * Layouts (pbrviz.cl.fused_textures): the scene's textures packed as
  * texturing.cl reads them (tx_texels, tx_desc 6 ints a texture, tx_levels);
@@ -32,13 +42,12 @@
  * TEXTURE_SLOTS' order TEXM_SLOT floats: texture (-1 none), channel, 1 with a
  * transform, abs(det) of its scale, the 2 x 3 matrix row-major.
  *
- * Length: one feature's kernel side in one place -- the per-lane steps and their
- * W-lane form for the usual group of one material.
+ * Length: one feature's kernel side in one place.
  */
 #ifndef PBRVIZ_FRAME_TEX_H
 #define PBRVIZ_FRAME_TEX_H
 
-/* texture.cl and uv.cl are the per-pixel functions; here they run once per lane */
+/* texture.cl's wrap and filter codes (its functions are per pixel; none is called here) */
 #if PBRVIZ_WIDTH == 8
 #define FRAME_TEX_WIDTH 8
 #else
@@ -47,10 +56,9 @@
 #undef PBRVIZ_WIDTH
 #define PBRVIZ_WIDTH 1
 #include "texture.cl"
-#include "uv.cl"
 #undef PBRVIZ_WIDTH
 #define PBRVIZ_WIDTH FRAME_TEX_WIDTH
-/* their files turn contraction off for what follows: the frame's own code keeps the default */
+/* texture.cl turns contraction off for what follows: the frame's own code keeps the default */
 #pragma OPENCL FP_CONTRACT ON
 
 #define TEXM_HEADER 4
@@ -63,153 +71,14 @@
 #define TX_NORMAL 3
 #define TX_OCCLUSION 4
 #define TX_EMISSIVE 5
+#define TX_N_SLOTS 6
 
 #ifndef TX_ALPHA_G
 #error "frame_tex.h needs TX_ALPHA_G (0 alpha, 1 roughness, 2 k-direct, 3 k-ibl) and TX_F90"
 #endif
 
-/* one lane's material values: its row's, then the textured ones */
-typedef struct {
-    float3 albedo, f0, f90, eta, k, n, emission;
-    float metallic, alpha_d, alpha_g, ao, occ;
-} TexLane;
-
-static inline float tx_channel(float4 c, int ch)
-{
-    return ch == 0 ? c.x : ch == 1 ? c.y : ch == 2 ? c.z : c.w;
-}
-
-/* slot s's texel at uv (texturing.py: TextureRef.apply, texture_lod, texture_sample) */
-static float4 tx_read(global const float* s, float2 uv, float density, float cone,
-                      global const float4* texels, global const int* desc, global const int* levels)
-{
-    global const int* d = desc + 6 * (int)s[0];
-    float2 q = uv;
-    if (s[2] != 0.0f)   /* uv @ M[:, :2].T + M[:, 2] */
-        q = (float2)((s[4] * uv.x + s[5] * uv.y) + s[6], (s[7] * uv.x + s[8] * uv.y) + s[9]);
-    global const int* lv = levels + d[1];
-    float lod = texture_lod_constant(density * s[3], lv[1], lv[2]) + cone;
-    return texture_sample(texels + d[0], lv, d[2], d[3], d[4], d[5], q.x, q.y, lod);
-}
-
-/* pbrviz.models.gulbrandsen_eta_k in float32 */
-static void tx_gulbrandsen(float3 reflectivity, float3 edge_tint, float3* eta, float3* k)
-{
-    float3 r = clamp(reflectivity, PBRVIZ_GULBRANDSEN_R_MIN, PBRVIZ_GULBRANDSEN_R_MAX);
-    float3 g = clamp(edge_tint, 0.0f, 1.0f);
-    float3 sr = sqrt(r);
-    float3 n = g * (1.0f - r) / (1.0f + r) + (1.0f - g) * (1.0f + sr) / (1.0f - sr);
-    *eta = n;
-    *k = sqrt(fmax(r * (n + 1.0f) * (n + 1.0f) - (n - 1.0f) * (n - 1.0f), 0.0f) / (1.0f - r));
-}
-
-/* One lane (kind 1 sphere, 2 plane): its TexLane from the material's tm row. */
-static void tx_lane(float3 P, float3 N, float3 d, float t, int kind, int index, int parallel, float cone_k,
-                    global const float* tm, global const float4* spheres, global const float4* planes,
-                    global const float4* texels, global const int* desc, global const int* levels, TexLane* L)
-{
-    int flags = (int)tm[0];
-    L->emission = vload3(0, tm + 1);       /* zero unless the material emits */
-    if (!(flags & 1)) return;
-    float2 uv = (float2)(0.0f);
-    float4 tangent = (float4)(1.0f, 0.0f, 0.0f, 1.0f);
-    float density = 1.0f;
-    if (kind == 1) {
-        float3 c = spheres[index].xyz;
-        uv = sphere_uv(P, c);
-        tangent = sphere_tangent(P, c);
-        density = sphere_uv_density(P, c);
-    } else if (kind == 2) {
-        float4 a = planes[3 * index];
-        float3 au = planes[3 * index + 2].xyz;
-        float size = a.w > 0.0f ? 2.0f * a.w : 1.0f;   /* half size; infinite: 1 unit a repeat */
-        uv = plane_uv(P, a.xyz, planes[3 * index + 1].xyz, au, size);
-        tangent = plane_tangent(au);
-        density = plane_uv_density(size);
-    }
-    /* ray_cone_terms: log2 W - log2 abs(n.d) */
-    float W = parallel ? cone_k : ray_cone_width(0.0f, cone_k, t);
-    float cone = ray_cone_lod(0.0f, W, dot(N, d));
-    global const float* sl = tm + TEXM_SLOTS;
-#define TX_HAS(s) (sl[(s) * TEXM_SLOT] >= 0.0f)
-#define TX_READ(s) tx_read(sl + (s) * TEXM_SLOT, uv, density, cone, texels, desc, levels)
-#define TX_CH(s) ((int)sl[(s) * TEXM_SLOT + 1])
-    float3 base = L->albedo;
-    float metal = L->metallic;
-    int has_b = TX_HAS(TX_BASE), has_m = TX_HAS(TX_METALLIC), changed = 0;
-    float3 base_f = vload3(0, tm + 4);
-    if (has_b) {
-        base = base_f * TX_READ(TX_BASE).xyz;
-        changed = base.x != base_f.x || base.y != base_f.y || base.z != base_f.z;
-    }
-    if (has_m) {
-        metal = tm[7] * tx_channel(TX_READ(TX_METALLIC), TX_CH(TX_METALLIC));
-        changed |= metal != tm[7];
-    }
-    if (changed) {   /* textured_rows: albedo, metallic, F0, F90 and the conductor index */
-        L->albedo = base;
-        L->metallic = metal;
-        float f0_d = tm[12];
-        float3 f0 = f0_d + (base - f0_d) * metal;
-        L->f0 = f0;
-#if TX_F90 == 0
-        L->f90 = (float3)(1.0f);
-#else
-        float3 f90 = (float3)(fmin(fmax(16.5f * (f0.x + f0.y + f0.z), 0.0f), 1.0f));
-#if TX_F90 == 2
-        f90 = f90 + (vload3(0, tm + 13) - f90) * metal;
-#endif
-        L->f90 = f90;
-#endif
-#if MODEL_F == F_CONDUCTOR || MODEL_F == F_EXACT_MIX   /* only these Fresnel terms read the index */
-        if (has_b && tm[16] != 0.0f) tx_gulbrandsen(base, vload3(0, tm + 13), &L->eta, &L->k);
-#endif
-    }
-    if (TX_HAS(TX_ROUGHNESS)) {
-        float rough = tm[8] * tx_channel(TX_READ(TX_ROUGHNESS), TX_CH(TX_ROUGHNESS));
-        if (rough != tm[8]) {
-            float r = fmax(rough, tm[17]);
-            float alpha = fmax(r * r, PBRVIZ_ALPHA_MIN);   /* the clamp D applies, as material_params */
-            L->alpha_d = alpha;
-#if TX_ALPHA_G == 0
-            L->alpha_g = alpha;
-#elif TX_ALPHA_G == 1
-            L->alpha_g = r;
-#elif TX_ALPHA_G == 2
-            L->alpha_g = (r + 1.0f) * (r + 1.0f) / 8.0f;   /* k_schlick_direct */
-#else
-            L->alpha_g = alpha / 2.0f;                     /* k_schlick_ibl */
-#endif
-        }
-    }
-    if (TX_HAS(TX_OCCLUSION)) {
-        float occ = 1.0f + tm[9] * (tx_channel(TX_READ(TX_OCCLUSION), TX_CH(TX_OCCLUSION)) - 1.0f);
-        L->occ = occ;
-        if (occ != 1.0f) L->ao = tm[10] * occ;
-    }
-    if (TX_HAS(TX_EMISSIVE)) L->emission = L->emission * TX_READ(TX_EMISSIVE).xyz;
-    if (TX_HAS(TX_NORMAL)) L->n = shading_normal_from_map(TX_READ(TX_NORMAL).xyz, tm[11], N, tangent);
-#undef TX_HAS
-#undef TX_READ
-#undef TX_CH
-}
-
-typedef union { REAL v; float a[PBRVIZ_WIDTH]; } tx_f;
 typedef union { RINT v; int a[PBRVIZ_WIDTH]; } tx_i;
-typedef struct { tx_f x, y, z; } tx_f3;
 
-static PBRVIZ_FN void tx_split(REAL3 v, tx_f3* u) { u->x.v = v.x; u->y.v = v.y; u->z.v = v.z; }
-static PBRVIZ_FN REAL3 tx_join(tx_f3* u) { return r3(u->x.v, u->y.v, u->z.v); }
-static inline float3 tx_get(tx_f3* u, int j) { return (float3)(u->x.a[j], u->y.a[j], u->z.a[j]); }
-static inline void tx_set(tx_f3* u, int j, float3 v) { u->x.a[j] = v.x; u->y.a[j] = v.y; u->z.a[j] = v.z; }
-
-
-/* ---- W lanes of one material on one sphere or plane (the usual group) ----------
- * The same steps as tx_lane, W lanes at a time: a level's four texels per lane are
- * gathered channel by channel (only the channels a slot uses), and the texel
- * footprint (levels, indices, weights) is made once for the slots that share a
- * texture size, filter, wrap and uv scale. Trilinear and bilinear textures only
- * (the host's flag 4); the per-lane tx_lane draws the rest and mixed groups. */
 /* conversions and floor inlined (PoCL leaves the built-ins as calls, which spill the
  * live vectors): truncation toward zero, as convert_int / convert_float */
 #define TX_CONVERT_INT(x) __builtin_convertvector(x, RINT)
@@ -243,10 +112,29 @@ static PBRVIZ_FN REAL tx_atan2(REAL y, REAL x)
     return select(a, -a, AS_RINT(y) < 0);
 }
 
-typedef struct { RINT i00, i10, i01, i11; REAL fx, fy; } TxBil;   /* texel indices in the texture, weights */
-typedef struct { TxBil a, b; REAL f; } TxTri;                      /* two levels, mixed by f */
+/* log2(x) for W lanes without a call (PoCL's vector log2 is one): x = m 2^e with m in
+ * [sqrt(1/2), sqrt(2)), log2 m = (2 / ln 2) atanh(s), s = (m - 1) / (m + 1), |s| <= 0.172, by its
+ * series to s^9 (the rest under 2e-8: a level of detail, whose fraction weighs two texels).
+ * 0 and subnormals give -inf, inf gives inf and NaN NaN, as log2 where it matters here
+ * (tx_footprint clamps the level; fmax(NaN, 0) = 0). */
+static PBRVIZ_FN REAL tx_log2(REAL x)
+{
+    RINT b = AS_RINT(x);
+    RINT ex = (b >> 23) & 0xff;
+    REAL m = AS_REAL((b & 0x007fffff) | 0x3f800000);   /* [1, 2) */
+    RINT up = m > 1.41421356237309505f;
+    m = select(m, m * 0.5f, up);
+    REAL e = TX_CONVERT_REAL(ex - 127 - up);          /* up is -1 where true */
+    REAL s = (m - 1.0f) / (m + 1.0f);
+    REAL s2 = s * s;
+    REAL p = s * (2.88539008177792681f + s2 * (0.961796693925975604f + s2 * (0.577078016355585363f
+                 + s2 * (0.412198583111132402f + s2 * 0.320598897975325202f))));
+    REAL l = e + p;
+    l = select(l, (REAL)(-INFINITY), ex == 0);
+    return select(l, x, ex == 0xff);
+}
 
-/* tx_gulbrandsen, one channel of W lanes */
+/* tx_gulbrandsen (pbrviz.models.gulbrandsen_eta_k in float32), one channel of W lanes */
 static PBRVIZ_FN void tx_gulbrandsen_w(REAL reflectivity, float edge_tint, REAL* eta, REAL* k)
 {
     REAL r = clamp(reflectivity, PBRVIZ_GULBRANDSEN_R_MIN, PBRVIZ_GULBRANDSEN_R_MAX);
@@ -256,6 +144,11 @@ static PBRVIZ_FN void tx_gulbrandsen_w(REAL reflectivity, float edge_tint, REAL*
     *eta = n;
     *k = sqrt(fmax(r * (n + 1.0f) * (n + 1.0f) - (n - 1.0f) * (n - 1.0f), 0.0f) / (1.0f - r));
 }
+
+/* ---- the texel footprint: texture.cl's addressing for W lanes ----------------- */
+
+typedef struct { RINT i00, i10, i01, i11; REAL fx, fy; } TxBil;   /* texel indices in the texture, weights */
+typedef struct { TxBil a, b; REAL f; } TxTri;                      /* two levels, mixed by f */
 
 /* texel_wrap for W lanes (n per lane: lanes may sit on different levels) */
 static PBRVIZ_FN RINT tx_wrap(RINT i, RINT n, int mode, int pow2)
@@ -275,27 +168,38 @@ static PBRVIZ_FN RINT tx_wrap(RINT i, RINT n, int mode, int pow2)
     return (n - 1) - select(-(1 + a), a, a >= 0);
 }
 
+/* texel_coord for W lanes */
 static PBRVIZ_FN REAL tx_coord(REAL u, RINT n, float shift)
 {
     u = select(u, (REAL)(0.0f), isnan(u) | (fabs(u) == INFINITY));
     return clamp(u * TX_CONVERT_REAL(n) - shift, -0x1p24f, 0x1p24f);
 }
 
+/* texture_bilinear's four texels and weights in one level (off, w, h per lane); nearest:
+ * texture_nearest's texel four times with weights 0, which reads it exactly */
 static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, int ws, int wt, int pow2,
-                                     TxBil* b)
+                                     int nearest, TxBil* b)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    REAL x = tx_coord(u, w, 0.5f), y = tx_coord(v, h, 0.5f);
+    float shift = nearest ? 0.0f : 0.5f;
+    REAL x = tx_coord(u, w, shift), y = tx_coord(v, h, shift);
     REAL x0 = tx_floor(x), y0 = tx_floor(y);
+    RINT i = TX_CONVERT_INT(x0), j = TX_CONVERT_INT(y0);
+    RINT c0 = tx_wrap(i, w, ws, pow2), r0 = off + tx_wrap(j, h, wt, pow2) * w;
+    b->i00 = r0 + c0;
+    if (nearest) {
+        b->fx = b->fy = (REAL)(0.0f);
+        b->i10 = b->i01 = b->i11 = b->i00;
+        return;
+    }
     b->fx = x - x0;
     b->fy = y - y0;
-    RINT i = TX_CONVERT_INT(x0), j = TX_CONVERT_INT(y0);
-    RINT c0 = tx_wrap(i, w, ws, pow2), c1 = tx_wrap(i + 1, w, ws, pow2);
-    RINT r0 = off + tx_wrap(j, h, wt, pow2) * w, r1 = off + tx_wrap(j + 1, h, wt, pow2) * w;
-    b->i00 = r0 + c0; b->i10 = r0 + c1; b->i01 = r1 + c0; b->i11 = r1 + c1;
+    RINT c1 = tx_wrap(i + 1, w, ws, pow2), r1 = off + tx_wrap(j + 1, h, wt, pow2) * w;
+    b->i10 = r0 + c1; b->i01 = r1 + c0; b->i11 = r1 + c1;
 }
 
-/* texture_trilinear's footprint (bilinear: level 0) at (u, v) and lod */
+/* texture_sample's footprint at (u, v) and lod: trilinear the two levels around lod
+ * (clamped to the pyramid), bilinear and nearest level 0 */
 static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, int wt, int filter,
                                    REAL u, REAL v, REAL lod, TxTri* t)
 {
@@ -304,104 +208,114 @@ static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, i
     REAL l0 = tx_floor(l);
     t->f = l - l0;
     int pow2 = (lv[1] & (lv[1] - 1)) == 0 && (lv[2] & (lv[2] - 1)) == 0;   /* then every level's size is */
+    int nearest = filter == TEXTURE_FILTER_NEAREST;
     RINT k3 = 3 * TX_CONVERT_INT(l0);
-    RINT k3b = min(k3 + 3, (RINT)(3 * (n_levels - 1)));
     global const int* lv1 = lv + 1;
     global const int* lv2 = lv + 2;
-    if (all(k3 == (RINT)(k3.s0))) {   /* the usual group: every lane on one level (magnified: level 0) */
-        int k = k3.s0;
-        tx_bilinear_at(u, v, (RINT)(lv[k]), (RINT)(lv[k + 1]), (RINT)(lv[k + 2]), ws, wt, pow2, &t->a);
-        if (all(t->f == 0.0f)) return;   /* no second level read (tx_rgb_w, tx_channel_w) */
-        int kb = min(k + 3, 3 * (n_levels - 1));
-        tx_bilinear_at(u, v, (RINT)(lv[kb]), (RINT)(lv[kb + 1]), (RINT)(lv[kb + 2]), ws, wt, pow2, &t->b);
-        return;
+#pragma nounroll
+    for (int level = 0; level < 2; ++level) {   /* the level below lod, then the one above */
+        RINT off, w, h;
+        if (all(k3 == (RINT)(k3.s0))) {   /* the usual group: every lane on one level (magnified: level 0) */
+            int k = k3.s0;
+            off = (RINT)(lv[k]); w = (RINT)(lv[k + 1]); h = (RINT)(lv[k + 2]);
+        } else {
+            off = GATHER_I(lv, k3); w = GATHER_I(lv1, k3); h = GATHER_I(lv2, k3);
+        }
+        tx_bilinear_at(u, v, off, w, h, ws, wt, pow2, nearest, level ? &t->b : &t->a);
+        if (all(t->f == 0.0f)) return;   /* no second level read (tx_read_w) */
+        k3 = min(k3 + 3, (RINT)(3 * (n_levels - 1)));
     }
-    tx_bilinear_at(u, v, GATHER_I(lv, k3), GATHER_I(lv1, k3), GATHER_I(lv2, k3), ws, wt, pow2, &t->a);
-    tx_bilinear_at(u, v, GATHER_I(lv, k3b), GATHER_I(lv1, k3b), GATHER_I(lv2, k3b), ws, wt, pow2, &t->b);
 }
 
-static PBRVIZ_FN REAL tx_bilinear_read(global const float* tf, TxBil* b, int ch)
+/* ---- texel reads: four channels of W lanes ------------------------------------ */
+
+typedef struct { REAL x, y, z, w; } TxTexel;
+
+/* the float4 texels t[i] of 8 lanes, transposed into channels: two lanes' texels a
+ * 256-bit register, then a 4 x 4 transpose in each half */
+static PBRVIZ_FN void tx_load8(global const float4* t, int8 i, float8* x, float8* y, float8* z, float8* w)
 {
-#pragma OPENCL FP_CONTRACT OFF
-    RINT q00 = 4 * b->i00 + ch, q10 = 4 * b->i10 + ch, q01 = 4 * b->i01 + ch, q11 = 4 * b->i11 + ch;
-    REAL t00 = GATHER(tf, q00, 0), t10 = GATHER(tf, q10, 0), t01 = GATHER(tf, q01, 0), t11 = GATHER(tf, q11, 0);
-    REAL top = t00 + (t10 - t00) * b->fx;
-    REAL bot = t01 + (t11 - t01) * b->fx;
-    return top + (bot - top) * b->fy;
+    float8 a = (float8)(t[i.s0], t[i.s4]), b = (float8)(t[i.s1], t[i.s5]);
+    float8 c = (float8)(t[i.s2], t[i.s6]), d = (float8)(t[i.s3], t[i.s7]);
+    float8 ab0 = __builtin_shufflevector(a, b, 0, 8, 1, 9, 4, 12, 5, 13);     /* x0 x1 y0 y1 | x4 x5 y4 y5 */
+    float8 ab1 = __builtin_shufflevector(a, b, 2, 10, 3, 11, 6, 14, 7, 15);   /* z0 z1 w0 w1 | ... */
+    float8 cd0 = __builtin_shufflevector(c, d, 0, 8, 1, 9, 4, 12, 5, 13);
+    float8 cd1 = __builtin_shufflevector(c, d, 2, 10, 3, 11, 6, 14, 7, 15);
+    *x = __builtin_shufflevector(ab0, cd0, 0, 1, 8, 9, 4, 5, 12, 13);
+    *y = __builtin_shufflevector(ab0, cd0, 2, 3, 10, 11, 6, 7, 14, 15);
+    *z = __builtin_shufflevector(ab1, cd1, 0, 1, 8, 9, 4, 5, 12, 13);
+    *w = __builtin_shufflevector(ab1, cd1, 2, 3, 10, 11, 6, 7, 14, 15);
 }
 
-/* the RGB of four texels a lane: one float4 load per lane and texel, then split */
+static PBRVIZ_FN void tx_corner(global const float4* t, RINT i, TxTexel* c)
+{
 #if PBRVIZ_WIDTH == 8
-#define TX_LOAD4(T_, I_, A_) float4 A_##0 = T_[I_.s0], A_##1 = T_[I_.s1], A_##2 = T_[I_.s2], A_##3 = T_[I_.s3], \
-                                    A_##4 = T_[I_.s4], A_##5 = T_[I_.s5], A_##6 = T_[I_.s6], A_##7 = T_[I_.s7]
-#define TX_LANES(A_, C_) ((float8)((A_##0).C_, (A_##1).C_, (A_##2).C_, (A_##3).C_, (A_##4).C_, (A_##5).C_, \
-                                   (A_##6).C_, (A_##7).C_))
+    tx_load8(t, i, &c->x, &c->y, &c->z, &c->w);
 #else
-#define TX_LOAD4(T_, I_, A_) float4 A_##0 = T_[I_.s0], A_##1 = T_[I_.s1], A_##2 = T_[I_.s2], A_##3 = T_[I_.s3], \
-                                    A_##4 = T_[I_.s4], A_##5 = T_[I_.s5], A_##6 = T_[I_.s6], A_##7 = T_[I_.s7], \
-                                    A_##8 = T_[I_.s8], A_##9 = T_[I_.s9], A_##a = T_[I_.sa], A_##b = T_[I_.sb], \
-                                    A_##c = T_[I_.sc], A_##d = T_[I_.sd], A_##e = T_[I_.se], A_##f = T_[I_.sf]
-#define TX_LANES(A_, C_) ((float16)((A_##0).C_, (A_##1).C_, (A_##2).C_, (A_##3).C_, (A_##4).C_, (A_##5).C_, \
-                                    (A_##6).C_, (A_##7).C_, (A_##8).C_, (A_##9).C_, (A_##a).C_, (A_##b).C_, \
-                                    (A_##c).C_, (A_##d).C_, (A_##e).C_, (A_##f).C_))
+    float8 x0, y0, z0, w0, x1, y1, z1, w1;
+    tx_load8(t, i.lo, &x0, &y0, &z0, &w0);
+    tx_load8(t, i.hi, &x1, &y1, &z1, &w1);
+    c->x = (float16)(x0, x1); c->y = (float16)(y0, y1); c->z = (float16)(z0, z1); c->w = (float16)(w0, w1);
 #endif
-#define TX_RGB(a) r3(TX_LANES(a, x), TX_LANES(a, y), TX_LANES(a, z))
+}
 
-static PBRVIZ_FN REAL3 tx_lerp3(REAL3 a, REAL3 b, REAL f)
+/* a + (b - a) f per channel, as texture.cl writes it (contraction off) */
+static PBRVIZ_FN void tx_lerp(TxTexel* a, TxTexel* b, REAL f, TxTexel* out)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    return r3(a.x + (b.x - a.x) * f, a.y + (b.y - a.y) * f, a.z + (b.z - a.z) * f);
+    out->x = a->x + (b->x - a->x) * f;
+    out->y = a->y + (b->y - a->y) * f;
+    out->z = a->z + (b->z - a->z) * f;
+    out->w = a->w + (b->w - a->w) * f;
 }
 
-static PBRVIZ_FN REAL3 tx_bilinear_read3(global const float4* t4, TxBil* b)
+static PBRVIZ_FN void tx_bilinear_read(global const float4* t, TxBil* b, TxTexel* out)
 {
-    TX_LOAD4(t4, b->i00, ta);
-    TX_LOAD4(t4, b->i10, tb);
-    TX_LOAD4(t4, b->i01, tc);
-    TX_LOAD4(t4, b->i11, td);
-    REAL3 top = tx_lerp3(TX_RGB(ta), TX_RGB(tb), b->fx);
-    REAL3 bot = tx_lerp3(TX_RGB(tc), TX_RGB(td), b->fx);
-    return tx_lerp3(top, bot, b->fy);
+    TxTexel t00, t10, t01, t11, top, bot;
+    tx_corner(t, b->i00, &t00);
+    tx_corner(t, b->i10, &t10);
+    tx_corner(t, b->i01, &t01);
+    tx_corner(t, b->i11, &t11);
+    tx_lerp(&t00, &t10, b->fx, &top);
+    tx_lerp(&t01, &t11, b->fx, &bot);
+    tx_lerp(&top, &bot, b->fy, out);
 }
 
-/* RGB of the texture whose texels start at tf, W lanes */
-static PBRVIZ_FN REAL3 tx_rgb_w(global const float* tf, TxTri* t)
+/* the texels of the texture that starts at t under footprint fp, W lanes */
+static PBRVIZ_FN void tx_read_w(global const float4* t, TxTri* fp, TxTexel* out)
 {
-    global const float4* t4 = (global const float4*)tf;
-    REAL3 a = tx_bilinear_read3(t4, &t->a);
-    if (all(t->f == 0.0f)) return a;     /* on a level: no second read */
-    REAL3 b = tx_bilinear_read3(t4, &t->b);
-    return r3_where(t->f == 0.0f, a, tx_lerp3(a, b, t->f));
+    tx_bilinear_read(t, &fp->a, out);
+    if (all(fp->f == 0.0f)) return;     /* on a level: no second read */
+    TxTexel b, mix;
+    tx_bilinear_read(t, &fp->b, &b);
+    tx_lerp(out, &b, fp->f, &mix);
+    RINT on = fp->f == 0.0f;
+    out->x = select(mix.x, out->x, on); out->y = select(mix.y, out->y, on);
+    out->z = select(mix.z, out->z, on); out->w = select(mix.w, out->w, on);
 }
 
-/* channel ch of the texture whose texels start at tf, W lanes */
-static PBRVIZ_FN REAL tx_channel_w(global const float* tf, TxTri* t, int ch)
-{
-#pragma OPENCL FP_CONTRACT OFF
-    REAL a = tx_bilinear_read(tf, &t->a, ch);
-    if (all(t->f == 0.0f)) return a;     /* on a level: no second read */
-    REAL b = tx_bilinear_read(tf, &t->b, ch);
-    return select(a + (b - a) * t->f, a, t->f == 0.0f);
-}
-
-/* shading_normal_from_map for W lanes */
-static PBRVIZ_FN REAL3 tx_normal_from_map(REAL3 texel, float scale, REAL3 normal, REAL3 tangent, float w)
+/* shading_normal_from_map for W lanes: the tangent-space normal need not be normalised
+ * first, as the result is (the frame is orthonormal, so only its direction counts) */
+static PBRVIZ_FN REAL3 tx_normal_from_map(REAL3 texel, float scale, REAL3 normal, REAL3 tangent)
 {
     REAL3 nt = r3((texel.x * 2.0f - 1.0f) * scale, (texel.y * 2.0f - 1.0f) * scale, texel.z * 2.0f - 1.0f);
-    REAL l2 = r3_dot(nt, nt);
-    nt = r3_where(l2 > 0.0f, r3_scale(nt, 1.0f / sqrt(l2)), r3(0.0f, 0.0f, 1.0f));
     REAL3 N = r3_normalize(normal);
     REAL3 T = r3_sub(tangent, r3_scale(N, r3_dot(N, tangent)));
     REAL t2 = r3_dot(T, T);
     RINT ok = t2 > 0.0f;
     T = r3_scale(T, 1.0f / sqrt(select((REAL)(1.0f), t2, ok)));
-    REAL3 B = r3_scale(r3_cross(N, T), w);
-    REAL3 out = r3_normalize(r3_add(r3_add(r3_scale(T, nt.x), r3_scale(B, nt.y)), r3_scale(N, nt.z)));
-    return r3_where(ok, out, N);
+    REAL3 B = r3_cross(N, T);
+    REAL3 o = r3_add(r3_add(r3_scale(T, nt.x), r3_scale(B, nt.y)), r3_scale(N, nt.z));
+    REAL o2 = r3_dot(o, o);
+    /* a zero tangent-space vector has no direction: the unperturbed normal, as decode_normal_texel */
+    ok &= r3_dot(nt, nt) > 0.0f;
+    return r3_where(ok, r3_scale(o, 1.0f / sqrt(select((REAL)(1.0f), o2, ok))), N);
 }
 
-/* The group's lanes `lanes` (all of material tm, on sphere or plane `index`): m, n,
- * emission and occlusion as tx_lane gives them, W at a time. */
+/* ---- one material on one sphere or plane ------------------------------------- */
+
+/* The lanes `lanes` (all of material tm, on object `index` of kind 1 sphere or 2 plane):
+ * m, n, emission and occlusion as the material pass gives them. */
 static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int index, int parallel, float cone_k,
                               RINT lanes, global const float* tm, global const float4* spheres,
                               global const float4* planes, global const float4* texels, global const int* desc,
@@ -410,9 +324,10 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
 {
     float3 e = vload3(0, tm + 1);
     *emission = r3_where(lanes, r3(e.x, e.y, e.z), *emission);
-    REAL u, v, density;
-    REAL3 tangent;
-    if (kind == 1) {
+    if (!((int)tm[0] & 1)) return;   /* emits, reads no texture */
+    REAL u = (REAL)(0.0f), v = (REAL)(0.0f), density = (REAL)(1.0f);
+    REAL3 tangent = r3((REAL)(1.0f), (REAL)(0.0f), (REAL)(0.0f));
+    if (kind == 1) {   /* uv.cl's sphere_uv, sphere_tangent, sphere_uv_density */
         float3 c = spheres[index].xyz;
         REAL dx = P.x - c.x, dy = P.y - c.y, dz = P.z - c.z;
         REAL rxy = sqrt(dx * dx + dy * dy);
@@ -423,10 +338,10 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
         REAL inv = 1.0f / rxy;
         tangent = r3(select(-dy * inv, (REAL)(0.0f), axis), select(dx * inv, (REAL)(1.0f), axis), (REAL)(0.0f));
         density = 1.0f / (2.0f * PBRVIZ_PI * PBRVIZ_PI * sqrt(dx * dx + dy * dy + dz * dz) * rxy);
-    } else {
+    } else if (kind == 2) {   /* plane_uv, plane_tangent, plane_uv_density */
         float4 a = planes[3 * index];
         float3 nrm = planes[3 * index + 1].xyz, au = planes[3 * index + 2].xyz, av = cross(nrm, au);
-        float size = a.w > 0.0f ? 2.0f * a.w : 1.0f;
+        float size = a.w > 0.0f ? 2.0f * a.w : 1.0f;   /* half size; infinite: 1 unit a repeat */
         REAL dx = P.x - a.x, dy = P.y - a.y, dz = P.z - a.z;
         u = 0.5f + (dx * au.x + dy * au.y + dz * au.z) / size;
         v = 0.5f - (dx * av.x + dy * av.y + dz * av.z) / size;
@@ -435,60 +350,66 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
     }
     REAL W = parallel ? (REAL)(cone_k) : cone_k * t;
     /* ray_cone_lod's log2 W - log2 abs(cos) and texture_lod_constant's 0.5 log2(rho det w h) in one
-     * log2 per footprint: log2(sqrt(rho det w h) W / abs(cos)) (PoCL's log2 is a call) */
+     * log2 per footprint: log2(sqrt(rho det w h) W / abs(cos)) */
     REAL cone = fabs(W) / fabs(r3_dot(N, d));
     u = select((REAL)(0.0f), u, lanes);     /* lanes outside the group read texel 0 */
     v = select((REAL)(0.0f), v, lanes);
     cone = select((REAL)(1.0f), cone, lanes);
-    global const float* sl = tm + TEXM_SLOTS;
+    density = select((REAL)(1.0f), density, lanes);
+
+    /* the slots' values: RGB, or the slot's channel in .x */
+    REAL gx[TX_N_SLOTS], gy[TX_N_SLOTS], gz[TX_N_SLOTS];
+    int has = 0;
     TxTri fp;
-    int fp_key[6] = {-1, -1, -1, -1, -1, -1};
-    float fp_det = -1.0f;
-#define TX_HAS(s) (sl[(s) * TEXM_SLOT] >= 0.0f)
-#define TX_CH(s) ((int)sl[(s) * TEXM_SLOT + 1])
-#define TX_AT(s)                                                                                   \
-    ({ global const float* q = sl + (s) * TEXM_SLOT;                                               \
-       global const int* dd = desc + 6 * (int)q[0];                                                \
-       global const int* lv = levels + dd[1];                                                      \
-       int key[6] = {lv[1], lv[2], dd[2], dd[3], dd[4], dd[5]};                                   \
-       int same = q[3] == fp_det;                                                                  \
-       for (int z = 0; z < 6; ++z) same &= key[z] == fp_key[z];                                   \
-       if (!same) {                                                                                \
-           rgb_tex = -1;                                                                           \
-           REAL uu = u, vv = v;                                                                    \
-           if (q[2] != 0.0f) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; } \
-           REAL lod = log2(sqrt(density * q[3] * (float)lv[1] * (float)lv[2]) * cone);              \
-           tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, lod, &fp);                         \
-           for (int z = 0; z < 6; ++z) fp_key[z] = q[2] != 0.0f ? -2 : key[z];                     \
-           fp_det = q[3];                                                                          \
-       }                                                                                           \
-       (global const float*)(texels + dd[0]); })
-    /* a texture's RGB at the footprint, read once for the slots that share it (the host merges a
-     * material's metallic, roughness and occlusion maps of one footprint into one texture) */
-    int rgb_tex = -1;
-    REAL3 rgb = r3_splat(0.0f);
-#define TX_RGB_OF(s)                                                                              \
-    ({ global const float* tf_ = TX_AT(s);                                                        \
-       int tex_ = (int)sl[(s) * TEXM_SLOT];                                                        \
-       if (tex_ != rgb_tex) { rgb = tx_rgb_w(tf_, &fp); rgb_tex = tex_; }                          \
-       rgb; })
-#define TX_ONE(s) ({ REAL3 c_ = TX_RGB_OF(s); int ch_ = TX_CH(s);                                  \
-                     ch_ == 0 ? c_.x : ch_ == 1 ? c_.y : ch_ == 2 ? c_.z : tx_channel_w(TX_AT(s), &fp, 3); })
+    TxTexel got;
+    int fp_key[7] = {-1, -1, -1, -1, -1, -1, -1};
+    int read_tex = -1;
+    global const float* sl = tm + TEXM_SLOTS;
+#pragma nounroll
+    for (int s = 0; s < TX_N_SLOTS; ++s) {
+        global const float* q = sl + s * TEXM_SLOT;
+        int tex = (int)q[0];
+        if (tex < 0) continue;
+        has |= 1 << s;
+        global const int* dd = desc + 6 * tex;
+        global const int* lv = levels + dd[1];
+        /* the footprint: size, levels, wrap, filter, det; a transformed slot its own */
+        int key[7] = {lv[1], lv[2], dd[2], dd[3], dd[4], dd[5], as_int(q[3])};
+        int same = q[2] == 0.0f;
+        for (int z = 0; z < 7; ++z) same &= key[z] == fp_key[z];
+        if (!same) {
+            REAL uu = u, vv = v;
+            if (q[2] != 0.0f) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; }
+            REAL lod = tx_log2(sqrt(density * q[3] * (float)lv[1] * (float)lv[2]) * cone);
+            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, lod, &fp);
+            for (int z = 0; z < 7; ++z) fp_key[z] = q[2] != 0.0f ? -2 : key[z];
+            read_tex = -1;
+        }
+        if (tex != read_tex) {
+            tx_read_w(texels + dd[0], &fp, &got);
+            read_tex = tex;
+        }
+        int ch = (int)q[1];
+        gx[s] = s == TX_BASE || s == TX_NORMAL || s == TX_EMISSIVE || ch == 0 ? got.x
+                : ch == 1 ? got.y : ch == 2 ? got.z : got.w;
+        gy[s] = got.y;
+        gz[s] = got.z;
+    }
+#define TX_HAS(s) (has & (1 << (s)))
     REAL3 base = m->albedo;
     REAL metal = m->metallic;
     RINT changed = (RINT)(0);
     if (TX_HAS(TX_BASE)) {
         float3 bf = vload3(0, tm + 4);
-        REAL3 tb = TX_RGB_OF(TX_BASE);
-        base = r3(bf.x * tb.x, bf.y * tb.y, bf.z * tb.z);
+        base = r3(bf.x * gx[TX_BASE], bf.y * gy[TX_BASE], bf.z * gz[TX_BASE]);
         changed = (base.x != bf.x) | (base.y != bf.y) | (base.z != bf.z);
     }
     if (TX_HAS(TX_METALLIC)) {
-        metal = tm[7] * TX_ONE(TX_METALLIC);
+        metal = tm[7] * gx[TX_METALLIC];
         changed |= metal != tm[7];
     }
     changed &= lanes;
-    if (any(changed)) {
+    if (any(changed)) {   /* textured_rows: albedo, metallic, F0, F90 and the conductor index */
         REAL f0_d = (REAL)(tm[12]);
         REAL3 f0 = r3(f0_d + (base.x - f0_d) * metal, f0_d + (base.y - f0_d) * metal, f0_d + (base.z - f0_d) * metal);
         m->albedo = r3_where(changed, base, m->albedo);
@@ -518,39 +439,33 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
 #endif
     }
     if (TX_HAS(TX_ROUGHNESS)) {
-        REAL rough = tm[8] * TX_ONE(TX_ROUGHNESS);
+        REAL rough = tm[8] * gx[TX_ROUGHNESS];
         RINT ch = lanes & (rough != tm[8]);
         REAL r = fmax(rough, tm[17]);
-        REAL alpha = fmax(r * r, PBRVIZ_ALPHA_MIN);
+        REAL alpha = fmax(r * r, PBRVIZ_ALPHA_MIN);   /* the clamp D applies, as material_params */
         m->alpha_d = select(m->alpha_d, alpha, ch);
 #if TX_ALPHA_G == 0
         m->alpha_g = select(m->alpha_g, alpha, ch);
 #elif TX_ALPHA_G == 1
         m->alpha_g = select(m->alpha_g, r, ch);
 #elif TX_ALPHA_G == 2
-        m->alpha_g = select(m->alpha_g, (r + 1.0f) * (r + 1.0f) / 8.0f, ch);
+        m->alpha_g = select(m->alpha_g, (r + 1.0f) * (r + 1.0f) / 8.0f, ch);   /* k_schlick_direct */
 #else
-        m->alpha_g = select(m->alpha_g, alpha / 2.0f, ch);
+        m->alpha_g = select(m->alpha_g, alpha / 2.0f, ch);                     /* k_schlick_ibl */
 #endif
     }
     if (TX_HAS(TX_OCCLUSION)) {
-        REAL occ = 1.0f + tm[9] * (TX_ONE(TX_OCCLUSION) - 1.0f);
+        REAL occ = 1.0f + tm[9] * (gx[TX_OCCLUSION] - 1.0f);
         *occlusion = select(*occlusion, occ, lanes);
         m->ao = select(m->ao, tm[10] * occ, lanes & (occ != 1.0f));
     }
-    if (TX_HAS(TX_EMISSIVE)) {
-        REAL3 te = TX_RGB_OF(TX_EMISSIVE);
-        *emission = r3_where(lanes, r3_mul(*emission, te), *emission);
-    }
-    if (TX_HAS(TX_NORMAL)) {
-        REAL3 te = TX_RGB_OF(TX_NORMAL);
-        *n = r3_where(lanes, tx_normal_from_map(te, tm[11], N, tangent, 1.0f), *n);
-    }
+    if (TX_HAS(TX_EMISSIVE))
+        *emission = r3_where(lanes, r3_mul(*emission, r3(gx[TX_EMISSIVE], gy[TX_EMISSIVE], gz[TX_EMISSIVE])),
+                             *emission);
+    if (TX_HAS(TX_NORMAL))
+        *n = r3_where(lanes, tx_normal_from_map(r3(gx[TX_NORMAL], gy[TX_NORMAL], gz[TX_NORMAL]), tm[11], N, tangent),
+                      *n);
 #undef TX_HAS
-#undef TX_CH
-#undef TX_AT
-#undef TX_RGB_OF
-#undef TX_ONE
 }
 
 /* The W lanes: m and n become the textured row and the mapped normal of every
@@ -564,58 +479,21 @@ static PBRVIZ_FN void frame_textures(REAL3 pos, REAL3 rd, REAL t, RINT kind, RIN
 {
     *emission = r3_splat(0.0f);
     *occlusion = (REAL)(1.0f);
-    tx_i ids;
-    ids.v = select((RINT)(-1), id, cov);
     global const float* mats = tx_mats + TEXM_HEADER;
-    int work = 0;
-    for (int j = 0; j < PBRVIZ_WIDTH; ++j)
-        work |= ids.a[j] >= 0 && mats[ids.a[j] * TEXM_STRIDE] != 0.0f;
-    if (!work) return;   /* no lane textured or emitting: the group's row as it is */
-    {   /* one material on one sphere or plane, its textures all filtered: W lanes at a time */
-        tx_i kd, ix;
-        kd.v = kind; ix.v = index;
+    RINT ids = select((RINT)(-1), id, cov);
+    /* the lanes whose material is textured or emits (flags != 0) */
+    RINT todo = (ids >= 0) & (GATHER(mats, select((RINT)(0), ids * TEXM_STRIDE, ids >= 0), 0) != 0.0f);
+    REAL3 N = *n;
+    while (any(todo)) {   /* one (material, object) at a time: the usual group has one */
+        tx_i td, ii, kd, ix;
+        td.v = todo; ii.v = ids; kd.v = kind; ix.v = index;
         int j0 = 0;
-        while (ids.a[j0] < 0) ++j0;
-        int same = 1;
-        for (int j = j0 + 1; j < PBRVIZ_WIDTH; ++j)
-            same &= ids.a[j] < 0 || (ids.a[j] == ids.a[j0] && kd.a[j] == kd.a[j0] && ix.a[j] == ix.a[j0]);
-        global const float* tm = mats + ids.a[j0] * TEXM_STRIDE;
-        int flags = (int)tm[0];
-        if (same && (kd.a[j0] == 1 || kd.a[j0] == 2) && (flags & 4)) {
-            tx_wide(pos, *n, rd, t, kd.a[j0], ix.a[j0], parallel, tx_mats[0], ids.v >= 0, tm, spheres, planes,
-                    texels, desc, levels, m, n, emission, occlusion);
-            return;
-        }
+        while (!td.a[j0]) ++j0;
+        RINT lanes = todo & (ids == ii.a[j0]) & (kind == kd.a[j0]) & (index == ix.a[j0]);
+        tx_wide(pos, N, rd, t, kd.a[j0], ix.a[j0], parallel, tx_mats[0], lanes, mats + ii.a[j0] * TEXM_STRIDE,
+                spheres, planes, texels, desc, levels, m, n, emission, occlusion);
+        todo &= ~lanes;
     }
-    tx_f3 P, N, D, alb, f0, f90, eta, k, nm, em;
-    tx_f T, met, ad, ag, ao, oc;
-    tx_i kd, ix;
-    tx_split(pos, &P); tx_split(*n, &N); tx_split(rd, &D);
-    tx_split(m->albedo, &alb); tx_split(m->f0, &f0); tx_split(m->f90, &f90);
-    tx_split(m->eta, &eta); tx_split(m->k, &k); tx_split(*n, &nm); tx_split(*emission, &em);
-    T.v = t; met.v = m->metallic; ad.v = m->alpha_d; ag.v = m->alpha_g; ao.v = m->ao; oc.v = *occlusion;
-    kd.v = kind; ix.v = index;
-    float cone_k = tx_mats[0];
-    for (int j = 0; j < PBRVIZ_WIDTH; ++j) {
-        if (ids.a[j] < 0) continue;
-        global const float* tm = mats + ids.a[j] * TEXM_STRIDE;
-        if (tm[0] == 0.0f) continue;
-        TexLane L;
-        L.albedo = tx_get(&alb, j); L.f0 = tx_get(&f0, j); L.f90 = tx_get(&f90, j);
-        L.eta = tx_get(&eta, j); L.k = tx_get(&k, j); L.n = tx_get(&nm, j); L.emission = tx_get(&em, j);
-        L.metallic = met.a[j]; L.alpha_d = ad.a[j]; L.alpha_g = ag.a[j]; L.ao = ao.a[j]; L.occ = 1.0f;
-        tx_lane(tx_get(&P, j), tx_get(&N, j), tx_get(&D, j), T.a[j], kd.a[j], ix.a[j], parallel, cone_k, tm,
-                spheres, planes, texels, desc, levels, &L);
-        tx_set(&alb, j, L.albedo); tx_set(&f0, j, L.f0); tx_set(&f90, j, L.f90);
-        tx_set(&eta, j, L.eta); tx_set(&k, j, L.k); tx_set(&nm, j, L.n); tx_set(&em, j, L.emission);
-        met.a[j] = L.metallic; ad.a[j] = L.alpha_d; ag.a[j] = L.alpha_g; ao.a[j] = L.ao; oc.a[j] = L.occ;
-    }
-    m->albedo = tx_join(&alb); m->f0 = tx_join(&f0); m->f90 = tx_join(&f90);
-    m->eta = tx_join(&eta); m->k = tx_join(&k);
-    m->metallic = met.v; m->alpha_d = ad.v; m->alpha_g = ag.v; m->ao = ao.v;
-    *n = tx_join(&nm);
-    *emission = tx_join(&em);
-    *occlusion = oc.v;
 }
 
 #endif

@@ -23,7 +23,6 @@ from ..material_fields import TEXTURE_SLOTS
 from ..models import model as get_model
 from ..scene.types import Mesh
 from ..texture import texture_np as tnp
-from ..texture.types import FILTER_CODES
 from .texturing import pack_textures
 
 __all__ = ["FusedTextures", "fused_textures", "fused_texture_unsupported", "TEXM_HEADER", "TEXM_STRIDE"]
@@ -91,9 +90,8 @@ def _material_row(mat, textures, model_, merged_index=None, merged_channels=None
     names = list(textures)
     row = np.zeros(TEXM_STRIDE)
     refs = mat.textures()
-    filtered = all(textures[r.texture].filter_code != FILTER_CODES["nearest"] for r in refs.values())
-    # flags: 1 reads textures, 2 emits, 4 every texture filtered (frame_tex.h's W-wide reads)
-    row[0] = (1 if refs else 0) + (2 if mat.is_emissive or "emissive_texture" in refs else 0) + (4 if filtered else 0)
+    # flags: 1 reads textures, 2 emits (frame_tex.h)
+    row[0] = (1 if refs else 0) + (2 if mat.is_emissive or "emissive_texture" in refs else 0)
     row[1:4] = np.asarray(mat.emissive, np.float64) * mat.emissive_strength
     row[4:7] = mat.base_color
     row[7], row[8], row[9], row[10], row[11] = (mat.metallic, mat.roughness, mat.occlusion_strength, mat.ao,
