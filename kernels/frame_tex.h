@@ -147,7 +147,9 @@ static PBRVIZ_FN void tx_gulbrandsen_w(REAL reflectivity, float edge_tint, REAL*
 
 /* ---- the texel footprint: texture.cl's addressing for W lanes ----------------- */
 
-typedef struct { RINT i00, i10, i01, i11; REAL fx, fy; } TxBil;   /* texel indices in the texture, weights */
+/* texel indices in the texture, weights; win: the group's lanes read within the 3 x 2 texels
+ * at m, m + 1, m + 2 and those + s, a lane's i00 = m + d (tx_window) */
+typedef struct { RINT i00, i10, i01, i11; REAL fx, fy; RINT d; int win, m, s, dmax; } TxBil;
 typedef struct { TxBil a, b; REAL f; } TxTri;                      /* two levels, mixed by f */
 
 /* texel_wrap for W lanes (n per lane: lanes may sit on different levels) */
@@ -175,10 +177,40 @@ static PBRVIZ_FN REAL tx_coord(REAL u, RINT n, float shift)
     return clamp(u * TX_CONVERT_REAL(n) - shift, -0x1p24f, 0x1p24f);
 }
 
+/* the smallest of the lanes' values where keep (INT_MAX where none) */
+static PBRVIZ_FN int tx_lanes_min(RINT x, RINT keep)
+{
+    x = select((RINT)(INT_MAX), x, keep);
+#if PBRVIZ_WIDTH == 16
+    int8 a8 = min(x.lo, x.hi);
+#else
+    int8 a8 = x;
+#endif
+    int4 a4 = min(a8.lo, a8.hi);
+    int2 a2 = min(a4.lo, a4.hi);
+    return min(a2.x, a2.y);
+}
+
+/* Whether the group's lanes (the others read what they like) read their four texels within
+ * two rows of three neighbours: the magnified usual group, whose 8 or 16 pixels fall within
+ * one or two texels a row. Then tx_bilinear_read loads those 6 texels once and picks a lane's
+ * four by its offset d (the same texels as the lane's own loads, so the same numbers). */
+static PBRVIZ_FN void tx_window(TxBil* b, RINT lanes)
+{
+    b->m = tx_lanes_min(b->i00, lanes);
+    RINT st = b->i01 - b->i00;
+    b->s = tx_lanes_min(st, lanes);
+    b->d = b->i00 - b->m;
+    RINT ok = ((b->d == 0) | (b->d == 1)) & (b->i10 == b->i00 + 1) & (st == b->s) & (b->i11 == b->i10 + st);
+    b->win = all(ok | ~lanes);
+    b->d = select((RINT)(0), b->d, lanes);
+    b->dmax = any(b->d == 1) ? 1 : 0;
+}
+
 /* texture_bilinear's four texels and weights in one level (off, w, h per lane); nearest:
  * texture_nearest's texel four times with weights 0, which reads it exactly */
 static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, int ws, int wt, int pow2,
-                                     int nearest, TxBil* b)
+                                     int nearest, RINT lanes, TxBil* b)
 {
 #pragma OPENCL FP_CONTRACT OFF
     float shift = nearest ? 0.0f : 0.5f;
@@ -190,18 +222,20 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
     if (nearest) {
         b->fx = b->fy = (REAL)(0.0f);
         b->i10 = b->i01 = b->i11 = b->i00;
+        b->win = 0;
         return;
     }
     b->fx = x - x0;
     b->fy = y - y0;
     RINT c1 = tx_wrap(i + 1, w, ws, pow2), r1 = off + tx_wrap(j + 1, h, wt, pow2) * w;
     b->i10 = r0 + c1; b->i01 = r1 + c0; b->i11 = r1 + c1;
+    tx_window(b, lanes);
 }
 
 /* texture_sample's footprint at (u, v) and lod: trilinear the two levels around lod
  * (clamped to the pyramid), bilinear and nearest level 0 */
 static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, int wt, int filter,
-                                   REAL u, REAL v, REAL lod, TxTri* t)
+                                   REAL u, REAL v, REAL lod, RINT lanes, TxTri* t)
 {
 #pragma OPENCL FP_CONTRACT OFF
     REAL l = filter == TEXTURE_FILTER_TRILINEAR ? fmin(fmax(lod, 0.0f), (float)(n_levels - 1)) : (REAL)(0.0f);
@@ -221,7 +255,7 @@ static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, i
         } else {
             off = GATHER_I(lv, k3); w = GATHER_I(lv1, k3); h = GATHER_I(lv2, k3);
         }
-        tx_bilinear_at(u, v, off, w, h, ws, wt, pow2, nearest, level ? &t->b : &t->a);
+        tx_bilinear_at(u, v, off, w, h, ws, wt, pow2, nearest, lanes, level ? &t->b : &t->a);
         if (all(t->f == 0.0f)) return;   /* no second level read (tx_read_w) */
         k3 = min(k3 + 3, (RINT)(3 * (n_levels - 1)));
     }
@@ -269,13 +303,33 @@ static PBRVIZ_FN void tx_lerp(TxTexel* a, TxTexel* b, REAL f, TxTexel* out)
     out->w = a->w + (b->w - a->w) * f;
 }
 
+/* the lanes' texel of two neighbours: a, or b where one */
+static PBRVIZ_FN void tx_pick(float4 a, float4 b, RINT one, TxTexel* out)
+{
+    out->x = select((REAL)(a.x), (REAL)(b.x), one);
+    out->y = select((REAL)(a.y), (REAL)(b.y), one);
+    out->z = select((REAL)(a.z), (REAL)(b.z), one);
+    out->w = select((REAL)(a.w), (REAL)(b.w), one);
+}
+
 static PBRVIZ_FN void tx_bilinear_read(global const float4* t, TxBil* b, TxTexel* out)
 {
     TxTexel t00, t10, t01, t11, top, bot;
-    tx_corner(t, b->i00, &t00);
-    tx_corner(t, b->i10, &t10);
-    tx_corner(t, b->i01, &t01);
-    tx_corner(t, b->i11, &t11);
+    if (b->win) {   /* 6 texels (4 when no lane is one on), each lane's four picked by d */
+        global const float4* p = t + b->m;
+        global const float4* q = p + b->s;
+        float4 a0 = p[0], a1 = p[1], a2 = p[1 + b->dmax], b0 = q[0], b1 = q[1], b2 = q[1 + b->dmax];
+        RINT one = b->d == 1;
+        tx_pick(a0, a1, one, &t00);
+        tx_pick(a1, a2, one, &t10);
+        tx_pick(b0, b1, one, &t01);
+        tx_pick(b1, b2, one, &t11);
+    } else {
+        tx_corner(t, b->i00, &t00);
+        tx_corner(t, b->i10, &t10);
+        tx_corner(t, b->i01, &t01);
+        tx_corner(t, b->i11, &t11);
+    }
     tx_lerp(&t00, &t10, b->fx, &top);
     tx_lerp(&t01, &t11, b->fx, &bot);
     tx_lerp(&top, &bot, b->fy, out);
@@ -362,27 +416,30 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
     int has = 0;
     TxTri fp;
     TxTexel got;
-    int fp_key[7] = {-1, -1, -1, -1, -1, -1, -1};
+    /* the footprint's key: size, levels, wrap, filter, det (-1: none yet; a transformed slot its own) */
+    int fw = -1, fh = -1, fn = -1, fs = -1, ft = -1, ff = -1, fdet = -1;
     int read_tex = -1;
     global const float* sl = tm + TEXM_SLOTS;
 #pragma nounroll
-    for (int s = 0; s < TX_N_SLOTS; ++s) {
+    for (int i = 0; i < TX_N_SLOTS; ++i) {
+        /* TEXTURE_SLOTS' order but the occlusion before the normal: the slots that may share
+         * the host's merged texture one after another, so it is read once */
+        int s = i == 3 ? TX_OCCLUSION : i == 4 ? TX_NORMAL : i;
         global const float* q = sl + s * TEXM_SLOT;
         int tex = (int)q[0];
         if (tex < 0) continue;
         has |= 1 << s;
         global const int* dd = desc + 6 * tex;
         global const int* lv = levels + dd[1];
-        /* the footprint: size, levels, wrap, filter, det; a transformed slot its own */
-        int key[7] = {lv[1], lv[2], dd[2], dd[3], dd[4], dd[5], as_int(q[3])};
-        int same = q[2] == 0.0f;
-        for (int z = 0; z < 7; ++z) same &= key[z] == fp_key[z];
-        if (!same) {
+        int w = lv[1], h = lv[2], det = as_int(q[3]);
+        int moved = q[2] != 0.0f;
+        if (moved | (w != fw) | (h != fh) | (dd[2] != fn) | (dd[3] != fs) | (dd[4] != ft) | (dd[5] != ff)
+            | (det != fdet)) {
             REAL uu = u, vv = v;
-            if (q[2] != 0.0f) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; }
-            REAL lod = tx_log2(sqrt(density * q[3] * (float)lv[1] * (float)lv[2]) * cone);
-            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, lod, &fp);
-            for (int z = 0; z < 7; ++z) fp_key[z] = q[2] != 0.0f ? -2 : key[z];
+            if (moved) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; }
+            REAL lod = tx_log2(sqrt(density * q[3] * (float)w * (float)h) * cone);
+            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, lod, lanes, &fp);
+            fw = moved ? -2 : w; fh = h; fn = dd[2]; fs = dd[3]; ft = dd[4]; ff = dd[5]; fdet = det;
             read_tex = -1;
         }
         if (tex != read_tex) {
