@@ -93,17 +93,26 @@ static PBRVIZ_FN REAL tx_floor(REAL x)
     return select(x, t, fabs(x) < 0x1p23f);
 }
 
+/* tx_floor for |x| <= 2^24 (texel coordinates, clamped; a level; u in [-1/2, 1/2]): there
+ * truncation is exact, so no case for the large floats */
+static PBRVIZ_FN REAL tx_floor_small(REAL x)
+{
+    REAL t = TX_CONVERT_REAL(TX_CONVERT_INT(x));
+    return t - select((REAL)(0.0f), (REAL)(1.0f), t > x);
+}
+
 /* atan2(y, x) for W lanes without a call (PoCL's vector atan2 is one per lane): the angle of
- * min / max in [0, 1], reduced to [-tan(pi/8), tan(pi/8)] by (t - 1) / (t + 1) + pi/4, where
- * Cephes' atanf polynomial holds to about 2e-7 (Moshier, Cephes Math Library, atanf.c), then
- * the octant and quadrant from |y| > |x| and the signs, as atan2 (atan2(+-0, -0) = +-pi). */
+ * min / max in [0, 1], reduced to [-tan(pi/8), tan(pi/8)] by (min - max) / (min + max) + pi/4
+ * (one division either way), where Cephes' atanf polynomial holds to about 2e-7 (Moshier, Cephes
+ * Math Library, atanf.c), then the octant and quadrant from |y| > |x| and the signs, as atan2
+ * (atan2(+-0, -0) = +-pi). */
 static PBRVIZ_FN REAL tx_atan2(REAL y, REAL x)
 {
     REAL ax = fabs(x), ay = fabs(y);
     REAL mx = fmax(ax, ay), mn = fmin(ax, ay);
-    REAL t = select(mn / mx, (REAL)(0.0f), mx == 0.0f);
-    RINT big = t > 0.41421356237309503f;
-    REAL r = select(t, (t - 1.0f) / (t + 1.0f), big);
+    RINT big = mn > 0.41421356237309503f * mx;
+    REAL r = select(mn, mn - mx, big) / select(mx, mn + mx, big);
+    r = select(r, (REAL)(0.0f), mx == 0.0f);
     REAL z = r * r;
     REAL a = ((((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f)
               * z * r + r) + select((REAL)(0.0f), (REAL)(0.78539816339744830962f), big);
@@ -215,7 +224,7 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
 #pragma OPENCL FP_CONTRACT OFF
     float shift = nearest ? 0.0f : 0.5f;
     REAL x = tx_coord(u, w, shift), y = tx_coord(v, h, shift);
-    REAL x0 = tx_floor(x), y0 = tx_floor(y);
+    REAL x0 = tx_floor_small(x), y0 = tx_floor_small(y);
     RINT i = TX_CONVERT_INT(x0), j = TX_CONVERT_INT(y0);
     RINT c0 = tx_wrap(i, w, ws, pow2), r0 = off + tx_wrap(j, h, wt, pow2) * w;
     b->i00 = r0 + c0;
@@ -232,24 +241,33 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
     tx_window(b, lanes);
 }
 
-/* texture_sample's footprint at (u, v) and lod: trilinear the two levels around lod
- * (clamped to the pyramid), bilinear and nearest level 0 */
+/* texture_sample's footprint at (u, v) for a level of detail lod = 0.5 log2(rho) (rho = the
+ * texels per pixel squared, texture_lod_constant + ray_cone_lod): trilinear the two levels
+ * around lod (clamped to the pyramid), bilinear and nearest level 0. Where every lane of the
+ * group has rho <= 1 (magnified, lod <= 0: level 0 alone) no log2 is taken, and the texel
+ * addresses wait for the uv only (the branch is predicted: most groups are magnified). */
 static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, int wt, int filter,
-                                   REAL u, REAL v, REAL lod, RINT lanes, TxTri* t)
+                                   REAL u, REAL v, REAL rho, RINT lanes, TxTri* t)
 {
 #pragma OPENCL FP_CONTRACT OFF
-    REAL l = filter == TEXTURE_FILTER_TRILINEAR ? fmin(fmax(lod, 0.0f), (float)(n_levels - 1)) : (REAL)(0.0f);
-    REAL l0 = tx_floor(l);
-    t->f = l - l0;
     int pow2 = (lv[1] & (lv[1] - 1)) == 0 && (lv[2] & (lv[2] - 1)) == 0;   /* then every level's size is */
     int nearest = filter == TEXTURE_FILTER_NEAREST;
+    if (filter != TEXTURE_FILTER_TRILINEAR || all((rho <= 1.0f) | ~lanes)) {
+        t->f = (REAL)(0.0f);
+        tx_bilinear_at(u, v, (RINT)(lv[0]), (RINT)(lv[1]), (RINT)(lv[2]), ws, wt, pow2, nearest, lanes, &t->a);
+        return;
+    }
+    /* fmax(NaN, 0) = 0: a footprint without information (0 * inf) reads level 0 */
+    REAL l = fmin(fmax(0.5f * tx_log2(rho), 0.0f), (float)(n_levels - 1));
+    REAL l0 = tx_floor_small(l);
+    t->f = l - l0;
     RINT k3 = 3 * TX_CONVERT_INT(l0);
     global const int* lv1 = lv + 1;
     global const int* lv2 = lv + 2;
 #pragma nounroll
     for (int level = 0; level < 2; ++level) {   /* the level below lod, then the one above */
         RINT off, w, h;
-        if (all(k3 == (RINT)(k3.s0))) {   /* the usual group: every lane on one level (magnified: level 0) */
+        if (all(k3 == (RINT)(k3.s0))) {   /* every lane on one level */
             int k = k3.s0;
             off = (RINT)(lv[k]); w = (RINT)(lv[k + 1]); h = (RINT)(lv[k + 2]);
         } else {
@@ -386,7 +404,7 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
         REAL dx = P.x - c.x, dy = P.y - c.y, dz = P.z - c.z;
         REAL rxy = sqrt(dx * dx + dy * dy);
         u = tx_atan2(dy, dx) * (0.5f * PBRVIZ_INV_PI);
-        u = u - tx_floor(u);
+        u = u - tx_floor_small(u);
         v = tx_atan2(rxy, dz) * PBRVIZ_INV_PI;
         RINT axis = !(rxy > 0.0f);
         REAL inv = 1.0f / rxy;
@@ -404,11 +422,11 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
     }
     REAL W = parallel ? (REAL)(cone_k) : cone_k * t;
     /* ray_cone_lod's log2 W - log2 abs(cos) and texture_lod_constant's 0.5 log2(rho det w h) in one
-     * log2 per footprint: log2(sqrt(rho det w h) W / abs(cos)) */
+     * log2 per footprint (tx_footprint): 0.5 log2(rho det w h W^2 / cos^2) */
     REAL cone = fabs(W) / fabs(r3_dot(N, d));
     u = select((REAL)(0.0f), u, lanes);     /* lanes outside the group read texel 0 */
     v = select((REAL)(0.0f), v, lanes);
-    cone = select((REAL)(1.0f), cone, lanes);
+    REAL cone2 = select((REAL)(1.0f), cone * cone, lanes);
     density = select((REAL)(1.0f), density, lanes);
 
     /* the slots' values: RGB, or the slot's channel in .x */
@@ -437,8 +455,8 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
             | (det != fdet)) {
             REAL uu = u, vv = v;
             if (moved) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; }
-            REAL lod = tx_log2(sqrt(density * q[3] * (float)w * (float)h) * cone);
-            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, lod, lanes, &fp);
+            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, density * q[3] * (float)w * (float)h * cone2,
+                         lanes, &fp);
             fw = moved ? -2 : w; fh = h; fn = dd[2]; fs = dd[3]; ft = dd[4]; ff = dd[5]; fdet = det;
             read_tex = -1;
         }
