@@ -36,7 +36,7 @@
  * texturing.cl reads them (tx_texels, tx_desc 6 ints a texture, tx_levels);
  * tx_mats = TEXM_HEADER floats (the ray cone: gamma, or the parallel camera's
  * pixel height), then TEXM_STRIDE floats per material: flags (1 textured,
- * 2 emits), emission (3), base colour (3), metallic, roughness, occlusion
+ * 2 emits, 4 a slot reads a texture's alpha), emission (3), base colour (3), metallic, roughness, occlusion
  * strength, ao, normal scale, dielectric F0, edge tint (3), 1 where eta is
  * derived from the base colour, the model's minimum roughness, then per slot of
  * TEXTURE_SLOTS' order TEXM_SLOT floats: texture (-1 none), channel, 1 with a
@@ -241,22 +241,24 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
     tx_window(b, lanes);
 }
 
-/* texture_sample's footprint at (u, v) for a level of detail lod = 0.5 log2(rho) (rho = the
- * texels per pixel squared, texture_lod_constant + ray_cone_lod): trilinear the two levels
- * around lod (clamped to the pyramid), bilinear and nearest level 0. Where every lane of the
- * group has rho <= 1 (magnified, lod <= 0: level 0 alone) no log2 is taken, and the texel
- * addresses wait for the uv only (the branch is predicted: most groups are magnified). */
+/* texture_sample's footprint at (u, v) for a level of detail lod = 0.5 log2(rho_n / rho_d)
+ * (rho = the texels per pixel squared, texture_lod_constant + ray_cone_lod): trilinear the two
+ * levels around lod (clamped to the pyramid), bilinear and nearest level 0. Where every lane of
+ * the group has rho_n <= rho_d (magnified, lod <= 0: level 0 alone) neither the division nor the
+ * log2 is taken, and the texel addresses wait for the uv only (the branch is predicted: most
+ * groups are magnified). */
 static PBRVIZ_FN void tx_footprint(global const int* lv, int n_levels, int ws, int wt, int filter,
-                                   REAL u, REAL v, REAL rho, RINT lanes, TxTri* t)
+                                   REAL u, REAL v, REAL rho_n, REAL rho_d, RINT lanes, TxTri* t)
 {
 #pragma OPENCL FP_CONTRACT OFF
     int pow2 = (lv[1] & (lv[1] - 1)) == 0 && (lv[2] & (lv[2] - 1)) == 0;   /* then every level's size is */
     int nearest = filter == TEXTURE_FILTER_NEAREST;
-    if (filter != TEXTURE_FILTER_TRILINEAR || all((rho <= 1.0f) | ~lanes)) {
+    if (filter != TEXTURE_FILTER_TRILINEAR || all((rho_n <= rho_d) | ~lanes)) {
         t->f = (REAL)(0.0f);
         tx_bilinear_at(u, v, (RINT)(lv[0]), (RINT)(lv[1]), (RINT)(lv[2]), ws, wt, pow2, nearest, lanes, &t->a);
         return;
     }
+    REAL rho = rho_n / rho_d;   /* a grazing ray or the sphere's pole: inf, the coarsest level */
     /* fmax(NaN, 0) = 0: a footprint without information (0 * inf) reads level 0 */
     REAL l = fmin(fmax(0.5f * tx_log2(rho), 0.0f), (float)(n_levels - 1));
     REAL l0 = tx_floor_small(l);
@@ -311,26 +313,27 @@ static PBRVIZ_FN void tx_corner(global const float4* t, RINT i, TxTexel* c)
 #endif
 }
 
-/* a + (b - a) f per channel, as texture.cl writes it (contraction off) */
-static PBRVIZ_FN void tx_lerp(TxTexel* a, TxTexel* b, REAL f, TxTexel* out)
+/* a + (b - a) f per channel, as texture.cl writes it (contraction off); alpha only with four */
+static PBRVIZ_FN void tx_lerp(TxTexel* a, TxTexel* b, REAL f, int four, TxTexel* out)
 {
 #pragma OPENCL FP_CONTRACT OFF
     out->x = a->x + (b->x - a->x) * f;
     out->y = a->y + (b->y - a->y) * f;
     out->z = a->z + (b->z - a->z) * f;
-    out->w = a->w + (b->w - a->w) * f;
+    out->w = four ? a->w + (b->w - a->w) * f : (REAL)(0.0f);
 }
 
 /* the lanes' texel of two neighbours: a, or b where one */
-static PBRVIZ_FN void tx_pick(float4 a, float4 b, RINT one, TxTexel* out)
+static PBRVIZ_FN void tx_pick(float4 a, float4 b, RINT one, int four, TxTexel* out)
 {
     out->x = select((REAL)(a.x), (REAL)(b.x), one);
     out->y = select((REAL)(a.y), (REAL)(b.y), one);
     out->z = select((REAL)(a.z), (REAL)(b.z), one);
-    out->w = select((REAL)(a.w), (REAL)(b.w), one);
+    out->w = four ? select((REAL)(a.w), (REAL)(b.w), one) : (REAL)(0.0f);
 }
 
-static PBRVIZ_FN void tx_bilinear_read(global const float4* t, TxBil* b, TxTexel* out)
+/* bilinear in one level; four: with the alpha channel (else it reads 0) */
+static PBRVIZ_FN void tx_bilinear_read(global const float4* t, TxBil* b, int four, TxTexel* out)
 {
     TxTexel t00, t10, t01, t11, top, bot;
     if (b->win) {   /* 6 texels (4 when no lane is one on), each lane's four picked by d */
@@ -338,49 +341,49 @@ static PBRVIZ_FN void tx_bilinear_read(global const float4* t, TxBil* b, TxTexel
         global const float4* q = p + b->s;
         float4 a0 = p[0], a1 = p[1], a2 = p[1 + b->dmax], b0 = q[0], b1 = q[1], b2 = q[1 + b->dmax];
         RINT one = b->d == 1;
-        tx_pick(a0, a1, one, &t00);
-        tx_pick(a1, a2, one, &t10);
-        tx_pick(b0, b1, one, &t01);
-        tx_pick(b1, b2, one, &t11);
+        tx_pick(a0, a1, one, four, &t00);
+        tx_pick(a1, a2, one, four, &t10);
+        tx_pick(b0, b1, one, four, &t01);
+        tx_pick(b1, b2, one, four, &t11);
     } else {
         tx_corner(t, b->i00, &t00);
         tx_corner(t, b->i10, &t10);
         tx_corner(t, b->i01, &t01);
         tx_corner(t, b->i11, &t11);
     }
-    tx_lerp(&t00, &t10, b->fx, &top);
-    tx_lerp(&t01, &t11, b->fx, &bot);
-    tx_lerp(&top, &bot, b->fy, out);
+    tx_lerp(&t00, &t10, b->fx, four, &top);
+    tx_lerp(&t01, &t11, b->fx, four, &bot);
+    tx_lerp(&top, &bot, b->fy, four, out);
 }
 
 /* the texels of the texture that starts at t under footprint fp, W lanes */
-static PBRVIZ_FN void tx_read_w(global const float4* t, TxTri* fp, TxTexel* out)
+static PBRVIZ_FN void tx_read_w(global const float4* t, TxTri* fp, int four, TxTexel* out)
 {
-    tx_bilinear_read(t, &fp->a, out);
+    tx_bilinear_read(t, &fp->a, four, out);
     if (all(fp->f == 0.0f)) return;     /* on a level: no second read */
     TxTexel b, mix;
-    tx_bilinear_read(t, &fp->b, &b);
-    tx_lerp(out, &b, fp->f, &mix);
+    tx_bilinear_read(t, &fp->b, four, &b);
+    tx_lerp(out, &b, fp->f, four, &mix);
     RINT on = fp->f == 0.0f;
     out->x = select(mix.x, out->x, on); out->y = select(mix.y, out->y, on);
     out->z = select(mix.z, out->z, on); out->w = select(mix.w, out->w, on);
 }
 
-/* shading_normal_from_map for W lanes: the tangent-space normal need not be normalised
- * first, as the result is (the frame is orthonormal, so only its direction counts) */
-static PBRVIZ_FN REAL3 tx_normal_from_map(REAL3 texel, float scale, REAL3 normal, REAL3 tangent)
+/* shading_normal_from_map for W lanes. Only the result's direction counts, so neither the
+ * tangent-space normal nor the tangent is normalised first: with T the tangent made orthogonal
+ * to N and B = N x T (both of length |T|), T x + B y + N z |T| points where normalize(T) x +
+ * normalize(B) y + N z does. N is the frame's normal, normalised where it was made. */
+static PBRVIZ_FN REAL3 tx_normal_from_map(REAL3 texel, float scale, REAL3 N, REAL3 tangent)
 {
     REAL3 nt = r3((texel.x * 2.0f - 1.0f) * scale, (texel.y * 2.0f - 1.0f) * scale, texel.z * 2.0f - 1.0f);
-    REAL3 N = r3_normalize(normal);
     REAL3 T = r3_sub(tangent, r3_scale(N, r3_dot(N, tangent)));
     REAL t2 = r3_dot(T, T);
-    RINT ok = t2 > 0.0f;
-    T = r3_scale(T, 1.0f / sqrt(select((REAL)(1.0f), t2, ok)));
-    REAL3 B = r3_cross(N, T);
-    REAL3 o = r3_add(r3_add(r3_scale(T, nt.x), r3_scale(B, nt.y)), r3_scale(N, nt.z));
+    /* a tangent along the normal (or zero) spans no tangent plane, and a zero tangent-space vector
+     * has no direction: the unperturbed normal, as tangent_to_world and decode_normal_texel */
+    RINT ok = (t2 > 0.0f) & (r3_dot(nt, nt) > 0.0f);
+    REAL3 o = r3_add(r3_add(r3_scale(T, nt.x), r3_scale(r3_cross(N, T), nt.y)), r3_scale(N, nt.z * sqrt(t2)));
     REAL o2 = r3_dot(o, o);
-    /* a zero tangent-space vector has no direction: the unperturbed normal, as decode_normal_texel */
-    ok &= r3_dot(nt, nt) > 0.0f;
+    ok &= o2 > 0.0f;
     return r3_where(ok, r3_scale(o, 1.0f / sqrt(select((REAL)(1.0f), o2, ok))), N);
 }
 
@@ -397,19 +400,20 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
     float3 e = vload3(0, tm + 1);
     *emission = r3_where(lanes, r3(e.x, e.y, e.z), *emission);
     if (!((int)tm[0] & 1)) return;   /* emits, reads no texture */
-    REAL u = (REAL)(0.0f), v = (REAL)(0.0f), density = (REAL)(1.0f);
-    REAL3 tangent = r3((REAL)(1.0f), (REAL)(0.0f), (REAL)(0.0f));
+    /* the uv density rho = rho_n / rho_d, a division only where a level of detail needs it */
+    REAL u = (REAL)(0.0f), v = (REAL)(0.0f), rho_n = (REAL)(1.0f), rho_d = (REAL)(1.0f);
+    REAL3 tangent = r3((REAL)(1.0f), (REAL)(0.0f), (REAL)(0.0f));   /* its length is the normal map's affair */
     if (kind == 1) {   /* uv.cl's sphere_uv, sphere_tangent, sphere_uv_density */
-        float3 c = spheres[index].xyz;
+        float4 c = spheres[index];
         REAL dx = P.x - c.x, dy = P.y - c.y, dz = P.z - c.z;
         REAL rxy = sqrt(dx * dx + dy * dy);
         u = tx_atan2(dy, dx) * (0.5f * PBRVIZ_INV_PI);
         u = u - tx_floor_small(u);
         v = tx_atan2(rxy, dz) * PBRVIZ_INV_PI;
         RINT axis = !(rxy > 0.0f);
-        REAL inv = 1.0f / rxy;
-        tangent = r3(select(-dy * inv, (REAL)(0.0f), axis), select(dx * inv, (REAL)(1.0f), axis), (REAL)(0.0f));
-        density = 1.0f / (2.0f * PBRVIZ_PI * PBRVIZ_PI * sqrt(dx * dx + dy * dy + dz * dz) * rxy);
+        tangent = r3(select(-dy, (REAL)(0.0f), axis), select(dx, (REAL)(1.0f), axis), (REAL)(0.0f));
+        /* 1 / (2 pi^2 |d| |d.xy|), |d| the radius on the surface (to rounding: a level of detail) */
+        rho_d = (2.0f * PBRVIZ_PI * PBRVIZ_PI * c.w) * rxy;
     } else if (kind == 2) {   /* plane_uv, plane_tangent, plane_uv_density */
         float4 a = planes[3 * index];
         float3 nrm = planes[3 * index + 1].xyz, au = planes[3 * index + 2].xyz, av = cross(nrm, au);
@@ -418,16 +422,16 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
         u = 0.5f + (dx * au.x + dy * au.y + dz * au.z) / size;
         v = 0.5f - (dx * av.x + dy * av.y + dz * av.z) / size;
         tangent = r3((REAL)(au.x), (REAL)(au.y), (REAL)(au.z));
-        density = (REAL)(1.0f / (size * size));
+        rho_n = (REAL)(1.0f / (size * size));
     }
     REAL W = parallel ? (REAL)(cone_k) : cone_k * t;
     /* ray_cone_lod's log2 W - log2 abs(cos) and texture_lod_constant's 0.5 log2(rho det w h) in one
      * log2 per footprint (tx_footprint): 0.5 log2(rho det w h W^2 / cos^2) */
-    REAL cone = fabs(W) / fabs(r3_dot(N, d));
+    REAL cos_v = r3_dot(N, d);
+    rho_n = rho_n * (W * W);
+    rho_d = rho_d * (cos_v * cos_v);
     u = select((REAL)(0.0f), u, lanes);     /* lanes outside the group read texel 0 */
     v = select((REAL)(0.0f), v, lanes);
-    REAL cone2 = select((REAL)(1.0f), cone * cone, lanes);
-    density = select((REAL)(1.0f), density, lanes);
 
     /* the slots' values: RGB, or the slot's channel in .x */
     REAL gx[TX_N_SLOTS], gy[TX_N_SLOTS], gz[TX_N_SLOTS];
@@ -437,6 +441,7 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
     /* the footprint's key: size, levels, wrap, filter, det (-1: none yet; a transformed slot its own) */
     int fw = -1, fh = -1, fn = -1, fs = -1, ft = -1, ff = -1, fdet = -1;
     int read_tex = -1;
+    int four = (int)tm[0] & 4;   /* a slot reads a texture's alpha */
     global const float* sl = tm + TEXM_SLOTS;
 #pragma nounroll
     for (int i = 0; i < TX_N_SLOTS; ++i) {
@@ -455,13 +460,13 @@ static PBRVIZ_FN void tx_wide(REAL3 P, REAL3 N, REAL3 d, REAL t, int kind, int i
             | (det != fdet)) {
             REAL uu = u, vv = v;
             if (moved) { uu = (q[4] * u + q[5] * v) + q[6]; vv = (q[7] * u + q[8] * v) + q[9]; }
-            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, density * q[3] * (float)w * (float)h * cone2,
+            tx_footprint(lv, dd[2], dd[3], dd[4], dd[5], uu, vv, rho_n * (q[3] * (float)w * (float)h), rho_d,
                          lanes, &fp);
             fw = moved ? -2 : w; fh = h; fn = dd[2]; fs = dd[3]; ft = dd[4]; ff = dd[5]; fdet = det;
             read_tex = -1;
         }
         if (tex != read_tex) {
-            tx_read_w(texels + dd[0], &fp, &got);
+            tx_read_w(texels + dd[0], &fp, four, &got);
             read_tex = tex;
         }
         int ch = (int)q[1];

@@ -90,8 +90,10 @@ def _material_row(mat, textures, model_, merged_index=None, merged_channels=None
     names = list(textures)
     row = np.zeros(TEXM_STRIDE)
     refs = mat.textures()
-    # flags: 1 reads textures, 2 emits (frame_tex.h)
-    row[0] = (1 if refs else 0) + (2 if mat.is_emissive or "emissive_texture" in refs else 0)
+    alpha = any(ref.channel == 3 and slot in _SCALAR_SLOTS and not (merged_channels and slot in merged_channels)
+                for slot, ref in refs.items())
+    # flags: 1 reads textures, 2 emits, 4 a slot reads a texture's alpha (frame_tex.h)
+    row[0] = (1 if refs else 0) + (2 if mat.is_emissive or "emissive_texture" in refs else 0) + (4 if alpha else 0)
     row[1:4] = np.asarray(mat.emissive, np.float64) * mat.emissive_strength
     row[4:7] = mat.base_color
     row[7], row[8], row[9], row[10], row[11] = (mat.metallic, mat.roughness, mat.occlusion_strength, mat.ao,
