@@ -226,7 +226,18 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
     REAL x = tx_coord(u, w, shift), y = tx_coord(v, h, shift);
     REAL x0 = tx_floor_small(x), y0 = tx_floor_small(y);
     RINT i = TX_CONVERT_INT(x0), j = TX_CONVERT_INT(y0);
-    RINT c0 = tx_wrap(i, w, ws, pow2), r0 = off + tx_wrap(j, h, wt, pow2) * w;
+    RINT c0, c1, r0, r1;
+    if (ws == TEXTURE_WRAP_REPEAT && wt == TEXTURE_WRAP_REPEAT && pow2) {
+        /* the usual texture (glTF's default wrap, a power-of-two size): i mod n by a mask. Its own
+         * branch: the compiler would otherwise compute every wrap mode (a division among them) and
+         * select */
+        RINT mw = w - 1, mh = h - 1;
+        c0 = i & mw; c1 = (i + 1) & mw;
+        r0 = off + (j & mh) * w; r1 = off + ((j + 1) & mh) * w;
+    } else {
+        c0 = tx_wrap(i, w, ws, pow2); c1 = tx_wrap(i + 1, w, ws, pow2);
+        r0 = off + tx_wrap(j, h, wt, pow2) * w; r1 = off + tx_wrap(j + 1, h, wt, pow2) * w;
+    }
     b->i00 = r0 + c0;
     if (nearest) {
         b->fx = b->fy = (REAL)(0.0f);
@@ -236,7 +247,6 @@ static PBRVIZ_FN void tx_bilinear_at(REAL u, REAL v, RINT off, RINT w, RINT h, i
     }
     b->fx = x - x0;
     b->fy = y - y0;
-    RINT c1 = tx_wrap(i + 1, w, ws, pow2), r1 = off + tx_wrap(j + 1, h, wt, pow2) * w;
     b->i10 = r0 + c1; b->i01 = r1 + c0; b->i11 = r1 + c1;
     tx_window(b, lanes);
 }
