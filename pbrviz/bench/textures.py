@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .results import BenchReport, rel_err
-from .timing import time_call
+from .timing import time_interleaved
 from ..render.api import Renderer
 from ..render.texturing import mean_factor_scene
 from ..scene import load_scene
@@ -15,7 +15,8 @@ def texture_paths(report: BenchReport, quick: bool, repeat: int):
     """The built-in ``textured`` scene through the fused pass (its textures read per pixel in
     the frame kernel, kernels/frame_tex.h) and through the material pass (the G-buffer path)
     against the same scene with each texture replaced by its mean factor, fused and G-buffer
-    path, at 1024^2 (512^2 quick), the four timed in one run with a warm :class:`Renderer`.
+    path, at 1024^2 (512^2 quick), with a warm :class:`Renderer`: the two fused frames in the
+    same interleaved rounds, then the two G-buffer frames likewise.
 
     Ratios: ``textured_vs_mean_factors`` (the textured fused pass against the mean factors'
     fused pass: what reading the textures costs a frame), ``textured_vs_mean_factors_gbuffer``
@@ -33,10 +34,13 @@ def texture_paths(report: BenchReport, quick: bool, repeat: int):
     tex = load_scene("textured")
     flat = mean_factor_scene(tex)
     wh = (size, size)
-    t = {"textured": time_call(lambda: r.render(tex, size=wh), repeat=repeat),
-         "textured_gbuffer": time_call(lambda: r.render(tex, size=wh, path="gbuffer"), repeat=repeat),
-         "fused": time_call(lambda: r.render(flat, size=wh), repeat=repeat),
-         "gbuffer": time_call(lambda: r.render(flat, size=wh, path="gbuffer"), repeat=repeat)}
+    # the compared paths in the same interleaved rounds (a loaded machine reaches both alike);
+    # the fused frames are cheap, so more rounds of them, the G-buffer ones without settling calls
+    t = time_interleaved({"textured": lambda: r.render(tex, size=wh), "fused": lambda: r.render(flat, size=wh)},
+                         repeat=repeat if quick else max(repeat, 15))
+    t.update(time_interleaved({"textured_gbuffer": lambda: r.render(tex, size=wh, path="gbuffer"),
+                               "gbuffer": lambda: r.render(flat, size=wh, path="gbuffer")},
+                              repeat=repeat, warmup=1, settle=False))
     # errors against the float64 reference at a small size (the NumPy material pass is slow)
     ref = 128 if quick else 256
 
