@@ -25,8 +25,8 @@
  *
  * One code path: a group's lanes are taken one (material, object) at a time (the
  * usual group has one), and the slots one after another in a loop that is not
- * unrolled, so the footprint and the texel reads are compiled once (each inlined
- * copy is CPU time in every cold build of a textured frame). The footprint
+ * unrolled, so the footprint and the texel reads are inlined once, not once a slot
+ * (each inlined copy is CPU time in every cold build of a textured frame). The footprint
  * (levels, texel indices, weights) is made once for the slots that share a
  * texture size, filter, wrap and uv map, and a texture's texels read once for the
  * slots that read it (the host merges a material's metallic, roughness and
@@ -36,9 +36,10 @@
  * texturing.cl reads them (tx_texels, tx_desc 6 ints a texture, tx_levels);
  * tx_mats = TEXM_HEADER floats (the ray cone: gamma, or the parallel camera's
  * pixel height), then TEXM_STRIDE floats per material: flags (1 textured,
- * 2 emits, 4 a slot reads a texture's alpha), emission (3), base colour (3), metallic, roughness, occlusion
- * strength, ao, normal scale, dielectric F0, edge tint (3), 1 where eta is
- * derived from the base colour, the model's minimum roughness, then per slot of
+ * 2 emits, 4 a slot reads a texture's alpha), emission (3), base colour (3),
+ * metallic, roughness, occlusion strength, ao, normal scale, dielectric F0, edge
+ * tint (3), 1 where eta is derived from the base colour, the model's minimum
+ * roughness, then per slot of
  * TEXTURE_SLOTS' order TEXM_SLOT floats: texture (-1 none), channel, 1 with a
  * transform, abs(det) of its scale, the 2 x 3 matrix row-major.
  *
