@@ -54,17 +54,20 @@ def _toward_light(light, P):
     return d / np.linalg.norm(d)
 
 
-def _check_pixel(res, x, y, backend):
+def _check_pixel(res, x, y, backend, normal=None, material=None):
+    """``normal``, ``material``: what the shading read at the pixel where it is not the
+    G-buffer's normal and the scene's material (a textured pixel's)."""
     p = pbrviz.probe(res, x, y)
     scene, gb = res.scene, res.gbuffer
     assert p.hit and p.backend == backend
     P = np.asarray(gb.position[y, x], float)
-    N = np.asarray(gb.normal[y, x], float)
+    N = np.asarray(gb.normal[y, x] if normal is None else normal, float)
     N /= np.linalg.norm(N)
     V = np.asarray(gb.camera_position, float) - P
     V /= np.linalg.norm(V)
     name = scene.material_names()[int(gb.material_id[y, x])]
-    assert p.material_name == name and p.material == scene.materials[name]
+    assert p.material_name == name
+    assert p.material == (scene.materials[name] if material is None else material)
     np.testing.assert_allclose(p.view, V, atol=1e-12)
     np.testing.assert_allclose(p.normal, N, atol=1e-12)
     assert abs(np.dot(p.tangent, N)) < 1e-12 and abs(np.linalg.norm(p.tangent) - 1) < 1e-12
@@ -88,6 +91,8 @@ def _check_pixel(res, x, y, backend):
         assert np.all(p.environment.radiance >= -1e-6), p.environment
     else:
         direct = sum((lt.radiance for lt in p.lights), np.zeros(3)) + p.ambient
+        if p.emission is not None:
+            direct = direct + p.emission
         np.testing.assert_allclose(direct, res.linear[y, x], **sum_tol)
     return p
 
@@ -216,10 +221,58 @@ def test_probe_text_names_every_number():
 
 
 @pytest.mark.parametrize("backend", ["numpy", "opencl"])
-def test_probe_refuses_a_textured_pixel_in_one_line(backend):
-    """The textured scene's spheres: the material pass keeps no per-pixel material, so the
-    probe says it cannot read them rather than report the untextured factors."""
-    res = pbrviz.render("textured", size=(48, 16), backend=backend)
+def test_probe_of_a_textured_pixel_reads_the_material_after_textures(backend):
+    """The textured scene's spheres on the G-buffer path: the probe's material is the row the
+    shading read (this test's own material pass over the frame's G-buffer: material_params of
+    the probe's material is that pixel's row), its normal the normal-mapped one, its tangent
+    the sphere's analytic one (uv_np.sphere_tangent, docs/textures.md) made orthogonal to it;
+    the terms are eval_terms at those inputs and the parts add up to the pixel (_check_pixel)."""
+    from pbrviz.models import material_params
+    from pbrviz.render.texturing import material_pass
+    from pbrviz.render.visibility import scene_geometry
+    from pbrviz.texture import uv_np
+
+    res = pbrviz.render("textured", size=(48, 16), backend=backend, path="gbuffer")
+    scene, m = res.scene, res.brdf_model
+    mp = material_pass(res.gbuffer, scene, m, scene_geometry(scene), backend=backend)
+    moved = 0
+    for x, y in _pixels(res.mask, 8):
+        row = int(mp.gbuffer.material_id[y, x])
+        p = pbrviz.probe(res, x, y)
+        assert not p.material.is_textured and p.extra["textured"]
+        np.testing.assert_allclose(material_params(m, p.material), mp.table[row], rtol=1e-12, atol=1e-15)
+        _check_pixel(res, x, y, backend, normal=mp.gbuffer.normal[y, x], material=p.material)
+        factor = scene.materials[p.material_name]
+        moved += p.material.base_color != factor.base_color and p.material.roughness != factor.roughness
+        sphere = next(o for o in scene.objects if o.material == p.material_name)
+        t = uv_np.sphere_tangent(p.position[None], np.asarray(sphere.center, float)[None])[0, :3]
+        t = t - np.dot(t, p.normal) * p.normal
+        np.testing.assert_allclose(p.tangent, t / np.linalg.norm(t), atol=1e-6)
+        assert "(after textures)" in p.lines()[1]
+    assert moved > 0, "no probed pixel's material differs from its factors: textures not read"
+
+
+def test_probe_of_an_emissive_pixel_adds_its_emission():
+    """An emissive sphere (no texture): the material pass's emission, emissive x strength, is
+    part of the probe's sum, which is still the render's pixel."""
+    mat = pbrviz.Material(base_color=0.5, roughness=0.5, emissive=(0.5, 0.25, 0.125), emissive_strength=2.0)
+    scene = Scene(objects=[Sphere(material="m")], materials={"m": mat}, width=16, height=16,
+                  lights=[PointLight(position=(2, 2, 5))])
+    res = pbrviz.render(scene, backend="numpy")
+    x, y = _pixels(res.mask)[2]
+    p = _check_pixel(res, x, y, "numpy")
+    np.testing.assert_array_equal(p.emission, [1.0, 0.5, 0.25])
+    assert "emission: radiance (1, 0.5, 0.25)" in p.lines()
+
+
+def test_probe_refuses_a_fused_textured_frame_in_one_line():
+    """A fused frame textures its pixels in the kernel and keeps no per-pixel material: the
+    probe says how to get one (path='gbuffer') rather than report the untextured factors."""
+    res = pbrviz.render("textured", size=(48, 16), backend="opencl")
+    if res.path != "fused":
+        pytest.skip("the fused path is not available on this device")
     x, y = _pixels(res.mask)[0]
-    with pytest.raises(ValueError, match=r"^probe: pixel \(\d+, \d+\) has the textured material '\w+'"):
+    with pytest.raises(ValueError, match=r"^probe: pixel \(\d+, \d+\) has the textured material '\w+' and a "
+                                         r"fused frame .* render it with path='gbuffer' to probe it$") as e:
         pbrviz.probe(res, x, y)
+    assert "\n" not in str(e.value)

@@ -417,7 +417,7 @@ class Renderer:
             t2 = time.perf_counter()
             timings = {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0}
             res = RenderResult(lin, img, gb.mask.copy(), timings, gb, m.name, backend, scene.name)
-            res.scene, res.brdf_model = scene, m   # the probe says which pixels it cannot read
+            res.scene, res.brdf_model, res.material_pass = scene, m, mp   # the probe reads them back
             return res
         if lighting is not None:
             ep = environment_pass(g2, scene, m, lighting, backend=backend, table=mp.table)
@@ -439,7 +439,7 @@ class Renderer:
         t2 = time.perf_counter()
         timings = {"visibility": t1 - t0, "shading": t2 - t1, "total": t2 - t0}
         res = RenderResult(lin, img, gb.mask.copy(), timings, gb, m.name, backend, scene.name)
-        res.scene, res.brdf_model = scene, m
+        res.scene, res.brdf_model, res.material_pass = scene, m, mp
         if ep is not None:
             res.stderr = None if ep.stderr is None else ep.stderr * mp.occlusion[..., None]
             res.metadata["ibl"] = lighting.label()

@@ -16,6 +16,14 @@ path (``pbrviz.render(..., path="gbuffer")``, the numpy backend, or
 (the OpenCL default) draws it once on the first probe, as reading
 ``result.gbuffer`` does (the same bytes, one more frame of work).
 
+A textured (or emissive) pixel is read from the G-buffer path's material pass
+(:mod:`pbrviz.render.texturing`, kept as ``result.material_pass``): its material
+after textures (base colour, metallic, roughness, occlusion and emission with
+the texels in place of the factors), its normal after the normal map and the
+surface tangent the map was decoded in. A fused textured frame textures its
+pixels in the kernel and keeps none of them: render it with ``path="gbuffer"``
+to probe it.
+
 Examples
 --------
 >>> import pbrviz
@@ -27,6 +35,9 @@ Examples
 True
 >>> print(pbrviz.probe(res, 0, 0))
 pixel (0, 0): background (no surface there)
+>>> tex = pbrviz.render("textured", size=(24, 8), backend="numpy")   # the G-buffer path
+>>> print(pbrviz.probe(tex, 4, 4).lines()[1])                         # the texels read in
+material rusted_iron: base (0.408, 0.38, 0.383) r=0.397 m=0.837 ao=0.972 (after textures) · learnopengl
 """
 
 from __future__ import annotations
@@ -34,9 +45,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from ..constants import POINT_LIGHT_MIN_DIST2
 from ..evaluate import eval_terms
-from ..models import material_params
+from ..models import TEXTURE_SLOTS, material_params
 from ..brdf.compose import MAT
 
 __all__ = ["probe", "PixelProbe", "LightProbe", "EnvironmentProbe", "pixel_material",
@@ -126,6 +136,7 @@ class PixelProbe:
     environment : EnvironmentProbe or None
     radiance : (3,) the sum: lights, ambient, environment
     linear : (3,) the render's own linear radiance at the pixel
+    emission : (3,) the radiance the material emits (after its emissive texture), or None
 
     Examples
     --------
@@ -134,7 +145,7 @@ class PixelProbe:
     >>> p.hit, p.material_name, type(p.material).__name__
     (True, 'gold', 'Material')
     >>> print(p.lines()[1])
-    material gold: base (0.94, 0.847, 0.386) r=0.3 m=1 · learnopengl
+    material gold: base (0.94, 0.847, 0.386) r=0.3 m=1 ao=1 · learnopengl
     """
 
     x: int
@@ -156,6 +167,7 @@ class PixelProbe:
     environment: EnvironmentProbe | None = None
     radiance: np.ndarray | None = None
     linear: np.ndarray | None = None
+    emission: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
@@ -169,7 +181,8 @@ class PixelProbe:
         m = self.material
         out = [self.message,
                f"material {self.material_name}: base {v3(m.base_color)} r={m.roughness:.3g} "
-               f"m={m.metallic:.3g} · {self.model.name}",
+               f"m={m.metallic:.3g} ao={m.ao:.3g}" + (" (after textures)" if self.extra.get("textured") else "")
+               + f" · {self.model.name}",
                f"n {v3(self.normal)}  t {v3(self.tangent)}",
                f"v {v3(self.view)}  (shading frame {v3(self.wo)})"]
         for lt in self.lights:
@@ -182,6 +195,8 @@ class PixelProbe:
             out.append(f"environment {e.map} ({e.lighting}): radiance {v3(e.radiance)}")
         if np.any(self.ambient):
             out.append(f"ambient: radiance {v3(self.ambient)}")
+        if self.emission is not None and np.any(self.emission):
+            out.append(f"emission: radiance {v3(self.emission)}")
         out.append(f"sum {v3(self.radiance)} (render: {v3(self.linear)})")
         return out
 
@@ -191,7 +206,8 @@ class PixelProbe:
 
 def pixel_material(scene, gb, y: int, x: int):
     """(name, Material) shading pixel (x, y) of a G-buffer: the material of the surface
-    there as the shading read it (the one place a textured material is looked up).
+    there, as the scene has it (a textured one before its textures: :func:`probe` reads
+    those from the material pass).
 
     Examples
     --------
@@ -248,24 +264,6 @@ def _pixel_index(result, x, y):
     return x, y
 
 
-def _incident(row, P):
-    """(toward-light unit vector, arriving radiance) of one light-table row at P (kernels/light.cl)."""
-    from . import shade_np as S  # import time: keeps `import pbrviz` light
-
-    radiance = np.array(row[S.LIGHT_RADIANCE], np.float64)
-    kind = int(row[S.LIGHT_TYPE])
-    if kind == S.LIGHT_DIRECTIONAL:
-        return -np.asarray(row[S.LIGHT_DIR], np.float64), radiance
-    d = np.asarray(row[S.LIGHT_POS], np.float64) - P
-    dist2 = float(np.dot(d, d))
-    L = d / np.sqrt(max(dist2, POINT_LIGHT_MIN_DIST2))
-    radiance = radiance * float(S.point_falloff(dist2, row[S.LIGHT_RADIUS]))
-    if kind == S.LIGHT_SPOT:
-        radiance = radiance * float(S.spot_factor(np.dot(-L, row[S.LIGHT_DIR]),
-                                                  row[S.LIGHT_COS_CUTOFF], row[S.LIGHT_EXPONENT]))
-    return L, radiance
-
-
 _KINDS = {0: "point", 1: "directional", 2: "spot"}
 
 
@@ -291,8 +289,8 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
     ------
     ValueError
         (one line) ``x``, ``y`` outside the image or not whole numbers; a result
-        that does not know its scene; a pixel of a textured material; a scene with a
-        sphere light.
+        that does not know its scene; a textured pixel of a fused frame (render with
+        ``path="gbuffer"``); a scene with a sphere light.
 
     Examples
     --------
@@ -325,11 +323,11 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
     if int(gb.material_id[y, x]) < 0:
         return PixelProbe(x, y, False, f"pixel ({x}, {y}): background (no surface there)")
     name, mat = pixel_material(scene, gb, y, x)
-    if mat.is_textured:   # its numbers come from texels the material pass does not keep per pixel
-        raise ValueError(f"probe: pixel ({x}, {y}) has the textured material {name!r}; the probe reads "
-                         "untextured materials only (render without its textures to probe it)")
-    P = np.asarray(gb.position[y, x], np.float64)
+    emission = None
     tangent = None
+    if mat.is_textured or mat.is_emissive:   # the material as the material pass made it
+        gb, mat, tangent, emission = _textured_pixel(result, gb, y, x, name, mat)
+    P = np.asarray(gb.position[y, x], np.float64)
     if "anisotropy" in mat.layers:   # the frame the layered shading turned the anisotropy in
         tangent = _layered_tangent(scene, gb, y, x)
     T, B, N = shading_frame(gb.normal[y, x], tangent)
@@ -338,7 +336,9 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
     local = np.stack([T, B, N])          # world -> shading frame
     wo = local @ V
     rows = light_table(scene)
-    if np.any(rows[:, S.LIGHT_TYPE] == S.LIGHT_SPHERE):   # two directions a light: no one wi to show
+    if np.any(rows[:, S.LIGHT_TYPE] == S.LIGHT_SPHERE):
+        # the shading adds the diffuse part at the centre and the specular part alone at the
+        # representative point: no one f_r of pbrviz.eval_terms times one cosine to show
         raise ValueError("probe: the scene has a sphere light; the probe breaks down point, spot and "
                          "directional lights only (render it with a point light at the centre to probe)")
     vis = None
@@ -348,11 +348,10 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
         vis = shadow_visibility(scene, _one_pixel(gb, y, x), rows, backend=backend).reshape(-1)
     lights = []
     total = np.zeros(3)
-    for i, row in enumerate(rows):
-        L, arriving = _incident(row, P)
+    # the shading's own light loop (shade_np's twin of light.cl): directions, falloff, cones, shadows
+    for i, (L, arriving, row) in enumerate(S._incident(P, rows, len(rows), None, vis, m)):
+        L, arriving = np.array(L, np.float64), np.array(arriving, np.float64)
         visible = None if vis is None else float(vis[i])
-        if visible is not None:
-            arriving = arriving * visible
         wi = local @ L
         t = eval_terms(m, mat, wi[None], wo[None], backend=backend)
         NoL = float(np.dot(N, L))
@@ -367,6 +366,8 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
     occ = params[MAT["ao"]] if m.kind == "microfacet" else params[MAT["ambient"]]
     ambient = np.asarray(scene.ambient, np.float64) * params[MAT["albedo"]] * occ
     total += ambient
+    if emission is not None:
+        total = total + emission
     linear = np.asarray(result.linear[y, x], np.float64)
     env = None
     if scene.environment is not None and "ibl" in result.metadata:
@@ -377,7 +378,37 @@ def probe(result, x, y, *, backend: str | None = None) -> PixelProbe:
             total = total + e_rad
     msg = f"pixel ({x}, {y}): {name} at ({P[0]:.3g}, {P[1]:.3g}, {P[2]:.3g})"
     return PixelProbe(x, y, True, msg, P, N, T, B, V, wo, name, mat, m, backend, tuple(lights),
-                      ambient, env, total, linear)
+                      ambient, env, total, linear, emission,
+                      {"textured": bool(scene.materials[name].is_textured)})
+
+
+def _textured_pixel(result, gb, y, x, name, mat):
+    """(G-buffer, Material, tangent, emission) of a textured or emissive pixel as the material
+    pass handed them to shading (:mod:`pbrviz.render.texturing`): its G-buffer with the mapped
+    normal, the material with the textured values in place of its factors (no textures), the
+    surface tangent the normal map was decoded in, the emitted radiance."""
+    mp = getattr(result, "material_pass", None)
+    if mp is None:
+        how = ("a fused frame textures its pixels in the kernel and keeps none of them"
+               if result.path == "fused" else "this frame kept no material pass")
+        raise ValueError(f"probe: pixel ({x}, {y}) has the textured material {name!r} and {how}; "
+                         "render it with path='gbuffer' to probe it")
+    g2 = mp.gbuffer
+    row = int(g2.material_id[y, x])
+    emission = np.asarray(mp.emission[y, x], np.float64)
+    changes = {slot: None for slot in TEXTURE_SLOTS}
+    tangent = None
+    if mat.is_textured:
+        def unit(v):   # float32 texels may round a hair outside [0, 1], which a Material refuses
+            return np.clip(np.asarray(v, np.float64), 0.0, 1.0)
+
+        changes.update(base_color=tuple(float(c) for c in unit(mp.base_color[row])),
+                       metallic=float(unit(mp.metallic[row])), roughness=float(unit(mp.roughness[row])),
+                       ao=float(unit(mat.ao * mp.occlusion[y, x])))
+        tangent = None if mp.tangent is None else np.asarray(mp.tangent[row], np.float64)
+    if mat.emissive_strength > 0.0:   # emissive x strength x texel: the texel moved into the factor
+        changes["emissive"] = tuple(float(c) for c in np.clip(emission / mat.emissive_strength, 0.0, 1.0))
+    return g2, mat.replace(**changes), tangent, emission
 
 
 def _layered_tangent(scene, gb, y, x):

@@ -33,6 +33,8 @@ class RenderResult:
         (then ``image`` is a view of it), else put together on first use
     scene, brdf_model : the checked Scene and the BRDFModel that drew it (None from
         VTK's own render): what :func:`pbrviz.probe` reads a pixel back to
+    material_pass : the G-buffer path's :class:`~pbrviz.render.texturing.MaterialPass` of a
+        textured or emissive frame (its per-pixel materials, what the probe reads), else None
 
     A frame drawn by the fused path has no G-buffer and no linear radiance;
     reading ``linear`` or ``gbuffer`` draws them once, by the G-buffer path
@@ -67,6 +69,7 @@ class RenderResult:
         self._rgba = None
         self.scene = None      # the pixel probe reads the frame back to them
         self.brdf_model = None
+        self.material_pass = None
 
     @property
     def mask(self):

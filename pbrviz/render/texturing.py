@@ -296,6 +296,12 @@ class MaterialPass:
     occlusion : (H, W) float64
         The texture occlusion (1 without), for the environment light (the ambient term
         takes ``ao`` times it through the row).
+    base_color, metallic, roughness : (P, 3), (P,), (P,) float64 or None
+        Row by row of ``table``: the values the rows were derived from (the factor where
+        the slot has no texture), what :func:`pbrviz.probe` reports as the pixel's material.
+    tangent : (P, 4) float64 or None
+        Row by row: the surface tangent (xyz, handedness w) the normal map was decoded in
+        (None: no material of the frame reads a texture).
     """
 
     gbuffer: GBuffer
@@ -303,6 +309,10 @@ class MaterialPass:
     emission: np.ndarray
     specular_occlusion: np.ndarray | None
     occlusion: np.ndarray
+    base_color: np.ndarray | None = None
+    metallic: np.ndarray | None = None
+    roughness: np.ndarray | None = None
+    tangent: np.ndarray | None = None
 
 
 def _sample_numpy(tex, uv, lod, normal=None, tangent=None, scale=1.0):
@@ -345,6 +355,10 @@ def material_pass(gb: GBuffer, scene, model_, geo, *, backend: str = "numpy") ->
     occlusion = np.ones(H * W)
     spec = None
     used = {scene.materials[names[i]].is_textured for i in np.unique(cids)}
+    mats = [scene.materials[n] for n in names]   # the factors, per row: replaced where a texture is read
+    base_px = np.array([mt.base_color for mt in mats], np.float64).reshape(-1, 3)[cids]
+    metal_px = np.array([mt.metallic for mt in mats], np.float64)[cids]
+    rough_px = np.array([mt.roughness for mt in mats], np.float64)[cids]
     uv0 = uv1 = tangent = density = None
     if True in used:
         uv0, uv1, tangent, density = surface_coordinates(gb, scene, geo, cov)
@@ -391,6 +405,9 @@ def material_pass(gb: GBuffer, scene, model_, geo, *, backend: str = "numpy") ->
             normal[at] = values["normal_texture"][:, :3]
         row = base_table[mid]
         table[sel] = textured_rows(m, mat, row, base, metal, rough, occ)
+        for px, v in ((base_px, base), (metal_px, metal), (rough_px, rough)):
+            if v is not None:
+                px[sel] = v
         if occ is not None:   # the environment takes the texture's occlusion (the ambient term ao x it)
             occlusion[at] = occ
         if mat.specular_occlusion != "ao":
@@ -409,7 +426,8 @@ def material_pass(gb: GBuffer, scene, model_, geo, *, backend: str = "numpy") ->
     nrm = normal.reshape(H, W, 3).astype(np.asarray(gb.normal).dtype)
     out = replace(gb, material_id=new_ids.reshape(H, W), normal=nrm)
     return MaterialPass(out, table, emission.reshape(H, W, 3),
-                        None if spec is None else spec.reshape(H, W), occlusion.reshape(H, W))
+                        None if spec is None else spec.reshape(H, W), occlusion.reshape(H, W),
+                        base_px, metal_px, rough_px, tangent)
 
 
 def mean_factor_scene(scene):
