@@ -199,11 +199,12 @@ def timed_change(driver, key, value, ids=FAST_SELECTORS,
 
 _TIMED_PANES = """
 const [key, value, sels, timeout, done] = arguments;
-const t0 = performance.now();
+const t0 = performance.now(); const epoch0 = Date.now();
 const out = {}; let left = sels.length; let finished = false;
 const obs = [];
 function finish() { if (finished) return; finished = true; obs.forEach(o => o.disconnect());
-  out.server_ms = window.trame.state.get('server_ms'); done(out); }
+  out.server_ms = window.trame.state.get('server_ms');
+  out.up_ms = window.trame.state.get('server_t0') - epoch0; done(out); }
 sels.forEach(s => {
   const e = document.querySelector(s);
   const before = e.tagName === "IMG" ? e.src : e.textContent;
@@ -233,8 +234,9 @@ def timed_change_panes(driver, key, value, sels=tuple(PANE_IMAGES[p] for p in ("
     """Set a control through the page's trame state and time, per pane (CSS selectors of
     its image), on the page's clock: ``dom`` (ms until the new picture is in the page),
     ``decoded`` (until the browser has decoded it) and ``paint`` (the next frame drawn
-    after that). Also the server's own time for the change (``server_ms``); ``timed_out``
-    when a pane did not change within ``timeout_ms``."""
+    after that). Also the server's own time for the change (``server_ms``), the time from
+    the page's change to the server taking it (``up_ms``, wall clocks: page and server on
+    one machine); ``timed_out`` when a pane did not change within ``timeout_ms``."""
     driver.set_script_timeout(timeout_ms / 1e3 + 10.0)
     return driver.execute_async_script(_TIMED_PANES, key, value, list(sels), float(timeout_ms))
 
@@ -273,6 +275,10 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
     lossless pictures and VTK pane arrived). Also the server's own parts (``server``:
     medians of ``server_parts``, ms) and the page's time to the new picture in the
     DOM per pane (``dom``), and the machine's load average while it ran (``load``).
+    ``path``: per pane, where its time went (medians, ms): ``up`` (the page's change to
+    the server taking it), ``server`` (until the pane's state was sent), ``down`` (until
+    the new picture was in the page: the wire and the page applying the state) and
+    ``decode_paint`` (decoding it and the next frame).
     """
     import statistics
     import tempfile
@@ -307,7 +313,21 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
     whole = [max(r[s]["paint"] for s in sels.values()) for r in runs
              if all(s in r for s in sels.values())]
     keys = sorted({k for p in parts for k in p})
+    up = [float(r["up_ms"]) for r in runs if r.get("up_ms") is not None]
+
+    def path(name):   # where one pane's time went, medians (ms): the page's clock split up
+        sent = [p.get(f"{name}_sent") for p in parts]
+        rows = [(r["up_ms"], s, r[sels[name]]["dom"], r[sels[name]]["paint"]) for r, s in zip(runs, sent)
+                if s is not None and sels[name] in r and r.get("up_ms") is not None]
+        if not rows:
+            return {}
+        return {"up": med([a for a, _, _, _ in rows]), "server": med([b for _, b, _, _ in rows]),
+                "down": med([c - a - b for a, b, c, _ in rows]),
+                "decode_paint": med([d - c for _, _, c, d in rows])}
+
     return {"web_ms": med(whole) if whole else float("nan"),
+            "up_ms": med(up) if up else float("nan"),
+            "path": {k: path(k) for k in sels},
             "web_max_ms": max(whole) if whole else float("nan"),
             "timeouts": sum(1 for r in runs if r.get("timed_out")),
             **{f"{k}_ms": pane(k) for k in sels},

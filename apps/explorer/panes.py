@@ -64,6 +64,16 @@ class LobePane:
 
 _GBUFFERS: dict = {}   # (pane size, scene file) -> G-buffer: the camera and geometry never change
 _GBUFFERS32: dict = {}  # the same -> the G-buffer as the OpenCL shading kernels read it
+#: G-buffers kept per process: a web page resized again and again renders a few sizes in
+#: turn (~15 MB each at 512²), the oldest is dropped
+GBUFFERS_KEPT = 4
+
+
+def _keep(cache: dict, key, value):
+    while len(cache) >= GBUFFERS_KEPT:
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+    return value
 
 
 class PaneCache:
@@ -85,8 +95,8 @@ class PaneCache:
             from pbrviz.render.visibility import gbuffer
 
             # a scene file's meshes: the OpenCL ray caster (the float64 one takes seconds)
-            gb = _GBUFFERS[self.key] = gbuffer(scene, backend="numpy" if self.key[1] is None
-                                               else "opencl", width=self.size, height=self.size)
+            gb = _keep(_GBUFFERS, self.key, gbuffer(scene, backend="numpy" if self.key[1] is None
+                                                    else "opencl", width=self.size, height=self.size))
         return gb
 
     def shading_gbuffer(self, scene, backend: str = "opencl"):
@@ -110,9 +120,9 @@ class PaneCache:
                 a.flags.writeable = False
                 return a
 
-            g32 = _GBUFFERS32[self.key] = dataclasses.replace(
+            g32 = _keep(_GBUFFERS32, self.key, dataclasses.replace(
                 gb, position=rounded(gb.position, np.float32), normal=rounded(gb.normal, np.float32),
-                material_id=rounded(gb.material_id, np.int32))
+                material_id=rounded(gb.material_id, np.int32)))
         return g32
 
     def interior(self, scene) -> np.ndarray:

@@ -585,6 +585,25 @@ class Controller:
         for k, v in values.items():
             self.set(k, v)
 
+    def resize(self, pane_size: int) -> bool:
+        """Render the sphere panes at ``pane_size``² from now on (the web page's panes follow
+        the space the page has); True when the size changed (every pane is then out of date).
+        A probed pixel keeps its place on the sphere (scaled to the new size)."""
+        from . import panes
+
+        n = int(pane_size)
+        if not 64 <= n <= 4096:
+            raise ValueError(f"pane_size must be in [64, 4096] pixels, got {pane_size}")
+        if n == self.pane:
+            return False
+        if self.probed is not None:
+            self.probed = tuple(min(int(v * n / self.pane), n - 1) for v in self.probed)
+        self.pane = n
+        self.cache = panes.PaneCache(n, key=self.state.scene_file)
+        self.dirty.update(PANES)
+        self.last_change = time.perf_counter()
+        return True
+
     # ------------------------------------------------------------------ the pixel probe
     def probe(self, x, y):
         """Probe pixel (``x``, ``y``) of the pbrviz pane (column, row; row 0 at the top):

@@ -81,6 +81,12 @@ PROBE_HINT = "click the pbrviz pane: that pixel's lobe and numbers"
 #: The order a change's fast panes are drawn and sent in, each as soon as it is drawn
 #: (the pbrviz pane first; a probed pixel's lobe reads the pbrviz frame).
 PUSH_ORDER = (("pbr",), ("phong",), ("lobe",))
+#: Longest wait (s) for a pane's state to be sent before the next pane is drawn.
+SEND_WAIT_S = 0.25
+#: Seconds trame-vtk's image delivery waits before it asks again for a lobe frame whose JPEG
+#: was still being encoded (its own default, 0.5 s, made the lobe the slowest pane by
+#: that much: ``pbrviz bench --only latency``); the encoding takes a few ms at 512².
+LOBE_STALE_S = 0.004
 #: JPEG quality of the sphere panes while a control moves (lossless PNG once it rests).
 #: Measured (``pbrviz bench --only latency``; 512² pbrviz pane, PIL): JPEG q90 ~1 ms and
 #: 15 KB against PNG level 1 ~25 ms and 87 KB, decoded by Chromium in ~3 ms either way.
@@ -232,6 +238,7 @@ class WebExplorer:
             st[f"{name}_seq"] = 0
         st.vtk_info = "updating…"
         st.server_ms = 0.0
+        st.server_t0 = 0.0     # when the server took the last change (epoch ms: the page's clock too)
         st.server_parts = {}
         for key in self.ctl.table:
             st.change(key)(self._make_handler(key))
@@ -247,6 +254,7 @@ class WebExplorer:
             if value == (list(current) if isinstance(current, tuple) else current):
                 return        # the page echoing the controller's own value (after a snap-back)
             t0 = time.perf_counter()
+            self.state.server_t0 = round(1e3 * time.time(), 1)   # the wall clock: the page's is the same
             msg = self.ctl.try_set(key, value)
             if msg is not None:              # refused: say so, put the control back
                 self._sync(key)
@@ -298,12 +306,27 @@ class WebExplorer:
         return self._fast_panes_sent(t0)
 
     async def _fast_panes_sent(self, t0):
+        self.timings["send_wait"] = 0.0
         for panes in PUSH_ORDER:
             with self.state:              # this pane's state goes out now
                 self._update_moving(panes)
-            await asyncio.sleep(0)        # let the loop send it before the next pane is drawn
+            await self._sent()
+            self.timings[f"{panes[0]}_sent"] = time.perf_counter() - t0   # since the change arrived
         with self.state:
             self._done_change(t0)
+
+    async def _sent(self):
+        """Wait until what was flushed is on the wire (bounded), before the next pane is drawn.
+
+        wslink sends a flushed state from a task scheduled with ``call_later(0)``: one
+        ``sleep(0)`` does not reach it, so the pane went out only after the next one's
+        compute (the pbrviz pane waited for the Phong pane and the lobe)."""
+        t = time.perf_counter()
+        try:
+            await asyncio.wait_for(self.server.network_completion, SEND_WAIT_S)
+        except (asyncio.TimeoutError, AttributeError):   # no client connected yet, or slow: go on
+            pass
+        self.timings["send_wait"] = self.timings.get("send_wait", 0.0) + time.perf_counter() - t
 
     def _done_change(self, t0):
         self.state.server_ms = round(1e3 * (time.perf_counter() - t0), 1)
@@ -403,8 +426,16 @@ class WebExplorer:
         return self.ctl.catch_up(force=True)
 
     def _on_ready(self, **_):
+        self._tune_image_delivery()
         with self.state:
             self.catch_up()
+
+    def _tune_image_delivery(self):
+        """:data:`LOBE_STALE_S` on trame-vtk's image delivery (its link protocol)."""
+        root = getattr(self.server, "protocol", None)
+        for lp in (root.getLinkProtocols() if root is not None else ()):
+            if hasattr(lp, "delta_stale_time_before_render"):
+                lp.delta_stale_time_before_render = LOBE_STALE_S
 
     # ------------------------------------------------------------------ the page
     def _build_ui(self):
