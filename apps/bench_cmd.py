@@ -61,14 +61,19 @@ def _web_latency(report, desktop_ms):
         for view in ("remote", "local"):
             w = measure_web_latency(size=512, n=10, lobe_view=view)
             server = ", ".join(f"{k} {v:.0f}" for k, v in w["server"].items())
-            report.add(f"explorer (web, lobe {view}): control change -> panes shown (512^2)",
+            # where each pane's time went: up (page to server), server, down (to the page), paint
+            path = "; ".join(f"{k}: " + " + ".join(f"{part} {v:.0f}" for part, v in p.items())
+                             for k, p in w.get("path", {}).items() if p)
+            report.add(f"explorer (web, lobe {view}): control change -> panes shown "
+                       f"({w.get('pane_px') or 512}^2)",
                        "latency", w["web_ms"] / 1e3, None,
                        f"page clock, median of {w['n']} (max {w['web_max_ms']:.0f} ms, "
                        f"{w['timeouts']} timed out); per pane: lobe {w['lobe_ms']:.0f}, pbrviz "
                        f"{w['pbr_ms']:.0f}, Phong {w['phong_ms']:.0f} ms; desktop "
                        f"{desktop_ms:.0f} ms (goal: desktop + 20 ms); server "
                        f"{w['server_ms']:.0f} ms ({server}); load average "
-                       f"{w['load'][0]:.1f}-{w['load'][1]:.1f} on {os.cpu_count()} CPUs")
+                       f"{w['load'][0]:.1f}-{w['load'][1]:.1f} on {os.cpu_count()} CPUs"
+                       + (f"; ms per pane: {path}" if path else ""))
             report.ratios[f"explorer_web_{view}_ms"] = w["web_ms"]
             for pane in ("lobe", "pbr", "phong"):
                 report.ratios[f"explorer_web_{view}_{pane}_ms"] = w[f"{pane}_ms"]

@@ -213,11 +213,51 @@ def test_click_on_the_pbrviz_pane_probes_that_pixel(tmp_path):
             drv.quit()
 
 
+_BOXES = """
+const r = s => { const b = document.querySelector(s).getBoundingClientRect();
+                 return [b.left, b.top, b.right, b.bottom]; };
+const out = {view: [window.innerWidth, window.innerHeight, window.devicePixelRatio]};
+for (const s of ['#lobe-view', '#img-pbr', '#img-phong', '#img-vtk', '#info-phong', '#info-vtk',
+                 '#controls'])
+  out[s] = r(s);
+document.querySelectorAll('[id^=ctl-]').forEach(e => out['#' + e.id] = r('#' + e.id));
+return out;"""
+
+
+def _natural_size(drv):
+    return drv.execute_script("return [...document.querySelectorAll('#img-pbr, #img-phong, #img-vtk')]"
+                              ".map(e => e.complete ? e.naturalWidth : 0)")
+
+
+def _fits(drv, n_max, *, every_control=True):
+    """The page's boxes inside its viewport; the size the server renders at for it: the panes'
+    CSS size there times the device pixel ratio (render_size, the formula of pane_css), which
+    the sphere panes' pictures have once the server has followed the page's size."""
+    from pbrviz_apps.explorer.web import render_size
+
+    boxes = drv.execute_script(_BOXES)
+    W, H, dpr = boxes.pop("view")
+    assert len([k for k in boxes if k.startswith("#ctl-")]) >= 10, boxes
+    for sel, (left, top, right, bottom) in boxes.items():
+        if every_control or not sel.startswith("#ctl-"):
+            assert 0 <= left and right <= W and 0 <= top and bottom <= H, (sel, boxes[sel], W, H)
+        else:   # in the control column, which scrolls on its own: inside it across
+            c = boxes["#controls"]
+            assert c[0] <= left and right <= c[2], (sel, boxes[sel], c)
+    vp = drv.execute_script("return window.trame.state.get('viewport')")
+    n = render_size(vp["size"]["width"], vp["size"]["height"], dpr, n_max)
+    _wait(lambda: _natural_size(drv) == [n] * 3, 180, f"the sphere panes rendered at {n}²")
+    return boxes, n
+
+
 def test_page_fits_the_window_and_latency_per_pane(tmp_path):
-    """At 512² panes in a 1400x1000 window the four panes and every control are inside the
-    viewport (the panes scale to it); a roughness change is timed per pane on the page's
-    clock (printed, never asserted: the machine's load decides it), and at rest the sphere
-    panes are lossless again: the pbrviz picture decodes to the controller's own bytes."""
+    """With 512² panes asked for, in a 1400x1000 window the four panes and every control are
+    inside the viewport (the panes scale to it, and are rendered at the size shown: at most
+    512²); a roughness change is timed per pane on the page's clock (printed, never asserted:
+    the machine's load decides it), and at rest the sphere panes are lossless again: the
+    pbrviz picture decodes to the controller's own bytes at that size. Then the window is
+    made 800 px wide (a notebook cell's width): the panes shrink to fit beside the controls,
+    which stay in view, and the server renders them again at the new size."""
     from PIL import Image
     import base64 as b64
     import io
@@ -226,26 +266,26 @@ def test_page_fits_the_window_and_latency_per_pane(tmp_path):
     from pbrviz_apps.explorer.state import Controller
 
     _need_chromium()
+
+    def shown(drv):
+        src = drv.execute_script("return document.querySelector('#img-pbr').src")
+        assert src.startswith("data:image/png;base64,")
+        return np.asarray(Image.open(io.BytesIO(b64.b64decode(src.split(",", 1)[1]))).convert("RGB"))
+
+    def controller_image(n, roughness):
+        ctl = Controller(pane_size=n)
+        ctl.set("roughness", roughness)
+        ctl.update()
+        return ctl.image("pbr")
+
     with B.WebServer(pane_size=512, idle_timeout=0) as srv:
         drv = B.chrome(tmp_path / "chrome-profile", width=1400, height=1000)
         try:
             drv.get(srv.url)
             B.wait_for_panes(drv, timeout=180)
-            boxes = drv.execute_script("""
-                const r = s => { const b = document.querySelector(s).getBoundingClientRect();
-                                 return [b.left, b.top, b.right, b.bottom]; };
-                const out = {view: [window.innerWidth, window.innerHeight]};
-                for (const s of ['#lobe-view', '#img-pbr', '#img-phong', '#img-vtk',
-                                 '#info-phong', '#info-vtk'])
-                  out[s] = r(s);
-                document.querySelectorAll('[id^=ctl-]').forEach(e => out['#' + e.id] = r('#' + e.id));
-                return out;""")
-            W, H = boxes.pop("view")
-            assert len([k for k in boxes if k.startswith("#ctl-")]) >= 10, boxes
-            for sel, (left, top, right, bottom) in boxes.items():
-                assert 0 <= left and right <= W and 0 <= top and bottom <= H, (sel, boxes[sel], W, H)
+            boxes, n = _fits(drv, 512)
             side = boxes["#img-pbr"][2] - boxes["#img-pbr"][0]
-            assert 300 < side <= 512, side           # scaled to the viewport, never up
+            assert 300 < side <= 512 and side <= n < side + 16, (side, n)   # scaled to the viewport
             ms = []
             for v in (0.35, 0.55, 0.45):
                 vtk0 = drv.execute_script("return document.querySelector('#seq-vtk').textContent")
@@ -253,14 +293,18 @@ def test_page_fits_the_window_and_latency_per_pane(tmp_path):
                 assert not r.get("timed_out"), r
                 assert B.wait_at_rest(drv, vtk0, 120), "the lossless pictures and VTK pane"
                 ms.append({k.split()[0]: round(r[k]["paint"]) for k in r if isinstance(r[k], dict)})
-            print(f"web latency per pane (page clock, 512², load {os.getloadavg()[0]:.1f}): {ms}")
-            src = drv.execute_script("return document.querySelector('#img-pbr').src")
-            assert src.startswith("data:image/png;base64,")
-            shown = np.asarray(Image.open(io.BytesIO(b64.b64decode(src.split(",", 1)[1]))).convert("RGB"))
-            ctl = Controller(pane_size=512)
-            ctl.set("roughness", 0.45)
-            ctl.update()
-            np.testing.assert_array_equal(shown, ctl.image("pbr"))
+            print(f"web latency per pane (page clock, {n}², load {os.getloadavg()[0]:.1f}): {ms}")
+            np.testing.assert_array_equal(shown(drv), controller_image(n, 0.45))
+
+            # a notebook cell's width: the panes shrink beside the controls, drawn anew at their size
+            vtk0 = drv.execute_script("return document.querySelector('#seq-vtk').textContent")
+            drv.set_window_size(800, 1000)
+            boxes2, n2 = _fits(drv, 512, every_control=False)
+            side2 = boxes2["#img-pbr"][2] - boxes2["#img-pbr"][0]
+            assert side2 < side - 50 and side2 <= n2 < side2 + 16 and n2 < n, (side2, n2, side, n)
+            assert boxes2["#controls"][2] <= 800 and boxes2["#controls"][2] - boxes2["#controls"][0] >= 260
+            assert B.wait_at_rest(drv, vtk0, 120), "the lossless pictures and VTK pane at the new size"
+            np.testing.assert_array_equal(shown(drv), controller_image(n2, 0.45))
             assert B.browser_errors(drv) == []
         finally:
             drv.quit()

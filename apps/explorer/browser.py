@@ -266,10 +266,12 @@ def wait_at_rest(driver, vtk_before: str, timeout: float = 60.0) -> bool:
 
 
 def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remote",
-                        width: int = 1400, height: int = 1000) -> dict:
+                        width: int = 1400, height: int = 1400) -> dict:
     """Median ms, measured in the page, from a roughness change to each fast pane shown anew
     (``lobe_ms``, ``pbr_ms``, ``phong_ms``: the new picture decoded and the next frame
-    drawn; ``web_ms``: all three), at ``size``² panes in a ``width`` x ``height`` window.
+    drawn; ``web_ms``: all three), with ``size``² panes asked for in a ``width`` x ``height``
+    window. The page renders its panes at the size they are shown, at most ``size``
+    (``pane_px``: the size they had); the default window shows 512² panes whole.
 
     ``n`` changes after two warm-up changes, each from rest (the previous change's
     lossless pictures and VTK pane arrived). Also the server's own parts (``server``:
@@ -293,6 +295,7 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
             wait_for_panes(drv, ("#img-pbr", "#img-phong", "#img-vtk")
                            + (("#lobe-view img",) if lobe_view == "remote" else ()))
             runs, parts = [], []
+            pane_px = drv.execute_script("return document.querySelector('#img-pbr').naturalWidth")
             for i in range(int(n) + 2):
                 v = (0.2, 0.4)[i] if i < 2 else round(0.15 + 0.7 * (i - 2) / max(n - 1, 1), 4)
                 vtk0 = drv.execute_script("return document.querySelector('#seq-vtk').textContent")
@@ -335,4 +338,5 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
             "server_ms": med([float(r.get("server_ms") or 0) for r in runs]) if runs else float("nan"),
             "server": {k: med([p[k] for p in parts if k in p]) for k in keys},
             "load": (load0, os.getloadavg()[0]),
-            "size": size, "n": int(n), "lobe_view": lobe_view, "window": (width, height)}
+            "size": size, "pane_px": pane_px, "n": int(n), "lobe_view": lobe_view,
+            "window": (width, height)}

@@ -32,6 +32,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import io
+import math
 import time
 
 import numpy as np
@@ -39,7 +40,7 @@ import numpy as np
 from .state import FAST_PANES, Controller, ExplorerState
 
 __all__ = ["WebExplorer", "serve", "explorer", "LOBE_VIEWS", "png_data_url", "jpeg_data_url",
-           "DRAG_QUALITY", "web_problem",
+           "DRAG_QUALITY", "web_problem", "render_size",
            "WEB_MODULES"]
 
 #: What the page imports (the ``web`` extra): trame, its Vuetify widgets, its VTK views.
@@ -114,8 +115,12 @@ def png_data_url(image: np.ndarray) -> str:
 #: Height of the page around the four panes (CSS px): the toolbar, the padding and each
 #: pane row's two caption lines (the lobe's title is two lines, the others one).
 PAGE_CHROME_PX = 200
-#: Width of the page beside the panes: the control column and the padding.
-CONTROLS_PX = 440
+#: Width of the page beside the panes: the control column (at least 260 px wide; it scrolls
+#: on its own when taller than the page) and the padding.
+CONTROLS_PX = 300
+#: Rendered pane sizes are multiples of this (px): a page resized by dragging re-renders at
+#: a few sizes, not at every pixel.
+RESIZE_STEP = 16
 _ONE_LINE = "white-space: nowrap; overflow: hidden; text-overflow: ellipsis;"
 
 
@@ -126,10 +131,27 @@ def pane_css(n: int) -> str:
     Examples
     --------
     >>> pane_css(512)
-    '--pane: min(calc((100vh - 200px) / 2), calc((100vw - 440px) / 2 - 6px), 512px);'
+    '--pane: min(calc((100vh - 200px) / 2), calc((100vw - 300px) / 2 - 6px), 512px);'
     """
     return (f"--pane: min(calc((100vh - {PAGE_CHROME_PX}px) / 2), "
             f"calc((100vw - {CONTROLS_PX}px) / 2 - 6px), {int(n)}px);")
+
+
+def render_size(width, height, pixel_ratio=1.0, n: int = 512) -> int:
+    """The pane size (px) to render for a page of ``width`` x ``height`` CSS px (a window, or
+    a notebook cell's frame): the CSS size :func:`pane_css` gives the panes there, times the
+    device pixel ratio, rounded up to :data:`RESIZE_STEP`, in [64, ``n``].
+
+    Examples
+    --------
+    >>> render_size(1400, 1000), render_size(800, 900), render_size(800, 900, 2.0)
+    (400, 256, 496)
+    >>> render_size(3000, 2000), render_size(100, 100)           # never above n, never below 64
+    (512, 64)
+    """
+    css = min((float(height) - PAGE_CHROME_PX) / 2.0, (float(width) - CONTROLS_PX) / 2.0 - 6.0, float(n))
+    px = -(-int(math.ceil(css * float(pixel_ratio))) // RESIZE_STEP) * RESIZE_STEP
+    return int(max(64, min(int(n), px)))
 
 
 class WebExplorer:
@@ -152,6 +174,7 @@ class WebExplorer:
         from trame.app import get_server
 
         self.ctl = Controller(state, pane_size=pane_size, backend=backend)
+        self.max_pane = int(pane_size)   # the panes follow the page's size, up to this
         self.lobe_view = lobe_view
         self.server = server or get_server(f"pbrviz-explorer-{id(self):x}", client_type="vue3")
         self.state = self.server.state
@@ -242,6 +265,21 @@ class WebExplorer:
         st.server_parts = {}
         for key in self.ctl.table:
             st.change(key)(self._make_handler(key))
+        st.viewport = None     # the page's size (trame's SizeObserver): the panes follow it
+        st.change("viewport")(self.on_viewport)
+
+    def on_viewport(self, viewport=None, **_):
+        """The page's size changed (``{"size": {"width", "height"}, "pixelRatio"}``, CSS px):
+        render the panes at the size they are shown (:func:`render_size`)."""
+        try:
+            size = viewport["size"]
+            n = render_size(size["width"], size["height"], viewport.get("pixelRatio") or 1.0,
+                            self.max_pane)
+        except (TypeError, KeyError, ValueError, AttributeError):   # not a size: nothing to follow
+            return None
+        if not self.ctl.resize(n):
+            return None
+        return self._fast_panes(time.perf_counter())
 
     def _make_handler(self, key):
         def handler(**kwargs):
@@ -440,7 +478,7 @@ class WebExplorer:
     # ------------------------------------------------------------------ the page
     def _build_ui(self):
         from trame.ui.vuetify3 import SinglePageLayout
-        from trame.widgets import html
+        from trame.widgets import client, html
         from trame.widgets import vtk as vtk_widgets
         from trame.widgets import vuetify3 as v3
 
@@ -449,6 +487,9 @@ class WebExplorer:
         with SinglePageLayout(self.server, full_height=True) as layout:
             self.layout = layout
             self._page(layout, n, table, v3, html, vtk_widgets)
+            with layout.content, html.Div(style="position: fixed; inset: 0; visibility: hidden; "
+                                                "pointer-events: none; z-index: -1;"):
+                client.SizeObserver("viewport")   # the window's (or the notebook frame's) size
 
     def _page(self, layout, n, table, v3, html, vtk_widgets):
         layout.title.set_text("pbrviz explorer")
@@ -485,7 +526,9 @@ class WebExplorer:
                                     # redraw counter: an identical image keeps its URL
                                     html.Span("{{ %s_seq }}" % name, id=f"seq-{name}",
                                               style="display: none;")
-                    with v3.VCol(style="min-width: 260px; max-width: 420px;"):
+                    # the controls stay in view: the column scrolls on its own in a short page
+                    with v3.VCol(style="min-width: 260px; max-width: 420px; "
+                                       "max-height: calc(100vh - 64px); overflow-y: auto;", id="controls"):
                         self._controls(table, v3, html)
 
     def _lobe_cell(self, n, vtk_widgets, html):
