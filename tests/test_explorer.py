@@ -880,6 +880,27 @@ def test_scene_file_in_the_image_panes_and_its_pixels_probed(tmp_path, capsys):
     assert err.count("\n") == 1 and "nowhere" in err, err
 
 
+def test_a_textured_scenes_pixel_is_probed_after_its_textures():
+    """`pbrviz explore --scene textured`: the image panes shade by the G-buffer path
+    (Renderer.shade_gbuffer), which keeps the material pass, so a probed pixel of a textured
+    sphere reads its material after textures: material_params of it is that pixel's row of
+    the pane frame's own material pass (the row the shading read), and the lobe follows."""
+    from pbrviz.models import material_params
+
+    ctl = Controller(ExplorerState(scene_file="textured"), pane_size=64)
+    ctl.update()
+    res = ctl.results["pbr"].result
+    yx = np.argwhere(res.mask)
+    row, col = (int(v) for v in yx[len(yx) // 2])
+    p = ctl.probe(col, row)
+    assert p.hit and p.extra["textured"] and "(after textures)" in p.lines()[1]
+    mp = res.material_pass
+    np.testing.assert_allclose(material_params(res.brdf_model, p.material),
+                               mp.table[int(mp.gbuffer.material_id[row, col])], rtol=1e-12, atol=1e-15)
+    ctl.update(("lobe",))
+    assert f"pixel ({col}, {row})" in ctl.results["lobe"].title
+
+
 def test_bench_reports_the_web_latency_per_pane_beside_the_desktops(monkeypatch):
     """pbrviz bench's web line: each fast pane's latency, the server's parts, the desktop's
     number and the load average, from what measure_web_latency returns (faked here: the

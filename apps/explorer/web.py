@@ -84,10 +84,13 @@ PROBE_HINT = "click the pbrviz pane: that pixel's lobe and numbers"
 PUSH_ORDER = (("pbr",), ("phong",), ("lobe",))
 #: Longest wait (s) for a pane's state to be sent before the next pane is drawn.
 SEND_WAIT_S = 0.25
-#: Seconds trame-vtk's image delivery waits before it asks again for a lobe frame whose JPEG
-#: was still being encoded (its own default, 0.5 s, made the lobe the slowest pane by
-#: that much: ``pbrviz bench --only latency``); the encoding takes a few ms at 512².
+#: Seconds between asks for a lobe frame whose JPEG trame-vtk is still encoding (in a
+#: thread): its own delivery asks again after 0.5 s (which made the lobe the slowest pane
+#: by that much: ``pbrviz bench --only latency``) and gives up when the second ask finds it
+#: still encoding; the page's own asks (:meth:`WebExplorer._lobe_frame`) go on, bounded by
+#: :data:`LOBE_ASKS`. The encoding takes a few ms at 512².
 LOBE_STALE_S = 0.004
+LOBE_ASKS = 500
 #: JPEG quality of the sphere panes while a control moves (lossless PNG once it rests).
 #: Measured (``pbrviz bench --only latency``; 512² pbrviz pane, PIL): JPEG q90 ~1 ms and
 #: 15 KB against PNG level 1 ~25 ms and 87 KB, decoded by Chromium in ~3 ms either way.
@@ -180,6 +183,8 @@ class WebExplorer:
         self.state = self.server.state
         self.timings: dict[str, float] = {}
         self._vtk_task = None
+        self._lobe_task = None
+        self._delivery = None    # trame-vtk's image delivery (its link protocol), once served
         self._syncing = False
         self._moving = False     # inside a control's change: sphere panes go out as JPEG
         self._lossy: set = set()  # panes last sent as JPEG: sent again losslessly at rest
@@ -243,6 +248,26 @@ class WebExplorer:
             t0 = time.perf_counter()
             view.update()
             self.timings["lobe_view"] = time.perf_counter() - t0
+            self._ask_lobe_frame()
+
+    def _ask_lobe_frame(self):
+        """Have the lobe's frame sent as soon as its JPEG is encoded (a task on the loop)."""
+        if self._delivery is None or (self._lobe_task is not None and not self._lobe_task.done()):
+            return
+        try:
+            self._lobe_task = asyncio.get_running_loop().create_task(self._lobe_frame())
+        except RuntimeError:   # no event loop (driven from code): nothing is streamed
+            pass
+
+    async def _lobe_frame(self):
+        lp = self._delivery
+        for _ in range(LOBE_ASKS):
+            await asyncio.sleep(LOBE_STALE_S)
+            stale = [v for v, t in lp.last_stale_time.items() if t]
+            if not stale:
+                return
+            for v in stale:        # sent now if encoded, else marked stale again
+                lp.push_render(v)
 
     # ------------------------------------------------------------------ state <-> controller
     def _init_state(self):
@@ -369,6 +394,10 @@ class WebExplorer:
     def _done_change(self, t0):
         self.state.server_ms = round(1e3 * (time.perf_counter() - t0), 1)
         self._report_parts()
+        # the pause before the lossless pictures and the VTK pane counts from here: the lobe's
+        # frame is still being encoded and sent (trame-vtk), and their ~200 KB and VTK's render
+        # went out ahead of it when the pause counted from the change
+        self.ctl.last_change = max(self.ctl.last_change, time.perf_counter())
         self._schedule_vtk()
 
     def send_lossless(self) -> bool:
@@ -474,6 +503,7 @@ class WebExplorer:
         for lp in (root.getLinkProtocols() if root is not None else ()):
             if hasattr(lp, "delta_stale_time_before_render"):
                 lp.delta_stale_time_before_render = LOBE_STALE_S
+                self._delivery = lp
 
     # ------------------------------------------------------------------ the page
     def _build_ui(self):
