@@ -253,8 +253,9 @@ def test_probe_of_a_textured_pixel_reads_the_material_after_textures(backend):
 
 
 def test_probe_of_an_emissive_pixel_adds_its_emission():
-    """An emissive sphere (no texture): the material pass's emission, emissive x strength, is
-    part of the probe's sum, which is still the render's pixel."""
+    """An emissive sphere (no texture): its emission, emissive x strength (glTF's
+    KHR_materials_emissive_strength), is part of the probe's sum, which is still the
+    render's pixel; without a material pass (a fused frame) the probe finds the same."""
     mat = pbrviz.Material(base_color=0.5, roughness=0.5, emissive=(0.5, 0.25, 0.125), emissive_strength=2.0)
     scene = Scene(objects=[Sphere(material="m")], materials={"m": mat}, width=16, height=16,
                   lights=[PointLight(position=(2, 2, 5))])
@@ -263,6 +264,10 @@ def test_probe_of_an_emissive_pixel_adds_its_emission():
     p = _check_pixel(res, x, y, "numpy")
     np.testing.assert_array_equal(p.emission, [1.0, 0.5, 0.25])
     assert "emission: radiance (1, 0.5, 0.25)" in p.lines()
+    res.material_pass = None    # as a fused frame (no material pass kept): the same numbers
+    q = pbrviz.probe(res, x, y)
+    np.testing.assert_array_equal(q.emission, p.emission)
+    np.testing.assert_array_equal(q.radiance, p.radiance)
 
 
 def test_probe_refuses_a_fused_textured_frame_in_one_line():

@@ -386,8 +386,11 @@ def _textured_pixel(result, gb, y, x, name, mat):
     """(G-buffer, Material, tangent, emission) of a textured or emissive pixel as the material
     pass handed them to shading (:mod:`pbrviz.render.texturing`): its G-buffer with the mapped
     normal, the material with the textured values in place of its factors (no textures), the
-    surface tangent the normal map was decoded in, the emitted radiance."""
+    surface tangent the normal map was decoded in, the emitted radiance. An untextured emissive
+    material needs no pass (its emission is the same at every pixel)."""
     mp = getattr(result, "material_pass", None)
+    if mp is None and not mat.is_textured:   # emissive only: the same emission at every pixel
+        return gb, mat, None, np.asarray(mat.emissive, np.float64) * mat.emissive_strength
     if mp is None:
         how = ("a fused frame textures its pixels in the kernel and keeps none of them"
                if result.path == "fused" else "this frame kept no material pass")
