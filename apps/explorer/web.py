@@ -79,9 +79,13 @@ LOBE_VIEWS = ("remote", "local")
 PROBE_HINT = "click the pbrviz pane: that pixel's lobe and numbers"
 
 
-#: The order a change's fast panes are drawn and sent in, each as soon as it is drawn
-#: (the pbrviz pane first; a probed pixel's lobe reads the pbrviz frame).
+#: The order a change's fast panes are drawn and sent in, each as soon as it is drawn,
+#: with a probed pixel (the pbrviz pane first: that pixel's lobe reads the pbrviz frame).
 PUSH_ORDER = (("pbr",), ("phong",), ("lobe",))
+#: The order without a probed pixel: the lobe, the longest (its compute, VTK's render and
+#: the JPEG trame-vtk encodes in a thread), first, so its encoding overlaps the other
+#: panes' compute and the last pane is sent sooner (``pbrviz bench --only latency``).
+PUSH_ORDER_UNPROBED = (("lobe",), ("pbr",), ("phong",))
 #: Longest wait (s) for a pane's state to be sent before the next pane is drawn.
 SEND_WAIT_S = 0.25
 #: Seconds between asks for a lobe frame whose JPEG trame-vtk is still encoding (in a
@@ -359,7 +363,8 @@ class WebExplorer:
     def _fast_panes(self, t0):
         """Redraw the fast panes after a change made at ``t0``: on the server's loop a
         coroutine (trame runs it as a task) that sends each pane as soon as it is drawn
-        (:data:`PUSH_ORDER`); driven from code (no loop), all of them now."""
+        (:data:`PUSH_ORDER`, :data:`PUSH_ORDER_UNPROBED`); driven from code (no loop), all
+        of them now."""
         try:
             asyncio.get_running_loop()
         except RuntimeError:
@@ -370,7 +375,7 @@ class WebExplorer:
 
     async def _fast_panes_sent(self, t0):
         self.timings["send_wait"] = 0.0
-        for panes in PUSH_ORDER:
+        for panes in (PUSH_ORDER if self.ctl.probed is not None else PUSH_ORDER_UNPROBED):
             with self.state:              # this pane's state goes out now
                 self._update_moving(panes)
             await self._sent()
