@@ -295,7 +295,6 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
             wait_for_panes(drv, ("#img-pbr", "#img-phong", "#img-vtk")
                            + (("#lobe-view img",) if lobe_view == "remote" else ()))
             runs, parts = [], []
-            pane_px = drv.execute_script("return document.querySelector('#img-pbr').naturalWidth")
             for i in range(int(n) + 2):
                 v = (0.2, 0.4)[i] if i < 2 else round(0.15 + 0.7 * (i - 2) / max(n - 1, 1), 4)
                 vtk0 = drv.execute_script("return document.querySelector('#seq-vtk').textContent")
@@ -305,6 +304,8 @@ def measure_web_latency(size: int = 512, n: int = 10, *, lobe_view: str = "remot
                     runs.append(r)
                     parts.append(drv.execute_script("return window.trame.state.get('server_parts')")
                                  or {})
+            # the size the panes were drawn at (the page's own, once the server followed it)
+            pane_px = drv.execute_script("return document.querySelector('#img-pbr').naturalWidth")
         finally:
             drv.quit()
     med = statistics.median
