@@ -32,6 +32,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import io
+import math
 import time
 
 import numpy as np
@@ -39,7 +40,7 @@ import numpy as np
 from .state import FAST_PANES, Controller, ExplorerState
 
 __all__ = ["WebExplorer", "serve", "explorer", "LOBE_VIEWS", "png_data_url", "jpeg_data_url",
-           "DRAG_QUALITY", "web_problem",
+           "DRAG_QUALITY", "web_problem", "render_size",
            "WEB_MODULES"]
 
 #: What the page imports (the ``web`` extra): trame, its Vuetify widgets, its VTK views.
@@ -78,9 +79,22 @@ LOBE_VIEWS = ("remote", "local")
 PROBE_HINT = "click the pbrviz pane: that pixel's lobe and numbers"
 
 
-#: The order a change's fast panes are drawn and sent in, each as soon as it is drawn
-#: (the pbrviz pane first; a probed pixel's lobe reads the pbrviz frame).
+#: The order a change's fast panes are drawn and sent in, each as soon as it is drawn,
+#: with a probed pixel (the pbrviz pane first: that pixel's lobe reads the pbrviz frame).
 PUSH_ORDER = (("pbr",), ("phong",), ("lobe",))
+#: The order without a probed pixel: the lobe, the longest (its compute, VTK's render and
+#: the JPEG trame-vtk encodes in a thread), first, so its encoding overlaps the other
+#: panes' compute and the last pane is sent sooner (``pbrviz bench --only latency``).
+PUSH_ORDER_UNPROBED = (("lobe",), ("pbr",), ("phong",))
+#: Longest wait (s) for a pane's state to be sent before the next pane is drawn.
+SEND_WAIT_S = 0.25
+#: Seconds between asks for a lobe frame whose JPEG trame-vtk is still encoding (in a
+#: thread): its own delivery asks again after 0.5 s (which made the lobe the slowest pane
+#: by that much: ``pbrviz bench --only latency``) and gives up when the second ask finds it
+#: still encoding; the page's own asks (:meth:`WebExplorer._lobe_frame`) go on, bounded by
+#: :data:`LOBE_ASKS`. The encoding takes a few ms at 512².
+LOBE_STALE_S = 0.004
+LOBE_ASKS = 500
 #: JPEG quality of the sphere panes while a control moves (lossless PNG once it rests).
 #: Measured (``pbrviz bench --only latency``; 512² pbrviz pane, PIL): JPEG q90 ~1 ms and
 #: 15 KB against PNG level 1 ~25 ms and 87 KB, decoded by Chromium in ~3 ms either way.
@@ -108,8 +122,12 @@ def png_data_url(image: np.ndarray) -> str:
 #: Height of the page around the four panes (CSS px): the toolbar, the padding and each
 #: pane row's two caption lines (the lobe's title is two lines, the others one).
 PAGE_CHROME_PX = 200
-#: Width of the page beside the panes: the control column and the padding.
-CONTROLS_PX = 440
+#: Width of the page beside the panes: the control column (at least 260 px wide; it scrolls
+#: on its own when taller than the page) and the padding.
+CONTROLS_PX = 300
+#: Rendered pane sizes are multiples of this (px): a page resized by dragging re-renders at
+#: a few sizes, not at every pixel.
+RESIZE_STEP = 16
 _ONE_LINE = "white-space: nowrap; overflow: hidden; text-overflow: ellipsis;"
 
 
@@ -120,10 +138,27 @@ def pane_css(n: int) -> str:
     Examples
     --------
     >>> pane_css(512)
-    '--pane: min(calc((100vh - 200px) / 2), calc((100vw - 440px) / 2 - 6px), 512px);'
+    '--pane: min(calc((100vh - 200px) / 2), calc((100vw - 300px) / 2 - 6px), 512px);'
     """
     return (f"--pane: min(calc((100vh - {PAGE_CHROME_PX}px) / 2), "
             f"calc((100vw - {CONTROLS_PX}px) / 2 - 6px), {int(n)}px);")
+
+
+def render_size(width, height, pixel_ratio=1.0, n: int = 512) -> int:
+    """The pane size (px) to render for a page of ``width`` x ``height`` CSS px (a window, or
+    a notebook cell's frame): the CSS size :func:`pane_css` gives the panes there, times the
+    device pixel ratio, rounded up to :data:`RESIZE_STEP`, in [64, ``n``].
+
+    Examples
+    --------
+    >>> render_size(1400, 1000), render_size(800, 900), render_size(800, 900, 2.0)
+    (400, 256, 496)
+    >>> render_size(3000, 2000), render_size(100, 100)           # never above n, never below 64
+    (512, 64)
+    """
+    css = min((float(height) - PAGE_CHROME_PX) / 2.0, (float(width) - CONTROLS_PX) / 2.0 - 6.0, float(n))
+    px = -(-int(math.ceil(css * float(pixel_ratio))) // RESIZE_STEP) * RESIZE_STEP
+    return int(max(64, min(int(n), px)))
 
 
 class WebExplorer:
@@ -146,11 +181,14 @@ class WebExplorer:
         from trame.app import get_server
 
         self.ctl = Controller(state, pane_size=pane_size, backend=backend)
+        self.max_pane = int(pane_size)   # the panes follow the page's size, up to this
         self.lobe_view = lobe_view
         self.server = server or get_server(f"pbrviz-explorer-{id(self):x}", client_type="vue3")
         self.state = self.server.state
         self.timings: dict[str, float] = {}
         self._vtk_task = None
+        self._lobe_task = None
+        self._delivery = None    # trame-vtk's image delivery (its link protocol), once served
         self._syncing = False
         self._moving = False     # inside a control's change: sphere panes go out as JPEG
         self._lossy: set = set()  # panes last sent as JPEG: sent again losslessly at rest
@@ -214,6 +252,26 @@ class WebExplorer:
             t0 = time.perf_counter()
             view.update()
             self.timings["lobe_view"] = time.perf_counter() - t0
+            self._ask_lobe_frame()
+
+    def _ask_lobe_frame(self):
+        """Have the lobe's frame sent as soon as its JPEG is encoded (a task on the loop)."""
+        if self._delivery is None or (self._lobe_task is not None and not self._lobe_task.done()):
+            return
+        try:
+            self._lobe_task = asyncio.get_running_loop().create_task(self._lobe_frame())
+        except RuntimeError:   # no event loop (driven from code): nothing is streamed
+            pass
+
+    async def _lobe_frame(self):
+        lp = self._delivery
+        for _ in range(LOBE_ASKS):
+            await asyncio.sleep(LOBE_STALE_S)
+            stale = [v for v, t in lp.last_stale_time.items() if t]
+            if not stale:
+                return
+            for v in stale:        # sent now if encoded, else marked stale again
+                lp.push_render(v)
 
     # ------------------------------------------------------------------ state <-> controller
     def _init_state(self):
@@ -232,9 +290,25 @@ class WebExplorer:
             st[f"{name}_seq"] = 0
         st.vtk_info = "updating…"
         st.server_ms = 0.0
+        st.server_t0 = 0.0     # when the server took the last change (epoch ms: the page's clock too)
         st.server_parts = {}
         for key in self.ctl.table:
             st.change(key)(self._make_handler(key))
+        st.viewport = None     # the page's size (trame's SizeObserver): the panes follow it
+        st.change("viewport")(self.on_viewport)
+
+    def on_viewport(self, viewport=None, **_):
+        """The page's size changed (``{"size": {"width", "height"}, "pixelRatio"}``, CSS px):
+        render the panes at the size they are shown (:func:`render_size`)."""
+        try:
+            size = viewport["size"]
+            n = render_size(size["width"], size["height"], viewport.get("pixelRatio") or 1.0,
+                            self.max_pane)
+        except (TypeError, KeyError, ValueError, AttributeError):   # not a size: nothing to follow
+            return None
+        if not self.ctl.resize(n):
+            return None
+        return self._fast_panes(time.perf_counter())
 
     def _make_handler(self, key):
         def handler(**kwargs):
@@ -247,6 +321,7 @@ class WebExplorer:
             if value == (list(current) if isinstance(current, tuple) else current):
                 return        # the page echoing the controller's own value (after a snap-back)
             t0 = time.perf_counter()
+            self.state.server_t0 = round(1e3 * time.time(), 1)   # the wall clock: the page's is the same
             msg = self.ctl.try_set(key, value)
             if msg is not None:              # refused: say so, put the control back
                 self._sync(key)
@@ -288,7 +363,8 @@ class WebExplorer:
     def _fast_panes(self, t0):
         """Redraw the fast panes after a change made at ``t0``: on the server's loop a
         coroutine (trame runs it as a task) that sends each pane as soon as it is drawn
-        (:data:`PUSH_ORDER`); driven from code (no loop), all of them now."""
+        (:data:`PUSH_ORDER`, :data:`PUSH_ORDER_UNPROBED`); driven from code (no loop), all
+        of them now."""
         try:
             asyncio.get_running_loop()
         except RuntimeError:
@@ -298,16 +374,35 @@ class WebExplorer:
         return self._fast_panes_sent(t0)
 
     async def _fast_panes_sent(self, t0):
-        for panes in PUSH_ORDER:
+        self.timings["send_wait"] = 0.0
+        for panes in (PUSH_ORDER if self.ctl.probed is not None else PUSH_ORDER_UNPROBED):
             with self.state:              # this pane's state goes out now
                 self._update_moving(panes)
-            await asyncio.sleep(0)        # let the loop send it before the next pane is drawn
+            await self._sent()
+            self.timings[f"{panes[0]}_sent"] = time.perf_counter() - t0   # since the change arrived
         with self.state:
             self._done_change(t0)
+
+    async def _sent(self):
+        """Wait until what was flushed is on the wire (bounded), before the next pane is drawn.
+
+        wslink sends a flushed state from a task scheduled with ``call_later(0)``: one
+        ``sleep(0)`` does not reach it, so the pane went out only after the next one's
+        compute (the pbrviz pane waited for the Phong pane and the lobe)."""
+        t = time.perf_counter()
+        try:
+            await asyncio.wait_for(self.server.network_completion, SEND_WAIT_S)
+        except (asyncio.TimeoutError, AttributeError):   # no client connected yet, or slow: go on
+            pass
+        self.timings["send_wait"] = self.timings.get("send_wait", 0.0) + time.perf_counter() - t
 
     def _done_change(self, t0):
         self.state.server_ms = round(1e3 * (time.perf_counter() - t0), 1)
         self._report_parts()
+        # the pause before the lossless pictures and the VTK pane counts from here: the lobe's
+        # frame is still being encoded and sent (trame-vtk), and their ~200 KB and VTK's render
+        # went out ahead of it when the pause counted from the change
+        self.ctl.last_change = max(self.ctl.last_change, time.perf_counter())
         self._schedule_vtk()
 
     def send_lossless(self) -> bool:
@@ -403,13 +498,22 @@ class WebExplorer:
         return self.ctl.catch_up(force=True)
 
     def _on_ready(self, **_):
+        self._tune_image_delivery()
         with self.state:
             self.catch_up()
+
+    def _tune_image_delivery(self):
+        """:data:`LOBE_STALE_S` on trame-vtk's image delivery (its link protocol)."""
+        root = getattr(self.server, "protocol", None)
+        for lp in (root.getLinkProtocols() if root is not None else ()):
+            if hasattr(lp, "delta_stale_time_before_render"):
+                lp.delta_stale_time_before_render = LOBE_STALE_S
+                self._delivery = lp
 
     # ------------------------------------------------------------------ the page
     def _build_ui(self):
         from trame.ui.vuetify3 import SinglePageLayout
-        from trame.widgets import html
+        from trame.widgets import client, html
         from trame.widgets import vtk as vtk_widgets
         from trame.widgets import vuetify3 as v3
 
@@ -418,6 +522,9 @@ class WebExplorer:
         with SinglePageLayout(self.server, full_height=True) as layout:
             self.layout = layout
             self._page(layout, n, table, v3, html, vtk_widgets)
+            with layout.content, html.Div(style="position: fixed; inset: 0; visibility: hidden; "
+                                                "pointer-events: none; z-index: -1;"):
+                client.SizeObserver("viewport")   # the window's (or the notebook frame's) size
 
     def _page(self, layout, n, table, v3, html, vtk_widgets):
         layout.title.set_text("pbrviz explorer")
@@ -454,7 +561,9 @@ class WebExplorer:
                                     # redraw counter: an identical image keeps its URL
                                     html.Span("{{ %s_seq }}" % name, id=f"seq-{name}",
                                               style="display: none;")
-                    with v3.VCol(style="min-width: 260px; max-width: 420px;"):
+                    # the controls stay in view: the column scrolls on its own in a short page
+                    with v3.VCol(style="min-width: 260px; max-width: 420px; "
+                                       "max-height: calc(100vh - 64px); overflow-y: auto;", id="controls"):
                         self._controls(table, v3, html)
 
     def _lobe_cell(self, n, vtk_widgets, html):
