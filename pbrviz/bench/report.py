@@ -165,7 +165,9 @@ def plot_roofline(report: BenchReport):
 def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | None):
     """Write the plots into ``out_dir`` and the JSON to ``json_path`` (either None: skipped).
 
-    The roofline figure only when the report has ``frame_parts``; returns the written paths.
+    The time-vs-error figure only when some path has an error (a run of timing-only
+    groups, such as ``--only energy``, has nothing to plot there), the roofline figure
+    only when the report has ``frame_parts``; returns the written paths.
 
     Examples
     --------
@@ -177,12 +179,17 @@ def write_outputs(report: BenchReport, out_dir: Path | None, json_path: Path | N
     >>> out = Path(tempfile.mkdtemp())
     >>> [p.name for p in write_outputs(rep, out, out / "bench.json")]   # no frame_parts: no roofline
     ['bench_time_vs_error.png', 'bench.json']
+    >>> times = BenchReport()
+    >>> _ = times.add("energy: none", "energy", 1e-2, None)               # timed only
+    >>> [p.name for p in write_outputs(times, out, out / "times.json")]
+    ['times.json']
     """
     written = []
     if out_dir is not None:
-        p = out_dir / "bench_time_vs_error.png"
-        write_atomic(p, lambda t: plot_report(report).savefig(t, format="png"))
-        written.append(p)
+        if any(p.error is not None for p in report.paths):
+            p = out_dir / "bench_time_vs_error.png"
+            write_atomic(p, lambda t: plot_report(report).savefig(t, format="png"))
+            written.append(p)
         if report.meta.get("frame_parts"):
             p = out_dir / "bench_roofline.png"
             write_atomic(p, lambda t: plot_roofline(report).savefig(t, format="png"))
