@@ -90,7 +90,7 @@
  * fields (pbrviz.brdf.multiscatter.row_length): 1 - E at the table's MS_N_MU nodes
  * and the material's roughness, with B beside each node for the layered diffuse. */
 #if MODEL_MS_TABLE != 0
-#if MODEL_DIFFUSE == DIFFUSE_LAYERED
+#if MODEL_DIFFUSE == DIFFUSE_LAYERED && MODEL_MS != MS_NONE
 #define MS_CURVE_STEP 2
 #else
 #define MS_CURVE_STEP 1
@@ -471,9 +471,14 @@ static PBRVIZ_FN REAL3 eval_model_frame(REAL3 wi, REAL3 wo, REAL3 n, MaterialPar
     fr = r3_add(fr, r3_mul(kD_seed(F, m.metallic), f_lambert(m.albedo)));
 #elif MODEL_DIFFUSE == DIFFUSE_LAYERED
     {
-        /* 1 - Es >= 0: VTK's clamps give E > 1 (and B > E) at mu -> 0 */
+        /* 1 - Es >= 0: VTK's clamps give E > 1 (and B > E) at mu -> 0. Under the
+         * uncompensated lobe the curve is 1 - Es itself (multiscatter.curve_step) */
+#if MS_CURVE_STEP == 1
+        REAL w = (1.0f - m.metallic) * fmax(cEo, 0.0f) * fmax(cEi, 0.0f);
+#else
         REAL w = (1.0f - m.metallic) * fmax(1.0f - ms_layered_spec(cEo, Bo, m), 0.0f)
                                      * fmax(1.0f - ms_layered_spec(cEi, Bi, m), 0.0f);
+#endif
         fr = r3_add(fr, r3_scale(m.albedo, w * m.ld_norm));            /* Kulla & Conty 2017 layering */
     }
 #elif MODEL_DIFFUSE != DIFFUSE_NONE

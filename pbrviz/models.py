@@ -639,7 +639,9 @@ def ms_row(m, material, p):
     Schlick bound (F0', f90') of the dielectric Fresnel, its F_ms and
     1 / (pi (1 - Es_avg)), and after the 36 fields the curve the kernels lerp in mu:
     1 - E at the table's ``N_MU`` nodes and this roughness (B beside each for the layered
-    diffuse), :func:`pbrviz.brdf.multiscatter.table_column`. Rows of models without
+    diffuse; 1 - Es instead for the layered diffuse under an uncompensated lobe,
+    :func:`pbrviz.brdf.multiscatter.curve_step`),
+    :func:`pbrviz.brdf.multiscatter.table_column`. Rows of models without
     compensation keep zeros there and have no curve.
     """
     t = ms_.albedo_table(ms_.variant_of(m))
@@ -684,6 +686,8 @@ def ms_row(m, material, p):
     Fd_avg = float(np.max(w2 @ fresnel_of(pd)))
     fms_d = float(f_ms(Fd_avg, E_avg)) if m.multiscatter == "kulla-conty" else 0.0
     p[MAT["ld_f0"]], p[MAT["ld_f90"]], p[MAT["ld_fms"]] = f0, f90, fms_d
+    if step == 1:                                 # uncompensated lobe: the curve is 1 - Es
+        p[at:at + ms_.N_MU] = ms_.es_curve(m, p[at:at + ms_.N_MU], ms_.table_column(t.B, r), f0, f90)
 
     def Es(mu):
         cE = ms_.ms_bilinear(ms_.one_minus_E(t.variant), mu, r)

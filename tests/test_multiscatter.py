@@ -23,6 +23,7 @@ import pytest
 import pbrviz
 from pbrviz import energy_tables as et
 from pbrviz.brdf import multiscatter as ms
+from pbrviz.brdf.compose import MAT
 from pbrviz.models import material_params
 
 MODES = ("kulla-conty", "scale")
@@ -430,6 +431,22 @@ def test_row_curve_is_the_table_interpolant(diffuse):
         if step == 2:
             assert np.max(np.abs(ms.curve_lerp(curve[1::2], mu) - ms.ms_bilinear(t.B, mu, rr))) < 1e-15
     assert material_params(pbrviz.model("learnopengl"), pbrviz.Material()).shape == (36,)   # no curve without
+
+
+def test_row_curve_of_the_uncompensated_layered_diffuse_is_one_minus_Es():
+    """Under an uncompensated lobe the layered diffuse's row holds one curve, 1 - Es =
+    1 - F0' (E - B) - f90' B at the nodes: affine in the two table curves, so its lerp
+    is 1 - Es of the bilinear lookups (to float64 rounding), with the row's own F0', f90'."""
+    m = pbrviz.model("learnopengl").replace(diffuse="layered")
+    t = ms.albedo_table(ms.variant_of(m))
+    mu = np.concatenate([np.random.default_rng(4).random(200), [0.0, 1.0, 1e-6]])
+    for r in (0.0, 0.37, 1.0):
+        row = material_params(m, pbrviz.Material(roughness=r, metallic=0.2))
+        assert row.shape == (ms.row_length(m),) == (36 + 64,)
+        rr = np.full(mu.shape, r)
+        Es = ms.layered_spec_albedo(m, ms.ms_bilinear(ms.one_minus_E(t.variant), mu, rr), ms.ms_bilinear(t.B, mu, rr),
+                                    row[MAT["ld_f0"]], row[MAT["ld_f90"]], 0.0)
+        assert np.max(np.abs(ms.curve_lerp(row[ms.CURVE_AT:], mu) - (1.0 - Es))) < 1e-15
 
 
 # ------------------------------------------------------------------ command line

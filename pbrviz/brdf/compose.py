@@ -252,11 +252,14 @@ def eval_model_frame(wi, wo, n, params, model, frame=None):
     elif dn == "seed":
         f = f + diffuse.kD_seed(F, metallic) * diffuse.f_lambert(albedo)
     elif dn == "layered":
-        Bo, Bi = ms_.curve_lerp(curve[..., 1::2], NoV), ms_.curve_lerp(curve[..., 1::2], NoL)
-        f0, f90, fms = p[..., MAT["ld_f0"]], p[..., MAT["ld_f90"]], p[..., MAT["ld_fms"]]
-        Es_o = ms_.layered_spec_albedo(model, cEo, Bo, f0, f90, fms)
-        Es_i = ms_.layered_spec_albedo(model, cEi, Bi, f0, f90, fms)
-        w = (1.0 - metallic) * np.maximum(1.0 - Es_o, 0.0) * np.maximum(1.0 - Es_i, 0.0)  # VTK: E > 1 at mu -> 0
+        if step == 1:                             # the row's curve is 1 - Es (multiscatter.curve_step)
+            cEs_o, cEs_i = cEo, cEi
+        else:
+            Bo, Bi = ms_.curve_lerp(curve[..., 1::2], NoV), ms_.curve_lerp(curve[..., 1::2], NoL)
+            f0, f90, fms = p[..., MAT["ld_f0"]], p[..., MAT["ld_f90"]], p[..., MAT["ld_fms"]]
+            cEs_o = 1.0 - ms_.layered_spec_albedo(model, cEo, Bo, f0, f90, fms)
+            cEs_i = 1.0 - ms_.layered_spec_albedo(model, cEi, Bi, f0, f90, fms)
+        w = (1.0 - metallic) * np.maximum(cEs_o, 0.0) * np.maximum(cEs_i, 0.0)  # VTK: E > 1 at mu -> 0
         f = f + albedo * col(w * p[..., MAT["ld_norm"]])
     elif dn != "none":
         raise _unknown("diffuse", dn)

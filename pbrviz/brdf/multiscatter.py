@@ -32,8 +32,9 @@ surface, where the integral is 0/0).
 
 A material's roughness is fixed, so the shading kernels do the roughness step
 once per material, on the host: the material row of a compensated model holds
-its curve, 1 - E (and B, for the layered diffuse) at the ``N_MU`` mu nodes
-interpolated to its roughness (:func:`table_column`, :func:`row_length`), and a
+its curve, 1 - E (and B, for the layered diffuse under a compensated lobe; under
+an uncompensated one the layered diffuse's 1 - Es alone, :func:`curve_step`) at the
+``N_MU`` mu nodes interpolated to its roughness (:func:`table_column`, :func:`row_length`), and a
 lookup lerps between two nodes of it (:func:`curve_lerp`; brdf.cl's
 ``ms_curve``): the same interpolant as the bilinear lookup (equal to ~1e-16 in
 float64), two loads per pixel instead of four and no roughness arithmetic.
@@ -222,15 +223,33 @@ CURVE_AT = 36
 
 
 def curve_step(model) -> int:
-    """Floats per mu node of a row's curve: 1 - E, and B beside it for the layered diffuse.
+    """Floats per mu node of a row's curve: 1 - E, and B beside it for the layered diffuse
+    under a compensated lobe. Under the uncompensated lobe the layered diffuse needs
+    only 1 - Es = 1 - F0' (E - B) - f90' B (:func:`es_curve`), affine in the two
+    curves, so the row holds that one curve (its lerp is the lerps' 1 - Es exactly).
 
     Examples
     --------
     >>> import pbrviz
-    >>> curve_step(pbrviz.model("exact")), curve_step(pbrviz.model("exact").replace(diffuse="layered"))
-    (1, 2)
+    >>> m = pbrviz.model("exact").replace(diffuse="layered")
+    >>> curve_step(pbrviz.model("exact")), curve_step(m), curve_step(m.replace(multiscatter="scale"))
+    (1, 1, 2)
     """
-    return 2 if model.diffuse == "layered" else 1
+    return 2 if model.diffuse == "layered" and model.multiscatter != "none" else 1
+
+
+def es_curve(model, cE, B, f0, f90):
+    """1 - Es at the nodes for the layered diffuse under an uncompensated lobe: the one
+    curve its rows carry (:func:`curve_step`), from the 1 - E and B curves ``cE``, ``B``.
+
+    Examples
+    --------
+    >>> import pbrviz
+    >>> # E = 0.75, B = 0.0625: Es = 0.04 (0.75 - 0.0625) + 0.0625
+    >>> round(float(es_curve(pbrviz.model("exact").replace(diffuse="layered"), 0.25, 0.0625, 0.04, 1.0)), 4)
+    0.91
+    """
+    return 1.0 - layered_spec_albedo(model, cE, B, f0, f90, 0.0)
 
 
 def row_length(model) -> int:
@@ -241,7 +260,9 @@ def row_length(model) -> int:
     >>> import pbrviz
     >>> m = pbrviz.model("learnopengl")
     >>> row_length(m), row_length(m.replace(multiscatter="kulla-conty")), row_length(m.replace(diffuse="layered"))
-    (36, 100, 164)
+    (36, 100, 100)
+    >>> row_length(m.replace(diffuse="layered", multiscatter="kulla-conty"))   # 1 - E and B
+    164
     """
     return CURVE_AT + (N_MU * curve_step(model) if model.uses_albedo_table else 0)
 
