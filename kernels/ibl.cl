@@ -33,6 +33,18 @@ typedef struct {
     global const float4* planes;
     global const float4* nodes;
     global const float4* tris;
+#if HAS_ALPHA_MASK && HAS_MESH                  /* masked texels block no sample (raycast.cl) */
+    global const float* mask_uv;
+    global const int* mask_tri_mat;
+    global const float* mask_mat;
+    global const int* mask_tex;
+    global const float4* mask_texels;
+    global const int* mask_levels;
+#define OCC_MASK_ARGS , occ->mask_uv, occ->mask_tri_mat, occ->mask_mat, occ->mask_tex, occ->mask_texels, \
+    occ->mask_levels
+#else
+#define OCC_MASK_ARGS
+#endif
 } Occluders;
 
 /* 1 when the ray from occ->ro along l reaches the environment (nothing in the way) */
@@ -40,7 +52,7 @@ static int sample_visible(const Occluders* occ, float3 l)
 {
     if (!occ->active) return 1;
     return unoccluded(occ->ro, l, INFINITY, occ->n_spheres, occ->spheres, occ->n_planes, occ->planes,
-                      occ->nodes, occ->tris);
+                      occ->nodes, occ->tris OCC_MASK_ARGS);
 }
 
 /* ---------------------------------------------------------------- random numbers */
@@ -518,7 +530,7 @@ __kernel void reference_kernel(global const float* pos, global const float* nrm,
                                global float* out,
                                int occlusion, float offset, int n_spheres, global const float4* spheres,
                                int n_planes, global const float4* planes,
-                               global const float4* nodes, global const float4* tris)
+                               global const float4* nodes, global const float4* tris MASK_PARAMS)
 {
     int i = get_global_id(0);
     if (i >= n_pix) return;
@@ -532,6 +544,10 @@ __kernel void reference_kernel(global const float* pos, global const float* nrm,
     occ.active = occlusion;
     occ.n_spheres = n_spheres; occ.n_planes = n_planes;
     occ.spheres = spheres; occ.planes = planes; occ.nodes = nodes; occ.tris = tris;
+#if HAS_ALPHA_MASK && HAS_MESH
+    occ.mask_uv = mask_uv; occ.mask_tri_mat = mask_tri_mat; occ.mask_mat = mask_mat;
+    occ.mask_tex = mask_tex; occ.mask_texels = mask_texels; occ.mask_levels = mask_levels;
+#endif
     /* the random shifts follow the pixel's index in the whole frame, so a tile of it
      * (px_offset: the index of its first pixel) draws the numbers the whole frame draws */
     uint px = (uint)i + px_offset;

@@ -116,3 +116,48 @@ def test_render_through_the_cut_out_reads_the_wall_texture():
     a = pbrviz.render(s, backend="opencl").image.astype(int)
     b = pbrviz.render(s, backend="numpy").image.astype(int)
     assert np.abs(a - b).max() <= 1
+
+
+def test_reference_samples_pass_masked_texels():
+    """The Monte Carlo reference's visibility rays skip masked texels too: under the cut-out the
+    wall's environment samples see the sky through the leaf's transparent half. Expected: the
+    float64 reference (NumPy) with the masked quad equals the one whose occluder is only the
+    opaque half, a quad over x in [0, 1] (the same sample directions: same seeds), and is
+    nowhere darker than with the whole quad opaque (11 % brighter on average here); the OpenCL kernel draws the same samples in
+    float32, so it agrees up to rays that graze the quad's edges (within 2 % of the mean)."""
+    import dataclasses
+
+    import pbrviz
+    from pbrviz.cl.ibl import reference_cl
+    from pbrviz.envmap import Environment
+    from pbrviz.ibl.passes import reference_numpy
+    from pbrviz.ibl.precompute import prepare
+    from pbrviz.models import material_table
+    from pbrviz.render.shadows import scene_occluders
+    from pbrviz.render.visibility import gbuffer
+
+    s = _scene()
+    gb = gbuffer(s, backend="numpy")
+    m = pbrviz.model("exact")
+    data = prepare(Environment(map="uniform", resolution=8), m, backend="numpy", split_sum=False,
+                   use_cache=False)
+    table = material_table(m, [s.materials[n] for n in s.material_names()])
+    ids = np.asarray(gb.material_id).reshape(-1)
+    x = np.asarray(gb.position)[..., 0].reshape(-1)
+    under = np.flatnonzero((ids == 1) & (x > -0.9) & (x < -0.1))     # wall seen through the cut-out
+    assert len(under) >= 16
+    P, N = np.asarray(gb.position).reshape(-1, 3)[under], np.asarray(gb.normal).reshape(-1, 3)[under]
+
+    def ref(scene):
+        return reference_numpy(P, N, gb.camera_position, table[ids[under]], data, m, seed=3, samples=32,
+                               pixel_index=under, occluders=scene_occluders(scene))
+
+    half = dataclasses.replace(s.objects[0], vertices=[[0, -1, 0], [1, -1, 0], [1, 1, 0], [0, 1, 0]],
+                               uvs=None, material="wall")
+    masked, opaque = ref(s), ref(_scene(mode="opaque"))
+    np.testing.assert_allclose(masked, ref(dataclasses.replace(s, objects=[half, s.objects[1]])), rtol=1e-12)
+    assert np.all(masked >= opaque) and masked.mean() > 1.05 * opaque.mean()   # fewer blocked samples
+    occ = scene_occluders(s)
+    cl_all = reference_cl(gb, table, m, data, seed=3, samples=32, geo=occ.geo, offset=occ.offset)
+    assert abs(cl_all[under].mean() - masked.mean()) < 0.02 * masked.mean()
+    assert np.abs(cl_all[under] - masked).max() < 0.1 * masked.max()

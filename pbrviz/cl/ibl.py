@@ -10,7 +10,7 @@ from .program import build_program, get_kernel, linear_launch
 from ..envmap import env_frame
 from ..models import model as get_model
 from .raycast import _defines
-from .raycast import _mesh_buffers
+from .raycast import _mask_buffers, _mesh_buffers
 
 __all__ = ["prefilter_level_cl", "irradiance_map_cl", "reference_cl", "split_sum_cl",
            "background_cl", "ibl_program"]
@@ -158,11 +158,12 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int, px_offset: 
     n = ids.size
     host, ob = _out(n)
     H, W = data.env.shape[:2]
+    mask = ()
     if geo is not None and geo.mesh is not None:
         import pyopencl as cl
 
-
         nodes, tris, _, _ = _mesh_buffers(cl, get_context(), geo.mesh)
+        mask = _mask_buffers(cl, get_context(), geo)   # masked texels block no sample (MASK_ARGS)
     else:
         nodes = tris = _ro(np.zeros(4))
     spheres = geo.spheres if geo is not None else np.zeros((0, 4))
@@ -173,7 +174,7 @@ def reference_cl(gb, table, model, data, *, seed: int, samples: int, px_offset: 
         _ro(data.frame), _ro(data.cdf_marg), _ro(data.cdf_cond), np.int32(data.env_sampling),
         np.uint32(seed & 0xFFFFFFFF), np.int32(samples), np.uint32(px_offset), ob,
         np.int32(geo is not None), np.float32(offset), np.int32(len(spheres)), _ro(spheres),
-        np.int32(len(planes)), _ro(planes), nodes, tris)
+        np.int32(len(planes)), _ro(planes), nodes, tris, *mask)
     return _read(host, ob, n)
 
 
