@@ -10,12 +10,15 @@ Each entry renders at a small size (``--size``, default 64) so the whole matrix
 takes about a minute: the OpenCL fused and G-buffer paths, every environment
 mode for scenes that have an environment (a short Monte Carlo reference), and
 the NumPy float64 backend at a smaller size. ``--compare`` exits 1 and lists
-the entries whose bytes differ.
+the entries whose bytes differ. ``--shadows`` renders every scene with its
+shadow rays on (the built-in scenes have them off), for changes to the shadow
+rays.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import sys
@@ -36,16 +39,19 @@ def _render_digest(pbrviz, name, **kw) -> str:
         return f"refused: {e}"
 
 
-def digests(size: int = 64, numpy_size: int = 24) -> dict[str, str]:
-    """``{"scene|model|backend|path|ibl": digest}`` for the whole matrix."""
+def digests(size: int = 64, numpy_size: int = 24, shadows: bool = False, scenes=None,
+            models=None) -> dict[str, str]:
+    """``{"scene|model|backend|path|ibl": digest}`` for the whole matrix (``shadows``: every
+    scene with its shadow rays on; ``scenes``, ``models``: only these built-in scenes, presets)."""
     import pbrviz
     from pbrviz.scene.builtin import BUILTIN_SCENES, builtin_scene
 
     out: dict[str, str] = {}
-    for name in BUILTIN_SCENES:
+    for name in scenes or BUILTIN_SCENES:
         has_env = builtin_scene(name).environment is not None
+        scene = dataclasses.replace(builtin_scene(name), shadows=True) if shadows else name
         ibls = ("split-sum", "split-sum-ms", "off", "reference") if has_env else (None,)
-        for model in pbrviz.MODELS:
+        for model in models or pbrviz.MODELS:
             for ibl in ibls:
                 kw = dict(model=model, ibl=ibl)
                 if ibl == "reference":
@@ -53,10 +59,10 @@ def digests(size: int = 64, numpy_size: int = 24) -> dict[str, str]:
                 paths = ("gbuffer",) if ibl == "reference" else ("fused", "gbuffer")
                 for path in paths:
                     key = f"{name}|{model}|opencl|{path}|{ibl}"
-                    out[key] = _render_digest(pbrviz, name, size=size, path=path, **kw)
+                    out[key] = _render_digest(pbrviz, scene, size=size, path=path, **kw)
                 if ibl in (None, "split-sum"):
                     out[f"{name}|{model}|numpy|gbuffer|{ibl}"] = _render_digest(
-                        pbrviz, name, size=numpy_size, backend="numpy", **kw)
+                        pbrviz, scene, size=numpy_size, backend="numpy", **kw)
             print(f"{name} {model}: {len(out)} digests", file=sys.stderr, flush=True)
     return out
 
@@ -66,8 +72,11 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--output", help="write the digests to this JSON file")
     ap.add_argument("--compare", metavar="JSON", help="compare with digests written earlier")
     ap.add_argument("--size", type=int, default=64, help="OpenCL image side in pixels (default 64)")
+    ap.add_argument("--shadows", action="store_true", help="every scene with its shadow rays on")
+    ap.add_argument("--scenes", nargs="+", metavar="NAME", help="only these built-in scenes")
+    ap.add_argument("--models", nargs="+", metavar="NAME", help="only these model presets")
     args = ap.parse_args(argv)
-    d = digests(args.size)
+    d = digests(args.size, shadows=args.shadows, scenes=args.scenes, models=args.models)
     if args.output:
         with open(args.output, "w") as f:
             json.dump(d, f, indent=1, sort_keys=True)
