@@ -248,16 +248,30 @@ typedef union { RINT v; int a[PBRVIZ_WIDTH]; } sh_int;
 #define VLOADW vload16
 #endif
 
-static PBRVIZ_FN RINT spheres_near_segment(float3 c, float3 dir, float t_end, float reach,
-                                           global const float* soa, int n_pad, int k0)
+typedef struct { REAL fx, fy, fz, rr2; } near_chunk;
+
+/* The part of the test that no light changes: the W spheres' centres from c, and the
+ * squared reach rr^2 with its margins */
+static PBRVIZ_FN near_chunk spheres_chunk(float3 c, float reach, global const float* soa, int n_pad, int k0)
 {
-    REAL fx = VLOADW(0, soa + k0) - c.x, fy = VLOADW(0, soa + n_pad + k0) - c.y;
-    REAL fz = VLOADW(0, soa + 2 * n_pad + k0) - c.z, r = VLOADW(0, soa + 3 * n_pad + k0);
-    REAL t = clamp(fx * dir.x + fy * dir.y + fz * dir.z, 0.0f, t_end);
-    REAL qx = fx - t * dir.x, qy = fy - t * dir.y, qz = fz - t * dir.z;
-    REAL af = fmax(fmax(fabs(fx), fabs(fy)), fabs(fz));
+    near_chunk ch;
+    ch.fx = VLOADW(0, soa + k0) - c.x;
+    ch.fy = VLOADW(0, soa + n_pad + k0) - c.y;
+    ch.fz = VLOADW(0, soa + 2 * n_pad + k0) - c.z;
+    REAL r = VLOADW(0, soa + 3 * n_pad + k0);
+    REAL af = fmax(fmax(fabs(ch.fx), fabs(ch.fy)), fabs(ch.fz));
     REAL rr = (r + reach) * 1.0001f + 1e-4f * af;
-    return qx * qx + qy * qy + qz * qz <= rr * rr;
+    ch.rr2 = rr * rr;
+    return ch;
+}
+
+/* Whether each of the chunk's spheres comes within its reach of the segment from c along
+ * dir up to t_end */
+static PBRVIZ_FN RINT chunk_near_segment(const near_chunk* ch, float3 dir, float t_end)
+{
+    REAL t = clamp(ch->fx * dir.x + ch->fy * dir.y + ch->fz * dir.z, 0.0f, t_end);
+    REAL qx = ch->fx - t * dir.x, qy = ch->fy - t * dir.y, qz = ch->fz - t * dir.z;
+    return qx * qx + qy * qy + qz * qz <= ch->rr2;
 }
 
 static PBRVIZ_FN void frame_shadows(REAL3 pos, REAL3 n, RINT cov, float offset, global const float* lights,
@@ -266,66 +280,97 @@ static PBRVIZ_FN void frame_shadows(REAL3 pos, REAL3 n, RINT cov, float offset, 
                                     int n_planes, global const float4* planes,
                                     global const float4* nodes, global const float4* tris, REAL* vis)
 {
+    /* every light's ray leaves from the same origin, P + offset N (shadow_ray); first each
+     * light's direction, length and the lanes that need no ray */
+    RINT blocked[SHADOW_MAX_LIGHTS];
+    REAL3 rds[SHADOW_MAX_LIGHTS];
+    REAL tms[SHADOW_MAX_LIGHTS];
+    REAL3 ro = pos;
     for (int li = 0; li < nl; ++li) {
         int gi = CULL_LIGHTS ? list[li] : li;
-        REAL3 rd;
-        REAL t_max;
-        REAL3 ro = shadow_ray(pos, n, (REAL)(offset), lights + gi * LIGHT_STRIDE, &rd, &t_max);
-        RINT blocked = !cov;                   /* nothing to trace: counted as done */
+        ro = shadow_ray(pos, n, (REAL)(offset), lights + gi * LIGHT_STRIDE, &rds[li], &tms[li]);
+        blocked[li] = !cov;                    /* nothing to trace: counted as done */
 #if MODEL_HORIZON != HORIZON_VTK
         /* a lane facing away from the light gets nothing from it (shading_cosine is
          * max(N.L, 0) = 0, whatever vis says): no ray. The margin, 4 offsets (the ray
          * starts one offset above P), keeps every lane whose N.L at P may be > 0;
          * a directional light's rd is shade_point's L, bit for bit. */
-        blocked |= r3_dot(n, rd) * t_max < -4.0f * offset;
+        blocked[li] |= r3_dot(n, rds[li]) * tms[li] < -4.0f * offset;
 #endif
+    }
 #if HAS_SPHERES
-        if (!all(blocked)) {   /* the origins still to trace: a box, its centre c and half diagonal reach */
-            RINT live = !blocked;
-            float3 lo = (float3)(lanes_min_where(ro.x, live), lanes_min_where(ro.y, live), lanes_min_where(ro.z, live));
-            float3 hi = (float3)(lanes_max_where(ro.x, live), lanes_max_where(ro.y, live), lanes_max_where(ro.z, live));
-            float3 c = 0.5f * (lo + hi);
-            float3 ext = hi - lo;
-            float reach = 0.5f * sqrt(dot(ext, ext));   /* (length is an out-of-line call in PoCL) */
-            global const float* lt = lights + gi * LIGHT_STRIDE;
-            float3 dir;
-            float t_end = INFINITY;
+    {
+        /* one box of the covered lanes' origins, its centre c and half diagonal reach, for
+         * every light (a superset of each light's lanes still to trace: the same spheres
+         * pass spheres_near_segment, or more); each light's segment from c */
+        float3 lo = (float3)(lanes_min_where(ro.x, cov), lanes_min_where(ro.y, cov), lanes_min_where(ro.z, cov));
+        float3 hi = (float3)(lanes_max_where(ro.x, cov), lanes_max_where(ro.y, cov), lanes_max_where(ro.z, cov));
+        float3 c = 0.5f * (lo + hi);
+        float3 ext = hi - lo;
+        float reach = 0.5f * sqrt(dot(ext, ext));   /* (length is an out-of-line call in PoCL) */
+        float3 dirs[SHADOW_MAX_LIGHTS];
+        float t_ends[SHADOW_MAX_LIGHTS];
+        int open = 0;                          /* lights with lanes still to trace */
+        for (int li = 0; li < nl; ++li) {
+            global const float* lt = lights + (CULL_LIGHTS ? list[li] : li) * LIGHT_STRIDE;
+            t_ends[li] = INFINITY;
             if ((int)lt[LIGHT_TYPE] == LIGHT_DIRECTIONAL) {
-                dir = -vload3(0, lt + LIGHT_DIR);
+                dirs[li] = -vload3(0, lt + LIGHT_DIR);
             } else {
                 float3 d = vload3(0, lt + LIGHT_POS) - c;
-                t_end = sqrt(dot(d, d));
-                dir = d / fmax(t_end, FLT_MIN);
+                t_ends[li] = sqrt(dot(d, d));
+                dirs[li] = d / fmax(t_ends[li], FLT_MIN);
             }
-            int n_pad = (n_spheres + PBRVIZ_WIDTH - 1) / PBRVIZ_WIDTH * PBRVIZ_WIDTH;
-            global const float* soa = (global const float*)(spheres + n_spheres);
-            for (int k0 = 0; k0 < n_pad && !all(blocked); k0 += PBRVIZ_WIDTH) {
+            open += !all(blocked[li]);
+        }
+        /* W spheres at a time, their part of the near test that no light changes once,
+         * then each light still open: spheres_near_segment's test, then the hits */
+        int n_pad = (n_spheres + PBRVIZ_WIDTH - 1) / PBRVIZ_WIDTH * PBRVIZ_WIDTH;
+        global const float* soa = (global const float*)(spheres + n_spheres);
+        for (int k0 = 0; k0 < n_pad && open > 0; k0 += PBRVIZ_WIDTH) {
+            near_chunk ch = spheres_chunk(c, reach, soa, n_pad, k0);
+            RINT nears[SHADOW_MAX_LIGHTS];     /* every light's test first: one branch per chunk */
+            RINT any_near = (RINT)(0);
+            for (int li = 0; li < nl; ++li) {
+                nears[li] = chunk_near_segment(&ch, dirs[li], t_ends[li]) & (RINT)(-!all(blocked[li]));
+                any_near |= nears[li];
+            }
+            if (!any(any_near)) continue;
+            for (int li = 0; li < nl; ++li) {
                 sh_int near;
-                near.v = spheres_near_segment(c, dir, t_end, reach, soa, n_pad, k0);
+                near.v = nears[li];
                 if (!any(near.v)) continue;
+                RINT b = blocked[li];
                 for (int j = 0; j < PBRVIZ_WIDTH && k0 + j < n_spheres; ++j) {   /* not the padding */
                     if (!near.a[j]) continue;
                     float4 sk = spheres[k0 + j];
-                    blocked |= vintersect_sphere(ro, rd, sk.xyz, sk.w) < t_max;
+                    b |= vintersect_sphere(ro, rds[li], sk.xyz, sk.w) < tms[li];
                 }
+                blocked[li] = b;
+                open -= all(b);
             }
         }
+    }
 #endif
+    for (int li = 0; li < nl; ++li) {
+        REAL3 rd = rds[li];
+        REAL t_max = tms[li];
+        RINT bl = blocked[li];
 #if HAS_PLANES
-        for (int k = 0; k < n_planes && !all(blocked); ++k) {
+        for (int k = 0; k < n_planes && !all(bl); ++k) {
             float4 a = planes[3 * k];
-            blocked |= vintersect_plane(ro, rd, a.xyz, planes[3 * k + 1].xyz, planes[3 * k + 2].xyz, a.w) < t_max;
+            bl |= vintersect_plane(ro, rd, a.xyz, planes[3 * k + 1].xyz, planes[3 * k + 2].xyz, a.w) < t_max;
         }
 #endif
 #if HAS_MESH
-        if (!all(blocked)) {
-            REAL tb = select(t_max, (REAL)(-1.0f), blocked);   /* done lanes reach no box */
+        if (!all(bl)) {
+            REAL tb = select(t_max, (REAL)(-1.0f), bl);   /* done lanes reach no box */
             RINT kd = (RINT)(0), ix = (RINT)(-1);
             trace_bvh_packet(ro, rd, nodes, tris, &tb, &kd, &ix);
-            blocked |= kd == 3;
+            bl |= kd == 3;
         }
 #endif
-        vis[li] = select((REAL)(1.0f), (REAL)(0.0f), blocked & cov);
+        vis[li] = select((REAL)(1.0f), (REAL)(0.0f), bl & cov);
     }
 }
 #endif

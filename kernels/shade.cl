@@ -108,7 +108,10 @@ static PBRVIZ_FN REAL3 light_incident(global const float* lt, REAL3 P, REAL3* L_
 
 /* Outgoing radiance at P toward the camera: sum over lights + ambient.
  * With CULL_LIGHTS the lights are light_index[0 .. n_lights); vis (SHADOWS)
- * holds this pixel's visibility per light (W pixels: per listed light). Light type and count are the same
+ * holds this pixel's visibility per light (W pixels: per listed light).
+ * SKIP_SHADOWED: a light whose shadow rays are blocked in all W lanes is skipped;
+ * its term is f x 0 x cos, an exact +-0 for the finite f every model returns
+ * (uncovered lanes have vis 1), so the sum keeps its bits. Light type and count are the same
  * for every pixel, so their branches cost nothing in the 8-wide kernel. */
 PBRVIZ_FN REAL3 shade_point(REAL3 P, REAL3 N, REAL3 cam, MaterialParams m, REAL3 ambient,
                   global const float* lights, int n_lights, LIGHT_LIST_SPACE const int* light_index,
@@ -123,6 +126,9 @@ PBRVIZ_FN REAL3 shade_point(REAL3 P, REAL3 N, REAL3 cam, MaterialParams m, REAL3
     for (int li = 0; li < n_lights; ++li) {
 #endif
         int gi = CULL_LIGHTS ? light_index[li] : li;
+#if SHADOWS && PBRVIZ_WIDTH > 1
+        if (!any(vis[li] != 0.0f)) continue;   /* SKIP_SHADOWED */
+#endif
         global const float* lt = lights + gi * LIGHT_STRIDE;
         REAL3 L;
         REAL3 radiance = light_incident(lt, P, &L);
@@ -214,6 +220,9 @@ PBRVIZ_FN REAL3 shade_point_layered(REAL3 P, REAL3 N, REAL3 T, REAL3 cam, Materi
     for (int li = 0; li < n_lights; ++li) {
 #endif
         int gi = CULL_LIGHTS ? light_index[li] : li;
+#if SHADOWS && PBRVIZ_WIDTH > 1
+        if (!any(vis[li] != 0.0f)) continue;   /* SKIP_SHADOWED */
+#endif
         REAL3 L;
         REAL3 radiance = light_incident(lights + gi * LIGHT_STRIDE, P, &L);
 #if SHADOWS && PBRVIZ_WIDTH == 1
