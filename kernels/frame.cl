@@ -265,6 +265,29 @@ static PBRVIZ_FN near_chunk spheres_chunk(float3 c, float reach, global const fl
     return ch;
 }
 
+/* Whether the segment from c along dir up to t_end comes near each of W chunks' boxes
+ * (boxes: lo x, y, z then hi x, y, z of the chunks' spheres, n_cpad each): a slab test
+ * on the boxes grown by reach and a margin that holds every sphere chunk_near_segment
+ * passes (its rr is at most (r + reach) 1.0001 + 1e-4 af, r and af within the box's
+ * af), so the chunks left out hold no sphere that test would pass. A zero direction
+ * component: 1e30 for its inverse (finite: a slab the segment lies in stays whole). */
+static PBRVIZ_FN RINT chunks_near_segment(float3 c, float3 dir, float t_end, float reach,
+                                          global const float* boxes, int n_cpad, int g0)
+{
+    REAL lx = VLOADW(0, boxes + g0) - c.x, ly = VLOADW(0, boxes + n_cpad + g0) - c.y;
+    REAL lz = VLOADW(0, boxes + 2 * n_cpad + g0) - c.z, hx = VLOADW(0, boxes + 3 * n_cpad + g0) - c.x;
+    REAL hy = VLOADW(0, boxes + 4 * n_cpad + g0) - c.y, hz = VLOADW(0, boxes + 5 * n_cpad + g0) - c.z;
+    REAL af = fmax(fmax(fmax(fabs(lx), fabs(hx)), fmax(fabs(ly), fabs(hy))), fmax(fabs(lz), fabs(hz)));
+    REAL e = reach * 1.001f + 1e-3f * af;
+    float ix = dir.x != 0.0f ? 1.0f / dir.x : 1e30f, iy = dir.y != 0.0f ? 1.0f / dir.y : 1e30f;
+    float iz = dir.z != 0.0f ? 1.0f / dir.z : 1e30f;
+    REAL ax = (lx - e) * ix, bx = (hx + e) * ix, ay = (ly - e) * iy, by = (hy + e) * iy;
+    REAL az = (lz - e) * iz, bz = (hz + e) * iz;
+    REAL t0 = fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), 0.0f));
+    REAL t1 = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), t_end));
+    return t0 <= t1;
+}
+
 /* Whether each of the chunk's spheres comes within its reach of the segment from c along
  * dir up to t_end */
 static PBRVIZ_FN RINT chunk_near_segment(const near_chunk* ch, float3 dir, float t_end)
@@ -302,7 +325,7 @@ static PBRVIZ_FN void frame_shadows(REAL3 pos, REAL3 n, RINT cov, float offset, 
     {
         /* one box of the covered lanes' origins, its centre c and half diagonal reach, for
          * every light (a superset of each light's lanes still to trace: the same spheres
-         * pass spheres_near_segment, or more); each light's segment from c */
+         * pass chunk_near_segment, or more); each light's segment from c */
         float3 lo = (float3)(lanes_min_where(ro.x, cov), lanes_min_where(ro.y, cov), lanes_min_where(ro.z, cov));
         float3 hi = (float3)(lanes_max_where(ro.x, cov), lanes_max_where(ro.y, cov), lanes_max_where(ro.z, cov));
         float3 c = 0.5f * (lo + hi);
@@ -323,31 +346,45 @@ static PBRVIZ_FN void frame_shadows(REAL3 pos, REAL3 n, RINT cov, float offset, 
             }
             open += !all(blocked[li]);
         }
-        /* W spheres at a time, their part of the near test that no light changes once,
-         * then each light still open: spheres_near_segment's test, then the hits */
+        /* W chunks of W spheres at a time: the chunks whose box an open light's segment
+         * meets (chunks_near_segment), then in each, the spheres' part of the near test
+         * that no light changes, each open light's test (chunk_near_segment), the hits */
         int n_pad = (n_spheres + PBRVIZ_WIDTH - 1) / PBRVIZ_WIDTH * PBRVIZ_WIDTH;
+        int n_chunks = n_pad / PBRVIZ_WIDTH;
+        int n_cpad = (n_chunks + PBRVIZ_WIDTH - 1) / PBRVIZ_WIDTH * PBRVIZ_WIDTH;
         global const float* soa = (global const float*)(spheres + n_spheres);
-        for (int k0 = 0; k0 < n_pad && open > 0; k0 += PBRVIZ_WIDTH) {
-            near_chunk ch = spheres_chunk(c, reach, soa, n_pad, k0);
-            RINT nears[SHADOW_MAX_LIGHTS];     /* every light's test first: one branch per chunk */
-            RINT any_near = (RINT)(0);
-            for (int li = 0; li < nl; ++li) {
-                nears[li] = chunk_near_segment(&ch, dirs[li], t_ends[li]) & (RINT)(-!all(blocked[li]));
-                any_near |= nears[li];
-            }
-            if (!any(any_near)) continue;
-            for (int li = 0; li < nl; ++li) {
-                sh_int near;
-                near.v = nears[li];
-                if (!any(near.v)) continue;
-                RINT b = blocked[li];
-                for (int j = 0; j < PBRVIZ_WIDTH && k0 + j < n_spheres; ++j) {   /* not the padding */
-                    if (!near.a[j]) continue;
-                    float4 sk = spheres[k0 + j];
-                    b |= vintersect_sphere(ro, rds[li], sk.xyz, sk.w) < tms[li];
+        global const float* boxes = soa + 4 * n_pad;
+        for (int g0 = 0; g0 < n_chunks && open > 0; g0 += PBRVIZ_WIDTH) {
+            sh_int cand;                           /* the W chunks' boxes any open light's segment meets */
+            cand.v = (RINT)(0);
+            for (int li = 0; li < nl; ++li)
+                cand.v |= chunks_near_segment(c, dirs[li], t_ends[li], reach, boxes, n_cpad, g0)
+                          & (RINT)(-!all(blocked[li]));
+            if (!any(cand.v)) continue;
+            for (int jc = 0; jc < PBRVIZ_WIDTH && g0 + jc < n_chunks && open > 0; ++jc) {
+                if (!cand.a[jc]) continue;
+                int k0 = (g0 + jc) * PBRVIZ_WIDTH;
+                near_chunk ch = spheres_chunk(c, reach, soa, n_pad, k0);
+                RINT nears[SHADOW_MAX_LIGHTS];     /* every light's test first: one branch per chunk */
+                RINT any_near = (RINT)(0);
+                for (int li = 0; li < nl; ++li) {
+                    nears[li] = chunk_near_segment(&ch, dirs[li], t_ends[li]) & (RINT)(-!all(blocked[li]));
+                    any_near |= nears[li];
                 }
-                blocked[li] = b;
-                open -= all(b);
+                if (!any(any_near)) continue;
+                for (int li = 0; li < nl; ++li) {
+                    sh_int near;
+                    near.v = nears[li];
+                    if (!any(near.v)) continue;
+                    RINT b = blocked[li];
+                    for (int j = 0; j < PBRVIZ_WIDTH && k0 + j < n_spheres; ++j) {   /* not the padding */
+                        if (!near.a[j]) continue;
+                        float4 sk = spheres[k0 + j];
+                        b |= vintersect_sphere(ro, rds[li], sk.xyz, sk.w) < tms[li];
+                    }
+                    blocked[li] = b;
+                    open -= all(b);
+                }
             }
         }
     }

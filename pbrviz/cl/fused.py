@@ -172,20 +172,31 @@ def fused_unsupported(geo, scene) -> str | None:
 def shadow_spheres(spheres, width: int) -> np.ndarray:
     """The spheres (n, 4) as frame.cl's shadow rays read them: the (centre, radius) rows,
     then x, y, z and r of each, padded to a multiple of ``width`` with spheres at 1e18
-    (W spheres a test: frame.cl spheres_near_segment).
+    (W spheres a test: frame.cl spheres_chunk), then the box of each chunk of ``width``
+    spheres, lo x, y, z and hi x, y, z, the chunk count padded to a multiple of
+    ``width`` with boxes at 1e18 (W chunks a test: frame.cl chunks_near_segment).
 
     Examples
     --------
     >>> a = shadow_spheres(np.array([[1.0, 2.0, 3.0, 0.5]]), 8)
     >>> a.shape, a[4:6].tolist(), a[4 + 24:4 + 26].tolist()   # 4 + 4 x 8 floats: x..., then r
-    ((36,), [1.0, 1e+18], [0.5, 0.0])
+    ((84,), [1.0, 1e+18], [0.5, 0.0])
+    >>> a[36::8].tolist()   # then 6 x 8 floats: the one chunk's box, lo x, y, z, hi x, y, z
+    [0.5, 1.5, 2.5, 1.5, 2.5, 3.5]
     """
     s = np.asarray(spheres, np.float64).reshape(-1, 4)
     n_pad = -(-len(s) // width) * width
     soa = np.zeros((4, n_pad))
     soa[:3] = 1e18          # far away, radius 0 (squares stay finite in float32)
     soa[:, :len(s)] = s.T
-    return np.concatenate([s.reshape(-1), soa.reshape(-1)])
+    n_chunks = n_pad // width
+    n_cpad = -(-n_chunks // width) * width
+    boxes = np.full((6, n_cpad), 1e18)      # lo x, y, z, hi x, y, z of each chunk's spheres
+    for i in range(n_chunks):
+        c = s[i * width:(i + 1) * width]
+        boxes[:3, i] = (c[:, :3] - c[:, 3:]).min(0)
+        boxes[3:, i] = (c[:, :3] + c[:, 3:]).max(0)
+    return np.concatenate([s.reshape(-1), soa.reshape(-1), boxes.reshape(-1)])
 
 
 def bilinear_cells(m) -> np.ndarray:
