@@ -252,7 +252,7 @@ __kernel void reference_layered_kernel(global const float* pos, global const flo
                                        global float* out,
                                        int occlusion, float offset, int n_spheres, global const float4* spheres,
                                        int n_planes, global const float4* planes,
-                                       global const float4* nodes, global const float4* tris)
+                                       global const float4* nodes, global const float4* tris MASK_PARAMS)
 {
     int i = get_global_id(0);
     if (i >= n_pix) return;
@@ -267,6 +267,10 @@ __kernel void reference_layered_kernel(global const float* pos, global const flo
     occ.active = occlusion;
     occ.n_spheres = n_spheres; occ.n_planes = n_planes;
     occ.spheres = spheres; occ.planes = planes; occ.nodes = nodes; occ.tris = tris;
+#if HAS_ALPHA_MASK && HAS_MESH
+    occ.mask_uv = mask_uv; occ.mask_tri_mat = mask_tri_mat; occ.mask_mat = mask_mat;
+    occ.mask_tex = mask_tex; occ.mask_texels = mask_texels; occ.mask_levels = mask_levels;
+#endif
     uint px = (uint)i + px_offset;
     float s0 = rand_u01(seed, px, 0u), s1 = rand_u01(seed, px, 1u), s2 = rand_u01(seed, px, 2u);
     float s3 = rand_u01(seed, px, 3u), s4 = rand_u01(seed, px, 4u);

@@ -10,7 +10,7 @@ from .program import build_program, get_kernel, linear_launch
 from ..envmap import env_frame
 from ..models import model as get_model
 from .raycast import _defines
-from .raycast import _mesh_buffers
+from .raycast import _mask_buffers, _mesh_buffers
 from .shade import layered_defines
 
 __all__ = ["prefilter_level_cl", "irradiance_map_cl", "reference_cl", "split_sum_cl",
@@ -195,16 +195,18 @@ def _reference_args(data, seed, samples, px_offset):
 
 def _occluder_args(geo, offset):
     """The reference kernels' occlusion arguments (geo None: none is tested)."""
+    mask = ()
     if geo is not None and geo.mesh is not None:
         import pyopencl as cl
 
         nodes, tris, _, _ = _mesh_buffers(cl, get_context(), geo.mesh)
+        mask = _mask_buffers(cl, get_context(), geo)   # masked texels block no sample (MASK_ARGS)
     else:
         nodes = tris = _ro(np.zeros(4))
     spheres = geo.spheres if geo is not None else np.zeros((0, 4))
     planes = geo.planes if geo is not None else np.zeros((0, 3, 4))
     return (np.int32(geo is not None), np.float32(offset), np.int32(len(spheres)), _ro(spheres),
-            np.int32(len(planes)), _ro(planes), nodes, tris)
+            np.int32(len(planes)), _ro(planes), nodes, tris, *mask)
 
 
 def reference_layered_cl(gb, tangents, table, layers, model, data, *, seed: int, samples: int,
