@@ -88,11 +88,14 @@ def plot_report(report: BenchReport):
         ax.set_title(g, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
     r = report.ratios
-    fmt = lambda k: "n/a" if r.get(k) is None else f"{r[k]:.3g}"  # noqa: E731
-    fig.suptitle(f"pbrviz bench — run time against error ({report.meta.get('device', '')}); OpenCL vs NumPy "
-                 f"shading {fmt('opencl_vs_numpy_shading')}x, vs VTK frame {fmt('opencl_vs_vtk_frame')}x, "
-                 f"specialised vs generic {fmt('specialized_vs_generic')}x, culled {fmt('culled_vs_unculled')}x",
-                 fontsize=11)
+    # the ratios this run measured (an --only run has few), on a line of their own: in one
+    # line with the device they ran past a one-panel figure's edges
+    said = [f"{label} {r[k]:.3g}x" for k, label in (
+        ("opencl_vs_numpy_shading", "OpenCL vs NumPy shading"), ("opencl_vs_vtk_frame", "vs VTK frame"),
+        ("specialized_vs_generic", "specialised vs generic"), ("culled_vs_unculled", "culled"))
+        if r.get(k) is not None]
+    fig.suptitle(f"pbrviz bench — run time against error ({report.meta.get('device', '')})"
+                 + ("\n" + ", ".join(said) if said else ""), fontsize=11)
     return fig
 
 
