@@ -55,6 +55,23 @@ static int sample_visible(const Occluders* occ, float3 l)
                       occ->nodes, occ->tris OCC_MASK_ARGS);
 }
 
+/* The reference kernels' occluders of the pixel at P (normal N), from their arguments. */
+static Occluders make_occluders(float3 P, float3 N, float offset, int occlusion, int n_spheres,
+                                global const float4* spheres, int n_planes, global const float4* planes,
+                                global const float4* nodes, global const float4* tris MASK_PARAMS)
+{
+    Occluders occ;
+    occ.ro = P + offset * N;
+    occ.active = occlusion;
+    occ.n_spheres = n_spheres; occ.n_planes = n_planes;
+    occ.spheres = spheres; occ.planes = planes; occ.nodes = nodes; occ.tris = tris;
+#if HAS_ALPHA_MASK && HAS_MESH
+    occ.mask_uv = mask_uv; occ.mask_tri_mat = mask_tri_mat; occ.mask_mat = mask_mat;
+    occ.mask_tex = mask_tex; occ.mask_texels = mask_texels; occ.mask_levels = mask_levels;
+#endif
+    return occ;
+}
+
 /* ---------------------------------------------------------------- random numbers */
 
 /* PCG-RXS-M-XS 32-bit hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering"). */
@@ -81,6 +98,21 @@ float radical_inverse2(uint i)
     i = ((i & 0x33333333u) << 2) | ((i & 0xccccccccu) >> 2);
     i = ((i & 0x55555555u) << 1) | ((i & 0xaaaaaaaau) >> 1);
     return (float)(i >> 8) * (1.0f / 16777216.0f);
+}
+
+/* Sample k of n of a pixel: (k + 1/2)/n, the radical inverse and the golden-ratio point,
+ * each under one of the pixel's Cranley-Patterson shifts s[0..4] (rand_u01 of dimensions
+ * 0-4), as the reference kernels draw them. */
+static void shifted_sample(int k, int n, const float* s, float* u)
+{
+    float a = ((float)k + 0.5f) / (float)n;
+    float b = radical_inverse2((uint)k);
+    float g = (float)k * 0.6180339887498949f;
+    u[0] = a + s[0]; u[0] -= floor(u[0]);
+    u[1] = b + s[1]; u[1] -= floor(u[1]);
+    u[2] = g + s[2]; u[2] -= floor(u[2]);
+    u[3] = a + s[3]; u[3] -= floor(u[3]);
+    u[4] = b + s[4]; u[4] -= floor(u[4]);
 }
 
 /* ---------------------------------------------------------------- frames, sampling */
@@ -539,32 +571,18 @@ __kernel void reference_kernel(global const float* pos, global const float* nrm,
     MaterialParams m = load_material(materials, id);
     float3 P = vload3(i, pos), N = vload3(i, nrm);
     float3 V = normalize(vload3(0, cam) - P);
-    Occluders occ;
-    occ.ro = P + offset * N;
-    occ.active = occlusion;
-    occ.n_spheres = n_spheres; occ.n_planes = n_planes;
-    occ.spheres = spheres; occ.planes = planes; occ.nodes = nodes; occ.tris = tris;
-#if HAS_ALPHA_MASK && HAS_MESH
-    occ.mask_uv = mask_uv; occ.mask_tri_mat = mask_tri_mat; occ.mask_mat = mask_mat;
-    occ.mask_tex = mask_tex; occ.mask_texels = mask_texels; occ.mask_levels = mask_levels;
-#endif
+    Occluders occ = make_occluders(P, N, offset, occlusion, n_spheres, spheres, n_planes, planes, nodes,
+                                   tris MASK_ARGS);
     /* the random shifts follow the pixel's index in the whole frame, so a tile of it
      * (px_offset: the index of its first pixel) draws the numbers the whole frame draws */
     uint px = (uint)i + px_offset;
-    float s0 = rand_u01(seed, px, 0u), s1 = rand_u01(seed, px, 1u), s2 = rand_u01(seed, px, 2u);
-    float s3 = rand_u01(seed, px, 3u), s4 = rand_u01(seed, px, 4u);
+    float s[5], u[5];
+    for (uint d = 0u; d < 5u; ++d) s[d] = rand_u01(seed, px, d);
     float3 acc = (float3)(0.0f);
     for (int k = 0; k < n_samples; ++k) {
-        float a = ((float)k + 0.5f) / (float)n_samples;
-        float b = radical_inverse2((uint)k);
-        float g = (float)k * 0.6180339887498949f;
-        float u1 = a + s0; u1 -= floor(u1);
-        float u2 = b + s1; u2 -= floor(u2);
-        float u3 = g + s2; u3 -= floor(u3);
-        float u4 = a + s3; u4 -= floor(u4);
-        float u5 = b + s4; u5 -= floor(u5);
+        shifted_sample(k, n_samples, s, u);
         acc += ibl_reference_estimate(N, V, m, env, width, height, frame, cdf_marg, cdf_cond,
-                                      env_sampling, u1, u2, u3, u4, u5, &occ);
+                                      env_sampling, u[0], u[1], u[2], u[3], u[4], &occ);
     }
     vstore3(acc / (float)n_samples, i, out);
 }

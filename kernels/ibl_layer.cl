@@ -262,30 +262,16 @@ __kernel void reference_layered_kernel(global const float* pos, global const flo
     LayerParams q = load_layer(layers, id);
     float3 P = vload3(i, pos), N = vload3(i, nrm), T = vload3(i, tan);
     float3 V = normalize(vload3(0, cam) - P);
-    Occluders occ;
-    occ.ro = P + offset * N;
-    occ.active = occlusion;
-    occ.n_spheres = n_spheres; occ.n_planes = n_planes;
-    occ.spheres = spheres; occ.planes = planes; occ.nodes = nodes; occ.tris = tris;
-#if HAS_ALPHA_MASK && HAS_MESH
-    occ.mask_uv = mask_uv; occ.mask_tri_mat = mask_tri_mat; occ.mask_mat = mask_mat;
-    occ.mask_tex = mask_tex; occ.mask_texels = mask_texels; occ.mask_levels = mask_levels;
-#endif
+    Occluders occ = make_occluders(P, N, offset, occlusion, n_spheres, spheres, n_planes, planes, nodes,
+                                   tris MASK_ARGS);
     uint px = (uint)i + px_offset;
-    float s0 = rand_u01(seed, px, 0u), s1 = rand_u01(seed, px, 1u), s2 = rand_u01(seed, px, 2u);
-    float s3 = rand_u01(seed, px, 3u), s4 = rand_u01(seed, px, 4u);
+    float s[5], u[5];
+    for (uint d = 0u; d < 5u; ++d) s[d] = rand_u01(seed, px, d);
     float3 acc = (float3)(0.0f);
     for (int k = 0; k < n_samples; ++k) {
-        float a = ((float)k + 0.5f) / (float)n_samples;
-        float b = radical_inverse2((uint)k);
-        float g = (float)k * 0.6180339887498949f;
-        float u1 = a + s0; u1 -= floor(u1);
-        float u2 = b + s1; u2 -= floor(u2);
-        float u3 = g + s2; u3 -= floor(u3);
-        float u4 = a + s3; u4 -= floor(u4);
-        float u5 = b + s4; u5 -= floor(u5);
+        shifted_sample(k, n_samples, s, u);
         acc += ibl_reference_layered(N, V, T, m, q, env, width, height, frame, cdf_marg, cdf_cond,
-                                     env_sampling, u1, u2, u3, u4, u5, &occ);
+                                     env_sampling, u[0], u[1], u[2], u[3], u[4], &occ);
     }
     vstore3(acc / (float)n_samples, i, out);
 }

@@ -39,7 +39,7 @@ from ..brdf.multiscatter import ms_bilinear
 from ..constants import IBL_MU_MIN, INV_PI, PI
 from ..envmap_np import env_lookup
 from ..material_fields import layer_unsupported
-from .ibl_np import (_sampling, env_pdf, env_sample, ibl_split_sum, pdf_ggx_vndf, prefiltered_lookup,
+from .ibl_np import (_sample_vndf, _sampling, env_pdf, env_sample, ibl_split_sum, pdf_ggx_vndf, prefiltered_lookup,
                      sample_ggx_vndf)
 
 __all__ = ["sample_ggx_vndf_aniso", "pdf_ggx_vndf_aniso", "layered_strategy_pdf", "ibl_reference_layered",
@@ -72,26 +72,7 @@ def sample_ggx_vndf_aniso(wo_local, ax, ay, u1, u2):
     >>> bool(np.abs(h[:, 1]).max() < 0.2 < 0.9 < np.abs(h[:, 0]).max())   # narrow along y, wide along x
     True
     """
-    wo = _f(wo_local)
-    shape = np.broadcast_shapes(wo.shape[:-1], np.shape(ax), np.shape(ay), np.shape(u1), np.shape(u2))
-    wo = np.broadcast_to(wo, shape + (3,))
-    ax, ay, u1, u2 = (np.broadcast_to(_f(x), shape) for x in (ax, ay, u1, u2))
-    vh = _normalize(np.stack([ax * wo[..., 0], ay * wo[..., 1], wo[..., 2]], -1))
-    lensq = vh[..., 0] ** 2 + vh[..., 1] ** 2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        inv = 1.0 / np.sqrt(lensq)
-        t1 = np.where((lensq > 0)[..., None],
-                      np.stack([-vh[..., 1] * inv, vh[..., 0] * inv, np.zeros(shape)], -1),
-                      np.array([1.0, 0.0, 0.0]))
-    t2 = np.cross(vh, t1)
-    r = np.sqrt(u1)
-    phi = 2.0 * PI * u2
-    p1, p2 = r * np.cos(phi), r * np.sin(phi)
-    s = 0.5 * (1.0 + vh[..., 2])
-    p2 = (1.0 - s) * np.sqrt(np.maximum(1.0 - p1 * p1, 0.0)) + s * p2
-    nh = (p1[..., None] * t1 + p2[..., None] * t2
-          + np.sqrt(np.maximum(1.0 - p1 * p1 - p2 * p2, 0.0))[..., None] * vh)
-    return _normalize(np.stack([ax * nh[..., 0], ay * nh[..., 1], np.maximum(nh[..., 2], 0.0)], -1))
+    return _sample_vndf(wo_local, ax, ay, u1, u2)
 
 
 def pdf_ggx_vndf_aniso(ToV, BoV, NoV, ToH, BoH, NoH, at, ab):

@@ -119,11 +119,18 @@ def sample_ggx_vndf(wo_local, alpha, u1, u2):
     >>> np.linalg.norm(h, axis=-1).round(12).tolist(), bool((h[:, 2] > 0).all())   # unit, upper hemisphere
     ([1.0, 1.0], True)
     """
+    return _sample_vndf(wo_local, alpha, alpha, u1, u2)
+
+
+def _sample_vndf(wo_local, ax, ay, u1, u2):
+    """Heitz 2018's visible-normal sample for widths (ax, ay): the isotropic sampler above
+    and the anisotropic one of the layered reference (ibl_layer_np) are this with ax = ay
+    and with their own two widths."""
     wo = _f(wo_local)
-    shape = np.broadcast_shapes(wo.shape[:-1], np.shape(alpha), np.shape(u1), np.shape(u2))
+    shape = np.broadcast_shapes(wo.shape[:-1], np.shape(ax), np.shape(ay), np.shape(u1), np.shape(u2))
     wo = np.broadcast_to(wo, shape + (3,))
-    a, u1, u2 = (np.broadcast_to(_f(x), shape) for x in (alpha, u1, u2))
-    vh = _normalize(np.stack([a * wo[..., 0], a * wo[..., 1], wo[..., 2]], -1))
+    ax, ay, u1, u2 = (np.broadcast_to(_f(x), shape) for x in (ax, ay, u1, u2))
+    vh = _normalize(np.stack([ax * wo[..., 0], ay * wo[..., 1], wo[..., 2]], -1))
     lensq = vh[..., 0] ** 2 + vh[..., 1] ** 2
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = 1.0 / np.sqrt(lensq)
@@ -138,7 +145,7 @@ def sample_ggx_vndf(wo_local, alpha, u1, u2):
     p2 = (1.0 - s) * np.sqrt(np.maximum(1.0 - p1 * p1, 0.0)) + s * p2
     nh = (p1[..., None] * t1 + p2[..., None] * t2
           + np.sqrt(np.maximum(1.0 - p1 * p1 - p2 * p2, 0.0))[..., None] * vh)
-    return _normalize(np.stack([a * nh[..., 0], a * nh[..., 1], np.maximum(nh[..., 2], 0.0)], -1))
+    return _normalize(np.stack([ax * nh[..., 0], ay * nh[..., 1], np.maximum(nh[..., 2], 0.0)], -1))
 
 
 def pdf_ggx_vndf(NoV, NoH, sin2_h, alpha):
